@@ -1,0 +1,23 @@
+//! The safe envelope Ω_s of Assumption 1 and the angle bounds of Eq. (29)–(31).
+
+/// Ω_s as a box of joint angles (rad): θ_i ∈ [theta_min[i], theta_max[i]], i = 0, 1, 2 (Assumption 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SafeEnvelope {
+    /// Lower bounds (rad) of θ0, θ1, θ2.
+    pub theta_min: [f64; 3],
+    /// Upper bounds (rad) of θ0, θ1, θ2.
+    pub theta_max: [f64; 3],
+}
+
+impl SafeEnvelope {
+    /// Whether θ lies inside Ω_s (bounds included).
+    pub fn contains(&self, theta: &[f64; 3]) -> bool {
+        (0..3).all(|i| theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i])
+    }
+
+    /// The first joint index whose angle lies outside Ω_s, if any.
+    pub fn violation(&self, theta: &[f64; 3]) -> Option<usize> {
+        (0..3).find(|&i| !(theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i]))
+    }
+}

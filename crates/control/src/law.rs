@@ -1,0 +1,98 @@
+//! The trajectory-tracking control law of Eq. (23), (24) and (27).
+
+use crate::cables::{CableAConfig, CableBConfig};
+use crate::model::AnalyticModel;
+
+/// Control gains κ0, κ1, κ2 of Eq. (23)–(27) (1/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Gains {
+    /// κ0 (waist).
+    pub kappa0: f64,
+    /// κ1 (shoulder).
+    pub kappa1: f64,
+    /// κ2 (elbow).
+    pub kappa2: f64,
+}
+
+impl Gains {
+    /// The gains of the paper's tests, Eq. (53): κ0 = 1.25, κ1 = 3.50, κ2 = 3.50.
+    pub const PAPER: Gains = Gains {
+        kappa0: 1.25,
+        kappa1: 3.50,
+        kappa2: 3.50,
+    };
+    /// The gains as an array indexed by joint.
+    pub fn as_array(&self) -> [f64; 3] {
+        [self.kappa0, self.kappa1, self.kappa2]
+    }
+}
+
+/// Output of one evaluation of the control law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlOutput {
+    /// Motor speed commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s), Eq. (23), (24), (27).
+    pub omega_c: [f64; 3],
+    /// Joint errors e_θ = θ − θ_d (rad), Eq. (15).
+    pub e: [f64; 3],
+    /// Cable A configuration the controller believes (Eq. 24's switch).
+    pub config_a: CableAConfig,
+    /// Cable B configuration the controller believes (Eq. 27's switch).
+    pub config_b: CableBConfig,
+}
+
+/// The controller: a nominal model (Assumption 4: the controller's belief) and the gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Controller {
+    /// The nominal analytic model the control law uses.
+    pub model: AnalyticModel,
+    /// The gains.
+    pub gains: Gains,
+}
+
+impl Controller {
+    /// A controller for a nominal model and gains.
+    pub fn new(model: AnalyticModel, gains: Gains) -> Self {
+        Controller { model, gains }
+    }
+
+    /// Eq. (23), (24), (27): motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s).
+    ///
+    /// With u_i := θ̇_di − κ_i e_θi, Eq. (24) is ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is
+    /// ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B) with m = d_BC sin ν_B / (i_B r_B), where sin ν of
+    /// Eq. (36) carries the d_CX sin α / ℓ factors of each configuration. No allocation.
+    #[inline]
+    pub fn command(
+        &self,
+        theta: &[f64; 3],
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput {
+        let m = &self.model;
+        let k = self.gains.as_array();
+        let e = [
+            theta[0] - theta_d[0],
+            theta[1] - theta_d[1],
+            theta[2] - theta_d[2],
+        ];
+        let u = [
+            theta_d_dot[0] - k[0] * e[0],
+            theta_d_dot[1] - k[1] * e[1],
+            theta_d_dot[2] - k[2] * e[2],
+        ];
+        let c = m.cables(theta[1], theta[2]);
+        let ir_a = m.act.i_a * m.act.r_a;
+        let ir_b = m.act.i_b * m.act.r_b;
+        let omega_c = [
+            u[0] / m.act.i0,
+            m.s.d_ac * c.a.sin_nu_a * u[1] / ir_a,
+            (m.s.d_bc * c.b.sin_nu_b * u[1] + m.s.d_fg * c.b.sin_nu_f * u[2]) / ir_b,
+        ];
+        ControlOutput {
+            omega_c,
+            e,
+            config_a: c.a.config,
+            config_b: c.b.config,
+        }
+    }
+}

@@ -1,0 +1,354 @@
+//! `lsms`: the command line of the LSMS digital twin.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use lsms_control::{AnalyticModel, Transitions};
+use lsms_twin::calibrate::calibrate_urdf_text;
+use lsms_twin::{default_urdf_path, CraneModel};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "lsms",
+    version,
+    about = "Digital twin of the LSMS cable-driven cranes and their trajectory-tracking controller"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Joint {
+    Shoulder,
+    Elbow,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Print the derived parameters d_XY, θ_Z, i, r of Assumption 2 and Eq. (13).
+    Geometry {
+        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Machine-readable JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the transition angles θ1*, θ2*, θ2** (Eq. 4–12) in degrees.
+    Transitions {
+        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Machine-readable JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Sweep one joint and print the cable lengths and configurations (Eq. 2, Tables I–II).
+    Sweep {
+        /// The joint to sweep.
+        #[arg(long, value_enum)]
+        joint: Joint,
+        /// First angle (deg).
+        #[arg(long, allow_negative_numbers = true)]
+        from: f64,
+        /// Last angle (deg).
+        #[arg(long, allow_negative_numbers = true)]
+        to: f64,
+        /// Step (deg, > 0).
+        #[arg(long)]
+        step: f64,
+        /// Shoulder angle held while the elbow is swept (deg).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        theta1: f64,
+        /// Elbow angle held while the shoulder is swept (deg).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        theta2: f64,
+        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// CSV output (theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b).
+        #[arg(long)]
+        csv: bool,
+    },
+    /// Turn spreader struts D, I, H so that the transitions hit measured angles; write a new URDF.
+    Calibrate {
+        /// Measured θ1* (deg).
+        #[arg(long = "theta1-star", allow_negative_numbers = true)]
+        theta1_star: f64,
+        /// Measured θ2* (deg).
+        #[arg(long = "theta2-star", allow_negative_numbers = true)]
+        theta2_star: f64,
+        /// Measured θ2** (deg).
+        #[arg(long = "theta2-star2", allow_negative_numbers = true)]
+        theta2_star2: f64,
+        /// Where to write the calibrated URDF.
+        #[arg(long)]
+        out: PathBuf,
+        /// URDF to start from (default: the built-in assets/lsms.urdf).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+    },
+}
+
+/// A command-line failure: printed as one line, exit code 2.
+struct Failure(String);
+
+impl<E: std::fmt::Display> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure(e.to_string())
+    }
+}
+
+fn load(urdf: &Option<PathBuf>) -> Result<CraneModel, Failure> {
+    let path = urdf.clone().unwrap_or_else(default_urdf_path);
+    CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))
+}
+
+fn finite_arg(name: &str, v: f64) -> Result<f64, Failure> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Failure(format!("--{name} {v} is not a finite number")))
+    }
+}
+
+/// Check a command-line angle (deg) against Ω_s.
+fn in_envelope(model: &CraneModel, joint: usize, name: &str, deg: f64) -> Result<f64, Failure> {
+    finite_arg(name, deg)?;
+    let (lo, hi) = (
+        model.envelope.theta_min[joint].to_degrees(),
+        model.envelope.theta_max[joint].to_degrees(),
+    );
+    let joint_name = ["waist", "shoulder", "elbow"][joint];
+    if deg < lo - 1e-9 || deg > hi + 1e-9 {
+        return Err(Failure(format!(
+            "--{name} {deg} deg: the {joint_name} angle is outside the safe envelope [{lo:.2}, {hi:.2}] deg"
+        )));
+    }
+    Ok(deg.to_radians())
+}
+
+fn geometry(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
+    let model = load(urdf)?;
+    let m = model.analytic();
+    let s = &m.s;
+    let a = &m.act;
+    let d = [
+        ("d_ac", s.d_ac),
+        ("d_bc", s.d_bc),
+        ("d_cd", s.d_cd),
+        ("d_ce", s.d_ce),
+        ("d_cf", s.d_cf),
+        ("d_fg", s.d_fg),
+        ("d_gh", s.d_gh),
+        ("d_gi", s.d_gi),
+        ("d_gj", s.d_gj),
+        ("d_de", s.d_de),
+        ("d_hi", s.d_hi),
+        ("d_ij", s.d_ij),
+    ];
+    let th = [
+        ("theta_a", s.theta_a),
+        ("theta_b", s.theta_b),
+        ("theta_d", s.theta_d),
+        ("theta_e", s.theta_e),
+        ("theta_f1", s.theta_f1),
+        ("theta_f2", s.theta_f2),
+        ("theta_h", s.theta_h),
+        ("theta_i", s.theta_i),
+        ("theta_j", s.theta_j),
+    ];
+    let act = [
+        ("i0", a.i0),
+        ("i_a", a.i_a),
+        ("i_b", a.i_b),
+        ("r_a_m", a.r_a),
+        ("r_b_m", a.r_b),
+    ];
+    if as_json {
+        let mut o = serde_json::Map::new();
+        o.insert("model".into(), json!(model.name));
+        for (k, v) in d {
+            o.insert(format!("{k}_m"), json!(v));
+        }
+        for (k, v) in th {
+            o.insert(format!("{k}_deg"), json!(v.to_degrees()));
+        }
+        for (k, v) in act {
+            o.insert(k.into(), json!(v));
+        }
+        println!("{}", serde_json::to_string_pretty(&o)?);
+    } else {
+        println!("model {}", model.name);
+        println!("distances (Assumption 2), m:");
+        for (k, v) in d {
+            println!("  {k:<10} {v:>10.6}");
+        }
+        println!("structural angles (Eq. 3), deg:");
+        for (k, v) in th {
+            println!("  {k:<10} {:>10.4}", v.to_degrees());
+        }
+        println!("actuation (Eq. 13, 18):");
+        for (k, v) in act {
+            println!("  {k:<10} {v:>10.6}");
+        }
+    }
+    Ok(())
+}
+
+fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
+    let m = load(urdf)?.analytic();
+    let t = &m.tr;
+    if as_json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "theta1_star_deg": t.theta1_star.to_degrees(),
+                "theta2_star_deg": t.theta2_star.to_degrees(),
+                "theta2_star2_deg": t.theta2_star2.to_degrees(),
+            }))?
+        );
+    } else {
+        println!("cable  transition  value [deg]  spreader contact");
+        println!("A      theta1*     {:>10.4}  D", t.theta1_star.to_degrees());
+        println!("B      theta2*     {:>10.4}  I", t.theta2_star.to_degrees());
+        println!(
+            "B      theta2**    {:>10.4}  H",
+            t.theta2_star2.to_degrees()
+        );
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    joint: Joint,
+    from: f64,
+    to: f64,
+    step: f64,
+    theta1: f64,
+    theta2: f64,
+    urdf: &Option<PathBuf>,
+    csv: bool,
+) -> Result<(), Failure> {
+    let model = load(urdf)?;
+    let j = match joint {
+        Joint::Shoulder => 1,
+        Joint::Elbow => 2,
+    };
+    in_envelope(&model, j, "from", from)?;
+    in_envelope(&model, j, "to", to)?;
+    let t1 = in_envelope(&model, 1, "theta1", theta1)?;
+    let t2 = in_envelope(&model, 2, "theta2", theta2)?;
+    finite_arg("step", step)?;
+    if step <= 0.0 {
+        return Err(Failure(format!("--step {step} must be positive")));
+    }
+    let m: AnalyticModel = model.analytic();
+    let n = ((to - from).abs() / step + 1e-9).floor() as usize;
+    let dir = if to >= from { 1.0 } else { -1.0 };
+    if csv {
+        println!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b");
+    } else {
+        println!(
+            "{:>10} {:>10} {:>10} {:>10} {:>4} {:>4}",
+            "theta1", "theta2", "l_a [m]", "l_b [m]", "A", "B"
+        );
+    }
+    for k in 0..=n {
+        let x = (from + dir * step * k as f64).to_radians();
+        let (a1, a2) = if j == 1 { (x, t2) } else { (t1, x) };
+        let c = m.cables(a1, a2);
+        if csv {
+            println!(
+                "{:.6},{:.6},{:.9},{:.9},{},{}",
+                a1.to_degrees(),
+                a2.to_degrees(),
+                c.a.length,
+                c.b.length,
+                c.a.config,
+                c.b.config
+            );
+        } else {
+            println!(
+                "{:>10.4} {:>10.4} {:>10.6} {:>10.6} {:>4} {:>4}",
+                a1.to_degrees(),
+                a2.to_degrees(),
+                c.a.length,
+                c.b.length,
+                c.a.config,
+                c.b.config
+            );
+        }
+    }
+    Ok(())
+}
+
+fn calibrate(targets_deg: [f64; 3], out: &PathBuf, urdf: &Option<PathBuf>) -> Result<(), Failure> {
+    let path = urdf.clone().unwrap_or_else(default_urdf_path);
+    for (name, v) in ["theta1-star", "theta2-star", "theta2-star2"]
+        .iter()
+        .zip(targets_deg)
+    {
+        finite_arg(name, v)?;
+    }
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    let targets = Transitions {
+        theta1_star: targets_deg[0].to_radians(),
+        theta2_star: targets_deg[1].to_radians(),
+        theta2_star2: targets_deg[2].to_radians(),
+    };
+    let (new_text, cal) = calibrate_urdf_text(&text, &targets)?;
+    // Read the result back: the file we write must load and hit the targets.
+    let check = CraneModel::from_urdf_str(&new_text)?.analytic().tr;
+    std::fs::write(out, new_text).map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    println!(
+        "turned strut D by {:+.4} deg, I by {:+.4} deg, H by {:+.4} deg; wrote {}",
+        cal.phi_d.to_degrees(),
+        cal.phi_i.to_degrees(),
+        cal.phi_h.to_degrees(),
+        out.display()
+    );
+    println!(
+        "transitions now theta1* = {:.4}, theta2* = {:.4}, theta2** = {:.4} deg",
+        check.theta1_star.to_degrees(),
+        check.theta2_star.to_degrees(),
+        check.theta2_star2.to_degrees()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.cmd {
+        Cmd::Geometry { urdf, json } => geometry(urdf, *json),
+        Cmd::Transitions { urdf, json } => transitions(urdf, *json),
+        Cmd::Sweep {
+            joint,
+            from,
+            to,
+            step,
+            theta1,
+            theta2,
+            urdf,
+            csv,
+        } => sweep(*joint, *from, *to, *step, *theta1, *theta2, urdf, *csv),
+        Cmd::Calibrate {
+            theta1_star,
+            theta2_star,
+            theta2_star2,
+            out,
+            urdf,
+        } => calibrate([*theta1_star, *theta2_star, *theta2_star2], out, urdf),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
