@@ -49,6 +49,21 @@
 //! attachment body `T·u_end` (pointing from the end anchor back along the
 //! cable) and every wrapped pulley `T·(u_out − u_in)`. These sum to zero and
 //! equal `−T ∂ℓ/∂x` for the respective body position `x` (virtual work).
+//!
+//! # Limitations
+//!
+//! * Planar model: out-of-plane offsets are dropped (reported in
+//!   [`CablePath::out_of_plane`]); outputs lie in the plane through the start.
+//! * Wrap branches: optional pulleys use `(−π, π]` (a wrap beyond π on an
+//!   optional pulley reads as lift-off); `always` pulleys use `(−π/2, 3π/2]`
+//!   so a cable reversal stays continuous, and may report a negative wrap when
+//!   the geometry bends the cable the wrong way around them (length then jumps
+//!   by `2πr` if the wrap crosses −π/2).
+//! * An unwrapped pulley that projects outside its passing span counts as
+//!   clear while the span's endpoints stay `r` away, whichever side it is on;
+//!   in such (non crane-like) layouts two contact sets can both be valid and
+//!   the warm start decides (hysteresis). Arcs are not tested against other
+//!   pulleys, only straight spans.
 
 use core::f64::consts::{FRAC_PI_2, PI};
 use core::fmt;
@@ -69,6 +84,9 @@ pub const WRAP_TOL: f64 = 1e-10;
 
 /// Tolerance (m) by which an unwrapped optional pulley may be cut into and still count as clear.
 pub const CLEARANCE_TOL: f64 = 1e-10;
+
+/// Largest accepted coordinate / radius magnitude (m); beyond it squared distances could overflow.
+const MAX_COORD: f64 = 1e100;
 
 /// Geometric tolerance (m) for "anchor inside pulley", "pulleys overlap" and tangent existence.
 const GEOM_TOL: f64 = 1e-12;
@@ -296,7 +314,7 @@ pub enum Anchor {
 /// Degenerate input rejected by [`solve_path`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CableError {
-    /// A coordinate or radius is NaN or infinite.
+    /// A coordinate or radius is NaN, infinite or beyond ±1e100 m (where squared distances overflow).
     NonFinite(CableInput),
     /// The routing list has more than [`MAX_PULLEYS`] pulleys.
     TooManyPulleys {
@@ -676,7 +694,7 @@ impl Problem {
             return Err(CableError::NonFinite(CableInput::End));
         }
         let nn = normal.norm();
-        if !(nn > 1e-12) || !nn.is_finite() {
+        if nn.is_nan() || nn <= 1e-12 || !nn.is_finite() {
             return Err(CableError::DegenerateNormal);
         }
         let nhat = normal / nn;
@@ -704,7 +722,7 @@ impl Problem {
         }; MAX_PULLEYS];
         let mut always_mask = 0u8;
         for (i, p) in pulleys.iter().enumerate() {
-            if !is_finite3(&p.centre) || !p.radius.is_finite() {
+            if !is_finite3(&p.centre) || !p.radius.is_finite() || p.radius.abs() > MAX_COORD {
                 return Err(CableError::NonFinite(CableInput::Pulley(i)));
             }
             if p.radius < 0.0 {
@@ -949,8 +967,9 @@ fn clearance_sigma(span: &Span, c: &Circle) -> (f64, V2) {
     (sigma, closest)
 }
 
+/// Whether all components are finite and at most [`MAX_COORD`] in magnitude.
 fn is_finite3(v: &V3) -> bool {
-    v.x.is_finite() && v.y.is_finite() && v.z.is_finite()
+    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
 }
 
 #[cfg(test)]
@@ -1165,10 +1184,10 @@ mod tests {
             }
         }
         assert_eq!(-path.u_end, dirs[m - 1]);
-        for j in 0..m {
+        for (j, dir) in dirs.iter().enumerate().take(m) {
             let (p, q) = (path.points[2 * j], path.points[2 * j + 1]);
             if (q - p).norm() > 1e-9 {
-                assert!(((q - p).normalize() - dirs[j]).norm() < 1e-7);
+                assert!(((q - p).normalize() - dir).norm() < 1e-7);
             }
         }
     }
@@ -1478,41 +1497,6 @@ mod tests {
     }
 
     #[test]
-    fn diag_tmp() {
-        let mut rng = Rng(99);
-        let mut cfgs = Vec::new();
-        while cfgs.len() < 10000 {
-            if let Some(c) = cable_b_config(&mut rng) {
-                cfgs.push(c);
-            }
-        }
-        let mut out = CablePath::default();
-        let mut acc = 0.0;
-        for warm in [false, true] {
-            let t0 = std::time::Instant::now();
-            for _ in 0..20 {
-                for (s, e, p, n) in &cfgs {
-                    let w = if warm {
-                        solve(s, e, p, n, None).contact_set
-                    } else {
-                        ContactSet::EMPTY
-                    };
-                    let t1 = std::time::Instant::now();
-                    solve_path(s, e, p, n, if warm { Some(&w) } else { None }, &mut out).unwrap();
-                    acc += t1.elapsed().as_secs_f64();
-                }
-            }
-            println!(
-                "warm {warm}: {:.3} us per call (total loop {:?})",
-                acc / 200000.0 * 1e6,
-                t0.elapsed()
-            );
-            acc = 0.0;
-        }
-        panic!();
-    }
-
-    #[test]
     fn forces_are_minus_tension_times_length_gradient() {
         // Virtual work: F_body = −T ∂ℓ/∂x_body for every anchor and pulley (finite differences in the plane).
         let mut rng = Rng(3);
@@ -1807,8 +1791,9 @@ mod tests {
     fn extreme_inputs_never_produce_nan() {
         let mut rng = Rng(1234);
         let mut out = CablePath::default();
+        let mut solved = 0;
         for _ in 0..20_000 {
-            let scale = 10f64.powf(rng.uniform(-8.0, 8.0));
+            let scale = 10f64.powf(rng.uniform(-60.0, 60.0));
             let mut v = || {
                 V3::new(
                     rng.uniform(-1.0, 1.0),
@@ -1824,16 +1809,31 @@ mod tests {
                     c[k],
                     rng.uniform(0.0, 0.3) * scale,
                     rng.sign(),
-                    rng.next_u64() % 3 == 0,
+                    rng.next_u64().is_multiple_of(3),
                 );
             }
             let count = (rng.next_u64() % 5) as usize;
             if solve_path(&s, &e, &pulleys[..count], &nrm, None, &mut out).is_ok() {
+                solved += 1;
                 assert_finite(&out);
                 let f = net_force(&out, 1.0);
                 assert!(f.norm() < 1e-9);
             }
         }
+        assert!(solved > 5_000, "only {solved} random inputs were accepted");
+        // Anchors exactly on a pulley rim (zero-length tangent span) are accepted and finite.
+        let p = [Pulley::new(V3::new(1.0, 0.5, 0.0), 0.5, 1.0, false)];
+        solve_path(
+            &V3::zeros(),
+            &V3::new(1.0, 1.0, 0.0),
+            &p,
+            &V3::z(),
+            None,
+            &mut out,
+        )
+        .unwrap();
+        assert_finite(&out);
+        check_invariants(&out, &p, &V3::z());
         // Coincident anchors and a point pulley on an anchor are finite too.
         let p = [Pulley::new(V3::zeros(), 0.0, 1.0, true)];
         solve_path(&V3::zeros(), &V3::zeros(), &p, &V3::z(), None, &mut out).unwrap();

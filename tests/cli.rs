@@ -1,0 +1,161 @@
+//! The `lsms` command line: outputs a machine can parse, and bad input that gives a one-line error
+//! naming the element or value, with exit code 2.
+use std::process::Command;
+
+fn lsms(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn reference_text() -> String {
+    std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap()
+}
+
+fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("lsms-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn assert_bad(args: &[&str], needle: &str) {
+    let (code, _, err) = lsms(args);
+    assert_eq!(code, 2, "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: '{err}' should name '{needle}'"
+    );
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn transitions_json_has_the_table_iv_keys() {
+    let (code, out, _) = lsms(&["transitions", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let t1 = v["theta1_star_deg"].as_f64().unwrap();
+    let t2 = v["theta2_star_deg"].as_f64().unwrap();
+    let t3 = v["theta2_star2_deg"].as_f64().unwrap();
+    assert!((t1 + 26.07).abs() < 0.01 && (t2 - 38.93).abs() < 0.01 && (t3 + 31.26).abs() < 0.01);
+}
+
+#[test]
+fn sweep_csv_switches_configuration_at_the_transition() {
+    let (code, out, err) = lsms(&[
+        "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "1", "--csv",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut lines = out.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b"));
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 91);
+    for r in &rows {
+        let t2: f64 = r[1].parse().unwrap();
+        let want = if t2 >= 38.93 {
+            "a"
+        } else if t2 >= -31.26 {
+            "b"
+        } else {
+            "c"
+        };
+        assert_eq!(r[5], want, "row {r:?}");
+    }
+}
+
+#[test]
+fn geometry_json_parses() {
+    let (code, out, _) = lsms(&["geometry", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["d_ac_m"].as_f64().unwrap() > 0.9);
+}
+
+#[test]
+fn urdf_without_a_point_is_refused() {
+    let text = reference_text().replace("<link name=\"point_E\"/>", "").replace(
+        "<joint name=\"fix_E\" type=\"fixed\">\n    <parent link=\"arm\"/><child link=\"point_E\"/>\n    <origin xyz=\"-0.450000 0.000000 0\" rpy=\"0 0 0\"/>\n  </joint>",
+        "",
+    );
+    assert!(!text.contains("<link name=\"point_E\""));
+    let p = write_tmp("no_point.urdf", &text);
+    assert_bad(&["transitions", "--urdf", p.to_str().unwrap()], "point_E");
+}
+
+#[test]
+fn urdf_without_a_joint_is_refused() {
+    let text = reference_text().replace("name=\"elbow\"", "name=\"knee\"");
+    let p = write_tmp("no_joint.urdf", &text);
+    assert_bad(&["geometry", "--urdf", p.to_str().unwrap()], "elbow");
+}
+
+#[test]
+fn urdf_with_a_non_finite_number_is_refused() {
+    let text = reference_text().replace("xyz=\"0.280000 0.100000 0\"", "xyz=\"0.280000 NaN 0\"");
+    let p = write_tmp("nan.urdf", &text);
+    assert_bad(&["transitions", "--urdf", p.to_str().unwrap()], "fix_J");
+}
+
+#[test]
+fn urdf_whose_geometry_has_no_transition_is_refused() {
+    // A spreader H so long that F, H, I are colinear only with H outside the span F-I.
+    let text = reference_text().replace("xyz=\"-0.254325 0.159118 0\"", "xyz=\"0.0 2.5 0\"");
+    let p = write_tmp("no_transition.urdf", &text);
+    assert_bad(
+        &["transitions", "--urdf", p.to_str().unwrap()],
+        "spreader H",
+    );
+}
+
+#[test]
+fn command_line_angle_outside_omega_s_is_refused() {
+    assert_bad(
+        &[
+            "sweep", "--joint", "shoulder", "--from", "-60", "--to", "0", "--step", "1", "--csv",
+        ],
+        "-60",
+    );
+    assert_bad(
+        &[
+            "sweep", "--joint", "shoulder", "--from", "-10", "--to", "0", "--step", "1",
+            "--theta2", "50",
+        ],
+        "50",
+    );
+}
+
+#[test]
+fn calibrate_writes_a_urdf_that_hits_the_targets() {
+    let out = std::env::temp_dir().join(format!("lsms-cal-{}.urdf", std::process::id()));
+    let (code, _, err) = lsms(&[
+        "calibrate",
+        "--theta1-star",
+        "-25",
+        "--theta2-star",
+        "37",
+        "--theta2-star2",
+        "-30",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, json, _) = lsms(&["transitions", "--json", "--urdf", out.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!((v["theta1_star_deg"].as_f64().unwrap() + 25.0).abs() < 1e-6);
+    assert!((v["theta2_star_deg"].as_f64().unwrap() - 37.0).abs() < 1e-6);
+    assert!((v["theta2_star2_deg"].as_f64().unwrap() + 30.0).abs() < 1e-6);
+}
