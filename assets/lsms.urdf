@@ -6,7 +6,7 @@
   shoulder and elbow joints hang from point_C and point_G so that C and G are written once.
   Point links of pulleys and spreaders have their x axis along the strut, from its root outward.
 -->
-<robot name="lsms_l35">
+<robot name="lsms_l35" version="1.2">
   <material name="structure"><color rgba="0.75 0.75 0.78 1"/></material>
   <material name="strut"><color rgba="0.35 0.35 0.40 1"/></material>
   <material name="pulley"><color rgba="0.95 0.65 0.15 1"/></material>
@@ -155,7 +155,7 @@
     <child link="kingpost"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="200" velocity="0.6"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="200" velocity="0.6" acceleration="0.5"/>
   </joint>
   <joint name="fix_A" type="fixed">
     <parent link="kingpost"/><child link="point_A"/>
@@ -175,7 +175,7 @@
     <child link="arm"/>
     <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.6981317007977318" upper="0.6981317007977318" effort="2000" velocity="0.2"/>
+    <limit lower="-0.6981317007977318" upper="0.6981317007977318" effort="2000" velocity="0.12" acceleration="0.3"/>
   </joint>
   <joint name="fix_D" type="fixed">
     <parent link="arm"/><child link="point_D"/>
@@ -198,7 +198,7 @@
     <child link="forearm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1000" velocity="0.2"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1000" velocity="0.12" acceleration="0.3"/>
   </joint>
   <joint name="fix_H" type="fixed">
     <parent link="forearm"/><child link="point_H"/>

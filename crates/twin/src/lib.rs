@@ -3,3 +3,5 @@ pub mod cable;
 pub mod calibrate;
 pub mod urdf;
 pub use urdf::{default_urdf_path, CraneModel, ModelError};
+pub mod runner;
+pub mod suite;

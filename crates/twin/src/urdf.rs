@@ -4,6 +4,7 @@
 //! The URDF is the one source of geometry: points A–K are the origins of the fixed joints that attach
 //! the links `point_A` … `point_K`; the shoulder joint hangs from `point_C` and the elbow from `point_G`.
 
+use lsms_control::trajectory::Limits;
 use lsms_control::{
     Actuation, AnalyticModel, CranePoints, Geometry, SafeEnvelope, TransitionError, Vec3,
 };
@@ -131,6 +132,8 @@ pub struct CraneModel {
     pub geometry: Geometry,
     /// Ω_s from the joint limits of waist, shoulder, elbow.
     pub envelope: SafeEnvelope,
+    /// Joint rate and acceleration limits (URDF `<limit velocity acceleration>`) for trajectories.
+    pub limits: Limits,
     /// Inertia of kingpost, arm, forearm.
     pub links: [LinkInertia; 3],
     /// Cables A and B.
@@ -200,7 +203,7 @@ fn check_revolute(
     parent: &str,
     child: &str,
     rpy: [f64; 3],
-) -> Result<[f64; 2], ModelError> {
+) -> Result<[f64; 4], ModelError> {
     let j = joint_by_name(robot, name)?;
     let el = format!("joint '{name}'");
     if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
@@ -241,7 +244,15 @@ fn check_revolute(
             message: format!("limit lower {lo} must be below upper {hi}"),
         });
     }
-    Ok([lo, hi])
+    let rate = finite(format!("{el} limit velocity"), j.limit.velocity)?;
+    let accel = j.limit.acceleration;
+    if !(rate > 0.0) || accel.is_nan() || !(accel > 0.0) {
+        return Err(ModelError::Invalid {
+            element: el,
+            message: format!("limit velocity {rate} and acceleration {accel} must be positive (URDF 1.2 <limit acceleration>)"),
+        });
+    }
+    Ok([lo, hi, rate, accel])
 }
 
 fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, ModelError> {
@@ -500,6 +511,10 @@ impl CraneModel {
             theta_min: [limits[0][0], limits[1][0], limits[2][0]],
             theta_max: [limits[0][1], limits[1][1], limits[2][1]],
         };
+        let limits_ = Limits {
+            rate_max: [limits[0][2], limits[1][2], limits[2][2]],
+            accel_max: [limits[0][3], limits[1][3], limits[2][3]],
+        };
         let links = [
             link_inertia(&robot, "kingpost")?,
             link_inertia(&robot, "arm")?,
@@ -537,6 +552,7 @@ impl CraneModel {
             robot,
             geometry,
             envelope,
+            limits: limits_,
             links,
             cables,
             waist,

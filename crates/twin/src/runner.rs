@@ -1,0 +1,311 @@
+//! The closed loop: sensed θ → control law (Eq. 23, 24, 27) at the control rate with zero-order hold →
+//! motor commands ω_c → the plant at its own rate. Every control tick is logged.
+
+use lsms_control::trajectory::Trajectory;
+use lsms_control::{AnalyticModel, CableAConfig, CableBConfig, Controller};
+
+/// What the runner reads from a plant after each control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    /// True joint angles θ (rad).
+    pub theta: [f64; 3],
+    /// Joint angles as the sensors report them (rad): the controller's input.
+    pub theta_sensed: [f64; 3],
+    /// Actual motor speeds ω (rad/s).
+    pub omega: [f64; 3],
+    /// Cable tensions (N) of A and B.
+    pub tension: [f64; 2],
+    /// Physical contact of cable A with D, of cable B with H and with I.
+    pub contact: [bool; 3],
+}
+
+/// A plant the controller can fly: the analytic joint-rate model or the physics twin.
+pub trait Plant {
+    /// The plant's integration step (s).
+    fn dt(&self) -> f64;
+    /// Advance one step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s).
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String>;
+    /// The current observation.
+    fn observe(&self) -> Observation;
+}
+
+/// The analytic plant: Eq. (18)–(20) integrated by RK4 with ideal motors (ω = ω_c, Assumption 3).
+#[derive(Clone, Debug)]
+pub struct AnalyticPlant {
+    /// The model of the real crane.
+    pub model: AnalyticModel,
+    /// Joint angles θ (rad).
+    pub theta: [f64; 3],
+    /// Motor speeds of the last step (rad/s).
+    pub omega: [f64; 3],
+    /// Step (s).
+    pub h: f64,
+}
+
+impl AnalyticPlant {
+    /// An analytic plant at θ with step `h`.
+    pub fn new(model: AnalyticModel, theta: [f64; 3], h: f64) -> Self {
+        AnalyticPlant {
+            model,
+            theta,
+            omega: [0.0; 3],
+            h,
+        }
+    }
+}
+
+impl Plant for AnalyticPlant {
+    fn dt(&self) -> f64 {
+        self.h
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+        let f = |x: &[f64; 3]| self.model.joint_rates(x, omega_c);
+        let add = |x: &[f64; 3], v: &[f64; 3], s: f64| {
+            [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]]
+        };
+        let h = self.h;
+        let k1 = f(&self.theta);
+        let k2 = f(&add(&self.theta, &k1, h / 2.0));
+        let k3 = f(&add(&self.theta, &k2, h / 2.0));
+        let k4 = f(&add(&self.theta, &k3, h));
+        for j in 0..3 {
+            self.theta[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        self.omega = *omega_c;
+        if self.theta.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(format!(
+                "analytic plant: non-finite joint angle {:?}",
+                self.theta
+            ))
+        }
+    }
+    fn observe(&self) -> Observation {
+        let c = self.model.cables(self.theta[1], self.theta[2]);
+        Observation {
+            theta: self.theta,
+            theta_sensed: self.theta,
+            omega: self.omega,
+            tension: [f64::NAN; 2],
+            contact: [
+                c.a.config.contact_d(),
+                c.b.config.contact_h(),
+                c.b.config.contact_i(),
+            ],
+        }
+    }
+}
+
+/// One control tick of the log.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tick {
+    /// Time (s).
+    pub t: f64,
+    /// True θ (rad).
+    pub theta: [f64; 3],
+    /// Sensed θ (rad).
+    pub theta_sensed: [f64; 3],
+    /// θ_d (rad).
+    pub theta_d: [f64; 3],
+    /// θ̇_d (rad/s).
+    pub theta_d_dot: [f64; 3],
+    /// e = θ − θ_d with the true θ (rad), Eq. (15).
+    pub e: [f64; 3],
+    /// ω_c (rad/s).
+    pub omega_c: [f64; 3],
+    /// ω (rad/s).
+    pub omega: [f64; 3],
+    /// Tensions of A and B (N).
+    pub tension: [f64; 2],
+    /// Cable A configuration the controller believes.
+    pub config_a: CableAConfig,
+    /// Cable B configuration the controller believes.
+    pub config_b: CableBConfig,
+    /// Physical contacts D, H, I in the plant.
+    pub contact: [bool; 3],
+}
+
+/// Closed-loop options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopOptions {
+    /// Control rate (Hz); the paper's is 400.
+    pub control_hz: f64,
+    /// Stop time (s); defaults to the trajectory's end.
+    pub t_end: Option<f64>,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        LoopOptions {
+            control_hz: 400.0,
+            t_end: None,
+        }
+    }
+}
+
+/// A finished (or stopped) run: the log, and the error that stopped it, if any.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// One entry per control tick.
+    pub ticks: Vec<Tick>,
+    /// Why the run stopped early.
+    pub error: Option<String>,
+}
+
+/// Something that watches the loop tick by tick (progress bars, recorders).
+pub trait Observer {
+    /// Called after each control tick is logged.
+    fn tick(&mut self, _tick: &Tick) {}
+}
+
+impl Observer for () {}
+
+/// Fly `traj` with `ctl` on `plant` from the trajectory's start; the plant must start where the caller
+/// wants it. The log is allocated once up front; the loop itself does not allocate.
+pub fn fly(
+    plant: &mut dyn Plant,
+    ctl: &Controller,
+    traj: &Trajectory,
+    opts: &LoopOptions,
+    observer: &mut dyn Observer,
+) -> Run {
+    let t0 = traj.start_time();
+    let t_end = opts.t_end.unwrap_or(traj.end_time());
+    let period = 1.0 / opts.control_hz;
+    let sub = (period / plant.dt()).round().max(1.0) as usize;
+    let n_ticks = ((t_end - t0) / period).floor() as usize + 1;
+    let mut ticks = Vec::with_capacity(n_ticks);
+    let mut error = None;
+    for k in 0..n_ticks {
+        let t = t0 + k as f64 * period;
+        let obs = plant.observe();
+        let d = traj.sample(t);
+        let out = ctl.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
+        let tick = Tick {
+            t,
+            theta: obs.theta,
+            theta_sensed: obs.theta_sensed,
+            theta_d: d.theta,
+            theta_d_dot: d.theta_dot,
+            e: [
+                obs.theta[0] - d.theta[0],
+                obs.theta[1] - d.theta[1],
+                obs.theta[2] - d.theta[2],
+            ],
+            omega_c: out.omega_c,
+            omega: obs.omega,
+            tension: obs.tension,
+            config_a: out.config_a,
+            config_b: out.config_b,
+            contact: obs.contact,
+        };
+        ticks.push(tick);
+        observer.tick(&tick);
+        if k + 1 == n_ticks {
+            break;
+        }
+        for _ in 0..sub {
+            if let Err(e) = plant.step(&out.omega_c) {
+                error = Some(format!("t = {t:.4} s: {e}"));
+                break;
+            }
+        }
+        if error.is_some() {
+            break;
+        }
+    }
+    Run { ticks, error }
+}
+
+/// Table III's statistics of |θ_i − θ_di| (deg) over a set of ticks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorStats {
+    /// max |e_i| (deg).
+    pub max_deg: [f64; 3],
+    /// mean |e_i| (deg).
+    pub mean_deg: [f64; 3],
+    /// standard deviation of |e_i| about its mean (deg).
+    pub std_deg: [f64; 3],
+}
+
+/// Table III's statistics over the ticks with t ≥ `from` (s).
+pub fn error_stats(ticks: &[Tick], from: f64) -> ErrorStats {
+    let mut max = [0.0f64; 3];
+    let mut sum = [0.0f64; 3];
+    let mut sum2 = [0.0f64; 3];
+    let mut n = 0usize;
+    for t in ticks.iter().filter(|t| t.t >= from) {
+        n += 1;
+        for j in 0..3 {
+            let a = t.e[j].abs().to_degrees();
+            max[j] = max[j].max(a);
+            sum[j] += a;
+            sum2[j] += a * a;
+        }
+    }
+    let n = n.max(1) as f64;
+    let mean = sum.map(|s| s / n);
+    let mut std = [0.0; 3];
+    for j in 0..3 {
+        std[j] = (sum2[j] / n - mean[j] * mean[j]).max(0.0).sqrt();
+    }
+    ErrorStats {
+        max_deg: max,
+        mean_deg: mean,
+        std_deg: std,
+    }
+}
+
+/// A configuration change: believed by the controller, or of contact in the plant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Switch {
+    /// Time of the first tick in the new state (s).
+    pub t: f64,
+    /// θ1, θ2 at that tick (deg, true angles).
+    pub theta_deg: [f64; 2],
+    /// Which cable (A or B).
+    pub cable: char,
+    /// The change, e.g. "a->b".
+    pub change: String,
+    /// Whether the controller believed it (true) or the plant's contact changed (false).
+    pub believed: bool,
+}
+
+fn config_b_from_contact(c: &[bool; 3]) -> char {
+    match CableBConfig::from_contacts(c[1], c[2]) {
+        Some(b) => b.letter(),
+        None => '?',
+    }
+}
+
+/// The switch log (Table IV in time): believed configuration changes and plant contact changes.
+pub fn switches(ticks: &[Tick]) -> Vec<Switch> {
+    let mut out = Vec::new();
+    for w in ticks.windows(2) {
+        let (p, q) = (&w[0], &w[1]);
+        let at = [q.theta[1].to_degrees(), q.theta[2].to_degrees()];
+        let mut push = |cable, from: char, to: char, believed| {
+            if from != to {
+                out.push(Switch {
+                    t: q.t,
+                    theta_deg: at,
+                    cable,
+                    change: format!("{from}->{to}"),
+                    believed,
+                })
+            }
+        };
+        push('A', p.config_a.letter(), q.config_a.letter(), true);
+        push('B', p.config_b.letter(), q.config_b.letter(), true);
+        let ca = |c: &[bool; 3]| if c[0] { 'b' } else { 'a' };
+        push('A', ca(&p.contact), ca(&q.contact), false);
+        push(
+            'B',
+            config_b_from_contact(&p.contact),
+            config_b_from_contact(&q.contact),
+            false,
+        );
+    }
+    out
+}
