@@ -8,6 +8,8 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod fly;
+
 #[derive(Parser)]
 #[command(
     name = "lsms",
@@ -27,6 +29,10 @@ enum Joint {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Run the paper's test suite (Section IV): Table III, the switch log, position-hold errors.
+    Suite(fly::SuiteArgs),
+    /// Fly one trajectory file and print its row of Table III.
+    Run(fly::RunArgs),
     /// Print the derived parameters d_XY, θ_Z, i, r of Assumption 2 and Eq. (13).
     Geometry {
         /// URDF of the crane (default: the built-in assets/lsms.urdf).
@@ -93,7 +99,7 @@ enum Cmd {
 }
 
 /// A command-line failure: printed as one line, exit code 2.
-struct Failure(String);
+pub(crate) struct Failure(pub(crate) String);
 
 impl<E: std::fmt::Display> From<E> for Failure {
     fn from(e: E) -> Self {
@@ -324,6 +330,8 @@ fn calibrate(targets_deg: [f64; 3], out: &PathBuf, urdf: &Option<PathBuf>) -> Re
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.cmd {
+        Cmd::Suite(a) => fly::suite(a),
+        Cmd::Run(a) => fly::run(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::Transitions { urdf, json } => transitions(urdf, *json),
         Cmd::Sweep {
@@ -351,4 +359,15 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The physics twin as a plant for the closed loop.
+pub(crate) fn twin_plant(
+    _model: &CraneModel,
+    _kind: lsms_twin::profile::ProfileKind,
+    _theta0: [f64; 3],
+) -> Result<Box<dyn lsms_twin::runner::Plant>, Failure> {
+    Err(Failure(
+        "the physics twin is not built yet: use --plant analytic".into(),
+    ))
 }

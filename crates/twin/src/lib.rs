@@ -5,3 +5,4 @@ pub mod urdf;
 pub use urdf::{default_urdf_path, CraneModel, ModelError};
 pub mod runner;
 pub mod suite;
+pub mod profile;
