@@ -1,7 +1,8 @@
 //! One evaluation of the control law, Eq. (23), (24), (27), on the built-in LSMS-L35.
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_twin::CraneModel;
+use std::hint::black_box;
 
 fn control_law(c: &mut Criterion) {
     let model = CraneModel::from_file(lsms_twin::default_urdf_path())

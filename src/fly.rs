@@ -130,6 +130,7 @@ fn make_plant(s: &Setup, theta0: [f64; 3]) -> Result<Box<dyn Plant>, Failure> {
     match s.plant {
         PlantArg::Analytic => Ok(Box::new(lsms_twin::runner::AnalyticPlant::new(
             s.model.analytic(),
+            s.model.geometry.points,
             theta0,
             1.0 / 2000.0,
         ))),
@@ -146,7 +147,7 @@ struct Progress {
 }
 
 impl Observer for Progress {
-    fn tick(&mut self, tick: &Tick) {
+    fn tick(&mut self, tick: &Tick, _plant: &dyn Plant) {
         if self.on && tick.t >= self.next {
             self.next += self.t_end / 50.0;
             let pct = (100.0 * tick.t / self.t_end).min(100.0);

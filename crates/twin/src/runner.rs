@@ -1,8 +1,9 @@
 //! The closed loop: sensed θ → control law (Eq. 23, 24, 27) at the control rate with zero-order hold →
 //! motor commands ω_c → the plant at its own rate. Every control tick is logged.
 
+use lsms_control::geometry::forward_kinematics;
 use lsms_control::trajectory::Trajectory;
-use lsms_control::{AnalyticModel, CableAConfig, CableBConfig, Controller};
+use lsms_control::{AnalyticModel, CableAConfig, CableBConfig, Controller, CranePoints, Vec3};
 
 /// What the runner reads from a plant after each control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,6 +20,26 @@ pub struct Observation {
     pub contact: [bool; 3],
 }
 
+/// Most points a cable's path can have in a [`Scene`] (spool, two per pulley, attachment).
+pub const MAX_SCENE_PATH: usize = 10;
+
+/// What a viewer shows of a plant at one instant, in the ground frame {G}.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scene {
+    /// Poses of kingpost ({0}), arm ({1}) and forearm ({2}) in {G}.
+    pub link_poses: [nalgebra::Isometry3<f64>; 3],
+    /// The cables' paths A and B, from spool to attachment (first `n_path[i]` points).
+    pub path: [[Vec3; MAX_SCENE_PATH]; 2],
+    /// Number of valid points in each path.
+    pub n_path: [usize; 2],
+    /// Whether pulleys D, F, H, I carry their cable.
+    pub pulley_contact: [bool; 4],
+    /// Cable tensions (N), NaN where the plant has none.
+    pub tension: [f64; 2],
+    /// The end effector K.
+    pub k: Vec3,
+}
+
 /// A plant the controller can fly: the analytic joint-rate model or the physics twin.
 pub trait Plant {
     /// The plant's integration step (s).
@@ -27,6 +48,29 @@ pub trait Plant {
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String>;
     /// The current observation.
     fn observe(&self) -> Observation;
+    /// The current scene for viewers.
+    fn scene(&self) -> Scene;
+}
+
+/// Poses of kingpost, arm and forearm in {G} at θ (Eq. 1).
+pub fn link_poses(
+    points: &lsms_control::CranePoints,
+    theta: &[f64; 3],
+) -> [nalgebra::Isometry3<f64>; 3] {
+    use lsms_control::geometry::{r0g, r10, r21};
+    use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
+    let rg0 = r0g(theta[0]);
+    let rg1 = rg0 * r10(theta[1]);
+    let rg2 = rg1 * r21(theta[2]);
+    let c = rg0 * points.c;
+    let g = c + rg1 * points.g;
+    let iso = |r: nalgebra::Matrix3<f64>, p: Vec3| {
+        Isometry3::from_parts(
+            Translation3::from(p),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+        )
+    };
+    [iso(rg0, Vec3::zeros()), iso(rg1, c), iso(rg2, g)]
 }
 
 /// The analytic plant: Eq. (18)–(20) integrated by RK4 with ideal motors (ω = ω_c, Assumption 3).
@@ -34,6 +78,8 @@ pub trait Plant {
 pub struct AnalyticPlant {
     /// The model of the real crane.
     pub model: AnalyticModel,
+    /// Its points, for the scene.
+    pub points: CranePoints,
     /// Joint angles θ (rad).
     pub theta: [f64; 3],
     /// Motor speeds of the last step (rad/s).
@@ -44,9 +90,10 @@ pub struct AnalyticPlant {
 
 impl AnalyticPlant {
     /// An analytic plant at θ with step `h`.
-    pub fn new(model: AnalyticModel, theta: [f64; 3], h: f64) -> Self {
+    pub fn new(model: AnalyticModel, points: CranePoints, theta: [f64; 3], h: f64) -> Self {
         AnalyticPlant {
             model,
+            points,
             theta,
             omega: [0.0; 3],
             h,
@@ -93,6 +140,38 @@ impl Plant for AnalyticPlant {
                 c.b.config.contact_h(),
                 c.b.config.contact_i(),
             ],
+        }
+    }
+    fn scene(&self) -> Scene {
+        let q = forward_kinematics(&self.points, &self.theta);
+        let (ca, cb) = self.model.configs(self.theta[1], self.theta[2]);
+        let mut path = [[Vec3::zeros(); MAX_SCENE_PATH]; 2];
+        let mut n_path = [0usize; 2];
+        let mut push = |i: usize, p: Vec3| {
+            path[i][n_path[i]] = p;
+            n_path[i] += 1;
+        };
+        push(0, q.a);
+        if ca.contact_d() {
+            push(0, q.d);
+        }
+        push(0, q.e);
+        push(1, q.b);
+        push(1, q.f);
+        if cb.contact_h() {
+            push(1, q.h);
+        }
+        if cb.contact_i() {
+            push(1, q.i);
+        }
+        push(1, q.j);
+        Scene {
+            link_poses: link_poses(&self.points, &self.theta),
+            path,
+            n_path,
+            pulley_contact: [ca.contact_d(), true, cb.contact_h(), cb.contact_i()],
+            tension: [f64::NAN; 2],
+            k: q.k,
         }
     }
 }
@@ -155,8 +234,8 @@ pub struct Run {
 
 /// Something that watches the loop tick by tick (progress bars, recorders).
 pub trait Observer {
-    /// Called after each control tick is logged.
-    fn tick(&mut self, _tick: &Tick) {}
+    /// Called after each control tick is logged, with the plant in the state the tick saw.
+    fn tick(&mut self, _tick: &Tick, _plant: &dyn Plant) {}
 }
 
 impl Observer for () {}
@@ -201,7 +280,7 @@ pub fn fly(
             contact: obs.contact,
         };
         ticks.push(tick);
-        observer.tick(&tick);
+        observer.tick(&tick, &*plant);
         if k + 1 == n_ticks {
             break;
         }
