@@ -226,13 +226,13 @@
   <lsms model="LSMS-L35">
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>
     <cable name="A" spool="point_A" spool_radius="0.025" gear_ratio="0.01"
-           ea="5.0e5" damping="2.0e3" mass_per_length="0.03"
+           ea="2.0e6" damping="3.0e4" mass_per_length="0.03"
            motor_max_speed="300.0" motor_max_accel="3000.0">
       <pulley link="point_D" contact="optional"/>
       <attach link="point_E"/>
     </cable>
     <cable name="B" spool="point_B" spool_radius="0.025" gear_ratio="0.01"
-           ea="5.0e5" damping="2.0e3" mass_per_length="0.03"
+           ea="2.0e6" damping="3.0e4" mass_per_length="0.03"
            motor_max_speed="300.0" motor_max_accel="3000.0">
       <pulley link="point_F" contact="always"/>
       <pulley link="point_H" contact="optional"/>
