@@ -6,3 +6,14 @@ pub use urdf::{default_urdf_path, CraneModel, ModelError};
 pub mod runner;
 pub mod suite;
 pub mod profile;
+pub mod convert;
+pub mod motor;
+pub mod sensor;
+pub mod twin;
+pub mod validate;
+pub use motor::{MotorModel, SpeedError};
+pub use sensor::SensorModel;
+pub use twin::{
+    twin_cable_lengths_at, PulleyState, Twin, TwinError, TwinEvent, TwinOptions, TwinState,
+    WaistFriction,
+};

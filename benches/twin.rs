@@ -1,0 +1,83 @@
+//! Benchmarks of the physics twin: one 2 kHz step with both cables (target ≤ 5 µs median) and a 20 s
+//! quasi-static sweep of shoulder and elbow under the paper's controller (target ≥ 200× real time,
+//! i.e. ≤ 100 ms per run).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use lsms_control::{Controller, Gains};
+use lsms_twin::twin::{Twin, TwinOptions};
+use lsms_twin::{default_urdf_path, CraneModel};
+use std::hint::black_box;
+
+fn step(c: &mut Criterion) {
+    let model = CraneModel::from_file(default_urdf_path()).expect("URDF");
+    let mut twin = Twin::new(
+        &model,
+        TwinOptions {
+            initial_theta: [0.0, -0.5, -0.6], // D, F, H, I all carry a cable
+            ..TwinOptions::default()
+        },
+    )
+    .expect("twin");
+    let mut k = 0u64;
+    c.bench_function("twin_step_both_cables", |b| {
+        b.iter(|| {
+            k += 1;
+            // Alternate small spool commands so that the pose stays put over millions of steps.
+            let w = if k & 1024 == 0 { 0.5 } else { -0.5 };
+            twin.step(black_box(&[0.0, w, w])).expect("step");
+        })
+    });
+}
+
+/// 20 s of the paper's controller sweeping shoulder and elbow by 69° each at `hz` physics rate.
+fn sweep_run(model: &CraneModel, ctrl: &Controller, hz: f64) -> [f64; 3] {
+    let (lo, hi) = (-0.6, 0.6);
+    let mut twin = Twin::new(
+        model,
+        TwinOptions {
+            physics_hz: hz,
+            initial_theta: [0.0, hi, hi],
+            ..TwinOptions::default()
+        },
+    )
+    .expect("twin");
+    let dt = twin.dt();
+    let n = (20.0 / dt).round() as usize;
+    let sub = ((hz / 400.0).round() as usize).max(1);
+    let mut w = [0.0; 3];
+    for i in 0..n {
+        let t = i as f64 * dt;
+        if i % sub == 0 {
+            let s = t / 20.0;
+            let th = hi + (lo - hi) * s;
+            let rate = (lo - hi) / 20.0;
+            w = ctrl
+                .command(
+                    &twin.state().theta_sensed,
+                    &[0.0, th, th],
+                    &[0.0, rate, rate],
+                )
+                .omega_c;
+        }
+        twin.step(&w).expect("step");
+    }
+    twin.state().theta
+}
+
+fn sweep(c: &mut Criterion) {
+    let model = CraneModel::from_file(default_urdf_path()).expect("URDF");
+    let ctrl = Controller::new(model.analytic(), Gains::PAPER);
+    c.bench_function("twin_sweep_20s_quasi_static", |b| {
+        b.iter(|| black_box(sweep_run(&model, &ctrl, 2000.0)))
+    });
+    c.bench_function("twin_sweep_20s_quasi_static_1khz", |b| {
+        b.iter(|| black_box(sweep_run(&model, &ctrl, 1000.0)))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20);
+    targets = step, sweep
+}
+criterion_main!(benches);

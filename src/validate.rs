@@ -1,0 +1,189 @@
+//! `lsms validate`: drive shoulder and elbow slowly across Ω_s in the dynamic twin with the paper's
+//! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
+
+use lsms_twin::validate::{run_validation, ValidateOptions, ValidateReport};
+use lsms_twin::{default_urdf_path, CraneModel};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `lsms validate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ValidateArgs {
+    /// Override all pulley radii (m); 0 gives point pulleys (the paper's model). Default: the URDF's.
+    #[arg(long = "pulley-radius", allow_negative_numbers = true)]
+    pub pulley_radius: Option<f64>,
+    /// Machine-readable JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// URDF of the crane (default: the built-in assets/lsms.urdf).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Multiplier of the URDF's cable EA (100 = the stiff-cable profile).
+    #[arg(long = "ea-scale", default_value_t = 100.0)]
+    pub ea_scale: f64,
+    /// Multiplier of the URDF's cable damping.
+    #[arg(long = "damping-scale", default_value_t = 1.0)]
+    pub damping_scale: f64,
+    /// Mean joint rate of the slow ramp (deg/s).
+    #[arg(long, default_value_t = 2.0)]
+    pub rate: f64,
+    /// Payload at K (kg).
+    #[arg(long, default_value_t = 35.0)]
+    pub payload: f64,
+    /// Physics rate (Hz).
+    #[arg(long = "physics-hz", default_value_t = 2000.0)]
+    pub physics_hz: f64,
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:>+11.5}"))
+}
+
+fn opt_e(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), |x| {
+        if x.abs() >= 1e-3 {
+            format!("{x:>+11.5}")
+        } else {
+            format!("{x:>+11.2e}")
+        }
+    })
+}
+
+fn print_table(r: &ValidateReport, radius: &str) {
+    println!(
+        "pulley radius {radius}; sim {:.1} s in {} steps",
+        r.sim_time_s, r.steps
+    );
+    println!(
+        "{:<9} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8} {:>13}",
+        "spreader", "analytic", "down", "up", "down-an", "up-an", "changes", "max|dl| [m]"
+    );
+    for s in &r.spreaders {
+        let name = match s.spreader {
+            'D' => "D theta1*",
+            'I' => "I theta2*",
+            _ => "H theta2**",
+        };
+        println!(
+            "{:<9} {:>+11.5} {:>11} {:>11} {:>11} {:>11} {:>8} {:>13.3e}",
+            name,
+            s.analytic_deg,
+            opt(s.emerged_down_deg),
+            opt(s.emerged_up_deg),
+            opt_e(s.diff_down_deg()),
+            opt_e(s.diff_up_deg()),
+            format!("{}/{}", s.changes_down, s.changes_up),
+            s.max_length_diff_m
+        );
+    }
+    println!(
+        "angles in deg; max |l_analytic - l_twin|: A {:.3e} m, B {:.3e} m\nmax tracking error: shoulder {:.4} deg, elbow {:.4} deg; min tension: A {:.2} N, B {:.2} N; slack steps: A {}, B {}",
+        r.max_length_diff_m[0],
+        r.max_length_diff_m[1],
+        r.max_tracking_error_deg[0],
+        r.max_tracking_error_deg[1],
+        r.min_tension_n[0],
+        r.min_tension_n[1],
+        r.slack_steps[0],
+        r.slack_steps[1]
+    );
+}
+
+/// Run `lsms validate`.
+pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
+    let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
+    let model = CraneModel::from_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    for (name, v) in [
+        ("ea-scale", args.ea_scale),
+        ("damping-scale", args.damping_scale),
+        ("rate", args.rate),
+        ("payload", args.payload),
+        ("physics-hz", args.physics_hz),
+    ] {
+        if !v.is_finite() {
+            return Err(format!("--{name} {v} is not a finite number"));
+        }
+    }
+    if let Some(r) = args.pulley_radius {
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(format!("--pulley-radius {r} must be a finite number >= 0"));
+        }
+    }
+    let opts = ValidateOptions {
+        pulley_radius: args.pulley_radius,
+        ea_scale: args.ea_scale,
+        damping_scale: args.damping_scale,
+        rate_deg_s: args.rate,
+        payload_kg: args.payload,
+        physics_hz: args.physics_hz,
+        ..ValidateOptions::default()
+    };
+    let start = Instant::now();
+    let mut shown = false;
+    let mut last = 0.0;
+    let mut progress = |f: f64| {
+        if start.elapsed().as_secs_f64() > 2.0 && f - last >= 0.1 - 1e-9 {
+            eprint!("\rvalidate: {:3.0} %", 100.0 * f);
+            last = f;
+            shown = true;
+        }
+    };
+    let r = run_validation(&model, &opts, &mut progress).map_err(|e| e.to_string())?;
+    if shown {
+        eprintln!("\rvalidate: done in {:.1} s", start.elapsed().as_secs_f64());
+    }
+    let radius = match args.pulley_radius {
+        Some(x) => format!("{x} m (override)"),
+        None => {
+            let radii: Vec<String> = model
+                .cables
+                .iter()
+                .flat_map(|c| {
+                    c.pulleys
+                        .iter()
+                        .map(|p| format!("{}={}", p.point, p.radius))
+                })
+                .collect();
+            format!("from the URDF ({} m)", radii.join(", "))
+        }
+    };
+    if args.json {
+        let mut o = serde_json::Map::new();
+        for s in &r.spreaders {
+            o.insert(
+                s.spreader.to_string(),
+                json!({
+                    "analytic_deg": s.analytic_deg,
+                    "emerged_down_deg": s.emerged_down_deg,
+                    "emerged_up_deg": s.emerged_up_deg,
+                    "diff_down_deg": s.diff_down_deg(),
+                    "diff_up_deg": s.diff_up_deg(),
+                    "changes_down": s.changes_down,
+                    "changes_up": s.changes_up,
+                    "max_length_diff_m": s.max_length_diff_m,
+                }),
+            );
+        }
+        o.insert("pulley_radius_m".into(), json!(args.pulley_radius));
+        o.insert("max_length_diff_a_m".into(), json!(r.max_length_diff_m[0]));
+        o.insert("max_length_diff_b_m".into(), json!(r.max_length_diff_m[1]));
+        o.insert(
+            "max_tracking_error_deg".into(),
+            json!(r.max_tracking_error_deg),
+        );
+        o.insert("min_tension_n".into(), json!(r.min_tension_n));
+        o.insert("slack_steps".into(), json!(r.slack_steps));
+        o.insert("sim_time_s".into(), json!(r.sim_time_s));
+        o.insert("steps".into(), json!(r.steps));
+        o.insert("ea_scale".into(), json!(args.ea_scale));
+        o.insert("damping_scale".into(), json!(args.damping_scale));
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?
+        );
+    } else {
+        print_table(&r, &radius);
+    }
+    Ok(())
+}
