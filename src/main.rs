@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 mod fly;
+mod validate;
 
 #[derive(Parser)]
 #[command(
@@ -33,6 +34,8 @@ enum Cmd {
     Suite(fly::SuiteArgs),
     /// Fly one trajectory file and print its row of Table III.
     Run(fly::RunArgs),
+    /// Drive shoulder and elbow across Ω_s in the dynamic twin; compare emerged spreader contact with the analytic transitions.
+    Validate(validate::ValidateArgs),
     /// Print the derived parameters d_XY, θ_Z, i, r of Assumption 2 and Eq. (13).
     Geometry {
         /// URDF of the crane (default: the built-in assets/lsms.urdf).
@@ -332,6 +335,7 @@ fn main() -> ExitCode {
     let result = match &cli.cmd {
         Cmd::Suite(a) => fly::suite(a),
         Cmd::Run(a) => fly::run(a),
+        Cmd::Validate(a) => validate::run_validate(a).map_err(Failure),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::Transitions { urdf, json } => transitions(urdf, *json),
         Cmd::Sweep {
@@ -361,13 +365,12 @@ fn main() -> ExitCode {
     }
 }
 
-/// The physics twin as a plant for the closed loop.
+/// The physics twin as a plant for the closed loop, in the profile's options.
 pub(crate) fn twin_plant(
-    _model: &CraneModel,
-    _kind: lsms_twin::profile::ProfileKind,
-    _theta0: [f64; 3],
+    model: &CraneModel,
+    kind: lsms_twin::profile::ProfileKind,
+    theta0: [f64; 3],
 ) -> Result<Box<dyn lsms_twin::runner::Plant>, Failure> {
-    Err(Failure(
-        "the physics twin is not built yet: use --plant analytic".into(),
-    ))
+    let opts = lsms_twin::profile::twin_options(kind, theta0);
+    Ok(Box::new(lsms_twin::runner::TwinPlant::new(model, opts)?))
 }

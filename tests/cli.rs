@@ -159,3 +159,56 @@ fn calibrate_writes_a_urdf_that_hits_the_targets() {
     assert!((v["theta2_star_deg"].as_f64().unwrap() - 37.0).abs() < 1e-6);
     assert!((v["theta2_star2_deg"].as_f64().unwrap() + 30.0).abs() < 1e-6);
 }
+
+fn run_file(name: &str, text: &str) -> (i32, String, String) {
+    let p = write_tmp(name, text);
+    lsms(&["run", "--plant", "analytic", "--trajectory", p.to_str().unwrap()])
+}
+
+fn assert_run_bad(name: &str, text: &str, needle: &str) {
+    let (code, _, err) = run_file(name, text);
+    assert_eq!(code, 2, "{name}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{name}: '{err}' should contain '{needle}'");
+    assert!(!err.contains("panicked"));
+}
+
+const HEADER: &str = "t,theta0_deg,theta1_deg,theta2_deg\n";
+
+#[test]
+fn trajectory_with_a_malformed_row_names_the_line() {
+    assert_run_bad("malformed.csv", &format!("{HEADER}0,0,0,0\n1,0,oops,0\n"), "line 3");
+    assert_run_bad("columns.csv", &format!("{HEADER}0,0,0,0\n1,0,0\n"), "line 3");
+}
+
+#[test]
+fn trajectory_with_non_increasing_time_names_the_line() {
+    assert_run_bad("time.csv", &format!("{HEADER}0,0,0,0\n2,0,1,0\n# comment\n2,0,2,0\n"), "line 5");
+}
+
+#[test]
+fn trajectory_with_a_nan_names_the_line() {
+    assert_run_bad("nan.csv", &format!("{HEADER}0,0,0,0\n1,0,NaN,0\n"), "line 3");
+}
+
+#[test]
+fn trajectory_outside_omega_s_names_the_line_and_joint() {
+    let (code, _, err) = run_file("outside.csv", &format!("{HEADER}0,0,0,0\n10,0,0,10\n20,0,0,50\n"));
+    assert_eq!(code, 2);
+    assert!(err.contains("line 4") && err.contains("elbow"), "{err}");
+    let (code, _, err) = run_file("outside_wp.csv", "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,-45,0\n");
+    assert_eq!(code, 2);
+    assert!(err.contains("line 3") && err.contains("shoulder"), "{err}");
+}
+
+#[test]
+fn run_flies_a_waypoint_file_and_prints_json_statistics() {
+    let p = write_tmp("wp.csv", "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n5,-30,20\n0,0,0\n");
+    let (code, out, err) = lsms(&["run", "--plant", "analytic", "--profile", "ideal", "--json", "--trajectory", p.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["max_deg", "mean_deg", "std_deg"] {
+        assert_eq!(v[key].as_array().unwrap().len(), 3);
+    }
+    assert!(v["max_deg"][1].as_f64().unwrap() < 0.05);
+}

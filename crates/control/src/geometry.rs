@@ -83,32 +83,9 @@ pub struct Geometry {
     pub actuation: Actuation,
 }
 
-/// Positions of the points A–K in the ground frame {G} for one θ (forward kinematics, Eq. 1).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroundPoints {
-    /// A in {G}.
-    pub a: Vec3,
-    /// B in {G}.
-    pub b: Vec3,
-    /// C in {G}.
-    pub c: Vec3,
-    /// D in {G}.
-    pub d: Vec3,
-    /// E in {G}.
-    pub e: Vec3,
-    /// F in {G}.
-    pub f: Vec3,
-    /// G in {G}.
-    pub g: Vec3,
-    /// H in {G}.
-    pub h: Vec3,
-    /// I in {G}.
-    pub i: Vec3,
-    /// J in {G}.
-    pub j: Vec3,
-    /// K in {G}.
-    pub k: Vec3,
-}
+/// Positions of the points A–K in the ground frame {G} for one θ (forward kinematics, Eq. 1): the
+/// same named points as [`CranePoints`], all in {G}.
+pub type GroundPoints = CranePoints;
 
 /// Forward kinematics: the points A–K in {G} for θ = (θ0, θ1, θ2), by the rotations of Eq. (1).
 pub fn forward_kinematics(p: &CranePoints, theta: &[f64; 3]) -> GroundPoints {

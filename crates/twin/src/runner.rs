@@ -388,3 +388,69 @@ pub fn switches(ticks: &[Tick]) -> Vec<Switch> {
     }
     out
 }
+
+/// The physics twin as a [`Plant`], with the end effector K of its model for the scene.
+pub struct TwinPlant {
+    /// The twin.
+    pub twin: crate::Twin,
+    /// K in the forearm frame {2}.
+    pub k_local: Vec3,
+}
+
+impl TwinPlant {
+    /// Build the twin of `model` with `opts`.
+    pub fn new(model: &crate::CraneModel, opts: crate::TwinOptions) -> Result<Self, crate::TwinError> {
+        Ok(TwinPlant {
+            twin: crate::Twin::new(model, opts)?,
+            k_local: model.geometry.points.k,
+        })
+    }
+}
+
+impl Plant for TwinPlant {
+    fn dt(&self) -> f64 {
+        self.twin.dt()
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+        self.twin.step(omega_c).map_err(|e| e.to_string())
+    }
+    fn observe(&self) -> Observation {
+        let s = self.twin.state();
+        Observation {
+            theta: s.theta,
+            theta_sensed: s.theta_sensed,
+            omega: s.omega,
+            tension: s.tension,
+            contact: [
+                s.pulleys[0].in_contact,
+                s.pulleys[2].in_contact,
+                s.pulleys[3].in_contact,
+            ],
+        }
+    }
+    fn scene(&self) -> Scene {
+        let s = self.twin.state();
+        let mut path = [[Vec3::zeros(); MAX_SCENE_PATH]; 2];
+        let mut n_path = [0usize; 2];
+        for c in 0..2 {
+            let pts = s.paths[c].points();
+            let n = pts.len().min(MAX_SCENE_PATH);
+            path[c][..n].copy_from_slice(&pts[..n]);
+            n_path[c] = n;
+        }
+        let fore = self.twin.body_pose(2);
+        Scene {
+            link_poses: [self.twin.body_pose(0), self.twin.body_pose(1), fore],
+            path,
+            n_path,
+            pulley_contact: [
+                s.pulleys[0].in_contact,
+                s.pulleys[1].in_contact,
+                s.pulleys[2].in_contact,
+                s.pulleys[3].in_contact,
+            ],
+            tension: s.tension,
+            k: (fore * nalgebra::Point3::from(self.k_local)).coords,
+        }
+    }
+}
