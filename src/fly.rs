@@ -1,9 +1,14 @@
 //! `lsms suite` and `lsms run`: the paper's controller flying a plant, with Table III–IV shaped output.
 
 use crate::Failure;
-use lsms_control::trajectory::{parse_waypoints_csv, Blend, Trajectory, JOINT_NAMES};
+use lsms_control::trajectory::{
+    parse_csv, parse_waypoints_csv, Blend, Trajectory, WaypointSet, JOINT_NAMES,
+};
 use lsms_control::{Controller, Gains};
-use lsms_twin::profile::{nominal_model, ProfileKind, HARDWARE_EPSILON};
+use lsms_record::{RecordOptions, Session};
+use lsms_twin::profile::{
+    nominal_model, theorem_bounds, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
+};
 use lsms_twin::runner::{
     error_stats, fly, switches, ErrorStats, LoopOptions, Observer, Plant, Run, Tick,
 };
@@ -60,7 +65,7 @@ pub struct FlyArgs {
     #[arg(long, value_enum, default_value = "hardware")]
     pub profile: ProfileArg,
     /// The plant to fly.
-    #[arg(long, value_enum, default_value = "analytic")]
+    #[arg(long, value_enum, default_value = "twin")]
     pub plant: PlantArg,
     /// URDF of the crane (default: the built-in assets/lsms.urdf).
     #[arg(long)]
@@ -68,6 +73,27 @@ pub struct FlyArgs {
     /// Machine-readable JSON on stdout instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Write a Rerun recording of the run(s) to FILE (.rrd; open it with `rerun FILE`).
+    #[arg(long, value_name = "FILE")]
+    pub rrd: Option<PathBuf>,
+    /// Start a Rerun viewer, if one is installed, and stream the run(s) to it live.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Stream the run(s) to a running Rerun viewer at ADDR (host:port or rerun+http://host:port/proxy).
+    #[arg(long, value_name = "ADDR")]
+    pub connect: Option<String>,
+}
+
+impl FlyArgs {
+    /// The recording sinks these flags ask for.
+    fn record_options(&self) -> RecordOptions {
+        RecordOptions {
+            rrd: self.rrd.clone(),
+            spawn: self.spawn,
+            connect: self.connect.clone(),
+            ..RecordOptions::default()
+        }
+    }
 }
 
 /// `lsms suite` arguments.
@@ -79,6 +105,9 @@ pub struct SuiteArgs {
     /// Write each test's control-tick log to DIR/<test>.csv.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write PNG figures shaped like Figs. 5–8 to DIR/fig<N>_<test>.png.
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
     /// Compress the tests' time by this factor (1 = the full tests of a few minutes each).
     #[arg(long, default_value_t = 1.0)]
     pub time_scale: f64,
@@ -225,17 +254,48 @@ fn stats_row(title: &str, s: &ErrorStats) -> String {
 
 const TABLE_HEADER: &str = "test           max|e_i| [deg]            mean|e_i| [deg]           std|e_i| [deg]\n               i=0     i=1     i=2      i=0     i=1     i=2      i=0     i=1     i=2";
 
-fn fly_one(s: &Setup, traj: &Trajectory, label: &str) -> Result<Run, Failure> {
+/// Two observers fed the same ticks.
+struct FanOut<'a>(&'a mut dyn Observer, &'a mut dyn Observer);
+
+impl Observer for FanOut<'_> {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        self.0.tick(tick, plant);
+        self.1.tick(tick, plant);
+    }
+}
+
+fn fly_one(
+    s: &Setup,
+    traj: &Trajectory,
+    label: &str,
+    session: Option<&Session>,
+) -> Result<Run, Failure> {
     let mut plant = make_plant(s, traj.sample(traj.start_time()).theta)?;
     let mut p = progress(label, traj.end_time());
-    let run = fly(
-        plant.as_mut(),
-        &s.controller,
-        traj,
-        &LoopOptions::default(),
-        &mut p,
-    );
+    let mut recorder = match session {
+        Some(ses) => Some(ses.recorder(label, &s.model)?),
+        None => None,
+    };
+    let run = match recorder.as_mut() {
+        Some(r) => fly(
+            plant.as_mut(),
+            &s.controller,
+            traj,
+            &LoopOptions::default(),
+            &mut FanOut(&mut p, r),
+        ),
+        None => fly(
+            plant.as_mut(),
+            &s.controller,
+            traj,
+            &LoopOptions::default(),
+            &mut p,
+        ),
+    };
     finish(&p);
+    if let Some(r) = recorder {
+        r.finish(Some(&run))?;
+    }
     Ok(run)
 }
 
@@ -248,6 +308,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         )));
     }
     let s = setup(&a.fly)?;
+    let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {
         None => SuiteTest::ALL.to_vec(),
         Some(t) => vec![match t {
@@ -264,9 +325,21 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     let mut rows = Vec::new();
     let mut logs = Vec::new();
     let mut holds = Vec::new();
+    let mut bounds = Vec::new();
     for test in tests {
-        let traj = test.trajectory(a.time_scale, &s.model.envelope, &s.model.limits)?;
-        let run = fly_one(&s, &traj, test.key())?;
+        let traj = match test.trajectory(a.time_scale, &s.model.envelope, &s.model.limits) {
+            Ok(t) => t,
+            Err(e) => {
+                if let Some(ses) = &session {
+                    ses.refused(test.key(), &s.model, &e.to_string())?;
+                }
+                return Err(e.into());
+            }
+        };
+        let run = fly_one(&s, &traj, test.key(), session.as_ref())?;
+        if let Some(dir) = &a.plots {
+            lsms_record::figures::write_suite_figure(dir, test, &run.ticks)?;
+        }
         if let Some(e) = &run.error {
             return Err(Failure(format!("{}: {e}", test.key())));
         }
@@ -290,10 +363,41 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             .iter()
             .map(|(j, v)| (JOINT_NAMES[*j].to_string(), json!(v)))
             .collect::<serde_json::Map<_, _>>());
+        let theta_d_bar = run
+            .ticks
+            .iter()
+            .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
+            .fold(0.0, f64::max);
+        let (t1, t2) = theorem_bounds(&s.model, &s.controller.model, s.kind, theta_d_bar);
+        let measured = [
+            run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max),
+            run.ticks
+                .iter()
+                .map(|t| t.e[1].hypot(t.e[2]))
+                .fold(0.0, f64::max),
+        ];
+        o["theorems"] = json!({
+            "waist_bound_deg": t1.ultimate_bound.to_degrees(),
+            "waist_measured_deg": measured[0].to_degrees(),
+            "shoulder_elbow_bound_deg": t2.ultimate_bound.to_degrees(),
+            "shoulder_elbow_measured_deg": measured[1].to_degrees(),
+            "conditions_met": t1.conditions_met && t2.conditions_met && t2.gain_ratio_ok,
+        });
+        bounds.push((
+            test,
+            t1.ultimate_bound,
+            measured[0],
+            t2.ultimate_bound,
+            measured[1],
+            t2.gain_ratio_ok && t2.conditions_met,
+        ));
         json_out.insert(test.key().into(), o);
         rows.push(stats_row(test.title(), &st));
         logs.push((test, sw));
         holds.push((test, hold));
+    }
+    if let Some(ses) = session {
+        ses.close()?;
     }
     if a.fly.json {
         json_out.insert("profile".into(), json!(s.kind.key()));
@@ -322,6 +426,24 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         if !parts.is_empty() {
             println!("  {:<14} {}", test.title(), parts.join(", "));
         }
+    }
+    println!(
+        "\nTheorems 1-2 (Eq. 38, 41; mu = xi = {THEOREM_MU}): ultimate bound vs measured max, deg"
+    );
+    println!(
+        "  {:<14} {:>10} {:>10}   {:>12} {:>12}  conditions",
+        "test", "|e0| bound", "measured", "||e|| bound", "measured"
+    );
+    for (test, b0, m0, b, m, ok) in &bounds {
+        println!(
+            "  {:<14} {:>10.4} {:>10.4}   {:>12.4} {:>12.4}  {}",
+            test.title(),
+            b0.to_degrees(),
+            m0.to_degrees(),
+            b.to_degrees(),
+            m.to_degrees(),
+            if *ok { "met" } else { "NOT met" }
+        );
     }
     println!(
         "\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant"
@@ -358,14 +480,40 @@ fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failur
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with('#'))
         .unwrap_or("");
+    // Ω_s row by row first, so that an error names the file's line.
+    let in_envelope = |angles: &mut dyn Iterator<Item = [f64; 3]>| -> Result<(), Failure> {
+        let lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim().starts_with('#'))
+            .skip(1)
+            .map(|(n, _)| n + 1);
+        for (theta, line) in angles.zip(lines) {
+            if let Some(j) = model.envelope.violation(&theta) {
+                return Err(Failure(format!(
+                    "{}: line {line}: {} angle {:.3} deg is outside the safe envelope [{:.2}, {:.2}] deg",
+                    path.display(),
+                    JOINT_NAMES[j],
+                    theta[j].to_degrees(),
+                    model.envelope.theta_min[j].to_degrees(),
+                    model.envelope.theta_max[j].to_degrees()
+                )));
+            }
+        }
+        Ok(())
+    };
     // A file whose first column is time is a sampled trajectory; one of angles only is waypoints.
     let traj = if header.to_ascii_lowercase().starts_with("t,") {
-        Trajectory::from_csv(&text).map_err(at)?
+        let rows = parse_csv(&text).map_err(at)?;
+        in_envelope(&mut rows.iter().map(|r| r.theta))?;
+        Trajectory::from_rows(&rows).map_err(at)?
     } else {
-        parse_waypoints_csv(&text)
-            .map_err(at)?
-            .build(&model.limits, Blend::Stop, 0.0)
-            .map_err(at)?
+        let set = parse_waypoints_csv(&text).map_err(at)?;
+        match &set {
+            WaypointSet::Timed(w) => in_envelope(&mut w.iter().map(|w| w.theta))?,
+            WaypointSet::Untimed(p) => in_envelope(&mut p.iter().copied())?,
+        }
+        set.build(&model.limits, Blend::Stop, 0.0).map_err(at)?
     };
     traj.check(&model.envelope, &model.limits).map_err(at)?;
     Ok(traj)
@@ -374,8 +522,20 @@ fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failur
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
     let s = setup(&a.fly)?;
-    let traj = read_trajectory(&a.trajectory, &s.model)?;
-    let run = fly_one(&s, &traj, "run")?;
+    let session = Session::open(&a.fly.record_options())?;
+    let traj = match read_trajectory(&a.trajectory, &s.model) {
+        Ok(t) => t,
+        Err(e) => {
+            if let Some(ses) = &session {
+                ses.refused("run", &s.model, &e.0)?;
+            }
+            return Err(e);
+        }
+    };
+    let run = fly_one(&s, &traj, "run", session.as_ref())?;
+    if let Some(ses) = session {
+        ses.close()?;
+    }
     if let Some(path) = &a.csv {
         write_csv(path, &run.ticks)?;
     }
