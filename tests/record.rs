@@ -1,0 +1,347 @@
+//! Rerun recordings read back in Rust, and the PNG figures (crates/record).
+use lsms_control::{Controller, Gains};
+use lsms_record::figures::{read_png, write_png, FIGURE_SIZE};
+use lsms_record::inspect::read_rrd;
+use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
+use lsms_twin::runner::{fly, AnalyticPlant, LoopOptions, Observation, Plant, Run, Scene};
+use lsms_twin::suite::SuiteTest;
+use lsms_twin::CraneModel;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn crane() -> CraneModel {
+    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lsms-record-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// An analytic plant whose step fails after `left` steps.
+struct FailingPlant {
+    inner: AnalyticPlant,
+    left: usize,
+}
+
+impl Plant for FailingPlant {
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+        if self.left == 0 {
+            return Err("injected failure".into());
+        }
+        self.left -= 1;
+        self.inner.step(omega_c)
+    }
+    fn observe(&self) -> Observation {
+        self.inner.observe()
+    }
+    fn scene(&self) -> Scene {
+        self.inner.scene()
+    }
+}
+
+/// Fly the all-joints test compressed by `scale`, recording into `rrd`; `fail_after` plant steps.
+fn record(rrd: &std::path::Path, scale: f64, fail_after: Option<usize>, finish: bool) -> Run {
+    let c = crane();
+    let m = c.analytic();
+    let ctl = Controller::new(m, Gains::PAPER);
+    let traj = SuiteTest::All
+        .trajectory(scale, &c.envelope, &c.limits)
+        .unwrap();
+    let inner = AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
+    let mut plant = FailingPlant {
+        inner,
+        left: fail_after.unwrap_or(usize::MAX),
+    };
+    let opts = RecordOptions {
+        rrd: Some(rrd.to_path_buf()),
+        ..RecordOptions::default()
+    };
+    let session = Session::open(&opts).unwrap().expect("a session for --rrd");
+    let mut rec = session.recorder("all", &c).unwrap();
+    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut rec);
+    if finish {
+        let s = rec.finish(Some(&run)).unwrap();
+        assert_eq!(s.ticks, run.ticks.len());
+        session.close().unwrap();
+    } else {
+        // As if the program unwound: the recorder and session are only dropped.
+        drop(rec);
+        drop(session);
+    }
+    run
+}
+
+#[test]
+fn a_short_recording_reads_back_with_its_entities_and_one_scalar_row_per_tick() {
+    let d = scratch("short");
+    let rrd = d.join("all.rrd");
+    let run = record(&rrd, 0.02, None, true);
+    assert!(run.error.is_none());
+    let recs = read_rrd(&rrd).unwrap();
+    assert_eq!(recs.len(), 1, "one recording");
+    let r = &recs[0];
+    for p in ENTITY_PATHS {
+        assert!(
+            r.entities.contains_key(p),
+            "missing entity {p}: {:?}",
+            r.entities.keys()
+        );
+    }
+    for p in [
+        "world/kingpost/visual/boxes",
+        "world/arm/visual/cylinders",
+        "world/forearm/visual/spheres",
+    ] {
+        assert!(r.entities[p].static_rows > 0, "{p} is static");
+    }
+    let n = run.ticks.len();
+    for p in ["plots/angles", "plots/errors", "plots/motors"] {
+        assert_eq!(r.entities[p].rows, n, "{p}: one row per control tick");
+    }
+    // The analytic plant reports no tensions: no tension rows. Configurations are step signals:
+    // a row at the first tick, at each change, and at the last tick.
+    assert_eq!(r.entities["plots/tensions"].rows, 0);
+    let changes = run
+        .ticks
+        .windows(2)
+        .filter(|w| w[0].config_a != w[1].config_a || w[0].config_b != w[1].config_b)
+        .count();
+    assert!(changes >= 6);
+    assert_eq!(r.entities["plots/configs"].rows, changes + 2);
+    let angles = &r.entities["plots/angles"];
+    for (k, tick) in run.ticks.iter().enumerate() {
+        assert!((angles.times[k] - tick.t).abs() < 1e-6, "time of row {k}");
+        let row = &angles.scalars[k];
+        assert_eq!(row.len(), 6);
+        for j in 0..3 {
+            assert!((row[j] - tick.theta[j].to_degrees()).abs() < 1e-9);
+            assert!((row[3 + j] - tick.theta_d[j].to_degrees()).abs() < 1e-9);
+        }
+    }
+    // 3D at no more than 60 Hz.
+    let dur = run.ticks.last().unwrap().t - run.ticks[0].t;
+    let frames = r.entities["world/arm"].rows;
+    assert!(
+        frames >= 2 && frames as f64 <= dur * 60.0 + 1.0,
+        "{frames} frames in {dur} s"
+    );
+    // The all-joints test switches configurations: the event log says so.
+    let ev = &r.entities["events"].texts;
+    assert!(
+        ev.iter().any(|t| t.contains("switch believed: cable B")),
+        "{ev:?}"
+    );
+    assert!(ev.last().unwrap().contains("run finished"), "{ev:?}");
+}
+
+#[test]
+fn a_run_that_stops_on_an_error_leaves_a_complete_file() {
+    let d = scratch("error");
+    for finish in [true, false] {
+        let rrd = d.join(format!("stopped-{finish}.rrd"));
+        let run = record(&rrd, 0.05, Some(1000), finish);
+        assert!(run.error.as_deref().unwrap().contains("injected failure"));
+        // 5 plant steps per control tick: 200 ticks flown, plus the one whose step failed.
+        assert_eq!(run.ticks.len(), 201);
+        let recs = read_rrd(&rrd).unwrap();
+        let r = &recs[0];
+        assert_eq!(
+            r.entities["plots/angles"].rows,
+            run.ticks.len(),
+            "finish = {finish}"
+        );
+        let configs = &r.entities["plots/configs"];
+        assert!((configs.times.last().unwrap() - run.ticks.last().unwrap().t).abs() < 1e-6);
+        let last_t = run.ticks.last().unwrap().t;
+        assert!((r.entities["plots/angles"].times.last().unwrap() - last_t).abs() < 1e-6);
+        if finish {
+            let ev = &r.entities["events"].texts;
+            assert!(ev.last().unwrap().contains("run stopped"), "{ev:?}");
+        }
+    }
+}
+
+#[test]
+fn a_figure_renders_to_a_png_of_its_size_that_is_not_blank() {
+    let c = crane();
+    let m = c.analytic();
+    let ctl = Controller::new(m, Gains::PAPER);
+    let traj = SuiteTest::Elbow
+        .trajectory(0.05, &c.envelope, &c.limits)
+        .unwrap();
+    let mut plant = AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
+    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut ());
+    let d = scratch("png");
+    let path = d.join("fig7.png");
+    write_png(
+        &path,
+        "Fig. 7: Elbow only",
+        &run.ticks,
+        [false, true, true],
+        FIGURE_SIZE,
+    )
+    .unwrap();
+    let (w, h, px) = read_png(&path).unwrap();
+    assert_eq!((w, h), FIGURE_SIZE);
+    let n = (w * h) as usize;
+    let white = px.chunks(3).filter(|p| p.iter().all(|&v| v >= 250)).count();
+    let coloured = px
+        .chunks(3)
+        .filter(|p| {
+            let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+            mx - mn > 60
+        })
+        .count();
+    assert!(white < n * 97 / 100, "mostly blank: {white} of {n} white");
+    assert!(
+        coloured > n / 200,
+        "no curves or bars: {coloured} coloured pixels"
+    );
+    // Text was drawn (dark anti-aliased glyph pixels in the title strip).
+    let dark_top = px[..(w * 40 * 3) as usize]
+        .chunks(3)
+        .filter(|p| p.iter().all(|&v| v < 80))
+        .count();
+    assert!(dark_top > 100, "title text: {dark_top} dark pixels");
+}
+
+#[test]
+fn lsms_suite_writes_rrd_and_figures_and_run_records_refusals() {
+    let d = scratch("cli");
+    let rrd = d.join("suite.rrd");
+    let plots = d.join("plots");
+    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
+        .args([
+            "suite",
+            "--test",
+            "shoulder",
+            "--time-scale",
+            "0.02",
+            "--plant",
+            "analytic",
+        ])
+        .arg("--rrd")
+        .arg(&rrd)
+        .arg("--plots")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(plots.join("fig6_shoulder.png").is_file());
+    let recs = read_rrd(&rrd).unwrap();
+    assert_eq!(recs.len(), 1);
+    assert!(recs[0].entities["plots/angles"].rows > 100);
+
+    // A refused trajectory is logged as an event, and the command still fails.
+    let bad = d.join("bad.csv");
+    std::fs::write(&bad, "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,80,0\n").unwrap();
+    let rrd2 = d.join("refused.rrd");
+    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
+        .args(["run", "--plant", "analytic", "--trajectory"])
+        .arg(&bad)
+        .arg("--rrd")
+        .arg(&rrd2)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let recs = read_rrd(&rrd2).unwrap();
+    let ev = &recs[0].entities["events"].texts;
+    assert!(
+        ev.iter().any(|t| t.contains("refused trajectory")),
+        "{ev:?}"
+    );
+
+    // No sink, no recording: --spawn without a viewer says so in one line and goes on.
+    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
+        .args([
+            "suite",
+            "--test",
+            "waist",
+            "--time-scale",
+            "0.02",
+            "--plant",
+            "analytic",
+            "--spawn",
+        ])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--spawn: no Rerun viewer"), "{err}");
+}
+
+/// An analytic plant that reports tensions: cable A goes slack between steps 400 and 800.
+struct TensionPlant {
+    inner: AnalyticPlant,
+    steps: usize,
+}
+
+impl Plant for TensionPlant {
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+        self.steps += 1;
+        self.inner.step(omega_c)
+    }
+    fn observe(&self) -> Observation {
+        let mut o = self.inner.observe();
+        let slack = (400..800).contains(&self.steps);
+        o.tension = [if slack { 0.0 } else { 300.0 }, 150.0];
+        o
+    }
+    fn scene(&self) -> Scene {
+        let mut s = self.inner.scene();
+        s.tension = self.observe().tension;
+        s
+    }
+}
+
+#[test]
+fn tensions_are_logged_every_tick_and_slack_cables_are_events() {
+    let c = crane();
+    let m = c.analytic();
+    let ctl = Controller::new(m, Gains::PAPER);
+    let traj = SuiteTest::Waist
+        .trajectory(0.02, &c.envelope, &c.limits)
+        .unwrap();
+    let inner = AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
+    let mut plant = TensionPlant { inner, steps: 0 };
+    let d = scratch("slack");
+    let rrd = d.join("slack.rrd");
+    let opts = RecordOptions {
+        rrd: Some(rrd.clone()),
+        ..RecordOptions::default()
+    };
+    let session = Session::open(&opts).unwrap().unwrap();
+    let mut rec = session.recorder("waist", &c).unwrap();
+    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut rec);
+    rec.finish(Some(&run)).unwrap();
+    session.close().unwrap();
+    let r = &read_rrd(&rrd).unwrap()[0];
+    let t = &r.entities["plots/tensions"];
+    assert_eq!(t.rows, run.ticks.len());
+    assert_eq!(t.scalars[0], vec![300.0, 150.0]);
+    let ev = &r.entities["events"].texts;
+    let slack = ev
+        .iter()
+        .position(|e| e.contains("cable A slack"))
+        .expect("slack event");
+    let taut = ev
+        .iter()
+        .position(|e| e.contains("cable A taut again"))
+        .expect("taut event");
+    assert!(slack < taut, "{ev:?}");
+    assert!(!ev.iter().any(|e| e.contains("cable B slack")));
+}
