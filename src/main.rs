@@ -77,7 +77,11 @@ enum Cmd {
         /// URDF of the crane (default: the built-in assets/lsms.urdf).
         #[arg(long)]
         urdf: Option<PathBuf>,
-        /// CSV output (theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b).
+        /// Pulley radius (m) of the twin's columns instead of the URDF's (0 = point pulleys).
+        #[arg(long = "pulley-radius")]
+        pulley_radius: Option<f64>,
+        /// CSV output: theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b (analytic model), then
+        /// twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i (the twin's cable paths, contact as 0/1).
         #[arg(long)]
         csv: bool,
     },
@@ -231,15 +235,14 @@ fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// `lsms sweep`: Eq. (2) and Tables I–II along one joint, beside the twin's cable paths at each pose.
 fn sweep(
     joint: Joint,
-    from: f64,
-    to: f64,
-    step: f64,
+    [from, to, step]: [f64; 3],
     theta1: f64,
     theta2: f64,
     urdf: &Option<PathBuf>,
+    pulley_radius: Option<f64>,
     csv: bool,
 ) -> Result<(), Failure> {
     let model = load(urdf)?;
@@ -255,24 +258,51 @@ fn sweep(
     if step <= 0.0 {
         return Err(Failure(format!("--step {step} must be positive")));
     }
+    if let Some(r) = pulley_radius {
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(Failure(format!(
+                "--pulley-radius {r} must be a length >= 0 (m)"
+            )));
+        }
+    }
     let m: AnalyticModel = model.analytic();
+    let mut twin = lsms_twin::Twin::new(
+        &model,
+        lsms_twin::TwinOptions {
+            pulley_radius,
+            ..Default::default()
+        },
+    )?;
     let n = ((to - from).abs() / step + 1e-9).floor() as usize;
     let dir = if to >= from { 1.0 } else { -1.0 };
     if csv {
-        println!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b");
+        println!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b,twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i");
     } else {
         println!(
-            "{:>10} {:>10} {:>10} {:>10} {:>4} {:>4}",
-            "theta1", "theta2", "l_a [m]", "l_b [m]", "A", "B"
+            "{:>10} {:>10} {:>10} {:>10} {:>4} {:>4} {:>12} {:>12} {:>3} {:>3} {:>3}",
+            "theta1",
+            "theta2",
+            "l_a [m]",
+            "l_b [m]",
+            "A",
+            "B",
+            "twin l_a",
+            "twin l_b",
+            "D",
+            "H",
+            "I"
         );
     }
     for k in 0..=n {
         let x = (from + dir * step * k as f64).to_radians();
         let (a1, a2) = if j == 1 { (x, t2) } else { (t1, x) };
         let c = m.cables(a1, a2);
+        twin.set_pose([0.0, a1, a2])?;
+        let (la, lb, cd, ch, ci) = twin.cable_summary();
+        let (cd, ch, ci) = (cd as u8, ch as u8, ci as u8);
         if csv {
             println!(
-                "{:.6},{:.6},{:.9},{:.9},{},{}",
+                "{:.6},{:.6},{:.9},{:.9},{},{},{la:.9},{lb:.9},{cd},{ch},{ci}",
                 a1.to_degrees(),
                 a2.to_degrees(),
                 c.a.length,
@@ -282,7 +312,7 @@ fn sweep(
             );
         } else {
             println!(
-                "{:>10.4} {:>10.4} {:>10.6} {:>10.6} {:>4} {:>4}",
+                "{:>10.4} {:>10.4} {:>10.6} {:>10.6} {:>4} {:>4} {la:>12.6} {lb:>12.6} {cd:>3} {ch:>3} {ci:>3}",
                 a1.to_degrees(),
                 a2.to_degrees(),
                 c.a.length,
@@ -346,8 +376,17 @@ fn main() -> ExitCode {
             theta1,
             theta2,
             urdf,
+            pulley_radius,
             csv,
-        } => sweep(*joint, *from, *to, *step, *theta1, *theta2, urdf, *csv),
+        } => sweep(
+            *joint,
+            [*from, *to, *step],
+            *theta1,
+            *theta2,
+            urdf,
+            *pulley_radius,
+            *csv,
+        ),
         Cmd::Calibrate {
             theta1_star,
             theta2_star,

@@ -55,10 +55,10 @@ fn sweep_csv_switches_configuration_at_the_transition() {
     ]);
     assert_eq!(code, 0, "{err}");
     let mut lines = out.lines();
-    assert!(lines
-        .next()
-        .unwrap()
-        .starts_with("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b"));
+    assert_eq!(
+        lines.next().unwrap(),
+        "theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b,twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i"
+    );
     let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(String::from).collect())
         .collect();
@@ -162,14 +162,23 @@ fn calibrate_writes_a_urdf_that_hits_the_targets() {
 
 fn run_file(name: &str, text: &str) -> (i32, String, String) {
     let p = write_tmp(name, text);
-    lsms(&["run", "--plant", "analytic", "--trajectory", p.to_str().unwrap()])
+    lsms(&[
+        "run",
+        "--plant",
+        "analytic",
+        "--trajectory",
+        p.to_str().unwrap(),
+    ])
 }
 
 fn assert_run_bad(name: &str, text: &str, needle: &str) {
     let (code, _, err) = run_file(name, text);
     assert_eq!(code, 2, "{name}: {err}");
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(needle), "{name}: '{err}' should contain '{needle}'");
+    assert!(
+        err.contains(needle),
+        "{name}: '{err}' should contain '{needle}'"
+    );
     assert!(!err.contains("panicked"));
 }
 
@@ -177,38 +186,133 @@ const HEADER: &str = "t,theta0_deg,theta1_deg,theta2_deg\n";
 
 #[test]
 fn trajectory_with_a_malformed_row_names_the_line() {
-    assert_run_bad("malformed.csv", &format!("{HEADER}0,0,0,0\n1,0,oops,0\n"), "line 3");
-    assert_run_bad("columns.csv", &format!("{HEADER}0,0,0,0\n1,0,0\n"), "line 3");
+    assert_run_bad(
+        "malformed.csv",
+        &format!("{HEADER}0,0,0,0\n1,0,oops,0\n"),
+        "line 3",
+    );
+    assert_run_bad(
+        "columns.csv",
+        &format!("{HEADER}0,0,0,0\n1,0,0\n"),
+        "line 3",
+    );
 }
 
 #[test]
 fn trajectory_with_non_increasing_time_names_the_line() {
-    assert_run_bad("time.csv", &format!("{HEADER}0,0,0,0\n2,0,1,0\n# comment\n2,0,2,0\n"), "line 5");
+    assert_run_bad(
+        "time.csv",
+        &format!("{HEADER}0,0,0,0\n2,0,1,0\n# comment\n2,0,2,0\n"),
+        "line 5",
+    );
 }
 
 #[test]
 fn trajectory_with_a_nan_names_the_line() {
-    assert_run_bad("nan.csv", &format!("{HEADER}0,0,0,0\n1,0,NaN,0\n"), "line 3");
+    assert_run_bad(
+        "nan.csv",
+        &format!("{HEADER}0,0,0,0\n1,0,NaN,0\n"),
+        "line 3",
+    );
 }
 
 #[test]
 fn trajectory_outside_omega_s_names_the_line_and_joint() {
-    let (code, _, err) = run_file("outside.csv", &format!("{HEADER}0,0,0,0\n10,0,0,10\n20,0,0,50\n"));
+    let (code, _, err) = run_file(
+        "outside.csv",
+        &format!("{HEADER}0,0,0,0\n10,0,0,10\n20,0,0,50\n"),
+    );
     assert_eq!(code, 2);
     assert!(err.contains("line 4") && err.contains("elbow"), "{err}");
-    let (code, _, err) = run_file("outside_wp.csv", "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,-45,0\n");
+    let (code, _, err) = run_file(
+        "outside_wp.csv",
+        "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,-45,0\n",
+    );
     assert_eq!(code, 2);
     assert!(err.contains("line 3") && err.contains("shoulder"), "{err}");
 }
 
 #[test]
 fn run_flies_a_waypoint_file_and_prints_json_statistics() {
-    let p = write_tmp("wp.csv", "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n5,-30,20\n0,0,0\n");
-    let (code, out, err) = lsms(&["run", "--plant", "analytic", "--profile", "ideal", "--json", "--trajectory", p.to_str().unwrap()]);
+    let p = write_tmp(
+        "wp.csv",
+        "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n5,-30,20\n0,0,0\n",
+    );
+    let (code, out, err) = lsms(&[
+        "run",
+        "--plant",
+        "analytic",
+        "--profile",
+        "ideal",
+        "--json",
+        "--trajectory",
+        p.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for key in ["max_deg", "mean_deg", "std_deg"] {
         assert_eq!(v[key].as_array().unwrap().len(), 3);
     }
     assert!(v["max_deg"][1].as_f64().unwrap() < 0.05);
+}
+
+/// With point pulleys the twin's cable paths are the analytic lengths and its contacts the analytic
+/// configurations (1 µm; contact emerges from the paths, not from the transition angles).
+#[test]
+fn sweep_twin_columns_agree_with_the_analytic_model_for_point_pulleys() {
+    for (joint, held) in [("shoulder", "--theta2"), ("elbow", "--theta1")] {
+        let (code, out, err) = lsms(&[
+            "sweep",
+            "--joint",
+            joint,
+            "--from",
+            "-40",
+            "--to",
+            "40",
+            "--step",
+            "0.5",
+            held,
+            "5",
+            "--pulley-radius",
+            "0",
+            "--csv",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        for l in out.lines().skip(1) {
+            let r: Vec<&str> = l.split(',').collect();
+            let f = |i: usize| r[i].parse::<f64>().unwrap();
+            assert!(
+                (f(2) - f(6)).abs() < 1e-6 && (f(3) - f(7)).abs() < 1e-6,
+                "{l}"
+            );
+            let cfg_b = match (r[9], r[10]) {
+                ("0", "0") => "a",
+                ("0", "1") => "b",
+                _ => "c",
+            };
+            assert_eq!(r[4] == "b", r[8] == "1", "{l}");
+            assert_eq!(r[5], cfg_b, "{l}");
+        }
+    }
+}
+
+/// With the URDF's 20 mm pulleys spreader D engages earlier than the point-pulley θ1* (the modelling
+/// error of the point-pulley assumption): the twin's contact with D starts above θ1*.
+#[test]
+fn sweep_twin_columns_show_the_finite_pulley_shift() {
+    let (code, out, err) = lsms(&[
+        "sweep", "--joint", "shoulder", "--from", "-40", "--to", "0", "--step", "0.25", "--csv",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let first_free = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+        .find(|r| r[8] == "0")
+        .map(|r| r[0].parse::<f64>().unwrap())
+        .unwrap();
+    assert!(
+        first_free > -26.07 + 1.0,
+        "contact with D ends at {first_free} deg"
+    );
 }
