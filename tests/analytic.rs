@@ -152,6 +152,7 @@ fn lemma1_errors_decay_at_kappa_through_every_switch() {
     let e0 = [2f64.to_radians(), 2f64.to_radians(), -2f64.to_radians()];
     let mut switches_a = 0;
     let mut switches_b = 0;
+    let mut worst = [0.0f64; 3];
     // Episodes that start with a fresh 2° error, so that every switch falls in a decaying transient.
     for t0 in [0.0, 1.5, 3.0, 4.5] {
         let (d0, _) = desired(t0);
@@ -181,6 +182,7 @@ fn lemma1_errors_decay_at_kappa_through_every_switch() {
                 let expect = e0[j].abs() * (-k[j] * (t - t0)).exp();
                 let got = (th[j] - d[j]).abs();
                 if expect > 1e-7 {
+                    worst[j] = worst[j].max((got / expect - 1.0).abs());
                     assert!(
                         (got / expect - 1.0).abs() < 0.01,
                         "joint {j} t {t}: {got} vs {expect}"
@@ -193,6 +195,7 @@ fn lemma1_errors_decay_at_kappa_through_every_switch() {
         switches_a >= 2 && switches_b >= 4,
         "the run must cross every transition ({switches_a}, {switches_b})"
     );
+    eprintln!("Lemma 1 (RK4, 400 Hz): largest relative deviation of |e_i| from |e_i(t0)| e^(-kappa_i t): {worst:?}");
 }
 
 #[test]
