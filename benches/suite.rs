@@ -9,7 +9,10 @@ use std::hint::black_box;
 
 fn whole_suite(c: &mut Criterion) {
     let model = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
-    let ctl = Controller::new(nominal_model(&model, HARDWARE_EPSILON).unwrap(), Gains::PAPER);
+    let ctl = Controller::new(
+        nominal_model(&model, HARDWARE_EPSILON).unwrap(),
+        Gains::PAPER,
+    );
     let trajs: Vec<_> = SuiteTest::ALL
         .iter()
         .map(|t| t.trajectory(1.0, &model.envelope, &model.limits).unwrap())
