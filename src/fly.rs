@@ -67,6 +67,9 @@ pub struct FlyArgs {
     /// The plant to fly.
     #[arg(long, value_enum, default_value = "twin")]
     pub plant: PlantArg,
+    /// Cable model of the twin plant: the wrap model, or bead chains over pulley colliders.
+    #[arg(long, value_enum, default_value = "wrap")]
+    pub cable: crate::validate::CableArg,
     /// URDF of the crane (default: the built-in assets/lsms.urdf).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
@@ -135,6 +138,7 @@ struct Setup {
     controller: Controller,
     kind: ProfileKind,
     plant: PlantArg,
+    cable: crate::validate::CableArg,
 }
 
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
@@ -152,6 +156,7 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         model,
         kind,
         plant: a.plant,
+        cable: a.cable,
     })
 }
 
@@ -163,6 +168,20 @@ fn make_plant(s: &Setup, theta0: [f64; 3]) -> Result<Box<dyn Plant>, Failure> {
             theta0,
             1.0 / 2000.0,
         ))),
+        PlantArg::Twin if s.cable == crate::validate::CableArg::Beads => {
+            eprintln!(
+                "warning: the bead-chain cable model is experimental: it does not yet hold the crane \
+under the controller (docs/beads.md)"
+            );
+            let opts = lsms_twin::profile::twin_options(s.kind, theta0);
+            let b = lsms_twin::beads::BeadTwin::new(
+                &s.model,
+                opts,
+                lsms_twin::beads::BeadOptions::default(),
+            )
+            .map_err(|e| Failure(format!("bead twin: {e}")))?;
+            Ok(Box::new(b))
+        }
         PlantArg::Twin => crate::twin_plant(&s.model, s.kind, theta0),
     }
 }
@@ -407,10 +426,10 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     println!(
         "LSMS suite, profile {}, plant {}, control at 400 Hz, gains kappa = (1.25, 3.50, 3.50)",
         s.kind.key(),
-        if s.plant == PlantArg::Twin {
-            "twin"
-        } else {
-            "analytic"
+        match (s.plant, s.cable) {
+            (PlantArg::Twin, crate::validate::CableArg::Beads) => "twin (bead-chain cables)",
+            (PlantArg::Twin, _) => "twin (wrap cables)",
+            _ => "analytic",
         }
     );
     println!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");

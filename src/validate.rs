@@ -1,7 +1,8 @@
 //! `lsms validate`: drive shoulder and elbow slowly across Ω_s in the dynamic twin with the paper's
 //! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
 
-use lsms_twin::validate::{run_validation, ValidateOptions, ValidateReport};
+use lsms_twin::beads::BeadOptions;
+use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
@@ -34,6 +35,21 @@ pub struct ValidateArgs {
     /// Physics rate (Hz).
     #[arg(long = "physics-hz", default_value_t = 2000.0)]
     pub physics_hz: f64,
+    /// Cable model: the wrap model, or bead chains over pulley colliders (lsms_twin::beads).
+    #[arg(long, value_enum, default_value = "wrap")]
+    pub cable: CableArg,
+    /// Beads of the longer cable (bead model only; default lsms_twin::beads::DEFAULT_BEADS).
+    #[arg(long)]
+    pub beads: Option<usize>,
+}
+
+/// The cable model of `--cable`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CableArg {
+    /// Massless elastic cables over the pulleys (the wrap model of lsms_twin::cable).
+    Wrap,
+    /// Chains of rigid beads linked by Rapier rope joints over the pulley colliders.
+    Beads,
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -129,7 +145,17 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             shown = true;
         }
     };
-    let r = run_validation(&model, &opts, &mut progress).map_err(|e| e.to_string())?;
+    let r = match args.cable {
+        CableArg::Wrap => run_validation(&model, &opts, &mut progress),
+        CableArg::Beads => {
+            let mut b = BeadOptions::default();
+            if let Some(n) = args.beads {
+                b.beads = n;
+            }
+            run_validation_beads(&model, &opts, b, &mut progress)
+        }
+    }
+    .map_err(|e| e.to_string())?;
     if shown {
         eprintln!("\rvalidate: done in {:.1} s", start.elapsed().as_secs_f64());
     }
@@ -166,6 +192,13 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             );
         }
         o.insert("pulley_radius_m".into(), json!(args.pulley_radius));
+        o.insert(
+            "cable".into(),
+            json!(match args.cable {
+                CableArg::Wrap => "wrap",
+                CableArg::Beads => "beads",
+            }),
+        );
         o.insert("max_length_diff_a_m".into(), json!(r.max_length_diff_m[0]));
         o.insert("max_length_diff_b_m".into(), json!(r.max_length_diff_m[1]));
         o.insert(

@@ -10,6 +10,7 @@ pub mod convert;
 pub mod motor;
 pub mod sensor;
 pub mod twin;
+pub mod beads;
 pub mod validate;
 pub use motor::{MotorModel, SpeedError};
 pub use sensor::SensorModel;

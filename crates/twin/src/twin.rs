@@ -1418,3 +1418,81 @@ impl Twin {
         )
     }
 }
+
+/// One pulley of a cable's routing as the bead-chain twin ([`crate::beads`]) needs it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RigPulley {
+    /// The point letter (D, F, H, I).
+    pub letter: char,
+    /// Carrier body index (0 kingpost, 1 arm, 2 forearm).
+    pub body: usize,
+    /// The (broad-phase disabled) pulley collider of the wrap model.
+    pub collider: ColliderHandle,
+    /// Index in [`TwinState::pulleys`].
+    pub slot: usize,
+}
+
+/// Crate-internal access for the bead-chain twin ([`crate::beads`]), which reuses this multibody,
+/// its options checks, its static-tension initialisation and its wrap-model kinematics.
+impl Twin {
+    /// The Rapier world (multibody crane and the wrap model's pulley colliders).
+    pub(crate) fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
+    /// The Rapier world, read-only.
+    pub(crate) fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// Rigid-body handles of kingpost, arm, forearm.
+    pub(crate) fn body_handles(&self) -> [RigidBodyHandle; 3] {
+        self.bodies
+    }
+
+    /// Waist gear ratio i0 (Eq. 18).
+    pub(crate) fn waist_ratio(&self) -> f64 {
+        self.i0
+    }
+
+    /// Cable `c`'s anchors: spool point on the kingpost (local), end body, end point (local), i r.
+    pub(crate) fn rig_anchors(&self, c: usize) -> (Point3<f64>, usize, Point3<f64>, f64) {
+        let r = &self.cables[c];
+        (r.spool_local, r.end_body, r.end_local, r.ir)
+    }
+
+    /// Cable `c`'s routing pulleys in order.
+    pub(crate) fn rig_pulleys(&self, c: usize) -> Vec<RigPulley> {
+        let r = &self.cables[c];
+        (0..r.n)
+            .map(|k| RigPulley {
+                letter: r.pulley_letter[k],
+                body: r.pulley_body[k],
+                collider: r.pulley_collider[k],
+                slot: r.pulley_slot[k],
+            })
+            .collect()
+    }
+
+    /// Set the waist servo's target rate θ̇0 (rad/s) for the next Rapier step.
+    pub(crate) fn set_waist_rate(&mut self, rate: f64) {
+        if let Some((mb, id)) = self.world.multibody_joints.get_mut(self.joints[0]) {
+            if let Some(link) = mb.link_mut(id) {
+                link.joint
+                    .data
+                    .set_motor_velocity(JointAxis::AngX, rate, WAIST_SERVO_GAIN);
+            }
+        }
+    }
+
+    /// After the world was stepped by someone else: read θ, θ̇ and poses, evaluate the wrap-model
+    /// paths of both cables at this pose (state.paths), advance the clock by `dt`.
+    pub(crate) fn sync_kinematics(&mut self, dt: f64) -> Result<(), TwinError> {
+        self.state.t += dt;
+        self.read_joints();
+        for c in 0..2 {
+            self.eval_cable(c)?;
+        }
+        Ok(())
+    }
+}

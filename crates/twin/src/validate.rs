@@ -3,6 +3,7 @@
 //! spreaders D, I, H emerged are compared with the analytic transitions θ1*, θ2*, θ2** (Eq. 4–12), and
 //! the twin's cable path lengths with the analytic ℓ_A, ℓ_B (Tables I–II) at the twin's actual θ.
 
+use crate::beads::{BeadOptions, BeadTwin};
 use crate::twin::{Twin, TwinError, TwinOptions, TwinState};
 use crate::urdf::CraneModel;
 use lsms_control::{Controller, Gains};
@@ -129,12 +130,129 @@ fn contact_measure(s: &TwinState, slot: usize) -> f64 {
     p.wrap_angle / inv
 }
 
+/// What a validation run reads of a plant after a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValidationSample {
+    /// Simulated time (s).
+    pub t: f64,
+    /// True joint angles (rad).
+    pub theta: [f64; 3],
+    /// Sensed joint angles (rad).
+    pub theta_sensed: [f64; 3],
+    /// Contact of pulleys D, F, H, I.
+    pub contact: [bool; 4],
+    /// Signed contact measure of D, F, H, I (m): positive in contact, negative clear; its zero
+    /// crossing interpolates the transition within a step.
+    pub measure: [f64; 4],
+    /// Cable path lengths of A, B (m).
+    pub path_length: [f64; 2],
+    /// Tensions of A, B (N).
+    pub tension: [f64; 2],
+}
+
+/// A twin that [`run_validation_with`] can drive: the wrap-model [`Twin`] or the [`BeadTwin`].
+pub trait ValidationPlant {
+    /// Physics step (s).
+    fn dt(&self) -> f64;
+    /// One physics step with motor commands ω_c (rad/s).
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError>;
+    /// The state after the last step.
+    fn sample(&self) -> ValidationSample;
+}
+
+impl ValidationPlant for Twin {
+    fn dt(&self) -> f64 {
+        Twin::dt(self)
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
+        Twin::step(self, omega_c)
+    }
+    fn sample(&self) -> ValidationSample {
+        let s = self.state();
+        ValidationSample {
+            t: s.t,
+            theta: s.theta,
+            theta_sensed: s.theta_sensed,
+            contact: s.pulleys.map(|p| p.in_contact),
+            measure: [0, 1, 2, 3].map(|k| contact_measure(s, k)),
+            path_length: s.path_length,
+            tension: s.tension,
+        }
+    }
+}
+
+impl ValidationPlant for BeadTwin {
+    fn dt(&self) -> f64 {
+        BeadTwin::dt(self)
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
+        BeadTwin::step(self, omega_c)
+    }
+    fn sample(&self) -> ValidationSample {
+        let s = self.state();
+        ValidationSample {
+            t: s.t,
+            theta: s.theta,
+            theta_sensed: s.theta_sensed,
+            contact: s.pulleys.map(|p| p.in_contact),
+            // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
+            measure: s.pulleys.map(|p| -p.gap),
+            path_length: s.path_length,
+            tension: s.tension,
+        }
+    }
+}
+
+/// The validation twin's options from the validation options, starting at θ = (0, θ1, θ2).
+fn twin_options(opts: &ValidateOptions, theta: [f64; 3]) -> TwinOptions {
+    TwinOptions {
+        physics_hz: opts.physics_hz,
+        gravity: opts.gravity,
+        payload_kg: opts.payload_kg,
+        pulley_radius: opts.pulley_radius,
+        ea_scale: opts.ea_scale,
+        damping_scale: opts.damping_scale,
+        initial_theta: theta,
+        ..TwinOptions::default()
+    }
+}
+
+/// [`run_validation`] with the bead-chain cables of [`crate::beads`] instead of the wrap model.
+pub fn run_validation_beads(
+    model: &CraneModel,
+    opts: &ValidateOptions,
+    beads: BeadOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ValidateReport, TwinError> {
+    run_validation_with(
+        model,
+        opts,
+        &mut |th| BeadTwin::new(model, twin_options(opts, th), beads),
+        progress,
+    )
+}
+
 /// Drive the paper's controller (Gains::PAPER, nominal = this model) down and up across Ω_s in the
 /// twin and compare the emerged contacts and lengths with the analytic model. `progress` receives the
 /// completed fraction (0–1) about a hundred times.
 pub fn run_validation(
     model: &CraneModel,
     opts: &ValidateOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ValidateReport, TwinError> {
+    run_validation_with(
+        model,
+        opts,
+        &mut |th| Twin::new(model, twin_options(opts, th)),
+        progress,
+    )
+}
+
+/// The validation run on any [`ValidationPlant`], built by `build` at the start pose θ.
+pub fn run_validation_with<P: ValidationPlant>(
+    model: &CraneModel,
+    opts: &ValidateOptions,
+    build: &mut dyn FnMut([f64; 3]) -> Result<P, TwinError>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     for (name, v, ok) in [
@@ -157,19 +275,7 @@ pub fn run_validation(
     let lo = [env.theta_min[1] + m, env.theta_min[2] + m];
     let span = (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
     let period = span.to_degrees() / opts.rate_deg_s;
-    let mut twin = Twin::new(
-        model,
-        TwinOptions {
-            physics_hz: opts.physics_hz,
-            gravity: opts.gravity,
-            payload_kg: opts.payload_kg,
-            pulley_radius: opts.pulley_radius,
-            ea_scale: opts.ea_scale,
-            damping_scale: opts.damping_scale,
-            initial_theta: [0.0, hi[0], hi[1]],
-            ..TwinOptions::default()
-        },
-    )?;
+    let mut twin = build([0.0, hi[0], hi[1]])?;
     let ctrl = Controller::new(analytic, Gains::PAPER);
     let sub = ((opts.physics_hz / opts.control_hz).round() as u64).max(1);
     let dt = twin.dt();
@@ -195,7 +301,7 @@ pub fn run_validation(
     let mut min_t = [f64::INFINITY; 2];
     let mut slack = [0u64; 2];
     let mut omega_c = [0.0; 3];
-    let mut prev = *twin.state();
+    let mut prev = twin.sample();
     let mut last_report = 0u64;
     for k in 0..total {
         let t = k as f64 * dt;
@@ -212,7 +318,7 @@ pub fn run_validation(
             };
             let (th1, w1) = cycloid(a1, b1, period, tt);
             let (th2, w2) = cycloid(a2, b2, period, tt);
-            let s = twin.state();
+            let s = twin.sample();
             max_err[0] = max_err[0].max((s.theta[1] - th1).abs().to_degrees());
             max_err[1] = max_err[1].max((s.theta[2] - th2).abs().to_degrees());
             omega_c = ctrl
@@ -220,12 +326,12 @@ pub fn run_validation(
                 .omega_c;
         }
         twin.step(&omega_c)?;
-        let s = twin.state();
+        let s = &twin.sample();
         let down = s.t <= period;
         for (r, &(_, j, _, slot)) in res.iter_mut().zip(&spreader) {
-            if s.pulleys[slot].in_contact != prev.pulleys[slot].in_contact {
-                let m0 = contact_measure(&prev, slot);
-                let m1 = contact_measure(s, slot);
+            if s.contact[slot] != prev.contact[slot] {
+                let m0 = prev.measure[slot];
+                let m1 = s.measure[slot];
                 let f = if m0 != m1 {
                     (m0 / (m0 - m1)).clamp(0.0, 1.0)
                 } else {
@@ -267,7 +373,7 @@ pub fn run_validation(
         min_tension_n: min_t,
         slack_steps: slack,
         pulley_radius: opts.pulley_radius,
-        sim_time_s: twin.state().t,
+        sim_time_s: twin.sample().t,
         steps: total,
     })
 }

@@ -1,0 +1,736 @@
+//! The bead-chain twin: the same Rapier multibody crane as [`crate::twin`], but each cable is a chain of
+//! N small rigid balls ("beads") linked by Rapier rope joints (distance ≤ segment length: a slack
+//! segment does not push) over enabled pulley colliders, so that spreader contact emerges in
+//! Rapier's narrow phase instead of from the wrap model's geometry.
+//!
+//! # Model
+//! - Cable c: spool point (kingpost) → bead 1 → … → bead N → attachment (E or J): N + 1 rope
+//!   segments of length ℓ0/(N + 1) each, ℓ0 the paid-out rest length; bead mass = mass_per_length ×
+//!   ℓ0/N (URDF). Rotations of the beads are locked (frictionless balls: spin is irrelevant).
+//! - Beads collide only with their own cable's pulleys (collision groups), friction 0, restitution 0.
+//!   The bead-side pulley colliders have radius r − r_bead, so bead centres ride on the wrap model's
+//!   circle of radius r ("equal pulley radii").
+//! - Spools (Eq. 13): ℓ0 ← ℓ0 − ω i r dt, applied uniformly to all segment lengths.
+//! - Elasticity (optional, [`BeadOptions::elastic`]): the rope segments are inextensible in Rapier;
+//!   the cable's static stretch ℓ0 T/EA is added to the segment length from the low-pass filtered
+//!   tension (quasi-static compliance, not a dynamic spring).
+//! - Tension: the spool segment's rope impulse / dt. Contact per pulley: the narrow phase's contact
+//!   pairs of the pulley's collider with beads (flag: any active contact with positive impulse;
+//!   normal force: Σ impulse / dt).
+//!
+//! The wrap model is evaluated at the bead twin's pose every step as a cross-check
+//! ([`BeadState::wrap_length`], [`BeadState::wrap_contact`]); it never drives the beads.
+
+use crate::convert::{from_rapier_vec, to_rapier_vec};
+use crate::motor::Motors;
+use crate::runner::{Observation, Plant, Scene, MAX_SCENE_PATH};
+use crate::sensor::SplitMix64;
+use crate::twin::{RigPulley, Twin, TwinError, TwinOptions};
+use crate::urdf::CraneModel;
+use nalgebra::{Point3, Vector3};
+use rapier3d_f64::dynamics::{
+    ImpulseJointHandle, RigidBodyBuilder, RigidBodyHandle, RopeJointBuilder, SphericalJointBuilder,
+};
+use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
+
+/// Default number of beads per cable (from the study in docs/beads.md).
+pub const DEFAULT_BEADS: usize = 96;
+
+/// Options of the bead chains of a [`BeadTwin`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeadOptions {
+    /// Beads N (≥ 1) of the longer cable; the other gets N scaled by its rest length (same spacing).
+    pub beads: usize,
+    /// Bead (ball) radius (m); 0 = automatic: 0.6 × the segment length, at most 0.9 × the smallest
+    /// pulley radius (neighbouring beads then overlap, so no pulley fits between two beads).
+    pub bead_radius: f64,
+    /// Rapier solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// Rapier PGS iterations within each substep (the chain's mass ratio, payload to bead ≈ 10⁴,
+    /// needs many: see docs/beads.md).
+    pub pgs_iterations: usize,
+    /// Natural frequency (Hz) of Rapier's contact position correction (bead on pulley).
+    pub contact_hz: f64,
+    /// Add the static stretch ℓ0 T/EA to the rope length from the filtered tension.
+    pub elastic: bool,
+    /// Time constant (s) of the tension filter of the elastic stretch.
+    pub stretch_tau: f64,
+    /// Smallest inertial mass of a bead (kg): lighter beads are given this inertia with their
+    /// gravity scaled down by m/M so that the cable's weight stays mass_per_length × ℓ0 (mass
+    /// scaling: the iterative solver cannot converge a 35 kg payload on 1 g beads); 0 = off.
+    pub min_bead_inertia: f64,
+    /// Enlarge the bead-side pulley colliders by s²/(24 r) (s the segment length) so that the bead
+    /// polygon over a pulley is as long as the wrap model's arc.
+    pub arc_correction: bool,
+}
+
+impl Default for BeadOptions {
+    fn default() -> Self {
+        BeadOptions {
+            beads: DEFAULT_BEADS,
+            bead_radius: 0.0,
+            solver_iterations: 2,
+            pgs_iterations: 16,
+            contact_hz: 2000.0,
+            elastic: true,
+            stretch_tau: 0.02,
+            min_bead_inertia: 0.1,
+            arc_correction: true,
+        }
+    }
+}
+
+/// Contact state of one pulley (D, F, H or I) of the bead twin, from Rapier's narrow phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeadPulley {
+    /// The point letter.
+    pub point: char,
+    /// Whether any bead is in active contact with positive normal impulse.
+    pub in_contact: bool,
+    /// Total normal force of the beads on the pulley (N).
+    pub normal_force: f64,
+    /// Smallest signed gap (m) of the cable's beads to the pulley circle of radius r in the cable
+    /// plane (negative = the bead centre inside r).
+    pub gap: f64,
+}
+
+/// The bead twin's state after a step (SI units, {G}).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeadState {
+    /// Simulated time (s).
+    pub t: f64,
+    /// Joint angles θ (rad).
+    pub theta: [f64; 3],
+    /// Joint rates θ̇ (rad/s).
+    pub theta_dot: [f64; 3],
+    /// Sensed joint angles (rad).
+    pub theta_sensed: [f64; 3],
+    /// Motor speeds ω (rad/s).
+    pub omega: [f64; 3],
+    /// Rest lengths ℓ0 of A, B (m).
+    pub rest_length: [f64; 2],
+    /// Chain lengths (spool → beads → attachment polyline) of A, B (m).
+    pub path_length: [f64; 2],
+    /// Wrap-model path lengths at this pose (m), for the cross-check.
+    pub wrap_length: [f64; 2],
+    /// Tensions of A, B (N): the spool segment's rope force.
+    pub tension: [f64; 2],
+    /// Pulleys D, F, H, I.
+    pub pulleys: [BeadPulley; 4],
+    /// Wrap-model contact of D, F, H, I at this pose (cross-check only).
+    pub wrap_contact: [bool; 4],
+}
+
+/// One bead chain.
+struct Chain {
+    n: usize,
+    /// The anchor bodies pinned at the spool point and at the attachment point.
+    anchors: [RigidBodyHandle; 2],
+    beads: Vec<RigidBodyHandle>,
+    segs: Vec<ImpulseJointHandle>,
+    spool_local: Point3<f64>,
+    end_body: usize,
+    end_local: Point3<f64>,
+    ir: f64,
+    ea: f64,
+    rest: f64,
+    tension_filtered: f64,
+    pulleys: Vec<(RigPulley, ColliderHandle, f64)>,
+}
+
+/// The bead-chain twin of an LSMS crane (see the module documentation).
+pub struct BeadTwin {
+    twin: Twin,
+    chains: [Chain; 2],
+    bopts: BeadOptions,
+    motors: Motors,
+    rng: SplitMix64,
+    dt: f64,
+    bead_radius: f64,
+    k_local: Vector3<f64>,
+    state: BeadState,
+}
+
+/// Points of the wrap path of `path` densified with arcs over the wrapped pulleys (centres `c`).
+fn dense_path(
+    path: &crate::cable::CablePath,
+    centres: &[Vector3<f64>],
+    normal: &Vector3<f64>,
+) -> Vec<Vector3<f64>> {
+    let pts = path.points();
+    let mut out = vec![pts[0]];
+    let mut i = 1;
+    for (k, pc) in path.pulleys().iter().enumerate() {
+        if !pc.in_contact || i + 1 >= pts.len() {
+            continue;
+        }
+        let (a, b) = (pts[i], pts[i + 1]);
+        let c = centres[k];
+        let (ra, rb) = (a - c, b - c);
+        let mut ang = ra.angle(&rb);
+        if ra.cross(&rb).dot(normal) < 0.0 {
+            ang = -ang;
+        }
+        let m = 16;
+        for s in 0..=m {
+            let rot = nalgebra::Rotation3::from_axis_angle(
+                &nalgebra::Unit::new_normalize(*normal),
+                ang * s as f64 / m as f64,
+            );
+            out.push(c + rot * ra);
+        }
+        i += 2;
+    }
+    out.extend_from_slice(&pts[i..]);
+    out
+}
+
+/// Point at arc length `s` along the polyline `p`.
+fn at_length(p: &[Vector3<f64>], mut s: f64) -> Vector3<f64> {
+    for w in p.windows(2) {
+        let l = (w[1] - w[0]).norm();
+        if s <= l && l > 0.0 {
+            return w[0] + (w[1] - w[0]) * (s / l);
+        }
+        s -= l;
+    }
+    *p.last().expect("non-empty path")
+}
+
+impl BeadTwin {
+    /// Build the bead twin of `model`: the wrap twin's multibody with `opts` (at rest at
+    /// `opts.initial_theta`, rest lengths at the wrap model's static tension), beads laid along the
+    /// wrap path.
+    pub fn new(
+        model: &CraneModel,
+        opts: TwinOptions,
+        bopts: BeadOptions,
+    ) -> Result<BeadTwin, TwinError> {
+        if bopts.beads == 0 || bopts.beads > 10_000 {
+            return Err(TwinError::BadOption {
+                name: "beads",
+                value: bopts.beads as f64,
+                reason: "must be 1..=10000",
+            });
+        }
+        if !(bopts.bead_radius >= 0.0 && bopts.bead_radius.is_finite()) {
+            return Err(TwinError::BadOption {
+                name: "bead_radius",
+                value: bopts.bead_radius,
+                reason: "must be >= 0",
+            });
+        }
+        if !(bopts.stretch_tau >= 0.0 && bopts.stretch_tau.is_finite()) {
+            return Err(TwinError::BadOption {
+                name: "stretch_tau",
+                value: bopts.stretch_tau,
+                reason: "must be >= 0",
+            });
+        }
+        let mut twin = Twin::new(model, opts)?;
+        let dt = twin.dt();
+        let bodies = twin.body_handles();
+        let s0 = *twin.state();
+        let l_max = s0.rest_length[0].max(s0.rest_length[1]);
+        let n_of =
+            |c: usize| ((bopts.beads as f64 * s0.rest_length[c] / l_max).round() as usize).max(1);
+        let seg_max = (0..2)
+            .map(|c| s0.rest_length[c] / (n_of(c) + 1) as f64)
+            .fold(0.0, f64::max);
+        let r_min = (0..2)
+            .flat_map(|c| twin.rig_pulleys(c))
+            .filter_map(|p| {
+                twin.world().colliders[p.collider]
+                    .shape()
+                    .as_cylinder()
+                    .map(|cy| cy.radius)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let rb = if bopts.bead_radius > 0.0 {
+            bopts.bead_radius
+        } else {
+            (0.6 * seg_max).min(0.9 * r_min).max(1e-4)
+        };
+        let mut chains = Vec::with_capacity(2);
+        {
+            let w = twin.world_mut();
+            let ip = &mut w.integration_parameters;
+            ip.num_solver_iterations = bopts.solver_iterations.max(1);
+            ip.num_internal_pgs_iterations = bopts.pgs_iterations.max(1);
+            ip.num_internal_stabilization_iterations = 1;
+            ip.contact_softness.natural_frequency = bopts.contact_hz;
+            ip.static_contact_softness.natural_frequency = 2.0 * bopts.contact_hz;
+        }
+        for c in 0..2 {
+            let (spool_local, end_body, end_local, ir) = twin.rig_anchors(c);
+            let rig_pulleys = twin.rig_pulleys(c);
+            let spec = &model.cables[c];
+            let n = n_of(c);
+            let bead_group = Group::from_bits_truncate(1 << (8 + c));
+            let mut pulley_bits = 0u32;
+            let mut pulleys = Vec::new();
+            let mut centres = Vec::new();
+            let mut normal = Vector3::y();
+            let w = twin.world_mut();
+            for (k, p) in rig_pulleys.iter().enumerate() {
+                let (local, r, half, pos) = {
+                    let col = &w.colliders[p.collider];
+                    let cy = col.shape().as_cylinder().ok_or_else(|| {
+                        TwinError::Model(format!("pulley {} collider is not a cylinder", p.letter))
+                    })?;
+                    (
+                        *col.position_wrt_parent().unwrap_or(col.position()),
+                        cy.radius,
+                        cy.half_height,
+                        crate::convert::compose_poses(
+                            w.bodies[bodies[p.body]].position(),
+                            col.position_wrt_parent().unwrap_or(col.position()),
+                        ),
+                    )
+                };
+                centres.push(pos.translation.vector);
+                if k == 0 {
+                    normal = pos.rotation * Vector3::y();
+                }
+                let bit = 1u32 << p.slot;
+                pulley_bits |= bit;
+                // Axially extended (≥ 3 r_bead) so that a bead meets the cylindrical face with an
+                // in-plane normal instead of sliding off the rim out of the cable plane.
+                let seg_c = s0.rest_length[c] / (n + 1) as f64;
+                let arc = if bopts.arc_correction && r > 0.0 {
+                    seg_c * seg_c / (24.0 * r)
+                } else {
+                    0.0
+                };
+                let col = ColliderBuilder::cylinder(half.max(3.0 * rb), (r - rb + arc).max(1e-4))
+                    .position(local)
+                    .density(0.0)
+                    .friction(0.0)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        Group::from_bits_truncate(bit),
+                        bead_group,
+                        Default::default(),
+                    ))
+                    .build();
+                let h = w
+                    .colliders
+                    .insert_with_parent(col, bodies[p.body], &mut w.bodies);
+                pulleys.push((*p, h, r));
+            }
+            let rest = s0.rest_length[c];
+            let path = &s0.paths[c];
+            let dense = dense_path(path, &centres, &normal);
+            let total: f64 = dense.windows(2).map(|q| (q[1] - q[0]).norm()).sum();
+            let bead_mass = spec.mass_per_length * rest / n as f64;
+            let mut beads = Vec::with_capacity(n);
+            for i in 0..n {
+                let x = at_length(&dense, total * (i + 1) as f64 / (n + 1) as f64);
+                let inertia = bead_mass.max(bopts.min_bead_inertia).max(1e-9);
+                let body = RigidBodyBuilder::dynamic()
+                    .translation(to_rapier_vec(&x))
+                    .gravity_scale(bead_mass / inertia)
+                    .lock_rotations()
+                    .can_sleep(false)
+                    .build();
+                let h = w.bodies.insert(body);
+                let col = ColliderBuilder::ball(rb)
+                    .mass(inertia)
+                    .friction(0.0)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        bead_group,
+                        Group::from_bits_truncate(pulley_bits),
+                        Default::default(),
+                    ))
+                    .build();
+                w.colliders.insert_with_parent(col, h, &mut w.bodies);
+                beads.push(h);
+            }
+            let seg = rest / (n + 1) as f64;
+            // Rapier 0.36 solves a rope joint's coupled distance limit only between rigid bodies
+            // (its multibody path treats the limit as uncoupled), so each chain end is a massless-
+            // ish anchor body held on the link by a spherical joint, and all ropes join rigid bodies.
+            let anchor = |w: &mut rapier3d_f64::pipeline::PhysicsWorld, x: Vector3<f64>| {
+                w.bodies.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(to_rapier_vec(&x))
+                        .additional_mass(bead_mass.max(bopts.min_bead_inertia).max(1e-9))
+                        .gravity_scale(bead_mass / bead_mass.max(bopts.min_bead_inertia).max(1e-9))
+                        .lock_rotations()
+                        .can_sleep(false)
+                        .build(),
+                )
+            };
+            let zero = to_rapier_vec(&Vector3::zeros());
+            let start = w.bodies[bodies[0]]
+                .position()
+                .transform_point(to_rapier_vec(&spool_local.coords));
+            let endp = w.bodies[bodies[end_body]]
+                .position()
+                .transform_point(to_rapier_vec(&end_local.coords));
+            let a0 = anchor(w, from_rapier_vec(start));
+            let a1 = anchor(w, from_rapier_vec(endp));
+            let pin0 = SphericalJointBuilder::new()
+                .local_anchor1(to_rapier_vec(&spool_local.coords))
+                .local_anchor2(zero)
+                .contacts_enabled(false)
+                .build();
+            w.impulse_joints.insert(bodies[0], a0, pin0, true);
+            let pin1 = SphericalJointBuilder::new()
+                .local_anchor1(to_rapier_vec(&end_local.coords))
+                .local_anchor2(zero)
+                .contacts_enabled(false)
+                .build();
+            w.impulse_joints.insert(bodies[end_body], a1, pin1, true);
+            let mut segs = Vec::with_capacity(n + 1);
+            let mut prev = a0;
+            for &b in beads.iter().chain(std::iter::once(&a1)) {
+                let j = RopeJointBuilder::new(seg).contacts_enabled(false).build();
+                segs.push(w.impulse_joints.insert(prev, b, j, true));
+                prev = b;
+            }
+            chains.push(Chain {
+                n,
+                anchors: [a0, a1],
+                beads,
+                segs,
+                spool_local,
+                end_body,
+                end_local,
+                ir,
+                ea: spec.ea * opts.ea_scale,
+                rest,
+                tension_filtered: s0.tension[c],
+                pulleys,
+            });
+        }
+        let chain_b = chains.pop().expect("two chains");
+        let chain_a = chains.pop().expect("two chains");
+        let max_speed = [
+            model.waist.motor_max_speed,
+            model.cables[0].motor_max_speed,
+            model.cables[1].motor_max_speed,
+        ];
+        let max_accel = [
+            model.waist.motor_max_accel,
+            model.cables[0].motor_max_accel,
+            model.cables[1].motor_max_accel,
+        ];
+        let mut pulleys = [BeadPulley {
+            point: '?',
+            in_contact: false,
+            normal_force: 0.0,
+            gap: 0.0,
+        }; 4];
+        for ch in [&chain_a, &chain_b] {
+            for (p, _, _) in &ch.pulleys {
+                pulleys[p.slot].point = p.letter;
+            }
+        }
+        let mut bt = BeadTwin {
+            motors: Motors::new(opts.motors, max_speed, max_accel, opts.seed),
+            rng: SplitMix64::new(opts.seed ^ 0xB1AD),
+            twin,
+            chains: [chain_a, chain_b],
+            bopts,
+            dt,
+            bead_radius: rb,
+            k_local: model.point('K'),
+            state: BeadState {
+                t: 0.0,
+                theta: s0.theta,
+                theta_dot: s0.theta_dot,
+                theta_sensed: s0.theta_sensed,
+                omega: [0.0; 3],
+                rest_length: s0.rest_length,
+                path_length: [0.0; 2],
+                wrap_length: [s0.paths[0].length, s0.paths[1].length],
+                tension: s0.tension,
+                pulleys,
+                wrap_contact: [false; 4],
+            },
+        };
+        bt.set_lengths();
+        bt.measure();
+        Ok(bt)
+    }
+
+    /// Physics step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The state after the last step.
+    pub fn state(&self) -> &BeadState {
+        &self.state
+    }
+
+    /// Bead radius (m) in use.
+    pub fn bead_radius(&self) -> f64 {
+        self.bead_radius
+    }
+
+    /// Beads per cable (A, B).
+    pub fn bead_counts(&self) -> [usize; 2] {
+        [self.chains[0].n, self.chains[1].n]
+    }
+
+    /// The bead options.
+    pub fn bead_options(&self) -> &BeadOptions {
+        &self.bopts
+    }
+
+    /// The underlying multibody twin (its wrap-model state is evaluated at this twin's pose).
+    pub fn twin(&self) -> &Twin {
+        &self.twin
+    }
+
+    /// Set every rest length ℓ0 (m) of cable `c` (0 = A, 1 = B); segments change uniformly.
+    pub fn set_rest_length(&mut self, c: usize, rest: f64) {
+        if c < 2 && rest.is_finite() && rest > 0.0 {
+            self.chains[c].rest = rest;
+            self.state.rest_length[c] = rest;
+            self.set_lengths();
+        }
+    }
+
+    /// Bead centre positions of cable `c` in {G}.
+    pub fn bead_positions(&self, c: usize) -> Vec<Vector3<f64>> {
+        let w = self.twin.world();
+        self.chains[c]
+            .beads
+            .iter()
+            .map(|h| from_rapier_vec(w.bodies[*h].translation()))
+            .collect()
+    }
+
+    /// Bead speeds' maximum (m/s) over both cables.
+    pub fn max_bead_speed(&self) -> f64 {
+        let w = self.twin.world();
+        self.chains
+            .iter()
+            .flat_map(|ch| ch.beads.iter())
+            .map(|h| from_rapier_vec(w.bodies[*h].linvel()).norm())
+            .fold(0.0, f64::max)
+    }
+
+    /// Rope force (N) of every segment of cable `c`, spool to attachment (limit impulse / dt).
+    pub fn segment_tensions(&self, c: usize) -> Vec<f64> {
+        let w = self.twin.world();
+        self.chains[c]
+            .segs
+            .iter()
+            .map(|h| {
+                w.impulse_joints.get(*h).map_or(0.0, |j| {
+                    j.data
+                        .limits(rapier3d_f64::dynamics::JointAxis::LinX)
+                        .map_or(0.0, |l| l.impulse.abs())
+                }) / self.dt
+            })
+            .collect()
+    }
+
+    /// Distances (m) of cable `c`'s anchor bodies from the spool point and from the attachment
+    /// point (the spherical pins' drift).
+    pub fn pin_drift(&self, c: usize) -> [f64; 2] {
+        let w = self.twin.world();
+        let ch = &self.chains[c];
+        let s = (self.twin.body_pose(0) * ch.spool_local).coords;
+        let e = (self.twin.body_pose(ch.end_body) * ch.end_local).coords;
+        [
+            (from_rapier_vec(w.bodies[ch.anchors[0]].translation()) - s).norm(),
+            (from_rapier_vec(w.bodies[ch.anchors[1]].translation()) - e).norm(),
+        ]
+    }
+
+    fn set_lengths(&mut self) {
+        let elastic = self.bopts.elastic;
+        let w = self.twin.world_mut();
+        for ch in &self.chains {
+            let mut l = ch.rest;
+            if elastic && ch.ea > 0.0 {
+                l *= 1.0 + ch.tension_filtered.max(0.0) / ch.ea;
+            }
+            let seg = (l / (ch.n + 1) as f64).max(1e-6);
+            for h in &ch.segs {
+                if let Some(j) = w.impulse_joints.get_mut(*h, false) {
+                    j.data
+                        .set_limits(rapier3d_f64::dynamics::JointAxis::LinX, [0.0, seg]);
+                }
+            }
+        }
+    }
+
+    /// Spool anchor, beads, attachment of cable `c` in {G}.
+    fn chain_points(&self, c: usize) -> Vec<Vector3<f64>> {
+        let ch = &self.chains[c];
+        let mut p = Vec::with_capacity(ch.beads.len() + 2);
+        p.push((self.twin.body_pose(0) * ch.spool_local).coords);
+        p.extend(self.bead_positions(c));
+        p.push((self.twin.body_pose(ch.end_body) * ch.end_local).coords);
+        p
+    }
+
+    /// Tensions, chain lengths, narrow-phase contacts, gaps, wrap cross-check.
+    fn measure(&mut self) {
+        let ts = *self.twin.state();
+        let dt = self.dt;
+        for c in 0..2 {
+            let pts = self.chain_points(c);
+            self.state.path_length[c] = pts.windows(2).map(|q| (q[1] - q[0]).norm()).sum();
+            self.state.wrap_length[c] = ts.paths[c].length;
+            let w = self.twin.world();
+            let ch = &self.chains[c];
+            // The rope's coupled distance limit stores its impulse in the LinX limit.
+            let imp = w.impulse_joints.get(ch.segs[0]).map_or(0.0, |j| {
+                j.data
+                    .limits(rapier3d_f64::dynamics::JointAxis::LinX)
+                    .map_or(0.0, |l| l.impulse.abs())
+            });
+            let t = imp / dt;
+            for (k, (p, col, r)) in ch.pulleys.iter().enumerate() {
+                let mut f = 0.0;
+                let mut touching = false;
+                for pair in w.narrow_phase.contact_pairs_with(*col) {
+                    if pair.has_any_active_contact() {
+                        let i = pair.total_impulse_magnitude();
+                        f += i / dt;
+                        if i > 0.0 {
+                            touching = true;
+                        }
+                    }
+                }
+                let cp = w.colliders[*col].position();
+                let centre = from_rapier_vec(cp.translation);
+                let axis = crate::convert::from_rapier_pose(cp).rotation * Vector3::y();
+                let gap = pts[1..pts.len() - 1]
+                    .iter()
+                    .map(|x| {
+                        let d = x - centre;
+                        (d - axis * d.dot(&axis)).norm() - r
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let s = &mut self.state.pulleys[p.slot];
+                s.in_contact = touching;
+                s.normal_force = f;
+                s.gap = gap;
+                self.state.wrap_contact[p.slot] = ts.paths[c].pulleys[k].in_contact;
+            }
+            self.state.tension[c] = t;
+        }
+        let tau = self.bopts.stretch_tau;
+        let a = if tau > 0.0 { dt / (tau + dt) } else { 1.0 };
+        for c in 0..2 {
+            let t = self.state.tension[c];
+            let ch = &mut self.chains[c];
+            ch.tension_filtered += a * (t - ch.tension_filtered);
+        }
+        self.state.theta = ts.theta;
+        self.state.theta_dot = ts.theta_dot;
+        self.state.t = ts.t;
+        self.state.theta_sensed = self.twin.options().sensors.sense(&ts.theta, &mut self.rng);
+    }
+
+    /// One physics step with motor commands ω_c (rad/s).
+    pub fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
+        for (k, w) in omega_c.iter().enumerate() {
+            if !w.is_finite() {
+                return Err(TwinError::NonFinite {
+                    quantity: ["omega_c[0]", "omega_c[1]", "omega_c[2]"][k],
+                    value: *w,
+                    t: self.state.t,
+                });
+            }
+        }
+        let dt = self.dt;
+        let omega = self.motors.advance(omega_c, self.state.t, dt);
+        let i0 = self.twin.waist_ratio();
+        self.twin.set_waist_rate(i0 * omega[0]);
+        for c in 0..2 {
+            let ch = &mut self.chains[c];
+            ch.rest -= omega[1 + c] * ch.ir * dt;
+            self.state.rest_length[c] = ch.rest;
+        }
+        self.set_lengths();
+        self.twin.world_mut().step();
+        self.state.omega = omega;
+        self.twin.sync_kinematics(dt)?;
+        self.measure();
+        self.check_finite()
+    }
+
+    fn check_finite(&self) -> Result<(), TwinError> {
+        let s = &self.state;
+        let vals = [
+            ("theta[0]", s.theta[0]),
+            ("theta[1]", s.theta[1]),
+            ("theta[2]", s.theta[2]),
+            ("tension A", s.tension[0]),
+            ("tension B", s.tension[1]),
+            ("path length A", s.path_length[0]),
+            ("path length B", s.path_length[1]),
+        ];
+        for (q, v) in vals {
+            if !v.is_finite() {
+                return Err(TwinError::NonFinite {
+                    quantity: q,
+                    value: v,
+                    t: s.t,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Plant for BeadTwin {
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+        BeadTwin::step(self, omega_c).map_err(|e| e.to_string())
+    }
+    fn observe(&self) -> Observation {
+        let s = &self.state;
+        Observation {
+            theta: s.theta,
+            theta_sensed: s.theta_sensed,
+            omega: s.omega,
+            tension: s.tension,
+            contact: [
+                s.pulleys[0].in_contact,
+                s.pulleys[2].in_contact,
+                s.pulleys[3].in_contact,
+            ],
+        }
+    }
+    fn scene(&self) -> Scene {
+        let s = &self.state;
+        let mut path = [[nalgebra::Vector3::zeros(); MAX_SCENE_PATH]; 2];
+        let mut n_path = [0usize; 2];
+        for c in 0..2 {
+            let pts = self.chain_points(c);
+            // Subsample to the scene's capacity, keeping both ends.
+            let m = pts.len().min(MAX_SCENE_PATH);
+            for i in 0..m {
+                let j = if m == 1 {
+                    0
+                } else {
+                    i * (pts.len() - 1) / (m - 1)
+                };
+                path[c][i] = pts[j];
+            }
+            n_path[c] = m;
+        }
+        let fore = self.twin.body_pose(2);
+        Scene {
+            link_poses: [self.twin.body_pose(0), self.twin.body_pose(1), fore],
+            path,
+            n_path,
+            pulley_contact: s.pulleys.map(|p| p.in_contact),
+            tension: s.tension,
+            k: (fore * Point3::from(self.k_local)).coords,
+        }
+    }
+}
