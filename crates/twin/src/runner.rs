@@ -399,7 +399,10 @@ pub struct TwinPlant {
 
 impl TwinPlant {
     /// Build the twin of `model` with `opts`.
-    pub fn new(model: &crate::CraneModel, opts: crate::TwinOptions) -> Result<Self, crate::TwinError> {
+    pub fn new(
+        model: &crate::CraneModel,
+        opts: crate::TwinOptions,
+    ) -> Result<Self, crate::TwinError> {
         Ok(TwinPlant {
             twin: crate::Twin::new(model, opts)?,
             k_local: model.geometry.points.k,
