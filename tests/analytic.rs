@@ -198,6 +198,14 @@ fn lemma1_errors_decay_at_kappa_through_every_switch() {
     eprintln!("Lemma 1 (RK4, 400 Hz): largest relative deviation of |e_i| from |e_i(t0)| e^(-kappa_i t): {worst:?}");
 }
 
+/// An n × n grid of (θ1, θ2) over Ω_s, bounds included.
+fn grid(env: &lsms_control::SafeEnvelope, n: usize) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let at = move |k: usize, j: usize| {
+        env.theta_min[j] + (env.theta_max[j] - env.theta_min[j]) * k as f64 / (n - 1) as f64
+    };
+    (0..n).flat_map(move |i| (0..n).map(move |k| (at(i, 1), at(k, 2))))
+}
+
 #[test]
 fn statics_keep_both_cables_in_tension_over_omega_s() {
     let c = crane();
@@ -213,17 +221,10 @@ fn statics_keep_both_cables_in_tension_over_omega_s() {
     let env = c.envelope;
     for payload in [0.0, 35.0] {
         let mut min = [f64::INFINITY; 2];
-        let n = 81;
-        for i in 0..n {
-            for j in 0..n {
-                let t1 = env.theta_min[1]
-                    + (env.theta_max[1] - env.theta_min[1]) * i as f64 / (n - 1) as f64;
-                let t2 = env.theta_min[2]
-                    + (env.theta_max[2] - env.theta_min[2]) * j as f64 / (n - 1) as f64;
-                let t = static_tensions(&c.geometry.points, &m, &arm, &fore, payload, 1.62, t1, t2);
-                min[0] = min[0].min(t.t_a);
-                min[1] = min[1].min(t.t_b);
-            }
+        for (t1, t2) in grid(&env, 81) {
+            let t = static_tensions(&c.geometry.points, &m, &arm, &fore, payload, 1.62, t1, t2);
+            min[0] = min[0].min(t.t_a);
+            min[1] = min[1].min(t.t_b);
         }
         eprintln!(
             "payload {payload} kg: min T_A {:.3} N, min T_B {:.3} N",
@@ -250,19 +251,12 @@ fn all_six_configuration_pairs_are_reachable_with_margin() {
         assert!(t - env.theta_min[2] >= margin && env.theta_max[2] - t >= margin);
     }
     let mut seen = std::collections::HashSet::new();
-    let n = 161;
-    for i in 0..n {
-        for j in 0..n {
-            let t1 = env.theta_min[1]
-                + (env.theta_max[1] - env.theta_min[1]) * i as f64 / (n - 1) as f64;
-            let t2 = env.theta_min[2]
-                + (env.theta_max[2] - env.theta_min[2]) * j as f64 / (n - 1) as f64;
-            let clear = (t1 - tr[0]).abs() >= margin
-                && (t2 - tr[1]).abs() >= margin
-                && (t2 - tr[2]).abs() >= margin;
-            if clear {
-                seen.insert(m.configs(t1, t2));
-            }
+    for (t1, t2) in grid(&env, 161) {
+        let clear = (t1 - tr[0]).abs() >= margin
+            && (t2 - tr[1]).abs() >= margin
+            && (t2 - tr[2]).abs() >= margin;
+        if clear {
+            seen.insert(m.configs(t1, t2));
         }
     }
     for a in [CableAConfig::A, CableAConfig::B] {

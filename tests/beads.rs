@@ -170,7 +170,7 @@ fn no_bead_passes_a_pulley_at_top_speed() {
 /// last second of 3 s from the wrap model's static state), chain-vs-wrap path length at the same
 /// pose, rope stretch, wall time. `cargo test --release --test beads study -- --ignored --nocapture`.
 #[test]
-#[ignore]
+#[ignore = "slow study behind docs/beads.md: run with --release -- --ignored --nocapture"]
 fn study() {
     let m = model();
     println!("| N (B, A) | PGS | mean dθ1 (°) | mean dθ2 (°) | max |ℓ−ℓ_wrap| (mm) | max ℓ−ℓ0 (mm) | × real time |");
