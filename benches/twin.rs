@@ -1,10 +1,12 @@
 //! Benchmarks of the physics twin: one 2 kHz step with both cables (target ≤ 5 µs median) and a 20 s
 //! quasi-static sweep of shoulder and elbow under the paper's controller (target ≥ 200× real time,
-//! i.e. ≤ 100 ms per run).
+//! i.e. ≤ 100 ms per run) at the validation sweep's rate `QUASI_STATIC_HZ` (1 kHz), and, for
+//! comparison, at the twin's default 2 kHz.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_twin::twin::{Twin, TwinOptions};
+use lsms_twin::validate::QUASI_STATIC_HZ;
 use lsms_twin::{default_urdf_path, CraneModel};
 use std::hint::black_box;
 
@@ -68,10 +70,11 @@ fn sweep(c: &mut Criterion) {
     let model = CraneModel::from_file(default_urdf_path()).expect("URDF");
     let ctrl = Controller::new(model.analytic(), Gains::PAPER);
     c.bench_function("twin_sweep_20s_quasi_static", |b| {
-        b.iter(|| black_box(sweep_run(&model, &ctrl, 2000.0)))
+        b.iter(|| black_box(sweep_run(&model, &ctrl, QUASI_STATIC_HZ)))
     });
-    c.bench_function("twin_sweep_20s_quasi_static_1khz", |b| {
-        b.iter(|| black_box(sweep_run(&model, &ctrl, 1000.0)))
+    let default_hz = TwinOptions::default().physics_hz;
+    c.bench_function("twin_sweep_20s_quasi_static_2khz", |b| {
+        b.iter(|| black_box(sweep_run(&model, &ctrl, default_hz)))
     });
 }
 

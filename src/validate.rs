@@ -2,7 +2,10 @@
 //! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
 
 use lsms_twin::beads::BeadOptions;
-use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
+use lsms_twin::twin::TwinOptions;
+use lsms_twin::validate::{
+    run_validation, run_validation_beads, ValidateOptions, ValidateReport, QUASI_STATIC_HZ,
+};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
@@ -32,9 +35,10 @@ pub struct ValidateArgs {
     /// Payload at K (kg).
     #[arg(long, default_value_t = 35.0)]
     pub payload: f64,
-    /// Physics rate (Hz).
-    #[arg(long = "physics-hz", default_value_t = 2000.0)]
-    pub physics_hz: f64,
+    /// Physics rate (Hz). Default: 1000 for the wrap model (quasi-static: the results equal those at
+    /// 2 kHz, see lsms_twin::validate::QUASI_STATIC_HZ), the twin's 2000 for the bead chains.
+    #[arg(long = "physics-hz")]
+    pub physics_hz: Option<f64>,
     /// Cable model: the wrap model, or bead chains over pulley colliders (lsms_twin::beads).
     #[arg(long, value_enum, default_value = "wrap")]
     pub cable: CableArg,
@@ -66,9 +70,9 @@ fn opt_e(v: Option<f64>) -> String {
     })
 }
 
-fn print_table(r: &ValidateReport, radius: &str) {
+fn print_table(r: &ValidateReport, radius: &str, physics_hz: f64) {
     println!(
-        "pulley radius {radius}; sim {:.1} s in {} steps",
+        "pulley radius {radius}; sim {:.1} s in {} steps at {physics_hz} Hz",
         r.sim_time_s, r.steps
     );
     println!(
@@ -115,7 +119,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         ("damping-scale", args.damping_scale),
         ("rate", args.rate),
         ("payload", args.payload),
-        ("physics-hz", args.physics_hz),
+        ("physics-hz", args.physics_hz.unwrap_or(1.0)),
     ] {
         if !v.is_finite() {
             return Err(format!("--{name} {v} is not a finite number"));
@@ -132,7 +136,10 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         damping_scale: args.damping_scale,
         rate_deg_s: args.rate,
         payload_kg: args.payload,
-        physics_hz: args.physics_hz,
+        physics_hz: args.physics_hz.unwrap_or(match args.cable {
+            CableArg::Wrap => QUASI_STATIC_HZ,
+            CableArg::Beads => TwinOptions::default().physics_hz,
+        }),
         ..ValidateOptions::default()
     };
     let start = Instant::now();
@@ -209,6 +216,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         o.insert("slack_steps".into(), json!(r.slack_steps));
         o.insert("sim_time_s".into(), json!(r.sim_time_s));
         o.insert("steps".into(), json!(r.steps));
+        o.insert("physics_hz".into(), json!(opts.physics_hz));
         o.insert("ea_scale".into(), json!(args.ea_scale));
         o.insert("damping_scale".into(), json!(args.damping_scale));
         println!(
@@ -216,7 +224,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?
         );
     } else {
-        print_table(&r, &radius);
+        print_table(&r, &radius, opts.physics_hz);
     }
     Ok(())
 }

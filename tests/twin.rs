@@ -4,7 +4,7 @@
 use lsms_twin::motor::{MotorModel, SpeedError};
 use lsms_twin::sensor::SensorModel;
 use lsms_twin::twin::{Twin, TwinError, TwinEvent, TwinOptions, WaistFriction};
-use lsms_twin::validate::{run_validation, ValidateOptions};
+use lsms_twin::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
 use lsms_twin::{default_urdf_path, CraneModel};
 use nalgebra::Vector3;
 
@@ -466,6 +466,44 @@ fn stiff_damped_twin_errors_decay_at_the_gains_lemma1() {
             (rate / 3.5 - 1.0).abs() < 0.02,
             "joint {}: decay rate {rate} vs κ = 3.5",
             j + 1
+        );
+    }
+}
+
+#[test]
+fn quasi_static_validation_rate_does_not_change_the_results() {
+    // The validation sweep runs at QUASI_STATIC_HZ (1 kHz); at the twin's 2 kHz it must find the same
+    // contacts and lengths (URDF radii: no analytic reference, so the two rates are compared).
+    let m = model();
+    let run = |hz: f64| {
+        run_validation(
+            &m,
+            &ValidateOptions {
+                rate_deg_s: 8.0,
+                physics_hz: hz,
+                ..ValidateOptions::default()
+            },
+            &mut |_| {},
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(QUASI_STATIC_HZ), run(2.0 * QUASI_STATIC_HZ));
+    assert_eq!(a.steps * 2, b.steps);
+    for (x, y) in a.spreaders.iter().zip(&b.spreaders) {
+        for (p, q) in [
+            (x.emerged_down_deg, y.emerged_down_deg),
+            (x.emerged_up_deg, y.emerged_up_deg),
+        ] {
+            let (p, q) = (p.unwrap(), q.unwrap());
+            assert!((p - q).abs() < 1e-4, "{}: {p} vs {q} deg", x.spreader);
+        }
+    }
+    for c in 0..2 {
+        assert!(
+            (a.max_length_diff_m[c] - b.max_length_diff_m[c]).abs() < 1e-6,
+            "{:?} vs {:?}",
+            a.max_length_diff_m,
+            b.max_length_diff_m
         );
     }
 }

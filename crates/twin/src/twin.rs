@@ -55,6 +55,9 @@ pub const EARTH_GRAVITY: f64 = 9.80665;
 const WAIST_SERVO_GAIN: f64 = 1.0e7;
 /// Distance (rad) from a joint limit at which [`TwinEvent::JointLimit`] is reported.
 const LIMIT_TOL: f64 = 1.0e-3;
+/// Distance from a joint limit (rad) inside which Rapier's limit constraint is kept in the step
+/// ([`Twin::arm_limits`]), on top of twice the joint's travel in one step.
+const LIMIT_ARM_MARGIN: f64 = 0.01;
 /// Capacity of the per-step event buffer.
 pub const MAX_EVENTS: usize = 16;
 /// Maximum number of force application points of one cable (start, entry/exit per pulley, end).
@@ -1312,6 +1315,33 @@ impl Twin {
         Ok(())
     }
 
+    /// Hand Rapier the joint-limit constraints of the joints that can reach a limit in this step and
+    /// withdraw the others. Rapier's limit constraint has zero impulse bounds while the joint is inside
+    /// its limits, so a withdrawn constraint is one that could not act: the dynamics are unchanged, and
+    /// a step without them skips three constraint builds (about 10 % of a step).
+    fn arm_limits(&mut self) {
+        let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joints[0]) else {
+            return;
+        };
+        for k in 0..3 {
+            let (th, rate) = (self.state.theta[k], self.state.theta_dot[k]);
+            // Reach in one step at the current rate, doubled, plus a margin for the rate's change.
+            let reach = 2.0 * rate.abs() * self.dt + LIMIT_ARM_MARGIN;
+            let [lo, hi] = self.limits[k];
+            let near = th - reach <= lo || th + reach >= hi;
+            if let Some(link) = mb.link_mut(self.link_ids[k]) {
+                let data = &mut link.joint.data;
+                if near != data.limit_axes.contains(JointAxesMask::ANG_X) {
+                    if near {
+                        data.set_limits(JointAxis::AngX, [lo, hi]);
+                    } else {
+                        data.limit_axes.remove(JointAxesMask::ANG_X);
+                    }
+                }
+            }
+        }
+    }
+
     /// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s). No allocation.
     pub fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
         self.n_events = 0;
@@ -1338,6 +1368,7 @@ impl Twin {
                 );
             }
         }
+        self.arm_limits();
         for h in self.bodies {
             if let Some(rb) = self.world.bodies.get_mut(h) {
                 rb.reset_forces(false);

@@ -9,6 +9,13 @@ use crate::urdf::CraneModel;
 use lsms_control::{Controller, Gains};
 use std::f64::consts::TAU;
 
+/// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
+/// 2 kHz. The sweep moves at a few degrees per second, where the step size no longer matters: the
+/// emerged transitions at 1 kHz and 2 kHz agree to 3e-9° and the cable lengths to 5e-10 m (measured with
+/// `lsms validate --physics-hz 2000` against the default, radius 0 and the URDF's radii), and a test
+/// checks that agreement. The bead chains keep the twin's 2 kHz ([`crate::beads`]).
+pub const QUASI_STATIC_HZ: f64 = 1000.0;
+
 /// Settings of a validation run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValidateOptions {
@@ -22,7 +29,7 @@ pub struct ValidateOptions {
     pub payload_kg: f64,
     /// Gravity (m/s², +z of {G}).
     pub gravity: f64,
-    /// Physics rate (Hz).
+    /// Physics rate (Hz); default [`QUASI_STATIC_HZ`].
     pub physics_hz: f64,
     /// Control rate (Hz), zero-order hold between control ticks.
     pub control_hz: f64,
@@ -40,7 +47,7 @@ impl Default for ValidateOptions {
             damping_scale: 1.0,
             payload_kg: 35.0,
             gravity: crate::twin::LUNAR_GRAVITY,
-            physics_hz: 2000.0,
+            physics_hz: QUASI_STATIC_HZ,
             control_hz: 400.0,
             rate_deg_s: 2.0,
             margin_deg: 1.0,
