@@ -122,6 +122,48 @@ fn is_a_plant() {
     assert!(p.step(&[f64::NAN, 0.0, 0.0]).is_err());
 }
 
+/// The chain's tension is the spool segment's rope force: held at the wrap model's static pose, its
+/// time average must be the static tension that holds the crane (the wrap model's, same rest
+/// lengths) whatever the number of Rapier substeps, whose impulses are per substep (read per step,
+/// 8 substeps would report an eighth). The chain is not converged (docs/beads.md), hence 30 %.
+#[test]
+fn tension_is_the_static_tension_for_any_substep_count() {
+    let m = model();
+    let wrap = Twin::new(&m, opts()).unwrap();
+    let t_wrap = wrap.state().tension;
+    for (substeps, pgs) in [(1, 32), (2, 16), (4, 8), (8, 4)] {
+        let mut bt = BeadTwin::new(
+            &m,
+            opts(),
+            BeadOptions {
+                solver_iterations: substeps,
+                pgs_iterations: pgs,
+                ..BeadOptions::default()
+            },
+        )
+        .unwrap();
+        let mut mean = [0.0; 2];
+        let (settle, avg) = (1000, 1000);
+        for k in 0..settle + avg {
+            bt.step(&[0.0; 3]).unwrap();
+            if k >= settle {
+                for c in 0..2 {
+                    mean[c] += bt.state().tension[c] / avg as f64;
+                }
+            }
+        }
+        for c in 0..2 {
+            let rel = mean[c] / t_wrap[c] - 1.0;
+            assert!(
+                rel.abs() < 0.3,
+                "{substeps} substeps, cable {c}: mean {} N against static {} N",
+                mean[c],
+                t_wrap[c]
+            );
+        }
+    }
+}
+
 /// Issue §3: at equal rest lengths, static joint angles within 0.1° of the wrap model's.
 #[test]
 #[ignore = "fails: cable B's bead chain does not hold the elbow (docs/beads.md)"]
@@ -219,4 +261,67 @@ fn study() {
             );
         }
     }
+}
+
+/// Rapier's iterative joint solver on the bead model's hardest sub-problem, without the crane: a
+/// vertical chain of 50 rope segments (35 mm, 0.1 kg beads, the bead model's mass-scaled inertia)
+/// from a fixed point, the 35 kg payload at its end, lunar gravity, 2 kHz, 2 s. Returns the chain's
+/// over-stretch (m) at the end: the length the solver fails to hold, which in the bead twin becomes
+/// the static joint-angle error.
+fn hanging_chain_stretch(warmstart_joints: bool, substeps: usize, pgs: usize) -> f64 {
+    use rapier3d_f64::math::Vector;
+    use rapier3d_f64::prelude::*;
+    let mut w = rapier3d_f64::pipeline::PhysicsWorld::new();
+    w.integration_parameters.dt = 1.0 / 2000.0;
+    w.integration_parameters.warmstart_joints = warmstart_joints;
+    w.integration_parameters.num_solver_iterations = substeps;
+    w.integration_parameters.num_internal_pgs_iterations = pgs;
+    w.gravity = Vector::new(0.0, 0.0, -lsms_twin::twin::LUNAR_GRAVITY);
+    let (n, seg) = (50usize, 0.035);
+    let mut prev = w.bodies.insert(RigidBodyBuilder::fixed().build());
+    for i in 0..n {
+        let m = if i + 1 == n { 35.0 } else { 0.1 };
+        let b = w.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(0.0, 0.0, -seg * (i + 1) as f64))
+                .additional_mass(m)
+                .lock_rotations()
+                .can_sleep(false)
+                .build(),
+        );
+        w.impulse_joints
+            .insert(prev, b, RopeJointBuilder::new(seg).build(), true);
+        prev = b;
+    }
+    for _ in 0..4000 {
+        w.step();
+    }
+    -w.bodies[prev].translation().z - seg * n as f64
+}
+
+/// The solver study behind docs/beads.md ("Why the iterative solver does not reach the targets"):
+/// the hanging chain's over-stretch against substeps, PGS iterations and joint warm-starting.
+/// `cargo test --release --test beads solver_study -- --ignored --nocapture`.
+#[test]
+#[ignore = "study behind docs/beads.md: run with --release -- --ignored --nocapture"]
+fn solver_study() {
+    println!("| substeps | PGS | warm-start joints | over-stretch (mm) | µs/step |");
+    println!("|---|---|---|---|---|");
+    let mut by_substeps = Vec::new();
+    for (sub, pgs) in [(1, 1), (4, 1), (16, 1), (4, 8)] {
+        for warm in [false, true] {
+            let t0 = std::time::Instant::now();
+            let s = hanging_chain_stretch(warm, sub, pgs);
+            let us = t0.elapsed().as_secs_f64() / 4000.0 * 1e6;
+            println!("| {sub} | {pgs} | {warm} | {:.3} | {us:.0} |", s * 1e3);
+            if pgs == 1 && !warm {
+                by_substeps.push(s);
+            }
+        }
+    }
+    // More substeps hold the chain better (the solver converges, slowly).
+    assert!(
+        by_substeps.windows(2).all(|p| p[1] < p[0]),
+        "{by_substeps:?}"
+    );
 }

@@ -14,9 +14,10 @@
 //! - Elasticity (optional, [`BeadOptions::elastic`]): the rope segments are inextensible in Rapier;
 //!   the cable's static stretch ℓ0 T/EA is added to the segment length from the low-pass filtered
 //!   tension (quasi-static compliance, not a dynamic spring).
-//! - Tension: the spool segment's rope impulse / dt. Contact per pulley: the narrow phase's contact
-//!   pairs of the pulley's collider with beads (flag: any active contact with positive impulse;
-//!   normal force: Σ impulse / dt).
+//! - Tension: the spool segment's rope impulse per Rapier substep (dt / substeps: Rapier keeps the
+//!   last substep's impulse). Contact per pulley: the narrow phase's contact pairs of the pulley's
+//!   collider with beads (flag: any active contact with positive impulse; normal force: Σ impulse
+//!   per substep).
 //!
 //! The wrap model is evaluated at the bead twin's pose every step as a cross-check
 //! ([`BeadState::wrap_length`], [`BeadState::wrap_contact`]); it never drives the beads.
@@ -515,19 +516,26 @@ impl BeadTwin {
             .fold(0.0, f64::max)
     }
 
-    /// Rope force (N) of every segment of cable `c`, spool to attachment (limit impulse / dt).
+    /// Rapier's substep (s): joint and contact impulses are per substep.
+    fn substep_dt(&self) -> f64 {
+        self.dt / self.bopts.solver_iterations.max(1) as f64
+    }
+
+    /// Force (N) of segment joint `h`: the impulse of the rope's coupled distance limit (stored in
+    /// the LinX limit) per substep.
+    fn segment_force(&self, h: ImpulseJointHandle) -> f64 {
+        let x = rapier3d_f64::dynamics::JointAxis::LinX;
+        self.twin.world().impulse_joints.get(h).map_or(0.0, |j| {
+            j.data.limits(x).map_or(0.0, |l| l.impulse.abs()) / self.substep_dt()
+        })
+    }
+
+    /// Force (N) of every segment of cable `c`, spool to attachment.
     pub fn segment_tensions(&self, c: usize) -> Vec<f64> {
-        let w = self.twin.world();
         self.chains[c]
             .segs
             .iter()
-            .map(|h| {
-                w.impulse_joints.get(*h).map_or(0.0, |j| {
-                    j.data
-                        .limits(rapier3d_f64::dynamics::JointAxis::LinX)
-                        .map_or(0.0, |l| l.impulse.abs())
-                }) / self.dt
-            })
+            .map(|h| self.segment_force(*h))
             .collect()
     }
 
@@ -582,20 +590,15 @@ impl BeadTwin {
             self.state.wrap_length[c] = ts.paths[c].length;
             let w = self.twin.world();
             let ch = &self.chains[c];
-            // The rope's coupled distance limit stores its impulse in the LinX limit.
-            let imp = w.impulse_joints.get(ch.segs[0]).map_or(0.0, |j| {
-                j.data
-                    .limits(rapier3d_f64::dynamics::JointAxis::LinX)
-                    .map_or(0.0, |l| l.impulse.abs())
-            });
-            let t = imp / dt;
+            let t = self.segment_force(ch.segs[0]);
+            let dt_sub = self.substep_dt();
             for (k, (p, col, r)) in ch.pulleys.iter().enumerate() {
                 let mut f = 0.0;
                 let mut touching = false;
                 for pair in w.narrow_phase.contact_pairs_with(*col) {
                     if pair.has_any_active_contact() {
                         let i = pair.total_impulse_magnitude();
-                        f += i / dt;
+                        f += i / dt_sub;
                         if i > 0.0 {
                             touching = true;
                         }
