@@ -325,3 +325,57 @@ fn solver_study() {
         "{by_substeps:?}"
     );
 }
+
+/// The substep study behind docs/beads.md: static hold (zero commands, 2 s from the wrap model's
+/// static state) at three poses with the default iterations (2 substeps × 16 PGS) and with 16
+/// substeps × 2 PGS, against the wrap model at the same pose.
+/// `cargo test --release --test beads substep_study -- --ignored --nocapture`.
+#[test]
+#[ignore = "study behind docs/beads.md: run with --release -- --ignored --nocapture"]
+fn substep_study() {
+    let m = model();
+    println!("| pose θ1, θ2 (°) | substeps × PGS | dθ1 (°) | dθ2 (°) | ℓ_B − ℓ_B,wrap (mm) | × real time |");
+    println!("|---|---|---|---|---|---|");
+    for pose in [
+        [38.85f64, 43.85f64],
+        [17.19, -28.65],
+        [0.0, 0.0],
+        [-38.85, -43.85],
+    ] {
+        let o = TwinOptions {
+            initial_theta: [0.0, pose[0].to_radians(), pose[1].to_radians()],
+            ..opts()
+        };
+        let mut wrap = Twin::new(&m, o).unwrap();
+        for _ in 0..4000 {
+            wrap.step(&[0.0; 3]).unwrap();
+        }
+        for (substeps, pgs) in [(2, 16), (16, 2)] {
+            let mut bt = BeadTwin::new(
+                &m,
+                o,
+                BeadOptions {
+                    solver_iterations: substeps,
+                    pgs_iterations: pgs,
+                    ..BeadOptions::default()
+                },
+            )
+            .unwrap();
+            let t0 = std::time::Instant::now();
+            for _ in 0..4000 {
+                bt.step(&[0.0; 3]).unwrap();
+            }
+            let rt = 4000.0 * bt.dt() / t0.elapsed().as_secs_f64();
+            let s = bt.state();
+            let d = |j: usize| (s.theta[j] - wrap.state().theta[j]).to_degrees();
+            println!(
+                "| {}, {} | {substeps} × {pgs} | {:+.3} | {:+.3} | {:+.2} | {rt:.1} |",
+                pose[0],
+                pose[1],
+                d(1),
+                d(2),
+                (s.path_length[1] - s.wrap_length[1]) * 1e3
+            );
+        }
+    }
+}
