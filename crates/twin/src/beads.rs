@@ -34,8 +34,9 @@ use rapier3d_f64::dynamics::{
 };
 use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
 
-/// Default number of beads per cable (from the study in docs/beads.md).
-pub const DEFAULT_BEADS: usize = 96;
+/// Default number of beads of the longer cable: the smallest N of the studies in docs/beads.md whose
+/// static pose and path lengths meet the wrap-model targets (0.1°, 2 mm), with 16 substeps × 2 PGS.
+pub const DEFAULT_BEADS: usize = 192;
 
 /// Options of the bead chains of a [`BeadTwin`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,8 +71,8 @@ impl Default for BeadOptions {
         BeadOptions {
             beads: DEFAULT_BEADS,
             bead_radius: 0.0,
-            solver_iterations: 2,
-            pgs_iterations: 16,
+            solver_iterations: 16,
+            pgs_iterations: 2,
             contact_hz: 2000.0,
             elastic: true,
             stretch_tau: 0.02,
