@@ -151,6 +151,12 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         ProfileKind::Hardware => HARDWARE_EPSILON,
     };
     let nominal = nominal_model(&model, eps)?;
+    if a.plant == PlantArg::Twin && a.cable == crate::validate::CableArg::Beads {
+        eprintln!(
+            "warning: the bead-chain cable model is experimental: the controller does not hold the \
+crane on it, and it runs at about 0.6x real time (docs/beads.md)"
+        );
+    }
     Ok(Setup {
         controller: Controller::new(nominal, Gains::PAPER),
         model,
@@ -169,10 +175,6 @@ fn make_plant(s: &Setup, theta0: [f64; 3]) -> Result<Box<dyn Plant>, Failure> {
             1.0 / 2000.0,
         ))),
         PlantArg::Twin if s.cable == crate::validate::CableArg::Beads => {
-            eprintln!(
-                "warning: the bead-chain cable model is experimental: it does not yet hold the crane \
-under the controller (docs/beads.md)"
-            );
             let opts = lsms_twin::profile::twin_options(s.kind, theta0);
             let b = lsms_twin::beads::BeadTwin::new(
                 &s.model,
