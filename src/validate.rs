@@ -2,10 +2,7 @@
 //! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
 
 use lsms_twin::beads::BeadOptions;
-use lsms_twin::twin::TwinOptions;
-use lsms_twin::validate::{
-    run_validation, run_validation_beads, ValidateOptions, ValidateReport, QUASI_STATIC_HZ,
-};
+use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
@@ -70,10 +67,10 @@ fn opt_e(v: Option<f64>) -> String {
     })
 }
 
-fn print_table(r: &ValidateReport, radius: &str, physics_hz: f64) {
+fn print_table(r: &ValidateReport, radius: &str) {
     println!(
-        "pulley radius {radius}; sim {:.1} s in {} steps at {physics_hz} Hz",
-        r.sim_time_s, r.steps
+        "pulley radius {radius}; sim {:.1} s in {} steps at {} Hz",
+        r.sim_time_s, r.steps, r.physics_hz
     );
     println!(
         "{:<9} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8} {:>13}",
@@ -119,8 +116,10 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         ("damping-scale", args.damping_scale),
         ("rate", args.rate),
         ("payload", args.payload),
-        ("physics-hz", args.physics_hz.unwrap_or(1.0)),
-    ] {
+    ]
+    .into_iter()
+    .chain(args.physics_hz.map(|hz| ("physics-hz", hz)))
+    {
         if !v.is_finite() {
             return Err(format!("--{name} {v} is not a finite number"));
         }
@@ -136,10 +135,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         damping_scale: args.damping_scale,
         rate_deg_s: args.rate,
         payload_kg: args.payload,
-        physics_hz: args.physics_hz.unwrap_or(match args.cable {
-            CableArg::Wrap => QUASI_STATIC_HZ,
-            CableArg::Beads => TwinOptions::default().physics_hz,
-        }),
+        physics_hz: args.physics_hz,
         ..ValidateOptions::default()
     };
     let start = Instant::now();
@@ -216,7 +212,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         o.insert("slack_steps".into(), json!(r.slack_steps));
         o.insert("sim_time_s".into(), json!(r.sim_time_s));
         o.insert("steps".into(), json!(r.steps));
-        o.insert("physics_hz".into(), json!(opts.physics_hz));
+        o.insert("physics_hz".into(), json!(r.physics_hz));
         o.insert("ea_scale".into(), json!(args.ea_scale));
         o.insert("damping_scale".into(), json!(args.damping_scale));
         println!(
@@ -224,7 +220,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?
         );
     } else {
-        print_table(&r, &radius, opts.physics_hz);
+        print_table(&r, &radius);
     }
     Ok(())
 }

@@ -480,7 +480,7 @@ fn quasi_static_validation_rate_does_not_change_the_results() {
             &m,
             &ValidateOptions {
                 rate_deg_s: 8.0,
-                physics_hz: hz,
+                physics_hz: Some(hz),
                 ..ValidateOptions::default()
             },
             &mut |_| {},

@@ -1318,7 +1318,7 @@ impl Twin {
     /// Hand Rapier the joint-limit constraints of the joints that can reach a limit in this step and
     /// withdraw the others. Rapier's limit constraint has zero impulse bounds while the joint is inside
     /// its limits, so a withdrawn constraint is one that could not act: the dynamics are unchanged, and
-    /// a step without them skips three constraint builds (about 10 % of a step).
+    /// a step without them skips three constraint builds (about 4 % of a step, measured).
     fn arm_limits(&mut self) {
         let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joints[0]) else {
             return;

@@ -29,8 +29,9 @@ pub struct ValidateOptions {
     pub payload_kg: f64,
     /// Gravity (m/s², +z of {G}).
     pub gravity: f64,
-    /// Physics rate (Hz); default [`QUASI_STATIC_HZ`].
-    pub physics_hz: f64,
+    /// Physics rate (Hz); `None` = [`QUASI_STATIC_HZ`] for the wrap model, the twin's default
+    /// (2 kHz) for the bead chains.
+    pub physics_hz: Option<f64>,
     /// Control rate (Hz), zero-order hold between control ticks.
     pub control_hz: f64,
     /// Mean joint rate of the ramp (deg/s); the peak is twice this (cycloidal profile).
@@ -47,7 +48,7 @@ impl Default for ValidateOptions {
             damping_scale: 1.0,
             payload_kg: 35.0,
             gravity: crate::twin::LUNAR_GRAVITY,
-            physics_hz: QUASI_STATIC_HZ,
+            physics_hz: None,
             control_hz: 400.0,
             rate_deg_s: 2.0,
             margin_deg: 1.0,
@@ -104,6 +105,8 @@ pub struct ValidateReport {
     pub pulley_radius: Option<f64>,
     /// Simulated time (s).
     pub sim_time_s: f64,
+    /// Physics rate (Hz) of the run.
+    pub physics_hz: f64,
     /// Physics steps taken.
     pub steps: u64,
 }
@@ -210,10 +213,11 @@ impl ValidationPlant for BeadTwin {
     }
 }
 
-/// The validation twin's options from the validation options, starting at θ = (0, θ1, θ2).
-fn twin_options(opts: &ValidateOptions, theta: [f64; 3]) -> TwinOptions {
+/// The validation twin's options from the validation options, starting at θ = (0, θ1, θ2), at
+/// `default_hz` unless `opts` sets the physics rate.
+fn twin_options(opts: &ValidateOptions, theta: [f64; 3], default_hz: f64) -> TwinOptions {
     TwinOptions {
-        physics_hz: opts.physics_hz,
+        physics_hz: opts.physics_hz.unwrap_or(default_hz),
         gravity: opts.gravity,
         payload_kg: opts.payload_kg,
         pulley_radius: opts.pulley_radius,
@@ -234,7 +238,10 @@ pub fn run_validation_beads(
     run_validation_with(
         model,
         opts,
-        &mut |th| BeadTwin::new(model, twin_options(opts, th), beads),
+        &mut |th| {
+            let hz = TwinOptions::default().physics_hz;
+            BeadTwin::new(model, twin_options(opts, th, hz), beads)
+        },
         progress,
     )
 }
@@ -250,7 +257,7 @@ pub fn run_validation(
     run_validation_with(
         model,
         opts,
-        &mut |th| Twin::new(model, twin_options(opts, th)),
+        &mut |th| Twin::new(model, twin_options(opts, th, QUASI_STATIC_HZ)),
         progress,
     )
 }
@@ -284,8 +291,8 @@ pub fn run_validation_with<P: ValidationPlant>(
     let period = span.to_degrees() / opts.rate_deg_s;
     let mut twin = build([0.0, hi[0], hi[1]])?;
     let ctrl = Controller::new(analytic, Gains::PAPER);
-    let sub = ((opts.physics_hz / opts.control_hz).round() as u64).max(1);
     let dt = twin.dt();
+    let sub = ((1.0 / (dt * opts.control_hz)).round() as u64).max(1);
     let total = (2.0 * period / dt).ceil() as u64;
 
     let spreader = [
@@ -381,6 +388,7 @@ pub fn run_validation_with<P: ValidationPlant>(
         slack_steps: slack,
         pulley_radius: opts.pulley_radius,
         sim_time_s: twin.sample().t,
+        physics_hz: 1.0 / dt,
         steps: total,
     })
 }
