@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
-use lsms_twin::twin::{Twin, TwinOptions};
+use lsms_twin::twin::{Twin, TwinModel, TwinOptions};
 use lsms_twin::validate::QUASI_STATIC_HZ;
 use lsms_twin::{default_urdf_path, CraneModel};
 use std::hint::black_box;
@@ -78,9 +78,21 @@ fn sweep(c: &mut Criterion) {
     });
 }
 
+/// The cost of a run's data: a fresh `TwinData` from a shared `TwinModel` (a clone of its template)
+/// against building the model (Rapier world, cable rigs, static placement) from a loaded URDF.
+fn model_and_data(c: &mut Criterion) {
+    let crane = CraneModel::from_file(default_urdf_path()).expect("URDF");
+    let opts = TwinOptions::default();
+    let model = TwinModel::new(&crane, opts).expect("model");
+    c.bench_function("twin_make_data", |b| b.iter(|| black_box(model.make_data())));
+    c.bench_function("twin_model_new", |b| {
+        b.iter(|| black_box(TwinModel::new(&crane, opts).expect("model")))
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = step, sweep
+    targets = step, sweep, model_and_data
 }
 criterion_main!(benches);

@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scale: f64 = args.next().map_or(Ok(1.0), |s| s.parse())?;
     let model = CraneModel::from_file(lsms_twin::default_urdf_path())?;
     let analytic = model.analytic();
-    let controller = Controller::new(analytic, Gains::PAPER);
+    let mut controller = Controller::new(analytic, Gains::PAPER);
     let traj = SuiteTest::All.trajectory(scale, &model.envelope, &model.limits)?;
     let mut plant = AnalyticPlant::new(
         analytic,
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut recorder = session.recorder("all", &model)?;
     let run = fly(
         &mut plant,
-        &controller,
+        &mut controller,
         &traj,
         &LoopOptions::default(),
         &mut recorder,

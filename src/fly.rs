@@ -2,17 +2,17 @@
 
 use crate::Failure;
 use lsms_control::trajectory::{
-    parse_csv, parse_waypoints_csv, Blend, Trajectory, WaypointSet, JOINT_NAMES,
+    parse_csv, parse_waypoints_csv, Blend, Trajectory, TrajectoryError, WaypointSet,
 };
-use lsms_control::{Controller, Gains};
-use lsms_record::{RecordOptions, Session};
-use lsms_twin::profile::{
-    nominal_model, theorem_bounds, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
+use lsms_control::{Controller, Gains, Joint};
+use lsms_record::{RecordOptions, Recorder, Session};
+use lsms_twin::profile::{nominal_model, ProfileKind, HARDWARE_EPSILON, THEOREM_MU};
+use lsms_twin::runner::{error_stats, fly, ErrorStats, LoopOptions, Observer, Plant, Run, Tick};
+use lsms_twin::suite::{
+    make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
+    SuiteReport, SuiteTest,
 };
-use lsms_twin::runner::{
-    error_stats, fly, switches, ErrorStats, LoopOptions, Observer, Plant, Run, Tick,
-};
-use lsms_twin::suite::{held_joints, SuiteTest};
+use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::io::{IsTerminal, Write};
@@ -85,6 +85,49 @@ pub struct FlyArgs {
     /// Stream the run(s) to a running Rerun viewer at ADDR (host:port or rerun+http://host:port/proxy).
     #[arg(long, value_name = "ADDR")]
     pub connect: Option<String>,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+/// The scenario flags shared by `suite`, `run` and `validate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ScenarioArgs {
+    /// Payload at K (kg, 0 to 1000).
+    #[arg(long, value_name = "KG", default_value_t = 35.0)]
+    pub payload: f64,
+    /// Gravity: lunar, mars, earth, or a value in m/s² (0 to 30).
+    #[arg(long, value_name = "G", default_value = "lunar")]
+    pub gravity: String,
+}
+
+impl ScenarioArgs {
+    /// The scenario, each value checked.
+    pub fn scenario(&self) -> Result<Scenario, Failure> {
+        if !(self.payload.is_finite() && (0.0..=1000.0).contains(&self.payload)) {
+            return Err(Failure(format!(
+                "--payload {} must be a mass in [0, 1000] kg",
+                self.payload
+            )));
+        }
+        let gravity = match self.gravity.trim().to_ascii_lowercase().as_str() {
+            "lunar" | "moon" => LUNAR_GRAVITY,
+            "mars" => MARS_GRAVITY,
+            "earth" => EARTH_GRAVITY,
+            other => match other.parse::<f64>() {
+                Ok(g) if g.is_finite() && (0.0..=30.0).contains(&g) => g,
+                _ => {
+                    return Err(Failure(format!(
+                        "--gravity {}: expected lunar, mars, earth or m/s² in [0, 30]",
+                        self.gravity
+                    )))
+                }
+            },
+        };
+        Ok(Scenario {
+            payload_kg: self.payload,
+            gravity,
+        })
+    }
 }
 
 impl FlyArgs {
@@ -137,11 +180,12 @@ struct Setup {
     model: CraneModel,
     controller: Controller,
     kind: ProfileKind,
-    plant: PlantArg,
-    cable: crate::validate::CableArg,
+    plant: PlantKind,
+    scenario: Scenario,
 }
 
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
+    let scenario = a.scenario.scenario()?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
     let model =
         CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
@@ -151,7 +195,12 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         ProfileKind::Hardware => HARDWARE_EPSILON,
     };
     let nominal = nominal_model(&model, eps)?;
-    if a.plant == PlantArg::Twin && a.cable == crate::validate::CableArg::Beads {
+    let plant = match (a.plant, a.cable) {
+        (PlantArg::Analytic, _) => PlantKind::Analytic,
+        (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
+        (PlantArg::Twin, crate::validate::CableArg::Wrap) => PlantKind::Twin(CableKind::Wrap),
+    };
+    if plant == PlantKind::Twin(CableKind::Beads) {
         eprintln!(
             "warning: the bead-chain cable model is experimental: the controller does not hold the \
 crane on it, and it runs at about 0.6x real time (docs/beads.md)"
@@ -161,31 +210,9 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         controller: Controller::new(nominal, Gains::PAPER),
         model,
         kind,
-        plant: a.plant,
-        cable: a.cable,
+        plant,
+        scenario,
     })
-}
-
-fn make_plant(s: &Setup, theta0: [f64; 3]) -> Result<Box<dyn Plant>, Failure> {
-    match s.plant {
-        PlantArg::Analytic => Ok(Box::new(lsms_twin::runner::AnalyticPlant::new(
-            s.model.analytic(),
-            s.model.geometry.points,
-            theta0,
-            1.0 / 2000.0,
-        ))),
-        PlantArg::Twin if s.cable == crate::validate::CableArg::Beads => {
-            let opts = lsms_twin::profile::twin_options(s.kind, theta0);
-            let b = lsms_twin::beads::BeadTwin::new(
-                &s.model,
-                opts,
-                lsms_twin::beads::BeadOptions::default(),
-            )
-            .map_err(|e| Failure(format!("bead twin: {e}")))?;
-            Ok(Box::new(b))
-        }
-        PlantArg::Twin => crate::twin_plant(&s.model, s.kind, theta0),
-    }
 }
 
 /// A progress line on stderr while a long run goes, only when stderr is a terminal.
@@ -275,46 +302,96 @@ fn stats_row(title: &str, s: &ErrorStats) -> String {
 
 const TABLE_HEADER: &str = "test           max|e_i| [deg]            mean|e_i| [deg]           std|e_i| [deg]\n               i=0     i=1     i=2      i=0     i=1     i=2      i=0     i=1     i=2";
 
-/// Two observers fed the same ticks.
-struct FanOut<'a>(&'a mut dyn Observer, &'a mut dyn Observer);
+/// The command line's hooks on a suite: a progress line, a recording per test, the figures and the
+/// CSV log of each test.
+struct CliHooks<'a> {
+    model: &'a CraneModel,
+    session: Option<&'a Session>,
+    plots: Option<&'a Path>,
+    csv: Option<&'a Path>,
+    progress: Progress,
+    recorder: Option<Recorder>,
+}
 
-impl Observer for FanOut<'_> {
-    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
-        self.0.tick(tick, plant);
-        self.1.tick(tick, plant);
+impl SuiteHooks for CliHooks<'_> {
+    fn begin(&mut self, test: SuiteTest, t_end: f64) -> Result<(), String> {
+        self.progress = progress(test.key(), t_end);
+        self.recorder = match self.session {
+            Some(ses) => Some(ses.recorder(test.key(), self.model).map_err(|e| e.to_string())?),
+            None => None,
+        };
+        Ok(())
+    }
+    fn observer(&mut self) -> &mut dyn Observer {
+        self
+    }
+    fn end(&mut self, test: SuiteTest, run: &Run) -> Result<(), String> {
+        finish(&self.progress);
+        if let Some(r) = self.recorder.take() {
+            r.finish(Some(run)).map_err(|e| e.to_string())?;
+        }
+        if let Some(dir) = self.plots {
+            lsms_record::figures::write_suite_figure(dir, test, &run.ticks)
+                .map_err(|e| e.to_string())?;
+        }
+        if let (Some(dir), None) = (self.csv, &run.error) {
+            write_csv(&dir.join(format!("{}.csv", test.key())), &run.ticks).map_err(|e| e.0)?;
+        }
+        Ok(())
+    }
+    fn refused(&mut self, test: SuiteTest, error: &TrajectoryError) -> Result<(), String> {
+        if let Some(ses) = self.session {
+            ses.refused(test.key(), self.model, &error.to_string())
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
     }
 }
 
+/// The current test's observers: the progress line, and the recording when there is one.
+impl Observer for CliHooks<'_> {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        self.progress.tick(tick, plant);
+        if let Some(r) = self.recorder.as_mut() {
+            r.tick(tick, plant);
+        }
+    }
+}
+
+/// Fly one trajectory with progress and, when asked, a recording.
 fn fly_one(
-    s: &Setup,
+    s: &mut Setup,
     traj: &Trajectory,
     label: &str,
     session: Option<&Session>,
 ) -> Result<Run, Failure> {
-    let mut plant = make_plant(s, traj.sample(traj.start_time()).theta)?;
-    let mut p = progress(label, traj.end_time());
-    let mut recorder = match session {
-        Some(ses) => Some(ses.recorder(label, &s.model)?),
-        None => None,
+    let mut plant = make_plant(
+        &s.model,
+        s.kind,
+        s.plant,
+        &s.scenario,
+        traj.sample(traj.start_time()).theta,
+    )?;
+    let mut hooks = CliHooks {
+        model: &s.model,
+        session,
+        plots: None,
+        csv: None,
+        progress: progress(label, traj.end_time()),
+        recorder: None,
     };
-    let run = match recorder.as_mut() {
-        Some(r) => fly(
-            plant.as_mut(),
-            &s.controller,
-            traj,
-            &LoopOptions::default(),
-            &mut FanOut(&mut p, r),
-        ),
-        None => fly(
-            plant.as_mut(),
-            &s.controller,
-            traj,
-            &LoopOptions::default(),
-            &mut p,
-        ),
-    };
-    finish(&p);
-    if let Some(r) = recorder {
+    if let Some(ses) = session {
+        hooks.recorder = Some(ses.recorder(label, &s.model)?);
+    }
+    let run = fly(
+        plant.as_mut(),
+        &mut s.controller,
+        traj,
+        &LoopOptions::default(),
+        &mut hooks,
+    );
+    finish(&hooks.progress);
+    if let Some(r) = hooks.recorder.take() {
         r.finish(Some(&run))?;
     }
     Ok(run)
@@ -328,7 +405,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             a.time_scale
         )));
     }
-    let s = setup(&a.fly)?;
+    let mut s = setup(&a.fly)?;
     let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {
         None => SuiteTest::ALL.to_vec(),
@@ -342,140 +419,141 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     if let Some(dir) = &a.csv {
         std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
     }
-    let mut json_out = serde_json::Map::new();
-    let mut rows = Vec::new();
-    let mut logs = Vec::new();
-    let mut holds = Vec::new();
-    let mut bounds = Vec::new();
-    for test in tests {
-        let traj = match test.trajectory(a.time_scale, &s.model.envelope, &s.model.limits) {
-            Ok(t) => t,
-            Err(e) => {
-                if let Some(ses) = &session {
-                    ses.refused(test.key(), &s.model, &e.to_string())?;
-                }
-                return Err(e.into());
-            }
-        };
-        let run = fly_one(&s, &traj, test.key(), session.as_ref())?;
-        if let Some(dir) = &a.plots {
-            lsms_record::figures::write_suite_figure(dir, test, &run.ticks)?;
-        }
-        if let Some(e) = &run.error {
-            return Err(Failure(format!("{}: {e}", test.key())));
-        }
-        let st = error_stats(&run.ticks, traj.start_time());
-        if let Some(dir) = &a.csv {
-            write_csv(&dir.join(format!("{}.csv", test.key())), &run.ticks)?;
-        }
-        let sw = switches(&run.ticks);
-        let held = held_joints(test);
-        let hold: Vec<(usize, f64)> = (0..3)
-            .filter(|&j| held[j])
-            .map(|j| (j, st.max_deg[j]))
-            .collect();
-        let mut o = stats_json(&st);
-        o["switches"] = json!(sw
-            .iter()
-            .map(|x| json!({"t": x.t, "cable": x.cable.to_string(), "change": x.change, "believed": x.believed,
-                            "theta1_deg": x.theta_deg[0], "theta2_deg": x.theta_deg[1]}))
-            .collect::<Vec<_>>());
-        o["position_hold_max_deg"] = json!(hold
-            .iter()
-            .map(|(j, v)| (JOINT_NAMES[*j].to_string(), json!(v)))
-            .collect::<serde_json::Map<_, _>>());
-        let theta_d_bar = run
-            .ticks
-            .iter()
-            .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
-            .fold(0.0, f64::max);
-        let (t1, t2) = theorem_bounds(&s.model, &s.controller.model, s.kind, theta_d_bar);
-        let measured = [
-            run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max),
-            run.ticks
-                .iter()
-                .map(|t| t.e[1].hypot(t.e[2]))
-                .fold(0.0, f64::max),
-        ];
-        o["theorems"] = json!({
-            "waist_bound_deg": t1.ultimate_bound.to_degrees(),
-            "waist_measured_deg": measured[0].to_degrees(),
-            "shoulder_elbow_bound_deg": t2.ultimate_bound.to_degrees(),
-            "shoulder_elbow_measured_deg": measured[1].to_degrees(),
-            "conditions_met": t1.conditions_met && t2.conditions_met && t2.gain_ratio_ok,
-        });
-        bounds.push((
-            test,
-            t1.ultimate_bound,
-            measured[0],
-            t2.ultimate_bound,
-            measured[1],
-            t2.gain_ratio_ok && t2.conditions_met,
-        ));
-        json_out.insert(test.key().into(), o);
-        rows.push(stats_row(test.title(), &st));
-        logs.push((test, sw));
-        holds.push((test, hold));
-    }
+    let opts = SuiteOptions {
+        profile: s.kind,
+        plant: s.plant,
+        scenario: s.scenario,
+        tests,
+        time_scale: a.time_scale,
+        control: LoopOptions::default(),
+    };
+    let mut hooks = CliHooks {
+        model: &s.model,
+        session: session.as_ref(),
+        plots: a.plots.as_deref(),
+        csv: a.csv.as_deref(),
+        progress: progress("", 0.0),
+        recorder: None,
+    };
+    let report = run_suite(&s.model, &opts, &mut s.controller, &mut hooks).map_err(|e| match e {
+        // A refused trajectory is reported as the trajectory's own error.
+        SuiteError::Trajectory { source, .. } => Failure(source.to_string()),
+        other => Failure(other.to_string()),
+    })?;
     if let Some(ses) = session {
         ses.close()?;
     }
     if a.fly.json {
-        json_out.insert("profile".into(), json!(s.kind.key()));
-        println!("{}", serde_json::to_string_pretty(&json_out)?);
-        return Ok(());
+        println!("{}", serde_json::to_string_pretty(&suite_json(&report))?);
+    } else {
+        print_suite(&report);
     }
-    println!(
-        "LSMS suite, profile {}, plant {}, control at 400 Hz, gains kappa = (1.25, 3.50, 3.50)",
-        s.kind.key(),
-        match (s.plant, s.cable) {
-            (PlantArg::Twin, crate::validate::CableArg::Beads) => "twin (bead-chain cables)",
-            (PlantArg::Twin, _) => "twin (wrap cables)",
-            _ => "analytic",
+    Ok(())
+}
+
+/// The suite report as JSON: per test its Table III statistics, switches, position-hold errors
+/// and theorem bounds; the profile and the scenario.
+fn suite_json(r: &SuiteReport) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for t in &r.tests {
+        let mut o = stats_json(&t.stats);
+        o["switches"] = json!(t
+            .switches
+            .iter()
+            .map(|x| json!({"t": x.t, "cable": x.cable.to_string(), "change": x.change, "believed": x.believed,
+                            "theta1_deg": x.theta_deg[0], "theta2_deg": x.theta_deg[1]}))
+            .collect::<Vec<_>>());
+        o["position_hold_max_deg"] = json!(t
+            .hold
+            .iter()
+            .map(|(j, v)| (j.name().to_string(), json!(v)))
+            .collect::<serde_json::Map<_, _>>());
+        if let Some(th) = &t.theorems {
+            o["theorems"] = json!({
+                "waist_bound_deg": th.waist_bound.to_degrees(),
+                "waist_measured_deg": th.waist_measured.to_degrees(),
+                "shoulder_elbow_bound_deg": th.shoulder_elbow_bound.to_degrees(),
+                "shoulder_elbow_measured_deg": th.shoulder_elbow_measured.to_degrees(),
+                "conditions_met": th.theorem1_met && th.theorem2_met,
+            });
         }
+        out.insert(t.test.key().into(), o);
+    }
+    out.insert("profile".into(), json!(r.profile.key()));
+    out.insert(
+        "scenario".into(),
+        json!({"payload_kg": r.scenario.payload_kg, "gravity_m_s2": r.scenario.gravity,
+               "plant": r.plant.describe(), "control_hz": r.control_hz,
+               "gains": r.gains.map(|g| g.as_array())}),
+    );
+    serde_json::Value::Object(out)
+}
+
+/// The suite report as tables: Table III, position-hold errors, Theorems 1–2, the switch log.
+fn print_suite(r: &SuiteReport) {
+    let gains = match r.gains {
+        Some(g) => format!(
+            ", gains kappa = ({:.2}, {:.2}, {:.2})",
+            g.kappa0, g.kappa1, g.kappa2
+        ),
+        None => String::new(),
+    };
+    println!(
+        "LSMS suite, profile {}, plant {}, control at {:.0} Hz{gains}",
+        r.profile.key(),
+        r.plant.describe(),
+        r.control_hz,
+    );
+    println!(
+        "scenario: payload {} kg, gravity {} m/s^2",
+        r.scenario.payload_kg, r.scenario.gravity
     );
     println!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
-    for r in rows {
-        println!("{r}");
+    for t in &r.tests {
+        println!("{}", stats_row(t.test.title(), &t.stats));
     }
     println!("\nPosition-hold errors (joints whose desired rate is zero), max |e| [deg]:");
-    for (test, hold) in &holds {
-        let parts: Vec<String> = hold
+    for t in &r.tests {
+        let parts: Vec<String> = t
+            .hold
             .iter()
-            .map(|(j, v)| format!("{} {v:.4}", JOINT_NAMES[*j]))
+            .map(|(j, v)| format!("{} {v:.4}", j.name()))
             .collect();
         if !parts.is_empty() {
-            println!("  {:<14} {}", test.title(), parts.join(", "));
+            println!("  {:<14} {}", t.test.title(), parts.join(", "));
         }
     }
-    println!(
-        "\nTheorems 1-2 (Eq. 38, 41; mu = xi = {THEOREM_MU}): ultimate bound vs measured max, deg"
-    );
-    println!(
-        "  {:<14} {:>10} {:>10}   {:>12} {:>12}  conditions",
-        "test", "|e0| bound", "measured", "||e|| bound", "measured"
-    );
-    for (test, b0, m0, b, m, ok) in &bounds {
+    if r.tests.iter().any(|t| t.theorems.is_some()) {
         println!(
-            "  {:<14} {:>10.4} {:>10.4}   {:>12.4} {:>12.4}  {}",
-            test.title(),
-            b0.to_degrees(),
-            m0.to_degrees(),
-            b.to_degrees(),
-            m.to_degrees(),
-            if *ok { "met" } else { "NOT met" }
+            "\nTheorems 1-2 (Eq. 38, 41; mu = xi = {THEOREM_MU}): ultimate bound vs measured max, deg"
         );
+        println!(
+            "  {:<14} {:>10} {:>10}   {:>12} {:>12}  conditions",
+            "test", "|e0| bound", "measured", "||e|| bound", "measured"
+        );
+        for t in &r.tests {
+            let Some(b) = &t.theorems else { continue };
+            println!(
+                "  {:<14} {:>10.4} {:>10.4}   {:>12.4} {:>12.4}  {}",
+                t.test.title(),
+                b.waist_bound.to_degrees(),
+                b.waist_measured.to_degrees(),
+                b.shoulder_elbow_bound.to_degrees(),
+                b.shoulder_elbow_measured.to_degrees(),
+                if b.theorem2_met { "met" } else { "NOT met" }
+            );
+        }
     }
     println!(
         "\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant"
     );
-    for (test, sw) in &logs {
-        println!("  {}:", test.title());
+    for t in &r.tests {
+        println!("  {}:", t.test.title());
         println!(
             "    {:>9}  {:<5} {:<6} {:<10} {:>10} {:>10}",
             "t [s]", "cable", "change", "source", "theta1", "theta2"
         );
-        for x in sw {
+        for x in &t.switches {
             println!(
                 "    {:>9.3}  {:<5} {:<6} {:<10} {:>10.3} {:>10.3}",
                 x.t,
@@ -487,7 +565,6 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             );
         }
     }
-    Ok(())
 }
 
 /// Read a trajectory file: a sampled CSV (`t` first) or an untimed waypoint file.
@@ -514,7 +591,7 @@ fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failur
                 return Err(Failure(format!(
                     "{}: line {line}: {} angle {:.3} deg is outside the safe envelope [{:.2}, {:.2}] deg",
                     path.display(),
-                    JOINT_NAMES[j],
+                    Joint::ALL[j].name(),
                     theta[j].to_degrees(),
                     model.envelope.theta_min[j].to_degrees(),
                     model.envelope.theta_max[j].to_degrees()
@@ -542,7 +619,7 @@ fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failur
 
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
-    let s = setup(&a.fly)?;
+    let mut s = setup(&a.fly)?;
     let session = Session::open(&a.fly.record_options())?;
     let traj = match read_trajectory(&a.trajectory, &s.model) {
         Ok(t) => t,
@@ -553,7 +630,7 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
             return Err(e);
         }
     };
-    let run = fly_one(&s, &traj, "run", session.as_ref())?;
+    let run = fly_one(&mut s, &traj, "run", session.as_ref())?;
     if let Some(ses) = session {
         ses.close()?;
     }
@@ -561,7 +638,7 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
         write_csv(path, &run.ticks)?;
     }
     if let Some(e) = &run.error {
-        return Err(Failure(e.clone()));
+        return Err(Failure(e.to_string()));
     }
     let st = error_stats(&run.ticks, traj.start_time());
     if a.fly.json {

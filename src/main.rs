@@ -298,8 +298,9 @@ fn sweep(
         let (a1, a2) = if j == 1 { (x, t2) } else { (t1, x) };
         let c = m.cables(a1, a2);
         twin.set_pose([0.0, a1, a2])?;
-        let (la, lb, cd, ch, ci) = twin.cable_summary();
-        let (cd, ch, ci) = (cd as u8, ch as u8, ci as u8);
+        let cs = twin.cable_summary();
+        let [la, lb] = cs.length;
+        let [cd, ch, ci] = cs.contact.map(u8::from);
         if csv {
             println!(
                 "{:.6},{:.6},{:.9},{:.9},{},{},{la:.9},{lb:.9},{cd},{ch},{ci}",
@@ -402,14 +403,4 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
-}
-
-/// The physics twin as a plant for the closed loop, in the profile's options.
-pub(crate) fn twin_plant(
-    model: &CraneModel,
-    kind: lsms_twin::profile::ProfileKind,
-    theta0: [f64; 3],
-) -> Result<Box<dyn lsms_twin::runner::Plant>, Failure> {
-    let opts = lsms_twin::profile::twin_options(kind, theta0);
-    Ok(Box::new(lsms_twin::runner::TwinPlant::new(model, opts)?))
 }

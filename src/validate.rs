@@ -3,6 +3,7 @@
 
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
+use lsms_control::Pulley;
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
@@ -29,9 +30,8 @@ pub struct ValidateArgs {
     /// Mean joint rate of the slow ramp (deg/s).
     #[arg(long, default_value_t = 2.0)]
     pub rate: f64,
-    /// Payload at K (kg).
-    #[arg(long, default_value_t = 35.0)]
-    pub payload: f64,
+    #[command(flatten)]
+    pub scenario: crate::fly::ScenarioArgs,
     /// Physics rate (Hz). Default: 1000 for the wrap model (quasi-static: the results equal those at
     /// 2 kHz, see lsms_twin::validate::QUASI_STATIC_HZ), the twin's 2000 for the bead chains.
     #[arg(long = "physics-hz")]
@@ -78,8 +78,8 @@ fn print_table(r: &ValidateReport, radius: &str) {
     );
     for s in &r.spreaders {
         let name = match s.spreader {
-            'D' => "D theta1*",
-            'I' => "I theta2*",
+            Pulley::D => "D theta1*",
+            Pulley::I => "I theta2*",
             _ => "H theta2**",
         };
         println!(
@@ -111,11 +111,11 @@ fn print_table(r: &ValidateReport, radius: &str) {
 pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
     let model = CraneModel::from_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let scenario = args.scenario.scenario().map_err(|e| e.0)?;
     for (name, v) in [
         ("ea-scale", args.ea_scale),
         ("damping-scale", args.damping_scale),
         ("rate", args.rate),
-        ("payload", args.payload),
     ]
     .into_iter()
     .chain(args.physics_hz.map(|hz| ("physics-hz", hz)))
@@ -134,7 +134,8 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         ea_scale: args.ea_scale,
         damping_scale: args.damping_scale,
         rate_deg_s: args.rate,
-        payload_kg: args.payload,
+        payload_kg: scenario.payload_kg,
+        gravity: scenario.gravity,
         physics_hz: args.physics_hz,
         ..ValidateOptions::default()
     };

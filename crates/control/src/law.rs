@@ -96,3 +96,41 @@ impl Controller {
         }
     }
 }
+
+/// A trajectory-tracking control law: sensed θ and the desired θ_d, θ̇_d in, motor speed commands
+/// ω_c out, with the analytic model it believes in. The paper's law (Eq. 23, 24, 27) is
+/// [`Controller`]; any user-written law flies the same plants through the same runner.
+pub trait ControlLaw {
+    /// The analytic model of the crane the law believes in (Assumption 4's nominal geometry).
+    fn model(&self) -> &AnalyticModel;
+    /// The paper's gains κ, when the law is the paper's (they enter the bounds of Theorems 1–2).
+    fn gains(&self) -> Option<Gains> {
+        None
+    }
+    /// Motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s); the configurations in
+    /// the output are the ones the law believes (for the switch log).
+    fn command(
+        &mut self,
+        theta: &[f64; 3],
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput;
+}
+
+impl ControlLaw for Controller {
+    fn model(&self) -> &AnalyticModel {
+        &self.model
+    }
+    fn gains(&self) -> Option<Gains> {
+        Some(self.gains)
+    }
+    #[inline]
+    fn command(
+        &mut self,
+        theta: &[f64; 3],
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput {
+        Controller::command(self, theta, theta_d, theta_d_dot)
+    }
+}

@@ -23,11 +23,10 @@
 //! ([`BeadState::wrap_length`], [`BeadState::wrap_contact`]); it never drives the beads.
 
 use crate::convert::{from_rapier_vec, to_rapier_vec};
-use crate::motor::Motors;
-use crate::runner::{Observation, Plant, Scene, MAX_SCENE_PATH};
-use crate::sensor::SplitMix64;
-use crate::twin::{RigPulley, Twin, TwinError, TwinOptions};
+use crate::runner::{Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};
+use crate::twin::{stages, RigPulley, Twin, TwinError, TwinOptions};
 use crate::urdf::CraneModel;
+use lsms_control::{Cable, Point, Pulley};
 use nalgebra::{Point3, Vector3};
 use rapier3d_f64::dynamics::{
     ImpulseJointHandle, RigidBodyBuilder, RigidBodyHandle, RopeJointBuilder, SphericalJointBuilder,
@@ -85,8 +84,8 @@ impl Default for BeadOptions {
 /// Contact state of one pulley (D, F, H or I) of the bead twin, from Rapier's narrow phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeadPulley {
-    /// The point letter.
-    pub point: char,
+    /// The pulley.
+    pub point: Pulley,
     /// Whether any bead is in active contact with positive normal impulse.
     pub in_contact: bool,
     /// Total normal force of the beads on the pulley (N).
@@ -145,8 +144,6 @@ pub struct BeadTwin {
     twin: Twin,
     chains: [Chain; 2],
     bopts: BeadOptions,
-    motors: Motors,
-    rng: SplitMix64,
     dt: f64,
     bead_radius: f64,
     k_local: Vector3<f64>,
@@ -231,7 +228,7 @@ impl BeadTwin {
         }
         let mut twin = Twin::new(model, opts)?;
         let dt = twin.dt();
-        let bodies = twin.body_handles();
+        let bodies = twin.model().body_handles();
         let s0 = *twin.state();
         let l_max = s0.rest_length[0].max(s0.rest_length[1]);
         let n_of =
@@ -239,7 +236,8 @@ impl BeadTwin {
         let seg_max = (0..2)
             .map(|c| s0.rest_length[c] / (n_of(c) + 1) as f64)
             .fold(0.0, f64::max);
-        let r_min = (0..2)
+        let r_min = Cable::ALL
+            .into_iter()
             .flat_map(|c| twin.rig_pulleys(c))
             .filter_map(|p| {
                 twin.world().colliders[p.collider]
@@ -263,9 +261,10 @@ impl BeadTwin {
             ip.contact_softness.natural_frequency = bopts.contact_hz;
             ip.static_contact_softness.natural_frequency = 2.0 * bopts.contact_hz;
         }
-        for c in 0..2 {
-            let (spool_local, end_body, end_local, ir) = twin.rig_anchors(c);
-            let rig_pulleys = twin.rig_pulleys(c);
+        for cable in Cable::ALL {
+            let c = cable.index();
+            let (spool_local, end_body, end_local, ir) = twin.rig_anchors(cable);
+            let rig_pulleys = twin.rig_pulleys(cable);
             let spec = &model.cables[c];
             let n = n_of(c);
             let bead_group = Group::from_bits_truncate(1 << (8 + c));
@@ -278,7 +277,7 @@ impl BeadTwin {
                 let (local, r, half, pos) = {
                     let col = &w.colliders[p.collider];
                     let cy = col.shape().as_cylinder().ok_or_else(|| {
-                        TwinError::Model(format!("pulley {} collider is not a cylinder", p.letter))
+                        TwinError::Model(format!("pulley {} collider is not a cylinder", p.pulley))
                     })?;
                     (
                         *col.position_wrt_parent().unwrap_or(col.position()),
@@ -294,7 +293,7 @@ impl BeadTwin {
                 if k == 0 {
                     normal = pos.rotation * Vector3::y();
                 }
-                let bit = 1u32 << p.slot;
+                let bit = 1u32 << p.pulley.index();
                 pulley_bits |= bit;
                 // Axially extended (≥ 3 r_bead) so that a bead meets the cylindrical face with an
                 // in-plane normal instead of sliding off the rim out of the cable plane.
@@ -409,36 +408,19 @@ impl BeadTwin {
         }
         let chain_b = chains.pop().expect("two chains");
         let chain_a = chains.pop().expect("two chains");
-        let max_speed = [
-            model.waist.motor_max_speed,
-            model.cables[0].motor_max_speed,
-            model.cables[1].motor_max_speed,
-        ];
-        let max_accel = [
-            model.waist.motor_max_accel,
-            model.cables[0].motor_max_accel,
-            model.cables[1].motor_max_accel,
-        ];
-        let mut pulleys = [BeadPulley {
-            point: '?',
+        let pulleys = Pulley::ALL.map(|point| BeadPulley {
+            point,
             in_contact: false,
             normal_force: 0.0,
             gap: 0.0,
-        }; 4];
-        for ch in [&chain_a, &chain_b] {
-            for (p, _, _) in &ch.pulleys {
-                pulleys[p.slot].point = p.letter;
-            }
-        }
+        });
         let mut bt = BeadTwin {
-            motors: Motors::new(opts.motors, max_speed, max_accel, opts.seed),
-            rng: SplitMix64::new(opts.seed ^ 0xB1AD),
             twin,
             chains: [chain_a, chain_b],
             bopts,
             dt,
             bead_radius: rb,
-            k_local: model.point('K'),
+            k_local: model.point(Point::K),
             state: BeadState {
                 t: 0.0,
                 theta: s0.theta,
@@ -615,11 +597,12 @@ impl BeadTwin {
                         (d - axis * d.dot(&axis)).norm() - r
                     })
                     .fold(f64::INFINITY, f64::min);
-                let s = &mut self.state.pulleys[p.slot];
+                let slot = p.pulley.index();
+                let s = &mut self.state.pulleys[slot];
                 s.in_contact = touching;
                 s.normal_force = f;
                 s.gap = gap;
-                self.state.wrap_contact[p.slot] = ts.paths[c].pulleys[k].in_contact;
+                self.state.wrap_contact[slot] = ts.paths[c].pulleys[k].in_contact;
             }
             self.state.tension[c] = t;
         }
@@ -633,7 +616,8 @@ impl BeadTwin {
         self.state.theta = ts.theta;
         self.state.theta_dot = ts.theta_dot;
         self.state.t = ts.t;
-        self.state.theta_sensed = self.twin.options().sensors.sense(&ts.theta, &mut self.rng);
+        let (m, d) = self.twin.split_mut();
+        self.state.theta_sensed = m.options().sensors.sense(&ts.theta, &mut d.rng);
     }
 
     /// One physics step with motor commands ω_c (rad/s).
@@ -648,9 +632,8 @@ impl BeadTwin {
             }
         }
         let dt = self.dt;
-        let omega = self.motors.advance(omega_c, self.state.t, dt);
-        let i0 = self.twin.waist_ratio();
-        self.twin.set_waist_rate(i0 * omega[0]);
+        let (m, d) = self.twin.split_mut();
+        let omega = stages::motors(m, d, omega_c);
         for c in 0..2 {
             let ch = &mut self.chains[c];
             ch.rest -= omega[1 + c] * ch.ir * dt;
@@ -659,7 +642,8 @@ impl BeadTwin {
         self.set_lengths();
         self.twin.world_mut().step();
         self.state.omega = omega;
-        self.twin.sync_kinematics(dt)?;
+        let (m, d) = self.twin.split_mut();
+        stages::sync_kinematics(m, d, dt)?;
         self.measure();
         self.check_finite()
     }
@@ -692,21 +676,23 @@ impl Plant for BeadTwin {
     fn dt(&self) -> f64 {
         self.dt
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
-        BeadTwin::step(self, omega_c).map_err(|e| e.to_string())
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
+        Ok(BeadTwin::step(self, omega_c)?)
     }
     fn observe(&self) -> Observation {
         let s = &self.state;
         Observation {
+            t: s.t,
             theta: s.theta,
             theta_sensed: s.theta_sensed,
             omega: s.omega,
             tension: s.tension,
-            contact: [
-                s.pulleys[0].in_contact,
-                s.pulleys[2].in_contact,
-                s.pulleys[3].in_contact,
-            ],
+            path_length: s.path_length,
+            // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
+            pulleys: s.pulleys.map(|p| PulleyContact {
+                in_contact: p.in_contact,
+                measure: -p.gap,
+            }),
         }
     }
     fn scene(&self) -> Scene {

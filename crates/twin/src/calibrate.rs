@@ -120,7 +120,9 @@ pub fn calibrate(model: &CraneModel, targets: &Targets) -> Result<Calibration, M
 /// joint's origin xyz is rotated and its yaw grows by φ (the strut's visual turns with it).
 pub fn rotate_strut_in_text(text: &str, point: char, phi: f64) -> Result<String, ModelError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
-    let link = point_link(point);
+    let link = lsms_control::Point::from_letter(point)
+        .map(point_link)
+        .ok_or_else(|| ModelError::Missing(format!("a point named '{point}' (A-K)")))?;
     let joint = doc
         .root_element()
         .children()

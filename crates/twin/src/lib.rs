@@ -15,6 +15,6 @@ pub mod validate;
 pub use motor::{MotorModel, SpeedError};
 pub use sensor::SensorModel;
 pub use twin::{
-    twin_cable_lengths_at, PulleyState, Twin, TwinError, TwinEvent, TwinOptions, TwinState,
-    WaistFriction,
+    step, twin_cable_lengths_at, CableSummary, PulleyState, Twin, TwinData, TwinError, TwinEvent,
+    TwinModel, TwinOptions, TwinState, WaistFriction,
 };

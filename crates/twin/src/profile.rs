@@ -113,13 +113,14 @@ pub fn twin_options(kind: ProfileKind, theta0: [f64; 3]) -> crate::TwinOptions {
 /// bounds (they shrink as μ grows) that still leave a transient rate of (1 − μ)λ.
 pub const THEOREM_MU: f64 = 0.9;
 
-/// Theorems 1 and 2 (Eq. 38, 41) for a profile's disturbances: δ̄ of [`HARDWARE_SPEED_ERROR`] and ε of
+/// Theorems 1 and 2 (Eq. 38, 41) for a profile's disturbances and the controller's `gains`: δ̄ of [`HARDWARE_SPEED_ERROR`] and ε of
 /// [`HARDWARE_EPSILON`] for the hardware profile, zero for the ideal one; `theta_d_bar` ≥ ‖θ̇_d‖ of
 /// shoulder and elbow over the trajectory; the initial errors are zero (the suite starts on θ_d).
 pub fn theorem_bounds(
     model: &CraneModel,
     nominal: &AnalyticModel,
     kind: ProfileKind,
+    gains: &lsms_control::Gains,
     theta_d_bar: f64,
 ) -> (
     lsms_control::bounds::Theorem1,
@@ -130,12 +131,11 @@ pub fn theorem_bounds(
         ProfileKind::Ideal => ([0.0; 3], 0.0),
         ProfileKind::Hardware => (HARDWARE_SPEED_ERROR, HARDWARE_EPSILON),
     };
-    let gains = lsms_control::Gains::PAPER;
     let t1 = theorem1(nominal.act.i0, gains.kappa0, delta[0], THEOREM_MU, 0.0);
     let t2 = theorem2(
         nominal,
         &model.envelope,
-        &gains,
+        gains,
         &Theorem2Inputs {
             epsilon: eps,
             xi: THEOREM_MU,

@@ -1,23 +1,51 @@
 //! The closed loop: sensed θ → control law (Eq. 23, 24, 27) at the control rate with zero-order hold →
 //! motor commands ω_c → the plant at its own rate. Every control tick is logged.
 
+use crate::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
+use crate::CraneModel;
 use lsms_control::geometry::forward_kinematics;
-use lsms_control::trajectory::Trajectory;
-use lsms_control::{AnalyticModel, CableAConfig, CableBConfig, Controller, CranePoints, Vec3};
+use lsms_control::trajectory::{Sample, Trajectory};
+use lsms_control::{
+    AnalyticModel, Cable, CableAConfig, CableBConfig, ControlLaw, CranePoints, Point, Pulley, Vec3,
+};
+use std::sync::Arc;
 
-/// What the runner reads from a plant after each control period.
+/// Contact of one pulley in a plant's observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PulleyContact {
+    /// Whether the pulley carries its cable.
+    pub in_contact: bool,
+    /// Signed contact measure (m): positive in contact, negative clear (the twin's penetration of the
+    /// chord, or minus its clearance; the beads' gap); its zero crossing interpolates a transition
+    /// within a step. 0 where the plant has no measure (the analytic plant).
+    pub measure: f64,
+}
+
+/// What the runner and its observers read from a plant: its state and the contact state of every
+/// pulley, as the plant's physics decided it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Observation {
+    /// Simulated time of the plant (s).
+    pub t: f64,
     /// True joint angles θ (rad).
     pub theta: [f64; 3],
     /// Joint angles as the sensors report them (rad): the controller's input.
     pub theta_sensed: [f64; 3],
     /// Actual motor speeds ω (rad/s).
     pub omega: [f64; 3],
-    /// Cable tensions (N) of A and B.
+    /// Cable tensions (N) of A and B; NaN where the plant has none.
     pub tension: [f64; 2],
-    /// Physical contact of cable A with D, of cable B with H and with I.
-    pub contact: [bool; 3],
+    /// Cable path lengths ℓ_A, ℓ_B (m); NaN where the plant has none.
+    pub path_length: [f64; 2],
+    /// Contact of pulleys D, F, H, I (index by [`Pulley::index`]).
+    pub pulleys: [PulleyContact; 4],
+}
+
+impl Observation {
+    /// Physical contact of the spreaders D, H, I (index by [`Pulley::spreader_index`]).
+    pub fn spreader_contact(&self) -> [bool; 3] {
+        Pulley::SPREADERS.map(|p| self.pulleys[p.index()].in_contact)
+    }
 }
 
 /// Most points a cable's path can have in a [`Scene`] (spool, two per pulley, attachment).
@@ -40,16 +68,51 @@ pub struct Scene {
     pub k: Vec3,
 }
 
-/// A plant the controller can fly: the analytic joint-rate model or the physics twin.
+/// Why a plant refused a step.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    /// The physics twin's error (wrap or bead cables).
+    #[error(transparent)]
+    Twin(#[from] TwinError),
+    /// The analytic plant's state became non-finite.
+    #[error("analytic plant: non-finite joint angle {0:?}")]
+    NonFinite([f64; 3]),
+}
+
+/// A plant the controller can fly: the analytic joint-rate model, or the physics twin with either
+/// cable model (wrap or beads).
 pub trait Plant {
     /// The plant's integration step (s).
     fn dt(&self) -> f64;
     /// Advance one step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s).
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String>;
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError>;
     /// The current observation.
     fn observe(&self) -> Observation;
     /// The current scene for viewers.
     fn scene(&self) -> Scene;
+}
+
+/// A desired trajectory θ_d(t) as the runner samples it: a [`Trajectory`] or any other reference
+/// (the validation's sweep).
+pub trait Reference {
+    /// First time of the reference (s).
+    fn start_time(&self) -> f64;
+    /// Last time of the reference (s).
+    fn end_time(&self) -> f64;
+    /// θ_d, θ̇_d, θ̈_d at `t`.
+    fn sample(&self, t: f64) -> Sample;
+}
+
+impl Reference for Trajectory {
+    fn start_time(&self) -> f64 {
+        Trajectory::start_time(self)
+    }
+    fn end_time(&self) -> f64 {
+        Trajectory::end_time(self)
+    }
+    fn sample(&self, t: f64) -> Sample {
+        Trajectory::sample(self, t)
+    }
 }
 
 /// Poses of kingpost, arm and forearm in {G} at θ (Eq. 1).
@@ -86,6 +149,8 @@ pub struct AnalyticPlant {
     pub omega: [f64; 3],
     /// Step (s).
     pub h: f64,
+    /// Simulated time (s).
+    pub t: f64,
 }
 
 impl AnalyticPlant {
@@ -97,6 +162,7 @@ impl AnalyticPlant {
             theta,
             omega: [0.0; 3],
             h,
+            t: 0.0,
         }
     }
 }
@@ -105,7 +171,7 @@ impl Plant for AnalyticPlant {
     fn dt(&self) -> f64 {
         self.h
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         let f = |x: &[f64; 3]| self.model.joint_rates(x, omega_c);
         let add = |x: &[f64; 3], v: &[f64; 3], s: f64| {
             [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]]
@@ -119,26 +185,31 @@ impl Plant for AnalyticPlant {
             self.theta[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         self.omega = *omega_c;
+        self.t += h;
         if self.theta.iter().all(|x| x.is_finite()) {
             Ok(())
         } else {
-            Err(format!(
-                "analytic plant: non-finite joint angle {:?}",
-                self.theta
-            ))
+            Err(PlantError::NonFinite(self.theta))
         }
     }
     fn observe(&self) -> Observation {
         let c = self.model.cables(self.theta[1], self.theta[2]);
+        let contact = |in_contact| PulleyContact {
+            in_contact,
+            measure: 0.0,
+        };
         Observation {
+            t: self.t,
             theta: self.theta,
             theta_sensed: self.theta,
             omega: self.omega,
             tension: [f64::NAN; 2],
-            contact: [
-                c.a.config.contact_d(),
-                c.b.config.contact_h(),
-                c.b.config.contact_i(),
+            path_length: [c.a.length, c.b.length],
+            pulleys: [
+                contact(c.a.config.contact_d()),
+                contact(true),
+                contact(c.b.config.contact_h()),
+                contact(c.b.config.contact_i()),
             ],
         }
     }
@@ -223,78 +294,130 @@ impl Default for LoopOptions {
     }
 }
 
+/// The error that stopped a run: the plant's, with the time of the control tick before it.
+#[derive(Debug, thiserror::Error)]
+#[error("t = {t:.4} s: {source}")]
+pub struct RunError {
+    /// Time of the last control tick (s).
+    pub t: f64,
+    /// The plant's error.
+    pub source: PlantError,
+}
+
 /// A finished (or stopped) run: the log, and the error that stopped it, if any.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Run {
     /// One entry per control tick.
     pub ticks: Vec<Tick>,
     /// Why the run stopped early.
-    pub error: Option<String>,
+    pub error: Option<RunError>,
 }
 
-/// Something that watches the loop tick by tick (progress bars, recorders).
+/// Something that watches the loop (progress bars, recorders, statistics, validation).
 pub trait Observer {
     /// Called after each control tick is logged, with the plant in the state the tick saw.
     fn tick(&mut self, _tick: &Tick, _plant: &dyn Plant) {}
+    /// Called after every physics step of the plant (between control ticks).
+    fn step(&mut self, _plant: &dyn Plant) {}
 }
 
 impl Observer for () {}
 
-/// Fly `traj` with `ctl` on `plant` from the trajectory's start; the plant must start where the caller
-/// wants it. The log is allocated once up front; the loop itself does not allocate.
+/// Several observers fed the same ticks and steps, in order.
+pub struct FanOut<'a>(pub Vec<&'a mut dyn Observer>);
+
+impl Observer for FanOut<'_> {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        for o in self.0.iter_mut() {
+            o.tick(tick, plant);
+        }
+    }
+    fn step(&mut self, plant: &dyn Plant) {
+        for o in self.0.iter_mut() {
+            o.step(plant);
+        }
+    }
+}
+
+/// Physics steps per control tick: the control period over the plant's step, rounded, at least 1.
+pub fn steps_per_tick(control_hz: f64, dt: f64) -> usize {
+    (1.0 / control_hz / dt).round().max(1.0) as usize
+}
+
+/// Fly `reference` with `law` on `plant` from the reference's start; the plant must start where
+/// the caller wants it. The plant runs ⌈(t_end − t0)/dt⌉ physics steps to the reference's end (or
+/// `opts.t_end`); the control law runs before every [`steps_per_tick`]-th step, at the plant's own
+/// time t0 + k·dt, with zero-order hold in between, and once more at the end when the last step
+/// completes a control period. The log is allocated once up front; the loop itself does not
+/// allocate.
 pub fn fly(
     plant: &mut dyn Plant,
-    ctl: &Controller,
-    traj: &Trajectory,
+    law: &mut dyn ControlLaw,
+    reference: &dyn Reference,
     opts: &LoopOptions,
     observer: &mut dyn Observer,
 ) -> Run {
-    let t0 = traj.start_time();
-    let t_end = opts.t_end.unwrap_or(traj.end_time());
-    let period = 1.0 / opts.control_hz;
-    let sub = (period / plant.dt()).round().max(1.0) as usize;
-    let n_ticks = ((t_end - t0) / period).floor() as usize + 1;
-    let mut ticks = Vec::with_capacity(n_ticks);
-    let mut error = None;
-    for k in 0..n_ticks {
-        let t = t0 + k as f64 * period;
-        let obs = plant.observe();
-        let d = traj.sample(t);
-        let out = ctl.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
-        let tick = Tick {
-            t,
-            theta: obs.theta,
-            theta_sensed: obs.theta_sensed,
-            theta_d: d.theta,
-            theta_d_dot: d.theta_dot,
-            e: [
-                obs.theta[0] - d.theta[0],
-                obs.theta[1] - d.theta[1],
-                obs.theta[2] - d.theta[2],
-            ],
-            omega_c: out.omega_c,
-            omega: obs.omega,
-            tension: obs.tension,
-            config_a: out.config_a,
-            config_b: out.config_b,
-            contact: obs.contact,
-        };
-        ticks.push(tick);
-        observer.tick(&tick, &*plant);
-        if k + 1 == n_ticks {
+    let t0 = reference.start_time();
+    let t_end = opts.t_end.unwrap_or(reference.end_time());
+    let dt = plant.dt();
+    let sub = steps_per_tick(opts.control_hz, dt);
+    let n_steps = ((t_end - t0) / dt).ceil().max(0.0) as usize;
+    let mut ticks = Vec::with_capacity(n_steps / sub + 1);
+    let mut omega_c = [0.0; 3];
+    let mut tick_t = t0;
+    for k in 0..=n_steps {
+        if k % sub == 0 {
+            tick_t = t0 + k as f64 * dt;
+            omega_c = control_tick(plant, law, reference, tick_t, &mut ticks, observer);
+        }
+        if k == n_steps {
             break;
         }
-        for _ in 0..sub {
-            if let Err(e) = plant.step(&out.omega_c) {
-                error = Some(format!("t = {t:.4} s: {e}"));
-                break;
-            }
+        if let Err(source) = plant.step(&omega_c) {
+            return Run {
+                ticks,
+                error: Some(RunError { t: tick_t, source }),
+            };
         }
-        if error.is_some() {
-            break;
-        }
+        observer.step(&*plant);
     }
-    Run { ticks, error }
+    Run { ticks, error: None }
+}
+
+/// One control tick: observe the plant, sample the reference at `t`, evaluate the law, log the
+/// tick and show it to the observer; returns the commands to hold until the next tick.
+fn control_tick(
+    plant: &mut dyn Plant,
+    law: &mut dyn ControlLaw,
+    reference: &dyn Reference,
+    t: f64,
+    ticks: &mut Vec<Tick>,
+    observer: &mut dyn Observer,
+) -> [f64; 3] {
+    let obs = plant.observe();
+    let d = reference.sample(t);
+    let out = law.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
+    let tick = Tick {
+        t,
+        theta: obs.theta,
+        theta_sensed: obs.theta_sensed,
+        theta_d: d.theta,
+        theta_d_dot: d.theta_dot,
+        e: [
+            obs.theta[0] - d.theta[0],
+            obs.theta[1] - d.theta[1],
+            obs.theta[2] - d.theta[2],
+        ],
+        omega_c: out.omega_c,
+        omega: obs.omega,
+        tension: obs.tension,
+        config_a: out.config_a,
+        config_b: out.config_b,
+        contact: obs.spreader_contact(),
+    };
+    ticks.push(tick);
+    observer.tick(&tick, &*plant);
+    out.omega_c
 }
 
 /// Table III's statistics of |θ_i − θ_di| (deg) over a set of ticks.
@@ -343,8 +466,8 @@ pub struct Switch {
     pub t: f64,
     /// θ1, θ2 at that tick (deg, true angles).
     pub theta_deg: [f64; 2],
-    /// Which cable (A or B).
-    pub cable: char,
+    /// Which cable.
+    pub cable: Cable,
     /// The change, e.g. "a->b".
     pub change: String,
     /// Whether the controller believed it (true) or the plant's contact changed (false).
@@ -375,12 +498,12 @@ pub fn switches(ticks: &[Tick]) -> Vec<Switch> {
                 })
             }
         };
-        push('A', p.config_a.letter(), q.config_a.letter(), true);
-        push('B', p.config_b.letter(), q.config_b.letter(), true);
+        push(Cable::A, p.config_a.letter(), q.config_a.letter(), true);
+        push(Cable::B, p.config_b.letter(), q.config_b.letter(), true);
         let ca = |c: &[bool; 3]| if c[0] { 'b' } else { 'a' };
-        push('A', ca(&p.contact), ca(&q.contact), false);
+        push(Cable::A, ca(&p.contact), ca(&q.contact), false);
         push(
-            'B',
+            Cable::B,
             config_b_from_contact(&p.contact),
             config_b_from_contact(&q.contact),
             false,
@@ -389,24 +512,52 @@ pub fn switches(ticks: &[Tick]) -> Vec<Switch> {
     out
 }
 
-/// The physics twin as a [`Plant`], with the end effector K of its model for the scene.
+/// Signed contact measure of pulley `p` in the twin state: in contact, the wrap angle times the
+/// reduced span length (≈ the chord's penetration, m); clear, minus the clearance (m).
+pub fn contact_measure(s: &TwinState, p: Pulley) -> f64 {
+    let ps = s.pulley(p);
+    if !ps.in_contact {
+        return -ps.clearance;
+    }
+    // Position of the pulley in its cable's routing: D is A's first; F, H, I are B's.
+    let (cable, k) = match p {
+        Pulley::D => (0, 0),
+        other => (1, other.index() - 1),
+    };
+    let path = &s.paths[cable];
+    let m = (0..k).filter(|&i| path.pulleys[i].in_contact).count();
+    let pts = path.points();
+    let l1 = (pts[1 + 2 * m] - pts[2 * m]).norm();
+    let l2 = (pts[3 + 2 * m] - pts[2 + 2 * m]).norm();
+    let inv = 1.0 / l1.max(1e-9) + 1.0 / l2.max(1e-9);
+    ps.wrap_angle / inv
+}
+
+/// The physics twin with the wrap-model cables as a [`Plant`], with the end effector K of its
+/// model for the scene.
+#[derive(Clone)]
 pub struct TwinPlant {
     /// The twin.
-    pub twin: crate::Twin,
+    pub twin: Twin,
     /// K in the forearm frame {2}.
     pub k_local: Vec3,
 }
 
 impl TwinPlant {
     /// Build the twin of `model` with `opts`.
-    pub fn new(
-        model: &crate::CraneModel,
-        opts: crate::TwinOptions,
-    ) -> Result<Self, crate::TwinError> {
+    pub fn new(model: &CraneModel, opts: TwinOptions) -> Result<Self, TwinError> {
         Ok(TwinPlant {
-            twin: crate::Twin::new(model, opts)?,
-            k_local: model.geometry.points.k,
+            twin: Twin::new(model, opts)?,
+            k_local: model.point(Point::K),
         })
+    }
+
+    /// A plant with fresh data of a shared twin model.
+    pub fn from_model(model: Arc<TwinModel>, crane: &CraneModel) -> Self {
+        TwinPlant {
+            twin: Twin::from_model(model),
+            k_local: crane.point(Point::K),
+        }
     }
 }
 
@@ -414,21 +565,22 @@ impl Plant for TwinPlant {
     fn dt(&self) -> f64 {
         self.twin.dt()
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
-        self.twin.step(omega_c).map_err(|e| e.to_string())
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
+        Ok(self.twin.step(omega_c)?)
     }
     fn observe(&self) -> Observation {
         let s = self.twin.state();
         Observation {
+            t: s.t,
             theta: s.theta,
             theta_sensed: s.theta_sensed,
             omega: s.omega,
             tension: s.tension,
-            contact: [
-                s.pulleys[0].in_contact,
-                s.pulleys[2].in_contact,
-                s.pulleys[3].in_contact,
-            ],
+            path_length: s.path_length,
+            pulleys: Pulley::ALL.map(|p| PulleyContact {
+                in_contact: s.pulley(p).in_contact,
+                measure: contact_measure(s, p),
+            }),
         }
     }
     fn scene(&self) -> Scene {
@@ -446,12 +598,7 @@ impl Plant for TwinPlant {
             link_poses: [self.twin.body_pose(0), self.twin.body_pose(1), fore],
             path,
             n_path,
-            pulley_contact: [
-                s.pulleys[0].in_contact,
-                s.pulleys[1].in_contact,
-                s.pulleys[2].in_contact,
-                s.pulleys[3].in_contact,
-            ],
+            pulley_contact: s.pulleys.map(|p| p.in_contact),
             tension: s.tension,
             k: (fore * nalgebra::Point3::from(self.k_local)).coords,
         }

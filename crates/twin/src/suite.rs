@@ -2,8 +2,16 @@
 //! Trajectories are smooth (C2), rest-to-rest between waypoints, held between moves, and checked
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
+use crate::beads::{BeadOptions, BeadTwin};
+use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
+use crate::runner::{
+    error_stats, fly, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions, Observer,
+    Plant, Run, RunError, Switch, TwinPlant,
+};
+use crate::twin::{TwinError, TwinOptions};
+use crate::CraneModel;
 use lsms_control::trajectory::{Blend, Limits, Trajectory, TrajectoryError, Waypoint};
-use lsms_control::SafeEnvelope;
+use lsms_control::{ControlLaw, Gains, Joint, SafeEnvelope};
 
 /// One of the paper's four tests.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -141,5 +149,316 @@ pub fn held_joints(test: SuiteTest) -> [bool; 3] {
         SuiteTest::Shoulder => [true, false, true],
         SuiteTest::Elbow => [true, true, false],
         SuiteTest::All => [false, false, false],
+    }
+}
+
+/// The scenario of a run: the payload hanging at K and the gravity the crane works in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scenario {
+    /// Payload point mass at K (kg).
+    pub payload_kg: f64,
+    /// Gravity (m/s², +z of {G}).
+    pub gravity: f64,
+}
+
+impl Default for Scenario {
+    /// The L35's rating: 35 kg in lunar gravity.
+    fn default() -> Self {
+        Scenario {
+            payload_kg: 35.0,
+            gravity: crate::twin::LUNAR_GRAVITY,
+        }
+    }
+}
+
+/// The cable model of the physics twin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CableKind {
+    /// Massless elastic cables wrapping the pulleys ([`crate::cable`]).
+    Wrap,
+    /// Bead chains on Rapier joints over the pulley colliders ([`crate::beads`], experimental).
+    Beads,
+}
+
+/// Which plant the controller flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantKind {
+    /// The physics twin with a cable model.
+    Twin(CableKind),
+    /// The analytic joint-rate model of Eq. (18)–(20) (the controller's own model of the world).
+    Analytic,
+}
+
+impl PlantKind {
+    /// How the plant is named in reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            PlantKind::Twin(CableKind::Beads) => "twin (bead-chain cables)",
+            PlantKind::Twin(CableKind::Wrap) => "twin (wrap cables)",
+            PlantKind::Analytic => "analytic",
+        }
+    }
+}
+
+/// Physics step (s) of the analytic plant and the twin's default rate: 2 kHz.
+pub const PLANT_HZ: f64 = 2000.0;
+
+/// The plant of a profile and scenario, at rest at θ0.
+pub fn make_plant(
+    crane: &CraneModel,
+    profile: ProfileKind,
+    plant: PlantKind,
+    scenario: &Scenario,
+    theta0: [f64; 3],
+) -> Result<Box<dyn Plant>, TwinError> {
+    let opts = TwinOptions {
+        payload_kg: scenario.payload_kg,
+        gravity: scenario.gravity,
+        ..profile_options(profile, theta0)
+    };
+    Ok(match plant {
+        PlantKind::Analytic => Box::new(AnalyticPlant::new(
+            crane.analytic(),
+            crane.geometry.points,
+            theta0,
+            1.0 / PLANT_HZ,
+        )),
+        PlantKind::Twin(CableKind::Beads) => {
+            Box::new(BeadTwin::new(crane, opts, BeadOptions::default())?)
+        }
+        PlantKind::Twin(CableKind::Wrap) => Box::new(TwinPlant::new(crane, opts)?),
+    })
+}
+
+/// Options of a suite run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteOptions {
+    /// The simulation profile (plant options and the controller's ε).
+    pub profile: ProfileKind,
+    /// The plant.
+    pub plant: PlantKind,
+    /// Payload and gravity.
+    pub scenario: Scenario,
+    /// The tests, in order.
+    pub tests: Vec<SuiteTest>,
+    /// Time compression of the tests (1 = the full tests).
+    pub time_scale: f64,
+    /// Control rate and stop time of the loop.
+    pub control: LoopOptions,
+}
+
+impl Default for SuiteOptions {
+    /// The paper's suite: hardware profile, the twin with wrap cables, 35 kg in lunar gravity, the
+    /// four tests at full length, control at 400 Hz.
+    fn default() -> Self {
+        SuiteOptions {
+            profile: ProfileKind::Hardware,
+            plant: PlantKind::Twin(CableKind::Wrap),
+            scenario: Scenario::default(),
+            tests: SuiteTest::ALL.to_vec(),
+            time_scale: 1.0,
+            control: LoopOptions::default(),
+        }
+    }
+}
+
+/// Theorems 1–2 (Eq. 38, 41) for one test: the ultimate bounds for the profile's disturbances and
+/// the controller's gains, next to the measured maxima.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TheoremCheck {
+    /// Ultimate bound of |e0| (rad), Eq. (38).
+    pub waist_bound: f64,
+    /// Measured max |e0| (rad).
+    pub waist_measured: f64,
+    /// Ultimate bound of ‖(e1, e2)‖ (rad), Eq. (41).
+    pub shoulder_elbow_bound: f64,
+    /// Measured max ‖(e1, e2)‖ (rad).
+    pub shoulder_elbow_measured: f64,
+    /// Whether Theorem 1's conditions (Eq. 37) hold.
+    pub theorem1_met: bool,
+    /// Whether Theorem 2's conditions (Eq. 39) and gain ratio (Eq. 40) hold.
+    pub theorem2_met: bool,
+}
+
+/// One test of the suite: its Table III row, position-hold errors, switch log, theorem check and
+/// the full tick log.
+#[derive(Debug)]
+pub struct TestReport {
+    /// The test.
+    pub test: SuiteTest,
+    /// Table III's statistics (deg), from the trajectory's start.
+    pub stats: ErrorStats,
+    /// Max |e| (deg) of the joints held still (position hold).
+    pub hold: Vec<(Joint, f64)>,
+    /// Believed and plant configuration changes.
+    pub switches: Vec<Switch>,
+    /// Theorems 1–2, when the control law is the paper's.
+    pub theorems: Option<TheoremCheck>,
+    /// The run (the log of every control tick).
+    pub run: Run,
+}
+
+/// The suite's result: what was flown, and one report per test.
+#[derive(Debug)]
+pub struct SuiteReport {
+    /// Profile.
+    pub profile: ProfileKind,
+    /// Plant.
+    pub plant: PlantKind,
+    /// Payload and gravity.
+    pub scenario: Scenario,
+    /// Control rate (Hz) the law actually ran at (the plant's step times the ticks' step count).
+    pub control_hz: f64,
+    /// The law's gains, when it is the paper's law.
+    pub gains: Option<Gains>,
+    /// The tests in the order flown.
+    pub tests: Vec<TestReport>,
+}
+
+/// Why a suite stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SuiteError {
+    /// A test's trajectory was refused (Ω_s or the limits).
+    #[error("{test}: {source}", test = .test.key())]
+    Trajectory {
+        /// The test.
+        test: SuiteTest,
+        /// Why.
+        source: TrajectoryError,
+    },
+    /// The plant could not be built.
+    #[error(transparent)]
+    Plant(#[from] TwinError),
+    /// A run stopped on the plant's error.
+    #[error("{test}: {source}", test = .test.key())]
+    Run {
+        /// The test.
+        test: SuiteTest,
+        /// The error.
+        source: RunError,
+    },
+    /// An observer hook (recording, figures, files) failed.
+    #[error("{0}")]
+    Hook(String),
+}
+
+/// What the caller attaches to a suite: an observer per test (progress, recording) and what to do
+/// when a test ends or is refused (write files, finish a recording).
+pub trait SuiteHooks {
+    /// Before test `test` (of `t_end` simulated seconds) is flown.
+    fn begin(&mut self, _test: SuiteTest, _t_end: f64) -> Result<(), String> {
+        Ok(())
+    }
+    /// The observer of the current test's run.
+    fn observer(&mut self) -> &mut dyn Observer;
+    /// After the test's run ended (also when it stopped on an error, before that error is
+    /// returned).
+    fn end(&mut self, _test: SuiteTest, _run: &Run) -> Result<(), String> {
+        Ok(())
+    }
+    /// When the test's trajectory was refused.
+    fn refused(&mut self, _test: SuiteTest, _error: &TrajectoryError) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// No hooks: the suite runs silently.
+#[derive(Default)]
+pub struct NoHooks(());
+
+impl SuiteHooks for NoHooks {
+    fn observer(&mut self) -> &mut dyn Observer {
+        &mut self.0
+    }
+}
+
+/// Fly the paper's suite (Section IV) with `law` on the plant of `opts`: Table III rows, position-
+/// hold errors, switch logs and the bounds of Theorems 1–2 (from the law's own gains).
+pub fn run_suite(
+    crane: &CraneModel,
+    opts: &SuiteOptions,
+    law: &mut dyn ControlLaw,
+    hooks: &mut dyn SuiteHooks,
+) -> Result<SuiteReport, SuiteError> {
+    let mut tests = Vec::with_capacity(opts.tests.len());
+    let mut control_hz = opts.control.control_hz;
+    for &test in &opts.tests {
+        let traj = match test.trajectory(opts.time_scale, &crane.envelope, &crane.limits) {
+            Ok(t) => t,
+            Err(source) => {
+                hooks.refused(test, &source).map_err(SuiteError::Hook)?;
+                return Err(SuiteError::Trajectory { test, source });
+            }
+        };
+        let mut plant = make_plant(
+            crane,
+            opts.profile,
+            opts.plant,
+            &opts.scenario,
+            traj.sample(traj.start_time()).theta,
+        )?;
+        control_hz = 1.0 / (steps_per_tick(opts.control.control_hz, plant.dt()) as f64 * plant.dt());
+        hooks.begin(test, traj.end_time()).map_err(SuiteError::Hook)?;
+        let run = fly(plant.as_mut(), law, &traj, &opts.control, hooks.observer());
+        hooks.end(test, &run).map_err(SuiteError::Hook)?;
+        let mut report = test_report(crane, opts.profile, law, test, &traj, run);
+        if let Some(source) = report.run.error.take() {
+            return Err(SuiteError::Run { test, source });
+        }
+        tests.push(report);
+    }
+    Ok(SuiteReport {
+        profile: opts.profile,
+        plant: opts.plant,
+        scenario: opts.scenario,
+        control_hz,
+        gains: law.gains(),
+        tests,
+    })
+}
+
+/// The report of one flown test.
+fn test_report(
+    crane: &CraneModel,
+    profile: ProfileKind,
+    law: &dyn ControlLaw,
+    test: SuiteTest,
+    traj: &Trajectory,
+    run: Run,
+) -> TestReport {
+    let stats = error_stats(&run.ticks, traj.start_time());
+    let held = held_joints(test);
+    let hold = Joint::ALL
+        .into_iter()
+        .filter(|j| held[j.index()])
+        .map(|j| (j, stats.max_deg[j.index()]))
+        .collect();
+    let theorems = law.gains().map(|gains| {
+        let theta_d_bar = run
+            .ticks
+            .iter()
+            .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
+            .fold(0.0, f64::max);
+        let (t1, t2) = theorem_bounds(crane, law.model(), profile, &gains, theta_d_bar);
+        TheoremCheck {
+            waist_bound: t1.ultimate_bound,
+            waist_measured: run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max),
+            shoulder_elbow_bound: t2.ultimate_bound,
+            shoulder_elbow_measured: run
+                .ticks
+                .iter()
+                .map(|t| t.e[1].hypot(t.e[2]))
+                .fold(0.0, f64::max),
+            theorem1_met: t1.conditions_met,
+            theorem2_met: t2.conditions_met && t2.gain_ratio_ok,
+        }
+    });
+    TestReport {
+        test,
+        stats,
+        hold,
+        switches: switches(&run.ticks),
+        theorems,
+        run,
     }
 }

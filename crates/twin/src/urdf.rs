@@ -6,7 +6,8 @@
 
 use lsms_control::trajectory::Limits;
 use lsms_control::{
-    Actuation, AnalyticModel, CranePoints, Geometry, SafeEnvelope, TransitionError, Vec3,
+    Actuation, AnalyticModel, Cable, CranePoints, Geometry, Point, Pulley, SafeEnvelope,
+    TransitionError, Vec3,
 };
 use std::path::{Path, PathBuf};
 
@@ -73,8 +74,8 @@ pub enum PulleyContact {
 /// One pulley of a cable's routing.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PulleySpec {
-    /// The point letter (D, F, H, I).
-    pub point: char,
+    /// The pulley (D, F, H, I).
+    pub point: Pulley,
     /// Radius of the pulley's collision cylinder (m).
     pub radius: f64,
     /// Always or optional contact.
@@ -84,14 +85,14 @@ pub struct PulleySpec {
 /// A cable from the `<lsms>` extension: spool, routing, and material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CableSpec {
-    /// Cable name (A or B).
-    pub name: char,
-    /// The spool exit point letter (A or B).
-    pub spool: char,
+    /// The cable (A or B).
+    pub name: Cable,
+    /// The spool exit point (A or B).
+    pub spool: Point,
     /// Pulleys in routing order.
     pub pulleys: Vec<PulleySpec>,
-    /// The attachment point letter (E or J).
-    pub attach: char,
+    /// The attachment point (E or J).
+    pub attach: Point,
     /// Spool radius r (m), Eq. (13).
     pub spool_radius: f64,
     /// Gear ratio i (spool rad per motor rad), Eq. (13).
@@ -142,21 +143,22 @@ pub struct CraneModel {
     pub waist: WaistSpec,
 }
 
-/// The letters of the named points, in the order of [`CranePoints`].
+/// The letters of the named points, in the order of [`CranePoints`] (transitional: use [`Point::ALL`]).
 pub const POINTS: [char; 11] = ['A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'I', 'J', 'K'];
 
-/// The link that carries each point (kingpost {0}, arm {1}, forearm {2}).
+/// The link that carries the point of letter `point` (transitional: use [`Point::frame`]).
 pub fn carrier_of(point: char) -> &'static str {
-    match point {
-        'A' | 'B' | 'C' => "kingpost",
-        'D' | 'E' | 'F' | 'G' => "arm",
-        _ => "forearm",
-    }
+    Point::from_letter(point).map_or("forearm", |p| p.frame().child_link())
+}
+
+/// A point of [`CranePoints`] by its letter (transitional: index the points by [`Point`]).
+pub fn point_of(p: &CranePoints, letter: char) -> Vec3 {
+    Point::from_letter(letter).map_or(p.k, |q| p[q])
 }
 
 /// The name of the fixed-joint link of a point: `point_X`.
-pub fn point_link(point: char) -> String {
-    format!("point_{point}")
+pub fn point_link(point: Point) -> String {
+    point.link_name()
 }
 
 fn finite(element: impl Into<String>, v: f64) -> Result<f64, ModelError> {
@@ -286,8 +288,8 @@ fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, Model
 }
 
 /// The radius of the collision cylinder of `point_X`.
-fn pulley_radius(robot: &urdf_rs::Robot, point: char) -> Result<f64, ModelError> {
-    let name = point_link(point);
+fn pulley_radius(robot: &urdf_rs::Robot, point: Pulley) -> Result<f64, ModelError> {
+    let name = point_link(point.point());
     let link = robot
         .links
         .iter()
@@ -321,13 +323,13 @@ fn attr_f64(node: roxmltree::Node, name: &str, what: &str) -> Result<f64, ModelE
     finite(format!("{what} attribute '{name}'"), v)
 }
 
-fn attr_point(node: roxmltree::Node, name: &str, what: &str) -> Result<char, ModelError> {
+fn attr_point(node: roxmltree::Node, name: &str, what: &str) -> Result<Point, ModelError> {
     let raw = node
         .attribute(name)
         .ok_or_else(|| ModelError::Missing(format!("attribute '{name}' of {what}")))?;
     raw.strip_prefix("point_")
         .and_then(|s| s.chars().next().filter(|_| s.len() == 1))
-        .filter(|c| POINTS.contains(c))
+        .and_then(Point::from_letter)
         .ok_or_else(|| ModelError::Invalid {
             element: format!("{what} attribute '{name}'"),
             message: format!("'{raw}' is not a point link (point_A … point_K)"),
@@ -355,7 +357,7 @@ fn parse_extension(
         motor_max_accel: attr_f64(w, "motor_max_accel", "<waist>")?,
     };
     let mut cables = Vec::new();
-    for (want, spool, attach) in [('A', 'A', 'E'), ('B', 'B', 'J')] {
+    for (want, spool, attach) in [(Cable::A, Point::A, Point::E), (Cable::B, Point::B, Point::J)] {
         let c = ext
             .children()
             .find(|n| n.has_tag_name("cable") && n.attribute("name") == Some(&want.to_string()))
@@ -386,6 +388,12 @@ fn parse_extension(
                             })
                         }
                     };
+                    let Some(p) = Pulley::from_letter(p.letter()) else {
+                        return Err(ModelError::Invalid {
+                            element: format!("{what} <pulley>"),
+                            message: format!("point_{p} is not a pulley (D, F, H, I)"),
+                        });
+                    };
                     pulleys.push(PulleySpec {
                         point: p,
                         radius: pulley_radius(robot, p)?,
@@ -404,12 +412,12 @@ fn parse_extension(
                 message: format!("attachment must be point_{attach} (is point_{got_attach})"),
             });
         }
-        let expected: &[char] = if want == 'A' {
+        let expected: &[char] = if want == Cable::A {
             &['D']
         } else {
             &['F', 'H', 'I']
         };
-        let got: Vec<char> = pulleys.iter().map(|p| p.point).collect();
+        let got: Vec<char> = pulleys.iter().map(|p| p.point.letter()).collect();
         if got != expected {
             return Err(ModelError::Invalid {
                 element: what,
@@ -471,7 +479,7 @@ impl CraneModel {
     pub fn from_urdf_str(text: &str) -> Result<Self, ModelError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
         let mut pts = [Vec3::zeros(); 11];
-        for (k, p) in POINTS.iter().enumerate() {
+        for (k, p) in Point::ALL.iter().enumerate() {
             let link = point_link(*p);
             let j = joint_by_child(&robot, &link).ok_or_else(|| {
                 ModelError::Missing(format!("link '{link}' (point {p}) and its fixed joint"))
@@ -483,12 +491,12 @@ impl CraneModel {
                     message: "must be fixed".into(),
                 });
             }
-            if j.parent.link != carrier_of(*p) {
+            if j.parent.link != p.frame().child_link() {
                 return Err(ModelError::Invalid {
                     element: el,
                     message: format!(
                         "must attach point_{p} to '{}' (attached to '{}')",
-                        carrier_of(*p),
+                        p.frame().child_link(),
                         j.parent.link
                     ),
                 });
@@ -564,26 +572,9 @@ impl CraneModel {
         AnalyticModel::new(&self.geometry).expect("checked when loaded")
     }
 
-    /// The point A–K of [`CranePoints`] by letter, in its carrier's frame.
-    pub fn point(&self, p: char) -> Vec3 {
-        point_of(&self.geometry.points, p)
-    }
-}
-
-/// A point of [`CranePoints`] by its letter.
-pub fn point_of(p: &CranePoints, letter: char) -> Vec3 {
-    match letter {
-        'A' => p.a,
-        'B' => p.b,
-        'C' => p.c,
-        'D' => p.d,
-        'E' => p.e,
-        'F' => p.f,
-        'G' => p.g,
-        'H' => p.h,
-        'I' => p.i,
-        'J' => p.j,
-        _ => p.k,
+    /// The point A–K of [`CranePoints`], in its carrier's frame.
+    pub fn point(&self, p: Point) -> Vec3 {
+        self.geometry.points[p]
     }
 }
 

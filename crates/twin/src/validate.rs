@@ -4,9 +4,14 @@
 //! the twin's cable path lengths with the analytic ℓ_A, ℓ_B (Tables I–II) at the twin's actual θ.
 
 use crate::beads::{BeadOptions, BeadTwin};
-use crate::twin::{Twin, TwinError, TwinOptions, TwinState};
+use crate::runner::{
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, Tick,
+    TwinPlant,
+};
+use crate::twin::{TwinError, TwinOptions};
 use crate::urdf::CraneModel;
-use lsms_control::{Controller, Gains};
+use lsms_control::trajectory::Sample;
+use lsms_control::{AnalyticModel, Controller, Gains, Joint, Pulley};
 use std::f64::consts::TAU;
 
 /// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
@@ -60,9 +65,9 @@ impl Default for ValidateOptions {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpreaderResult {
     /// The spreader (D, I or H).
-    pub spreader: char,
-    /// The joint whose angle decides its contact (1 shoulder for D, 2 elbow for I and H).
-    pub joint: usize,
+    pub spreader: Pulley,
+    /// The joint whose angle decides its contact (shoulder for D, elbow for I and H).
+    pub joint: Joint,
     /// The analytic transition (deg), Eq. (4–12).
     pub analytic_deg: f64,
     /// Joint angle (deg) where the twin's contact changed going down, interpolated within the step.
@@ -120,101 +125,69 @@ fn cycloid(a: f64, b: f64, period: f64, t: f64) -> (f64, f64) {
     )
 }
 
-/// Signed contact measure of pulley `slot` of the twin state: in contact, the wrap angle times the
-/// reduced span length (≈ the chord's penetration, m); clear, minus the clearance (m).
-fn contact_measure(s: &TwinState, slot: usize) -> f64 {
-    let p = &s.pulleys[slot];
-    if !p.in_contact {
-        return -p.clearance;
-    }
-    let (cable, k) = match slot {
-        0 => (0, 0),
-        n => (1, n - 1),
-    };
-    let path = &s.paths[cable];
-    let m = (0..k).filter(|&i| path.pulleys[i].in_contact).count();
-    let pts = path.points();
-    let l1 = (pts[1 + 2 * m] - pts[2 * m]).norm();
-    let l2 = (pts[3 + 2 * m] - pts[2 + 2 * m]).norm();
-    let inv = 1.0 / l1.max(1e-9) + 1.0 / l2.max(1e-9);
-    p.wrap_angle / inv
-}
-
-/// What a validation run reads of a plant after a step.
+/// The validation's reference: shoulder and elbow together from the top of Ω_s (less the margin)
+/// to the bottom and back, each leg a cycloidal ramp of duration `period`; the waist at 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ValidationSample {
-    /// Simulated time (s).
-    pub t: f64,
-    /// True joint angles (rad).
-    pub theta: [f64; 3],
-    /// Sensed joint angles (rad).
-    pub theta_sensed: [f64; 3],
-    /// Contact of pulleys D, F, H, I.
-    pub contact: [bool; 4],
-    /// Signed contact measure of D, F, H, I (m): positive in contact, negative clear; its zero
-    /// crossing interpolates the transition within a step.
-    pub measure: [f64; 4],
-    /// Cable path lengths of A, B (m).
-    pub path_length: [f64; 2],
-    /// Tensions of A, B (N).
-    pub tension: [f64; 2],
+pub struct Sweep {
+    /// Upper end (θ1, θ2) (rad).
+    pub hi: [f64; 2],
+    /// Lower end (θ1, θ2) (rad).
+    pub lo: [f64; 2],
+    /// Duration of each leg (s).
+    pub period: f64,
 }
 
-/// A twin that [`run_validation_with`] can drive: the wrap-model [`Twin`] or the [`BeadTwin`].
-pub trait ValidationPlant {
-    /// Physics step (s).
-    fn dt(&self) -> f64;
-    /// One physics step with motor commands ω_c (rad/s).
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError>;
-    /// The state after the last step.
-    fn sample(&self) -> ValidationSample;
+impl Sweep {
+    /// The sweep of `opts` over the envelope of `model`.
+    pub fn new(model: &CraneModel, opts: &ValidateOptions) -> Sweep {
+        let env = model.envelope;
+        let m = opts.margin_deg.to_radians();
+        let hi = [env.theta_max[1] - m, env.theta_max[2] - m];
+        let lo = [env.theta_min[1] + m, env.theta_min[2] + m];
+        let span = (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
+        Sweep {
+            hi,
+            lo,
+            period: span.to_degrees() / opts.rate_deg_s,
+        }
+    }
+
+    /// The start pose θ = (0, θ1, θ2) at the top.
+    pub fn start(&self) -> [f64; 3] {
+        [0.0, self.hi[0], self.hi[1]]
+    }
 }
 
-impl ValidationPlant for Twin {
-    fn dt(&self) -> f64 {
-        Twin::dt(self)
+impl Reference for Sweep {
+    fn start_time(&self) -> f64 {
+        0.0
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
-        Twin::step(self, omega_c)
+    fn end_time(&self) -> f64 {
+        2.0 * self.period
     }
-    fn sample(&self) -> ValidationSample {
-        let s = self.state();
-        ValidationSample {
-            t: s.t,
-            theta: s.theta,
-            theta_sensed: s.theta_sensed,
-            contact: s.pulleys.map(|p| p.in_contact),
-            measure: [0, 1, 2, 3].map(|k| contact_measure(s, k)),
-            path_length: s.path_length,
-            tension: s.tension,
+    fn sample(&self, t: f64) -> Sample {
+        let (down, tt) = if t < self.period {
+            (true, t)
+        } else {
+            (false, t - self.period)
+        };
+        let (a1, b1, a2, b2) = if down {
+            (self.hi[0], self.lo[0], self.hi[1], self.lo[1])
+        } else {
+            (self.lo[0], self.hi[0], self.lo[1], self.hi[1])
+        };
+        let (th1, w1) = cycloid(a1, b1, self.period, tt);
+        let (th2, w2) = cycloid(a2, b2, self.period, tt);
+        Sample {
+            theta: [0.0, th1, th2],
+            theta_dot: [0.0, w1, w2],
+            theta_ddot: [0.0; 3],
         }
     }
 }
 
-impl ValidationPlant for BeadTwin {
-    fn dt(&self) -> f64 {
-        BeadTwin::dt(self)
-    }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), TwinError> {
-        BeadTwin::step(self, omega_c)
-    }
-    fn sample(&self) -> ValidationSample {
-        let s = self.state();
-        ValidationSample {
-            t: s.t,
-            theta: s.theta,
-            theta_sensed: s.theta_sensed,
-            contact: s.pulleys.map(|p| p.in_contact),
-            // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
-            measure: s.pulleys.map(|p| -p.gap),
-            path_length: s.path_length,
-            tension: s.tension,
-        }
-    }
-}
-
-/// The validation twin's options from the validation options, starting at θ = (0, θ1, θ2), at
-/// `default_hz` unless `opts` sets the physics rate.
+/// The validation twin's options from the validation options, starting at θ, at `default_hz` unless
+/// `opts` sets the physics rate.
 fn twin_options(opts: &ValidateOptions, theta: [f64; 3], default_hz: f64) -> TwinOptions {
     TwinOptions {
         physics_hz: opts.physics_hz.unwrap_or(default_hz),
@@ -235,15 +208,11 @@ pub fn run_validation_beads(
     beads: BeadOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
-    run_validation_with(
-        model,
-        opts,
-        &mut |th| {
-            let hz = TwinOptions::default().physics_hz;
-            BeadTwin::new(model, twin_options(opts, th, hz), beads)
-        },
-        progress,
-    )
+    check(opts)?;
+    let sweep = Sweep::new(model, opts);
+    let hz = TwinOptions::default().physics_hz;
+    let mut plant = BeadTwin::new(model, twin_options(opts, sweep.start(), hz), beads)?;
+    validate_on(&mut plant, model, opts, &sweep, progress)
 }
 
 /// Drive the paper's controller (Gains::PAPER, nominal = this model) down and up across Ω_s in the
@@ -254,21 +223,14 @@ pub fn run_validation(
     opts: &ValidateOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
-    run_validation_with(
-        model,
-        opts,
-        &mut |th| Twin::new(model, twin_options(opts, th, QUASI_STATIC_HZ)),
-        progress,
-    )
+    check(opts)?;
+    let sweep = Sweep::new(model, opts);
+    let mut plant = TwinPlant::new(model, twin_options(opts, sweep.start(), QUASI_STATIC_HZ))?;
+    validate_on(&mut plant, model, opts, &sweep, progress)
 }
 
-/// The validation run on any [`ValidationPlant`], built by `build` at the start pose θ.
-pub fn run_validation_with<P: ValidationPlant>(
-    model: &CraneModel,
-    opts: &ValidateOptions,
-    build: &mut dyn FnMut([f64; 3]) -> Result<P, TwinError>,
-    progress: &mut dyn FnMut(f64),
-) -> Result<ValidateReport, TwinError> {
+/// Refuse validation options out of range, naming the option.
+fn check(opts: &ValidateOptions) -> Result<(), TwinError> {
     for (name, v, ok) in [
         ("rate_deg_s", opts.rate_deg_s, opts.rate_deg_s > 0.0),
         ("control_hz", opts.control_hz, opts.control_hz > 0.0),
@@ -282,76 +244,54 @@ pub fn run_validation_with<P: ValidationPlant>(
             });
         }
     }
-    let analytic = model.analytic();
-    let env = model.envelope;
-    let m = opts.margin_deg.to_radians();
-    let hi = [env.theta_max[1] - m, env.theta_max[2] - m];
-    let lo = [env.theta_min[1] + m, env.theta_min[2] + m];
-    let span = (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
-    let period = span.to_degrees() / opts.rate_deg_s;
-    let mut twin = build([0.0, hi[0], hi[1]])?;
-    let ctrl = Controller::new(analytic, Gains::PAPER);
-    let dt = twin.dt();
-    let sub = ((1.0 / (dt * opts.control_hz)).round() as u64).max(1);
-    let total = (2.0 * period / dt).ceil() as u64;
+    Ok(())
+}
 
-    let spreader = [
-        ('D', 1usize, analytic.tr.theta1_star, 0usize),
-        ('I', 2, analytic.tr.theta2_star, 3),
-        ('H', 2, analytic.tr.theta2_star2, 2),
-    ];
-    let mut res = spreader.map(|(c, j, a, _)| SpreaderResult {
-        spreader: c,
-        joint: j,
-        analytic_deg: a.to_degrees(),
-        emerged_down_deg: None,
-        emerged_up_deg: None,
-        changes_down: 0,
-        changes_up: 0,
-        max_length_diff_m: 0.0,
-    });
-    let mut max_dl = [0.0f64; 2];
-    let mut max_err = [0.0f64; 2];
-    let mut min_t = [f64::INFINITY; 2];
-    let mut slack = [0u64; 2];
-    let mut omega_c = [0.0; 3];
-    let mut prev = twin.sample();
-    let mut last_report = 0u64;
-    for k in 0..total {
-        let t = k as f64 * dt;
-        if k % sub == 0 {
-            let (down, tt) = if t < period {
-                (true, t)
-            } else {
-                (false, t - period)
-            };
-            let (a1, b1, a2, b2) = if down {
-                (hi[0], lo[0], hi[1], lo[1])
-            } else {
-                (lo[0], hi[0], lo[1], hi[1])
-            };
-            let (th1, w1) = cycloid(a1, b1, period, tt);
-            let (th2, w2) = cycloid(a2, b2, period, tt);
-            let s = twin.sample();
-            max_err[0] = max_err[0].max((s.theta[1] - th1).abs().to_degrees());
-            max_err[1] = max_err[1].max((s.theta[2] - th2).abs().to_degrees());
-            omega_c = ctrl
-                .command(&s.theta_sensed, &[0.0, th1, th2], &[0.0, w1, w2])
-                .omega_c;
-        }
-        twin.step(&omega_c)?;
-        let s = &twin.sample();
-        let down = s.t <= period;
-        for (r, &(_, j, _, slot)) in res.iter_mut().zip(&spreader) {
-            if s.contact[slot] != prev.contact[slot] {
-                let m0 = prev.measure[slot];
-                let m1 = s.measure[slot];
+/// The spreaders in the report's order, with the joint that decides each one's contact.
+const SPREADERS: [(Pulley, Joint); 3] = [
+    (Pulley::D, Joint::Shoulder),
+    (Pulley::I, Joint::Elbow),
+    (Pulley::H, Joint::Elbow),
+];
+
+/// The validation's bookkeeping, an [`Observer`] of the run: after every physics step, contact
+/// changes of D, I, H (interpolated within the step by the contact measure), the largest analytic −
+/// plant length difference, the smallest tension, slack steps; at every tick, the tracking error.
+struct Validation<'a> {
+    analytic: AnalyticModel,
+    period: f64,
+    res: [SpreaderResult; 3],
+    max_dl: [f64; 2],
+    max_err: [f64; 2],
+    min_t: [f64; 2],
+    slack: [u64; 2],
+    prev: Observation,
+    steps: u64,
+    total: u64,
+    last_report: u64,
+    progress: &'a mut dyn FnMut(f64),
+}
+
+impl Observer for Validation<'_> {
+    fn tick(&mut self, tick: &Tick, _plant: &dyn Plant) {
+        self.max_err[0] = self.max_err[0].max(tick.e[1].abs().to_degrees());
+        self.max_err[1] = self.max_err[1].max(tick.e[2].abs().to_degrees());
+    }
+
+    fn step(&mut self, plant: &dyn Plant) {
+        let s = plant.observe();
+        let down = s.t <= self.period;
+        for (r, &(p, joint)) in self.res.iter_mut().zip(&SPREADERS) {
+            let (slot, j) = (p.index(), joint.index());
+            if s.pulleys[slot].in_contact != self.prev.pulleys[slot].in_contact {
+                let m0 = self.prev.pulleys[slot].measure;
+                let m1 = s.pulleys[slot].measure;
                 let f = if m0 != m1 {
                     (m0 / (m0 - m1)).clamp(0.0, 1.0)
                 } else {
                     0.5
                 };
-                let th = (prev.theta[j] + f * (s.theta[j] - prev.theta[j])).to_degrees();
+                let th = (self.prev.theta[j] + f * (s.theta[j] - self.prev.theta[j])).to_degrees();
                 if down {
                     r.changes_down += 1;
                     r.emerged_down_deg.get_or_insert(th);
@@ -361,34 +301,96 @@ pub fn run_validation_with<P: ValidationPlant>(
                 }
             }
         }
-        let c = analytic.cables(s.theta[1], s.theta[2]);
-        max_dl[0] = max_dl[0].max((c.a.length - s.path_length[0]).abs());
-        max_dl[1] = max_dl[1].max((c.b.length - s.path_length[1]).abs());
-        min_t[0] = min_t[0].min(s.tension[0]);
-        min_t[1] = min_t[1].min(s.tension[1]);
+        let c = self.analytic.cables(s.theta[1], s.theta[2]);
+        self.max_dl[0] = self.max_dl[0].max((c.a.length - s.path_length[0]).abs());
+        self.max_dl[1] = self.max_dl[1].max((c.b.length - s.path_length[1]).abs());
         for c in 0..2 {
+            self.min_t[c] = self.min_t[c].min(s.tension[c]);
             if s.tension[c] <= 0.0 {
-                slack[c] += 1;
+                self.slack[c] += 1;
             }
         }
-        prev = *s;
-        if (k + 1) * 100 / total > last_report {
-            last_report = (k + 1) * 100 / total;
-            progress((k + 1) as f64 / total as f64);
+        self.prev = s;
+        self.steps += 1;
+        let k = self.steps;
+        if k * 100 / self.total > self.last_report {
+            self.last_report = k * 100 / self.total;
+            (self.progress)(k as f64 / self.total as f64);
         }
     }
-    res[0].max_length_diff_m = max_dl[0];
-    res[1].max_length_diff_m = max_dl[1];
-    res[2].max_length_diff_m = max_dl[1];
+}
+
+/// The validation run on any [`Plant`]: the paper's controller flies the [`Sweep`] through the same
+/// runner as every closed loop, and a [`Validation`] observer keeps the figures.
+fn validate_on(
+    plant: &mut dyn Plant,
+    model: &CraneModel,
+    opts: &ValidateOptions,
+    sweep: &Sweep,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ValidateReport, TwinError> {
+    let analytic = model.analytic();
+    let mut ctrl = Controller::new(analytic, Gains::PAPER);
+    let dt = plant.dt();
+    // The runner's step count: ⌈(t_end − t0)/dt⌉.
+    let total = ((sweep.end_time() / dt).ceil() as u64).max(1);
+    let res = SPREADERS.map(|(p, joint)| SpreaderResult {
+        spreader: p,
+        joint,
+        analytic_deg: match p {
+            Pulley::D => analytic.tr.theta1_star,
+            Pulley::I => analytic.tr.theta2_star,
+            _ => analytic.tr.theta2_star2,
+        }
+        .to_degrees(),
+        emerged_down_deg: None,
+        emerged_up_deg: None,
+        changes_down: 0,
+        changes_up: 0,
+        max_length_diff_m: 0.0,
+    });
+    let mut v = Validation {
+        analytic,
+        period: sweep.period,
+        res,
+        max_dl: [0.0; 2],
+        max_err: [0.0; 2],
+        min_t: [f64::INFINITY; 2],
+        slack: [0; 2],
+        prev: plant.observe(),
+        steps: 0,
+        total,
+        last_report: 0,
+        progress,
+    };
+    let loop_opts = LoopOptions {
+        control_hz: opts.control_hz,
+        t_end: None,
+    };
+    let run = fly(plant, &mut ctrl, sweep, &loop_opts, &mut v);
+    if let Some(e) = run.error {
+        return Err(match e.source {
+            PlantError::Twin(t) => t,
+            PlantError::NonFinite(theta) => TwinError::NonFinite {
+                quantity: "theta",
+                value: theta[1],
+                t: e.t,
+            },
+        });
+    }
+    let mut res = v.res;
+    res[0].max_length_diff_m = v.max_dl[0];
+    res[1].max_length_diff_m = v.max_dl[1];
+    res[2].max_length_diff_m = v.max_dl[1];
     Ok(ValidateReport {
         spreaders: res,
-        max_length_diff_m: max_dl,
-        max_tracking_error_deg: max_err,
-        min_tension_n: min_t,
-        slack_steps: slack,
+        max_length_diff_m: v.max_dl,
+        max_tracking_error_deg: v.max_err,
+        min_tension_n: v.min_t,
+        slack_steps: v.slack,
         pulley_radius: opts.pulley_radius,
-        sim_time_s: twin.sample().t,
+        sim_time_s: plant.observe().t,
         physics_hz: 1.0 / dt,
-        steps: total,
+        steps: v.steps,
     })
 }

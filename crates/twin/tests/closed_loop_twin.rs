@@ -1,7 +1,7 @@
 //! The paper's controller flying the physics twin: short versions of the four tests, Lemma 1 in the
 //! loop (decay at rate κ_i through a switch), and Theorems 1–2's bounds against measured errors.
 use lsms_control::trajectory::{Row, Trajectory};
-use lsms_control::{Controller, Gains};
+use lsms_control::{Cable, Controller, Gains};
 use lsms_twin::profile::{
     nominal_model, theorem_bounds, twin_options, ProfileKind, HARDWARE_EPSILON,
 };
@@ -21,9 +21,9 @@ fn fly_twin(
     traj: &Trajectory,
     theta0: [f64; 3],
 ) -> Run {
-    let ctl = Controller::new(nominal_model(c, eps).unwrap(), Gains::PAPER);
+    let mut ctl = Controller::new(nominal_model(c, eps).unwrap(), Gains::PAPER);
     let mut plant = TwinPlant::new(c, twin_options(kind, theta0)).unwrap();
-    fly(&mut plant, &ctl, traj, &LoopOptions::default(), &mut ())
+    fly(&mut plant, &mut ctl, traj, &LoopOptions::default(), &mut ())
 }
 
 /// The four tests, full length, on the ideal profile: the twin tracks within 0.05° after the first
@@ -83,7 +83,7 @@ fn lemma1_decay_rates_in_the_twin() {
     let theta0 = [d0[0] + e0[0], d0[1] + e0[1], d0[2] + e0[2]];
     // Lemma 1's closed loop moves at θ̇ = θ̇_d − κ e from t0 on: start the twin in that motion (a twin
     // at rest would have to take the step in motor speed, which rings its stiff cables slack).
-    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    let mut ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
     let opts = TwinOptions {
         gravity: EARTH_GRAVITY,
         ..twin_options(ProfileKind::Ideal, theta0)
@@ -93,7 +93,7 @@ fn lemma1_decay_rates_in_the_twin() {
     let k = Gains::PAPER.as_array();
     let u0 = [0, 1, 2].map(|j| s0.theta_dot[j] - k[j] * e0[j]);
     plant.twin.set_velocity(u0).unwrap();
-    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut ());
+    let run = fly(&mut plant, &mut ctl, &traj, &LoopOptions::default(), &mut ());
     assert!(run.error.is_none(), "{:?}", run.error);
     assert!(
         run.ticks
@@ -105,11 +105,11 @@ fn lemma1_decay_rates_in_the_twin() {
     let first: Vec<_> = run.ticks.iter().filter(|t| t.t <= 1.0).collect();
     let sw = switches(&run.ticks);
     assert!(
-        sw.iter().any(|x| x.cable == 'A' && x.t <= 1.0),
+        sw.iter().any(|x| x.cable == Cable::A && x.t <= 1.0),
         "a switch of cable A in the first second"
     );
     assert!(
-        sw.iter().any(|x| x.cable == 'B' && x.t <= 1.0),
+        sw.iter().any(|x| x.cable == Cable::B && x.t <= 1.0),
         "a switch of cable B in the first second"
     );
     for j in 0..3 {
@@ -146,7 +146,7 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
         .trajectory(1.0, &c.envelope, &c.limits)
         .unwrap();
     let nominal = nominal_model(&c, HARDWARE_EPSILON).unwrap();
-    let ctl = Controller::new(nominal.clone(), Gains::PAPER);
+    let mut ctl = Controller::new(nominal.clone(), Gains::PAPER);
     let mut plant = TwinPlant::new(
         &c,
         twin_options(ProfileKind::Hardware, traj.sample(0.0).theta),
@@ -154,7 +154,7 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
     .unwrap();
     let run = fly(
         &mut plant,
-        &ctl,
+        &mut ctl,
         &traj,
         &LoopOptions {
             control_hz: 400.0,
@@ -168,7 +168,7 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
         .iter()
         .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
         .fold(0.0, f64::max);
-    let (th1, th2) = theorem_bounds(&c, &nominal, ProfileKind::Hardware, theta_d_bar);
+    let (th1, th2) = theorem_bounds(&c, &nominal, ProfileKind::Hardware, &Gains::PAPER, theta_d_bar);
     assert!(
         th1.conditions_met && th2.conditions_met && th2.gain_ratio_ok,
         "{th2:?}"

@@ -3,7 +3,8 @@
 
 use lsms_twin::motor::{MotorModel, SpeedError};
 use lsms_twin::sensor::SensorModel;
-use lsms_twin::twin::{Twin, TwinError, TwinEvent, TwinOptions, WaistFriction};
+use lsms_control::{Cable, Joint, Pulley};
+use lsms_twin::twin::{Twin, TwinEvent, TwinOptions, WaistFriction};
 use lsms_twin::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
 use lsms_twin::{default_urdf_path, CraneModel};
 use nalgebra::Vector3;
@@ -40,8 +41,11 @@ fn cable_forces_on_the_whole_crane_sum_to_zero() {
         let mut f = Vector3::zeros();
         let mut tau = Vector3::zeros();
         let mut scale = 0.0f64;
-        for c in 0..2 {
-            assert!(twin.state().tension[c] > 0.0, "cable {c} taut at {theta:?}");
+        for c in Cable::ALL {
+            assert!(
+                twin.state().tension[c.index()] > 0.0,
+                "cable {c} taut at {theta:?}"
+            );
             for af in twin.cable_forces(c) {
                 f += af.force;
                 tau += af.point.cross(&af.force);
@@ -153,16 +157,23 @@ fn cut_cable_drops_the_forearm_onto_its_joint_limit_and_stays_finite() {
         twin.step(&[0.0; 3]).unwrap();
     }
     // Cable B holds the forearm: cut it and the forearm falls onto the elbow's lower limit.
-    twin.cut_cable(1).unwrap();
-    assert!(twin.events().contains(&TwinEvent::CableCut { cable: 'B' }));
+    twin.cut_cable(Cable::B);
+    assert!(twin
+        .events()
+        .contains(&TwinEvent::CableCut { cable: Cable::B }));
     let mut slack = false;
     let mut limit = false;
     for _ in 0..8000 {
         twin.step(&[0.0; 3]).unwrap();
         for e in twin.events() {
             match e {
-                TwinEvent::Slack { cable: 'B', .. } => slack = true,
-                TwinEvent::JointLimit { joint: 2, .. } => limit = true,
+                TwinEvent::Slack {
+                    cable: Cable::B, ..
+                } => slack = true,
+                TwinEvent::JointLimit {
+                    joint: Joint::Elbow,
+                    ..
+                } => limit = true,
                 _ => {}
             }
         }
@@ -193,7 +204,6 @@ fn cut_cable_drops_the_forearm_onto_its_joint_limit_and_stays_finite() {
     );
     // Cable A still holds the arm.
     assert!(s.tension[0] > 0.0);
-    assert!(matches!(twin.cut_cable(2), Err(TwinError::NoSuchCable(2))));
 }
 
 #[test]
@@ -340,8 +350,9 @@ fn kinematic_probe_matches_the_analytic_lengths_with_point_pulleys() {
     let m = model();
     let a = m.analytic();
     for (t1, t2) in [(-35.0, -40.0), (-20.0, 0.0), (0.0, 40.0), (30.0, -30.0)] {
-        let (la, lb, d, h, i) =
+        let cs =
             lsms_twin::twin_cable_lengths_at(&m, [0.0, deg(t1), deg(t2)], Some(0.0)).unwrap();
+        let ([la, lb], [d, h, i]) = (cs.length, cs.contact);
         let c = a.cables(deg(t1), deg(t2));
         assert!((la - c.a.length).abs() < 1e-9 && (lb - c.b.length).abs() < 1e-9);
         assert_eq!(d, c.a.config.contact_d());
@@ -413,7 +424,7 @@ fn sensors_quantize_and_contact_events_are_reported() {
         }
         gained |= twin
             .events()
-            .contains(&TwinEvent::ContactGained { pulley: 'D' });
+            .contains(&TwinEvent::ContactGained { pulley: Pulley::D });
     }
     assert!(twin.state().theta[1] < m.analytic().tr.theta1_star);
     assert!(gained, "no ContactGained event for D");

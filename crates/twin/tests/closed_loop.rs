@@ -45,12 +45,12 @@ fn suite_trajectories_respect_omega_s_and_visit_their_configurations() {
 fn analytic_plant_tracks_the_suite_with_zero_order_hold() {
     let c = crane();
     let m = c.analytic();
-    let ctl = Controller::new(m, Gains::PAPER);
+    let mut ctl = Controller::new(m, Gains::PAPER);
     for test in SuiteTest::ALL {
         let traj = test.trajectory(0.2, &c.envelope, &c.limits).unwrap();
         let mut plant =
             AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
-        let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut ());
+        let run = fly(&mut plant, &mut ctl, &traj, &LoopOptions::default(), &mut ());
         assert!(run.error.is_none());
         let s = error_stats(&run.ticks, 0.0);
         eprintln!(

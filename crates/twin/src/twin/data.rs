@@ -1,0 +1,113 @@
+//! [`TwinData`]: everything one step of the twin changes, cloneable for snapshots.
+
+use super::events::EventBuffer;
+use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
+use crate::cable::CableRoute;
+use crate::motor::Motors;
+use crate::sensor::SplitMix64;
+use lsms_control::{Cable, Pulley};
+use nalgebra::Isometry3;
+use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
+
+/// The Rapier world of one run. Rapier's sets (bodies, colliders, joints, islands, broad and narrow
+/// phase) are plain data and cloned; its pipelines are per-step workspaces and start fresh in a clone.
+pub struct World(pub PhysicsWorld);
+
+impl Clone for World {
+    fn clone(&self) -> Self {
+        let w = &self.0;
+        World(PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            physics_pipeline: PhysicsPipeline::new(),
+            collision_pipeline: CollisionPipeline::new(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+        })
+    }
+}
+
+/// The changing part of one cable: its route over the pulleys (warm-started contact set), whether
+/// it was cut, the length gradient and the force nodes of the current path.
+#[derive(Clone, Debug)]
+pub(crate) struct CableData {
+    pub route: CableRoute,
+    pub cut: bool,
+    /// ∂ℓ/∂θ_j (m/rad).
+    pub grad: [f64; 3],
+    /// Force per unit tension at each node.
+    pub nodes: [AppliedForce; MAX_NODES],
+    pub n_nodes: usize,
+}
+
+/// Everything a step of the twin changes: the Rapier world, motor states, the noise generator, link
+/// poses, the state snapshot, the cables' paths and forces, events. `Clone`: a copy taken mid-run and
+/// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
+#[derive(Clone)]
+pub struct TwinData {
+    pub(crate) world: World,
+    pub(crate) motors: Motors,
+    pub(crate) rng: SplitMix64,
+    /// Poses of kingpost {0}, arm {1}, forearm {2} in {G}.
+    pub(crate) poses: [Isometry3<f64>; 3],
+    pub(crate) state: TwinState,
+    pub(crate) cables: [CableData; 2],
+    pub(crate) forces: [[AppliedForce; MAX_NODES]; 2],
+    pub(crate) n_forces: [usize; 2],
+    pub(crate) at_limit: [bool; 3],
+    pub(crate) events: EventBuffer,
+}
+
+impl TwinData {
+    /// The state after the last step.
+    pub fn state(&self) -> &TwinState {
+        &self.state
+    }
+
+    /// Events of the last step (or of the last placement).
+    pub fn events(&self) -> &[TwinEvent] {
+        self.events.as_slice()
+    }
+
+    /// The forces `cable` exerts on the bodies in the current state (they sum to zero).
+    pub fn cable_forces(&self, cable: Cable) -> &[AppliedForce] {
+        let c = cable.index();
+        &self.forces[c][..self.n_forces[c]]
+    }
+
+    /// ∂ℓ/∂θ_j of `cable` at the current pose (m/rad), from the path's directions.
+    pub fn length_gradient(&self, cable: Cable) -> [f64; 3] {
+        self.cables[cable.index()].grad
+    }
+
+    /// Pose of body `b` (0 kingpost {0}, 1 arm {1}, 2 forearm {2}) in {G}.
+    pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
+        self.poses[b]
+    }
+
+    /// Cable lengths and spreader contacts of the current state.
+    pub fn cable_summary(&self) -> CableSummary {
+        let s = &self.state;
+        CableSummary {
+            length: s.path_length,
+            contact: Pulley::SPREADERS.map(|p| s.pulley(p).in_contact),
+        }
+    }
+
+    /// The Rapier world (multibody crane and the wrap model's pulley colliders), read-only.
+    pub(crate) fn world(&self) -> &PhysicsWorld {
+        &self.world.0
+    }
+
+    /// The Rapier world, mutable.
+    pub(crate) fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world.0
+    }
+}

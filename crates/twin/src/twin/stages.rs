@@ -1,0 +1,515 @@
+//! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
+//! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
+
+use super::forces::{implicit_tensions, static_tensions};
+use super::model::WAIST_SERVO_GAIN;
+use super::{AppliedForce, TwinData, TwinError, TwinEvent, TwinModel};
+use crate::cable::MAX_PULLEYS;
+use crate::convert::{compose_poses, from_rapier_pose, to_rapier_vec};
+use lsms_control::{Cable, Joint};
+use nalgebra::Vector3;
+use rapier3d_f64::dynamics::{JointAxesMask, JointAxis};
+
+/// Distance (rad) from a joint limit at which [`TwinEvent::JointLimit`] is reported.
+const LIMIT_TOL: f64 = 1.0e-3;
+/// Distance from a joint limit (rad) inside which Rapier's limit constraint is kept in the step
+/// ([`multibody`]), on top of twice the joint's travel in one step.
+const LIMIT_ARM_MARGIN: f64 = 0.01;
+
+/// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → cable
+/// forces → multibody → spools → cable paths → sensors. No allocation.
+pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
+    d.events.clear();
+    const WC: [&str; 3] = ["omega_c[0]", "omega_c[1]", "omega_c[2]"];
+    for k in 0..3 {
+        if !omega_c[k].is_finite() {
+            return Err(TwinError::NonFinite {
+                quantity: WC[k],
+                value: omega_c[k],
+                t: d.state.t,
+            });
+        }
+    }
+    let omega = motors(m, d, omega_c);
+    cable_forces(m, d, &omega);
+    multibody(m, d);
+    spools(m, d, &omega);
+    cable_paths(m, d, true)?;
+    sensors(m, d, true)
+}
+
+/// Stage 1: the motors' speeds ω after this step from the commands ω_c ([`crate::motor`]), and the
+/// waist servo's target θ̇0 = i0 ω0 (Eq. 18) for Rapier's implicit motor.
+pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> [f64; 3] {
+    let omega = d.motors.advance(omega_c, d.state.t, m.dt);
+    set_waist_rate(m, d, m.i0 * omega[0]);
+    omega
+}
+
+/// Stage 2: the cable tensions of the coming step (linearly implicit in the end velocity,
+/// [`super::forces`]) applied at spools, pulley tangent points and attachments, summed per body as a
+/// force and a torque about the body's centre of mass (Rapier's own world centre of mass is stale
+/// until its first step, so torques are not left to `add_force_at_point`).
+pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+    let w = d.world_mut();
+    for h in m.bodies {
+        if let Some(rb) = w.bodies.get_mut(h) {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+    }
+    let tension = implicit_tensions(m, d, omega);
+    d.state.applied_tension = tension;
+    let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
+    let coms = [0, 1, 2].map(|b| (d.poses[b] * m.com_local[b]).coords);
+    for c in 0..2 {
+        if tension[c] <= 0.0 {
+            continue;
+        }
+        let cd = &d.cables[c];
+        for f in &cd.nodes[..cd.n_nodes] {
+            let force = f.force * tension[c];
+            let w = &mut wrench[f.body];
+            w.0 += force;
+            w.1 += (f.point - coms[f.body]).cross(&force);
+        }
+    }
+    let w = d.world_mut();
+    for (b, (f, tau)) in wrench.iter().enumerate() {
+        if let Some(rb) = w.bodies.get_mut(m.bodies[b]) {
+            rb.add_force(to_rapier_vec(f), false);
+            rb.add_torque(to_rapier_vec(tau), false);
+        }
+    }
+}
+
+/// Stage 3: Rapier advances the multibody by dt, with the joint-limit constraints that can act in
+/// this step.
+pub fn multibody(m: &TwinModel, d: &mut TwinData) {
+    arm_limits(m, d);
+    d.world_mut().step();
+}
+
+/// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13); the clock and the motor speeds advance.
+pub fn spools(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+    for c in 0..2 {
+        d.state.rest_length[c] -= omega[1 + c] * m.cables[c].ir * m.dt;
+    }
+    d.state.omega = *omega;
+    d.state.t += m.dt;
+}
+
+/// Stage 5: joint state and link poses from the multibody, new cable paths over the pulleys (contact
+/// emerges from the geometry), tensions of the new state, taut/slack and contact events (if `emit`).
+pub fn cable_paths(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinError> {
+    read_joints(m, d);
+    for c in Cable::ALL {
+        eval_cable(m, d, c)?;
+    }
+    tensions(m, d, emit);
+    Ok(())
+}
+
+/// Stage 6: joint-limit events (if `emit`), the sensed joint angles, and the finiteness check.
+pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinError> {
+    if emit {
+        for joint in Joint::ALL {
+            let j = joint.index();
+            let th = d.state.theta[j];
+            let at = th <= m.limits[j][0] + LIMIT_TOL || th >= m.limits[j][1] - LIMIT_TOL;
+            if at && !d.at_limit[j] {
+                d.events.push(TwinEvent::JointLimit { joint, theta: th });
+            }
+            d.at_limit[j] = at;
+        }
+    }
+    d.state.theta_sensed = m.opts.sensors.sense(&d.state.theta, &mut d.rng);
+    check_finite(d)
+}
+
+/// Cut `cable`: its tension is zero from now on (fault injection).
+pub fn cut_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) {
+    d.cables[cable.index()].cut = true;
+    d.events.push(TwinEvent::CableCut {
+        cable: m.cables[cable.index()].name,
+    });
+}
+
+/// Put the twin at rest at θ with the cables at the static tension that holds the pose
+/// (ℓ0 = ℓ EA / (EA + T)); motors at rest; time unchanged. Also a kinematic probe (sweeps).
+pub fn set_pose(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<(), TwinError> {
+    d.events.clear();
+    place(m, d, theta)?;
+    d.motors.reset([0.0; 3]);
+    d.state.omega = [0.0; 3];
+    for c in Cable::ALL {
+        d.cables[c.index()].route.reset_contacts();
+        eval_cable(m, d, c)?;
+    }
+    let t = static_tensions(m, d);
+    for c in 0..2 {
+        let rig = &m.cables[c];
+        let l = d.state.paths[c].length;
+        let tc = if d.cables[c].cut { 0.0 } else { t[c].max(0.0) };
+        d.state.rest_length[c] = l * rig.ea / (rig.ea + tc);
+    }
+    tensions(m, d, false);
+    sensors(m, d, false)
+}
+
+/// Set the joint rates θ̇ (rad/s) of the current pose, with the motors turning at the speeds that
+/// keep the cables' stretch constant (ℓ̇0 = ℓ̇, Eq. 13; θ̇0 = i0 ω0, Eq. 18): the twin then starts in
+/// steady motion instead of at rest, as the closed loop of Lemma 1 does.
+pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Result<(), TwinError> {
+    const TD: [&str; 3] = ["theta_dot[0]", "theta_dot[1]", "theta_dot[2]"];
+    for (k, v) in theta_dot.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(TwinError::NonFinite {
+                quantity: TD[k],
+                value: *v,
+                t: d.state.t,
+            });
+        }
+    }
+    d.events.clear();
+    {
+        let (mb, _) = d
+            .world_mut()
+            .multibody_joints
+            .get_mut(m.joints[0])
+            .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
+        let mut v = mb.generalized_velocity_mut();
+        for k in 0..3 {
+            v[m.assembly[k]] = theta_dot[k];
+        }
+    }
+    read_joints(m, d);
+    let mut omega = [theta_dot[0] / m.i0, 0.0, 0.0];
+    for c in 0..2 {
+        let g = &d.cables[c].grad;
+        let rate = g[0] * theta_dot[0] + g[1] * theta_dot[1] + g[2] * theta_dot[2];
+        omega[1 + c] = -rate / m.cables[c].ir;
+    }
+    d.motors.reset(omega);
+    d.state.omega = omega;
+    tensions(m, d, false);
+    sensors(m, d, false)
+}
+
+/// Put the multibody kinematically at θ with zero velocity (no cable update).
+pub(crate) fn place(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<(), TwinError> {
+    let w = d.world_mut();
+    let (mb, _) = w
+        .multibody_joints
+        .get_mut(m.joints[0])
+        .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
+    let mut disp = [0.0; 3];
+    for k in 0..3 {
+        let link = mb.link(m.link_ids[k]).expect("link ids checked");
+        disp[m.assembly[k]] = theta[k] - link.joint().coords()[3];
+    }
+    mb.apply_displacements(&disp);
+    mb.generalized_velocity_mut().fill(0.0);
+    mb.forward_kinematics(&w.bodies, false);
+    mb.update_rigid_bodies(&mut w.bodies, true);
+    for h in m.bodies {
+        if let Some(rb) = w.bodies.get_mut(h) {
+            rb.set_linvel(to_rapier_vec(&Vector3::zeros()), false);
+            rb.set_angvel(to_rapier_vec(&Vector3::zeros()), false);
+        }
+    }
+    read_joints(m, d);
+    Ok(())
+}
+
+/// Decide each pulley's side from the strut root (C for D and F, G for H and I: the origin of the
+/// pulley's carrier link): a pulley carries its cable on the side away from its strut's root, so
+/// its centre lies on the root's side of the cable's local direction (previous node → next node),
+/// evaluated at the design pose θ = 0.
+pub(crate) fn set_sides(m: &TwinModel, d: &mut TwinData) -> Result<(), TwinError> {
+    for cable in Cable::ALL {
+        let c = cable.index();
+        locate_pulleys(m, d, cable);
+        let rig = &m.cables[c];
+        let start = (d.poses[0] * rig.spool_local).coords;
+        let end = (d.poses[rig.end_body] * rig.end_local).coords;
+        let route = &mut d.cables[c].route;
+        let n = route.normal();
+        let centres: [Vector3<f64>; MAX_PULLEYS] = {
+            let mut a = [Vector3::zeros(); MAX_PULLEYS];
+            for (k, p) in route.pulleys().iter().enumerate() {
+                a[k] = p.centre;
+            }
+            a
+        };
+        for k in 0..rig.n {
+            let prev = if k == 0 { start } else { centres[k - 1] };
+            let next = if k + 1 == rig.n { end } else { centres[k + 1] };
+            let root = d.poses[rig.pulley_body[k]].translation.vector;
+            let s = (next - prev).cross(&(root - centres[k])).dot(&n);
+            if s.is_nan() || s.abs() <= 1e-12 {
+                return Err(TwinError::Model(format!(
+                    "pulley {}: its strut root lies on the cable's line; cannot decide its side",
+                    rig.pulley[k]
+                )));
+            }
+            route.pulleys_mut()[k].side = s.signum();
+        }
+    }
+    Ok(())
+}
+
+/// Set the waist servo's target rate θ̇0 (rad/s) for the next Rapier step.
+pub(crate) fn set_waist_rate(m: &TwinModel, d: &mut TwinData, rate: f64) {
+    if let Some((mb, id)) = d.world_mut().multibody_joints.get_mut(m.joints[0]) {
+        if let Some(link) = mb.link_mut(id) {
+            link.joint
+                .data
+                .set_motor_velocity(JointAxis::AngX, rate, WAIST_SERVO_GAIN);
+        }
+    }
+}
+
+/// After the world was stepped by another cable model: advance the clock by `dt`, read θ, θ̇ and the
+/// poses, and evaluate the wrap-model paths of both cables at this pose (`state.paths`).
+pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Result<(), TwinError> {
+    d.state.t += dt;
+    read_joints(m, d);
+    for c in Cable::ALL {
+        eval_cable(m, d, c)?;
+    }
+    Ok(())
+}
+
+/// θ, θ̇ from the multibody's coordinates and the link poses from its bodies.
+fn read_joints(m: &TwinModel, d: &mut TwinData) {
+    let w = &d.world.0;
+    let (mb, _) = w.multibody_joints.get(m.joints[0]).expect("multibody");
+    for k in 0..3 {
+        let link = mb.link(m.link_ids[k]).expect("link ids checked");
+        d.state.theta[k] = link.joint().coords()[3];
+        d.state.theta_dot[k] = mb.joint_velocity(link)[0];
+    }
+    for b in 0..3 {
+        d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
+    }
+}
+
+/// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius).
+fn locate_pulleys(m: &TwinModel, d: &mut TwinData, cable: Cable) {
+    let rig = &m.cables[cable.index()];
+    let w = &d.world.0;
+    let route = &mut d.cables[cable.index()].route;
+    let mut normal = Vector3::zeros();
+    for k in 0..rig.n {
+        let col = &w.colliders[rig.pulley_collider[k]];
+        let body = &w.bodies[m.bodies[rig.pulley_body[k]]];
+        // The collider's pose in {G}: its body's pose times its pose on the body.
+        let pose = match col.position_wrt_parent() {
+            Some(local) => compose_poses(body.position(), local),
+            None => from_rapier_pose(col.position()),
+        };
+        let radius = col.shape().as_cylinder().map_or(0.0, |cy| cy.radius);
+        let p = &mut route.pulleys_mut()[k];
+        p.centre = pose.translation.vector;
+        p.radius = radius;
+        if k == 0 {
+            // parry's cylinder axis (local y) is the pulley axis: the cable plane's normal.
+            normal = pose.rotation * Vector3::y();
+        }
+    }
+    route.set_normal(normal);
+}
+
+/// Path, gradient ∂ℓ/∂θ and force nodes of `cable` at the current poses.
+fn eval_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) -> Result<(), TwinError> {
+    locate_pulleys(m, d, cable);
+    let c = cable.index();
+    let rig = &m.cables[c];
+    let start = (d.poses[0] * rig.spool_local).coords;
+    let end = (d.poses[rig.end_body] * rig.end_local).coords;
+    let cd = &mut d.cables[c];
+    let path = &mut d.state.paths[c];
+    cd.route
+        .evaluate(&start, &end, path)
+        .map_err(|source| TwinError::Cable {
+            cable: rig.name,
+            pulleys: rig.pulley_list(),
+            source,
+        })?;
+    let mut n = 0;
+    cd.nodes[n] = AppliedForce {
+        body: 0,
+        point: start,
+        force: path.u_start,
+    };
+    n += 1;
+    for k in 0..rig.n {
+        let pc = &path.pulleys[k];
+        if pc.in_contact {
+            let b = rig.pulley_body[k];
+            cd.nodes[n] = AppliedForce {
+                body: b,
+                point: pc.entry,
+                force: -pc.u_in,
+            };
+            cd.nodes[n + 1] = AppliedForce {
+                body: b,
+                point: pc.exit,
+                force: pc.u_out,
+            };
+            n += 2;
+        }
+    }
+    cd.nodes[n] = AppliedForce {
+        body: rig.end_body,
+        point: end,
+        force: path.u_end,
+    };
+    n += 1;
+    cd.n_nodes = n;
+    // ∂ℓ/∂θ_j = −Σ_{nodes on bodies b ≥ j} w · (a_j × (p − o_j)), w the force per unit tension.
+    for j in 0..3 {
+        let a = d.poses[j].rotation * Vector3::z();
+        let o = d.poses[j].translation.vector;
+        let mut g = 0.0;
+        for node in &cd.nodes[..n] {
+            if node.body >= j {
+                g -= node.force.dot(&a.cross(&(node.point - o)));
+            }
+        }
+        cd.grad[j] = g;
+    }
+    Ok(())
+}
+
+/// Tension of each cable in the current state, its forces on the bodies and the pulleys' contact
+/// state; with `emit`, the taut/slack and contact-change events.
+fn tensions(m: &TwinModel, d: &mut TwinData, emit: bool) {
+    let prev_contact = d.state.pulleys.map(|p| p.in_contact);
+    let prev_taut = d.state.tension.map(|t| t > 0.0);
+    for c in 0..2 {
+        let rig = &m.cables[c];
+        let cd = &d.cables[c];
+        let g = &cd.grad;
+        let td = &d.state.theta_dot;
+        let rate = g[0] * td[0] + g[1] * td[1] + g[2] * td[2];
+        let l = d.state.paths[c].length;
+        let l0 = d.state.rest_length[c];
+        d.state.path_length[c] = l;
+        d.state.length_rate[c] = rate;
+        let stretch = l - l0;
+        let t = if cd.cut || stretch <= 0.0 {
+            0.0
+        } else {
+            let strain_rate = rate + d.state.omega[1 + c] * rig.ir;
+            (rig.ea / l0 * stretch + rig.damping / l0 * strain_rate).max(0.0)
+        };
+        d.state.tension[c] = t;
+        fill_forces(m, d, c);
+        if emit && prev_taut[c] != (t > 0.0) {
+            let cable = rig.name;
+            d.events.push(if t > 0.0 {
+                TwinEvent::Taut { cable }
+            } else {
+                TwinEvent::Slack { cable, stretch }
+            });
+        }
+    }
+    if emit {
+        for k in 0..4 {
+            let p = d.state.pulleys[k];
+            if p.in_contact != prev_contact[k] {
+                d.events.push(if p.in_contact {
+                    TwinEvent::ContactGained { pulley: p.point }
+                } else {
+                    TwinEvent::ContactLost { pulley: p.point }
+                });
+            }
+        }
+    }
+}
+
+/// The forces of cable `c` at its tension, and its pulleys' contact state and force.
+fn fill_forces(m: &TwinModel, d: &mut TwinData, c: usize) {
+    let t = d.state.tension[c];
+    let rig = &m.cables[c];
+    let cd = &d.cables[c];
+    for (k, node) in cd.nodes[..cd.n_nodes].iter().enumerate() {
+        d.forces[c][k] = AppliedForce {
+            force: node.force * t,
+            ..*node
+        };
+    }
+    d.n_forces[c] = cd.n_nodes;
+    for k in 0..rig.n {
+        let pc = &d.state.paths[c].pulleys[k];
+        let s = &mut d.state.pulleys[rig.pulley[k].index()];
+        s.in_contact = pc.in_contact;
+        s.wrap_angle = pc.wrap_angle;
+        s.clearance = pc.clearance;
+        s.force = pc.force(t);
+    }
+}
+
+/// Every state variable finite, or an error naming the first that is not.
+fn check_finite(d: &TwinData) -> Result<(), TwinError> {
+    const TH: [&str; 3] = ["theta[0]", "theta[1]", "theta[2]"];
+    const TD: [&str; 3] = ["theta_dot[0]", "theta_dot[1]", "theta_dot[2]"];
+    const OM: [&str; 3] = ["omega[0]", "omega[1]", "omega[2]"];
+    const L: [&str; 2] = ["path length A", "path length B"];
+    const L0: [&str; 2] = ["rest length A", "rest length B"];
+    const T: [&str; 2] = ["tension A", "tension B"];
+    let s = &d.state;
+    let t = s.t;
+    let bad = |q: &'static str, v: f64| -> Result<(), TwinError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(TwinError::NonFinite {
+                quantity: q,
+                value: v,
+                t,
+            })
+        }
+    };
+    for k in 0..3 {
+        bad(TH[k], s.theta[k])?;
+        bad(TD[k], s.theta_dot[k])?;
+        bad(OM[k], s.omega[k])?;
+    }
+    for c in 0..2 {
+        bad(L[c], s.path_length[c])?;
+        bad(L0[c], s.rest_length[c])?;
+        bad(T[c], s.tension[c])?;
+    }
+    Ok(())
+}
+
+/// Hand Rapier the joint-limit constraints of the joints that can reach a limit in this step and
+/// withdraw the others. Rapier's limit constraint has zero impulse bounds while the joint is inside
+/// its limits, so a withdrawn constraint is one that could not act: the dynamics are unchanged, and
+/// a step without them skips three constraint builds (about 4 % of a step, measured).
+fn arm_limits(m: &TwinModel, d: &mut TwinData) {
+    let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
+    let Some((mb, _)) = d.world_mut().multibody_joints.get_mut(m.joints[0]) else {
+        return;
+    };
+    for k in 0..3 {
+        let (th, rate) = (theta[k], theta_dot[k]);
+        // Reach in one step at the current rate, doubled, plus a margin for the rate's change.
+        let reach = 2.0 * rate.abs() * m.dt + LIMIT_ARM_MARGIN;
+        let [lo, hi] = m.limits[k];
+        let near = th - reach <= lo || th + reach >= hi;
+        if let Some(link) = mb.link_mut(m.link_ids[k]) {
+            let data = &mut link.joint.data;
+            if near != data.limit_axes.contains(JointAxesMask::ANG_X) {
+                if near {
+                    data.set_limits(JointAxis::AngX, [lo, hi]);
+                } else {
+                    data.limit_axes.remove(JointAxesMask::ANG_X);
+                }
+            }
+        }
+    }
+}
