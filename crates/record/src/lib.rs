@@ -6,12 +6,15 @@
 //! [`figures`] draws PNG figures shaped like the paper's Figs. 5–8, and [`inspect`] reads an `.rrd`
 //! back (for tests and tools).
 
+mod blueprint;
 pub mod figures;
 pub mod inspect;
+mod paths;
 mod recorder;
+mod session;
 mod visuals;
 
-pub use recorder::{
-    blueprint, RecordError, RecordOptions, Recorder, RecorderSummary, Session, ENTITY_PATHS,
-    SIM_TIME, SLACK_TENSION_N,
-};
+pub use blueprint::blueprint;
+pub use paths::{ENTITY_PATHS, SIM_TIME};
+pub use recorder::{Recorder, RecorderSummary, SLACK_TENSION_N};
+pub use session::{RecordError, RecordOptions, Session};

@@ -144,7 +144,6 @@ pub struct BeadTwin {
     twin: Twin,
     chains: [Chain; 2],
     bopts: BeadOptions,
-    dt: f64,
     bead_radius: f64,
     k_local: Vector3<f64>,
     state: BeadState,
@@ -227,7 +226,6 @@ impl BeadTwin {
             });
         }
         let mut twin = Twin::new(model, opts)?;
-        let dt = twin.dt();
         let bodies = twin.model().body_handles();
         let s0 = *twin.state();
         let l_max = s0.rest_length[0].max(s0.rest_length[1]);
@@ -418,7 +416,6 @@ impl BeadTwin {
             twin,
             chains: [chain_a, chain_b],
             bopts,
-            dt,
             bead_radius: rb,
             k_local: model.point(Point::K),
             state: BeadState {
@@ -442,7 +439,7 @@ impl BeadTwin {
 
     /// Physics step (s).
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.twin.dt()
     }
 
     /// The state after the last step.
@@ -501,7 +498,7 @@ impl BeadTwin {
 
     /// Rapier's substep (s): joint and contact impulses are per substep.
     fn substep_dt(&self) -> f64 {
-        self.dt / self.bopts.solver_iterations.max(1) as f64
+        self.twin.dt() / self.bopts.solver_iterations.max(1) as f64
     }
 
     /// Force (N) of segment joint `h`: the impulse of the rope's coupled distance limit (stored in
@@ -566,7 +563,7 @@ impl BeadTwin {
     /// Tensions, chain lengths, narrow-phase contacts, gaps, wrap cross-check.
     fn measure(&mut self) {
         let ts = *self.twin.state();
-        let dt = self.dt;
+        let dt = self.twin.dt();
         for c in 0..2 {
             let pts = self.chain_points(c);
             self.state.path_length[c] = pts.windows(2).map(|q| (q[1] - q[0]).norm()).sum();
@@ -631,7 +628,7 @@ impl BeadTwin {
                 });
             }
         }
-        let dt = self.dt;
+        let dt = self.twin.dt();
         let (m, d) = self.twin.split_mut();
         let omega = stages::motors(m, d, omega_c);
         for c in 0..2 {
@@ -674,7 +671,7 @@ impl BeadTwin {
 
 impl Plant for BeadTwin {
     fn dt(&self) -> f64 {
-        self.dt
+        self.twin.dt()
     }
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(BeadTwin::step(self, omega_c)?)

@@ -143,19 +143,6 @@ pub struct CraneModel {
     pub waist: WaistSpec,
 }
 
-/// The letters of the named points, in the order of [`CranePoints`] (transitional: use [`Point::ALL`]).
-pub const POINTS: [char; 11] = ['A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'I', 'J', 'K'];
-
-/// The link that carries the point of letter `point` (transitional: use [`Point::frame`]).
-pub fn carrier_of(point: char) -> &'static str {
-    Point::from_letter(point).map_or("forearm", |p| p.frame().child_link())
-}
-
-/// A point of [`CranePoints`] by its letter (transitional: index the points by [`Point`]).
-pub fn point_of(p: &CranePoints, letter: char) -> Vec3 {
-    Point::from_letter(letter).map_or(p.k, |q| p[q])
-}
-
 /// The name of the fixed-joint link of a point: `point_X`.
 pub fn point_link(point: Point) -> String {
     point.link_name()

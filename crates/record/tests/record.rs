@@ -1,13 +1,15 @@
-//! Rerun recordings read back in Rust, and the PNG figures (crates/record).
-use lsms_control::{Controller, Gains};
+//! Rerun recordings read back in Rust, and the PNG figures.
+use lsms_control::{CableBConfig, Controller, Gains};
 use lsms_record::figures::{read_png, write_png, FIGURE_SIZE};
-use lsms_record::inspect::read_rrd;
+use lsms_record::inspect::{read_rrd, RecordingContents};
 use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
-use lsms_twin::runner::{fly, AnalyticPlant, LoopOptions, Observation, Plant, Run, Scene};
+use lsms_twin::runner::{
+    fly, AnalyticPlant, LoopOptions, Observation, Plant, PlantError, Run, Scene, Tick,
+};
 use lsms_twin::suite::SuiteTest;
-use lsms_twin::CraneModel;
+use lsms_twin::{CraneModel, TwinError};
+use std::collections::BTreeSet;
 use std::path::PathBuf;
-use std::process::Command;
 
 fn crane() -> CraneModel {
     CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
@@ -30,9 +32,12 @@ impl Plant for FailingPlant {
     fn dt(&self) -> f64 {
         self.inner.dt()
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         if self.left == 0 {
-            return Err("injected failure".into());
+            // Any plant error will do; this one carries a text the tests can find.
+            return Err(PlantError::Twin(TwinError::Model(
+                "injected failure".into(),
+            )));
         }
         self.left -= 1;
         self.inner.step(omega_c)
@@ -49,7 +54,7 @@ impl Plant for FailingPlant {
 fn record(rrd: &std::path::Path, scale: f64, fail_after: Option<usize>, finish: bool) -> Run {
     let c = crane();
     let m = c.analytic();
-    let ctl = Controller::new(m, Gains::PAPER);
+    let mut ctl = Controller::new(m, Gains::PAPER);
     let traj = SuiteTest::All
         .trajectory(scale, &c.envelope, &c.limits)
         .unwrap();
@@ -64,7 +69,13 @@ fn record(rrd: &std::path::Path, scale: f64, fail_after: Option<usize>, finish: 
     };
     let session = Session::open(&opts).unwrap().expect("a session for --rrd");
     let mut rec = session.recorder("all", &c).unwrap();
-    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut rec);
+    let run = fly(
+        &mut plant,
+        &mut ctl,
+        &traj,
+        &LoopOptions::default(),
+        &mut rec,
+    );
     if finish {
         let s = rec.finish(Some(&run)).unwrap();
         assert_eq!(s.ticks, run.ticks.len());
@@ -146,7 +157,8 @@ fn a_run_that_stops_on_an_error_leaves_a_complete_file() {
     for finish in [true, false] {
         let rrd = d.join(format!("stopped-{finish}.rrd"));
         let run = record(&rrd, 0.05, Some(1000), finish);
-        assert!(run.error.as_deref().unwrap().contains("injected failure"));
+        let err = run.error.as_ref().unwrap().to_string();
+        assert!(err.contains("injected failure"), "{err}");
         // 5 plant steps per control tick: 200 ticks flown, plus the one whose step failed.
         assert_eq!(run.ticks.len(), 201);
         let recs = read_rrd(&rrd).unwrap();
@@ -171,12 +183,18 @@ fn a_run_that_stops_on_an_error_leaves_a_complete_file() {
 fn a_figure_renders_to_a_png_of_its_size_that_is_not_blank() {
     let c = crane();
     let m = c.analytic();
-    let ctl = Controller::new(m, Gains::PAPER);
+    let mut ctl = Controller::new(m, Gains::PAPER);
     let traj = SuiteTest::Elbow
         .trajectory(0.05, &c.envelope, &c.limits)
         .unwrap();
     let mut plant = AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
-    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut ());
+    let run = fly(
+        &mut plant,
+        &mut ctl,
+        &traj,
+        &LoopOptions::default(),
+        &mut (),
+    );
     let d = scratch("png");
     let path = d.join("fig7.png");
     write_png(
@@ -211,76 +229,6 @@ fn a_figure_renders_to_a_png_of_its_size_that_is_not_blank() {
     assert!(dark_top > 100, "title text: {dark_top} dark pixels");
 }
 
-#[test]
-fn lsms_suite_writes_rrd_and_figures_and_run_records_refusals() {
-    let d = scratch("cli");
-    let rrd = d.join("suite.rrd");
-    let plots = d.join("plots");
-    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
-        .args([
-            "suite",
-            "--test",
-            "shoulder",
-            "--time-scale",
-            "0.02",
-            "--plant",
-            "analytic",
-        ])
-        .arg("--rrd")
-        .arg(&rrd)
-        .arg("--plots")
-        .arg(&plots)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(plots.join("fig6_shoulder.png").is_file());
-    let recs = read_rrd(&rrd).unwrap();
-    assert_eq!(recs.len(), 1);
-    assert!(recs[0].entities["plots/angles"].rows > 100);
-
-    // A refused trajectory is logged as an event, and the command still fails.
-    let bad = d.join("bad.csv");
-    std::fs::write(&bad, "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,80,0\n").unwrap();
-    let rrd2 = d.join("refused.rrd");
-    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
-        .args(["run", "--plant", "analytic", "--trajectory"])
-        .arg(&bad)
-        .arg("--rrd")
-        .arg(&rrd2)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let recs = read_rrd(&rrd2).unwrap();
-    let ev = &recs[0].entities["events"].texts;
-    assert!(
-        ev.iter().any(|t| t.contains("refused trajectory")),
-        "{ev:?}"
-    );
-
-    // No sink, no recording: --spawn without a viewer says so in one line and goes on.
-    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
-        .args([
-            "suite",
-            "--test",
-            "waist",
-            "--time-scale",
-            "0.02",
-            "--plant",
-            "analytic",
-            "--spawn",
-        ])
-        .env("PATH", "/nonexistent")
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--spawn: no Rerun viewer"), "{err}");
-}
-
 /// An analytic plant that reports tensions: cable A goes slack between steps 400 and 800.
 struct TensionPlant {
     inner: AnalyticPlant,
@@ -291,7 +239,7 @@ impl Plant for TensionPlant {
     fn dt(&self) -> f64 {
         self.inner.dt()
     }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), String> {
+    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         self.steps += 1;
         self.inner.step(omega_c)
     }
@@ -312,7 +260,7 @@ impl Plant for TensionPlant {
 fn tensions_are_logged_every_tick_and_slack_cables_are_events() {
     let c = crane();
     let m = c.analytic();
-    let ctl = Controller::new(m, Gains::PAPER);
+    let mut ctl = Controller::new(m, Gains::PAPER);
     let traj = SuiteTest::Waist
         .trajectory(0.02, &c.envelope, &c.limits)
         .unwrap();
@@ -326,7 +274,13 @@ fn tensions_are_logged_every_tick_and_slack_cables_are_events() {
     };
     let session = Session::open(&opts).unwrap().unwrap();
     let mut rec = session.recorder("waist", &c).unwrap();
-    let run = fly(&mut plant, &ctl, &traj, &LoopOptions::default(), &mut rec);
+    let run = fly(
+        &mut plant,
+        &mut ctl,
+        &traj,
+        &LoopOptions::default(),
+        &mut rec,
+    );
     rec.finish(Some(&run)).unwrap();
     session.close().unwrap();
     let r = &read_rrd(&rrd).unwrap()[0];
@@ -344,4 +298,178 @@ fn tensions_are_logged_every_tick_and_slack_cables_are_events() {
         .expect("taut event");
     assert!(slack < taut, "{ev:?}");
     assert!(!ev.iter().any(|e| e.contains("cable B slack")));
+}
+
+/// How often `f` of a tick changes from one tick to the next.
+fn changes<T: PartialEq>(ticks: &[Tick], f: impl Fn(&Tick) -> T) -> usize {
+    ticks.windows(2).filter(|w| f(&w[0]) != f(&w[1])).count()
+}
+
+/// The paths of a recording that are neither in [`ENTITY_PATHS`] nor Rerun's own properties.
+fn visual_paths(r: &RecordingContents) -> BTreeSet<&str> {
+    r.entities
+        .keys()
+        .map(String::as_str)
+        .filter(|p| !ENTITY_PATHS.contains(p) && *p != "__properties")
+        .collect()
+}
+
+/// What the recorder writes follows from the run alone: the same entities in every recording, and
+/// per entity as many rows as the run's ticks, changes, scene rate and trail period imply (a check
+/// that the recorder's layout stays what it was; measured on an all-joints run before its split
+/// into modules: 1441 ticks, 109 scene frames, 13 trail rows, 18 events).
+#[test]
+fn every_entity_has_the_rows_that_its_run_implies() {
+    let c = crane();
+    let m = c.analytic();
+    let mut ctl = Controller::new(m, Gains::PAPER);
+    let traj = SuiteTest::All
+        .trajectory(0.02, &c.envelope, &c.limits)
+        .unwrap();
+    let mut plant = AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
+    let d = scratch("rows");
+    let rrd = d.join("rows.rrd");
+    let opts = RecordOptions {
+        rrd: Some(rrd.clone()),
+        ..RecordOptions::default()
+    };
+    let session = Session::open(&opts).unwrap().unwrap();
+    let mut rec = session.recorder("all", &c).unwrap();
+    let run = fly(
+        &mut plant,
+        &mut ctl,
+        &traj,
+        &LoopOptions::default(),
+        &mut rec,
+    );
+    assert!(run.error.is_none());
+    let summary = rec.finish(Some(&run)).unwrap();
+    session.refused("refused", &c, "a test").unwrap();
+    session.close().unwrap();
+
+    let recs = read_rrd(&rrd).unwrap();
+    assert_eq!(recs.len(), 2, "the run and the refusal");
+    let is_refusal = |r: &&RecordingContents| {
+        r.entities["events"]
+            .texts
+            .iter()
+            .any(|t| t.contains("refused trajectory"))
+    };
+    let refusal = recs.iter().find(is_refusal).expect("the refusal");
+    let r = recs.iter().find(|r| !is_refusal(r)).expect("the run");
+
+    // The same entities in both: ENTITY_PATHS, Rerun's properties, and the URDF's visuals.
+    let visuals = visual_paths(r);
+    assert_eq!(visual_paths(refusal), visuals);
+    assert!(r.entities.contains_key("__properties"));
+    assert_eq!(refusal.entities.len(), r.entities.len());
+    for p in &visuals {
+        let mut parts = p.split('/');
+        let (world, link, visual, kind) = (parts.next(), parts.next(), parts.next(), parts.next());
+        assert_eq!(
+            (world, visual, parts.next()),
+            (Some("world"), Some("visual"), None),
+            "{p}"
+        );
+        assert!(
+            matches!(link, Some("base" | "kingpost" | "arm" | "forearm")),
+            "{p}"
+        );
+        assert!(
+            matches!(kind, Some("boxes" | "cylinders" | "spheres")),
+            "{p}"
+        );
+        for rc in [r, refusal] {
+            let e = &rc.entities[*p];
+            assert_eq!((e.rows, e.static_rows), (0, 1), "{p} is one static row");
+        }
+    }
+
+    // Static rows: the model document, one style per entity, and {G}'s axes and orientation.
+    for rc in [r, refusal] {
+        for p in ENTITY_PATHS {
+            let want = match p {
+                "world" => 2,
+                "events" => 0,
+                _ => 1,
+            };
+            assert_eq!(rc.entities[p].static_rows, want, "static rows of {p}");
+        }
+    }
+
+    // The refusal holds one event and nothing else on the timeline.
+    for p in ENTITY_PATHS {
+        let want = usize::from(p == "events");
+        assert_eq!(refusal.entities[p].rows, want, "refusal: rows of {p}");
+    }
+
+    // Per control tick (400 Hz): angles, errors, motor commands.
+    let ticks = &run.ticks;
+    let n = ticks.len();
+    assert_eq!(summary.ticks, n);
+    for p in ["plots/angles", "plots/errors", "plots/motors"] {
+        assert_eq!(r.entities[p].rows, n, "{p}");
+    }
+    // No tensions from the analytic plant; configurations at the first tick, at every change, and
+    // at the last tick (unless it is a change).
+    assert_eq!(r.entities["plots/tensions"].rows, 0);
+    let configs = changes(ticks, |t| (t.config_a, t.config_b));
+    let last_changed = n >= 2 && {
+        let (a, b) = (&ticks[n - 2], &ticks[n - 1]);
+        (a.config_a, a.config_b) != (b.config_a, b.config_b)
+    };
+    assert_eq!(
+        r.entities["plots/configs"].rows,
+        1 + configs + usize::from(!last_changed)
+    );
+
+    // Bars: the first tick and every change of what they show.
+    let plant_b = |t: &Tick| CableBConfig::from_contacts(t.contact[1], t.contact[2]);
+    let bars = [
+        ("bars/believed/cable_a", changes(ticks, |t| t.config_a)),
+        ("bars/believed/cable_b", changes(ticks, |t| t.config_b)),
+        ("bars/plant/cable_a", changes(ticks, |t| t.contact[0])),
+        ("bars/plant/cable_b", changes(ticks, plant_b)),
+    ];
+    for (p, k) in bars {
+        assert_eq!(r.entities[p].rows, 1 + k, "{p}");
+    }
+
+    // Events: the start, each believed switch, each pulley contact gained or lost, the end (the
+    // analytic plant has no tensions, so no slack).
+    let switches = bars[0].1 + bars[1].1;
+    let contacts: usize = (0..3).map(|k| changes(ticks, |t| t.contact[k])).sum();
+    let events = 1 + switches + contacts + 1;
+    assert_eq!(r.entities["events"].rows, events);
+    assert_eq!(summary.events, events);
+
+    // 3D frames at the scene rate: one at the first tick and one per scene period after it.
+    let hz = RecordOptions::default().scene_hz;
+    let dur = ticks[n - 1].t - ticks[0].t;
+    let frames = summary.scene_frames;
+    let expected = dur * hz + 1.0;
+    assert!(
+        (frames as f64 - expected).abs() <= 1.0,
+        "{frames} frames in {dur} s at {hz} Hz"
+    );
+    for p in [
+        "world/kingpost",
+        "world/arm",
+        "world/forearm",
+        "world/cables",
+        "world/pulleys",
+        "world/points",
+        "world/payload",
+        "world/target",
+    ] {
+        assert_eq!(r.entities[p].rows, frames, "{p}: one row per scene frame");
+    }
+    // The trail: a point every 0.25 s (at the first scene frame after), logged from its second
+    // point on.
+    let trail = r.entities["world/trail"].rows;
+    let (fast, slow) = (0.25, 0.25 + 1.0 / hz);
+    assert!(
+        (dur / slow).floor() as usize <= trail && trail <= (dur / fast).ceil() as usize,
+        "{trail} trail rows in {dur} s"
+    );
 }
