@@ -84,7 +84,9 @@ fn model_and_data(c: &mut Criterion) {
     let crane = CraneModel::from_file(default_urdf_path()).expect("URDF");
     let opts = TwinOptions::default();
     let model = TwinModel::new(&crane, opts).expect("model");
-    c.bench_function("twin_make_data", |b| b.iter(|| black_box(model.make_data())));
+    c.bench_function("twin_make_data", |b| {
+        b.iter(|| black_box(model.make_data()))
+    });
     c.bench_function("twin_model_new", |b| {
         b.iter(|| black_box(TwinModel::new(&crane, opts).expect("model")))
     });

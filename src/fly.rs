@@ -1,10 +1,8 @@
 //! `lsms suite` and `lsms run`: the paper's controller flying a plant, with Table III–IV shaped output.
 
 use crate::Failure;
-use lsms_control::trajectory::{
-    parse_csv, parse_waypoints_csv, Blend, Trajectory, TrajectoryError, WaypointSet,
-};
-use lsms_control::{Controller, Gains, Joint};
+use lsms_control::trajectory::{Trajectory, TrajectoryError};
+use lsms_control::{Controller, Gains};
 use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_twin::profile::{nominal_model, ProfileKind, HARDWARE_EPSILON, THEOREM_MU};
 use lsms_twin::runner::{error_stats, fly, ErrorStats, LoopOptions, Observer, Plant, Run, Tick};
@@ -317,7 +315,10 @@ impl SuiteHooks for CliHooks<'_> {
     fn begin(&mut self, test: SuiteTest, t_end: f64) -> Result<(), String> {
         self.progress = progress(test.key(), t_end);
         self.recorder = match self.session {
-            Some(ses) => Some(ses.recorder(test.key(), self.model).map_err(|e| e.to_string())?),
+            Some(ses) => Some(
+                ses.recorder(test.key(), self.model)
+                    .map_err(|e| e.to_string())?,
+            ),
             None => None,
         };
         Ok(())
@@ -435,11 +436,12 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         progress: progress("", 0.0),
         recorder: None,
     };
-    let report = run_suite(&s.model, &opts, &mut s.controller, &mut hooks).map_err(|e| match e {
-        // A refused trajectory is reported as the trajectory's own error.
-        SuiteError::Trajectory { source, .. } => Failure(source.to_string()),
-        other => Failure(other.to_string()),
-    })?;
+    let report =
+        run_suite(&s.model, &opts, &mut s.controller, &mut hooks).map_err(|e| match e {
+            // A refused trajectory is reported as the trajectory's own error.
+            SuiteError::Trajectory { source, .. } => Failure(source.to_string()),
+            other => Failure(other.to_string()),
+        })?;
     if let Some(ses) = session {
         ses.close()?;
     }
@@ -567,54 +569,12 @@ fn print_suite(r: &SuiteReport) {
     }
 }
 
-/// Read a trajectory file: a sampled CSV (`t` first) or an untimed waypoint file.
+/// Read a trajectory file ([`lsms_control::trajectory::load`]); errors name the file.
 fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
     let text =
         std::fs::read_to_string(path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
-    let at =
-        |e: lsms_control::trajectory::TrajectoryError| Failure(format!("{}: {e}", path.display()));
-    let header = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
-    // Ω_s row by row first, so that an error names the file's line.
-    let in_envelope = |angles: &mut dyn Iterator<Item = [f64; 3]>| -> Result<(), Failure> {
-        let lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim().starts_with('#'))
-            .skip(1)
-            .map(|(n, _)| n + 1);
-        for (theta, line) in angles.zip(lines) {
-            if let Some(j) = model.envelope.violation(&theta) {
-                return Err(Failure(format!(
-                    "{}: line {line}: {} angle {:.3} deg is outside the safe envelope [{:.2}, {:.2}] deg",
-                    path.display(),
-                    Joint::ALL[j].name(),
-                    theta[j].to_degrees(),
-                    model.envelope.theta_min[j].to_degrees(),
-                    model.envelope.theta_max[j].to_degrees()
-                )));
-            }
-        }
-        Ok(())
-    };
-    // A file whose first column is time is a sampled trajectory; one of angles only is waypoints.
-    let traj = if header.to_ascii_lowercase().starts_with("t,") {
-        let rows = parse_csv(&text).map_err(at)?;
-        in_envelope(&mut rows.iter().map(|r| r.theta))?;
-        Trajectory::from_rows(&rows).map_err(at)?
-    } else {
-        let set = parse_waypoints_csv(&text).map_err(at)?;
-        match &set {
-            WaypointSet::Timed(w) => in_envelope(&mut w.iter().map(|w| w.theta))?,
-            WaypointSet::Untimed(p) => in_envelope(&mut p.iter().copied())?,
-        }
-        set.build(&model.limits, Blend::Stop, 0.0).map_err(at)?
-    };
-    traj.check(&model.envelope, &model.limits).map_err(at)?;
-    Ok(traj)
+    lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }
 
 /// `lsms run`.

@@ -1,9 +1,9 @@
 //! `lsms validate`: drive shoulder and elbow slowly across Ω_s in the dynamic twin with the paper's
 //! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
 
+use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
-use lsms_control::Pulley;
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;

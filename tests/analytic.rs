@@ -33,13 +33,14 @@ fn urdf_geometry_equals_the_control_fixture() {
 
 #[test]
 fn calibrate_recovers_the_reference_spreaders() {
+    use lsms_control::Pulley;
     use lsms_twin::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
     let path = lsms_twin::default_urdf_path();
     let text = std::fs::read_to_string(&path).unwrap();
     let reference = CraneModel::from_urdf_str(&text).unwrap().geometry.points;
-    let mut moved = rotate_strut_in_text(&text, 'D', 4f64.to_radians()).unwrap();
-    moved = rotate_strut_in_text(&moved, 'I', -3f64.to_radians()).unwrap();
-    moved = rotate_strut_in_text(&moved, 'H', 2.5f64.to_radians()).unwrap();
+    let mut moved = rotate_strut_in_text(&text, Pulley::D, 4f64.to_radians()).unwrap();
+    moved = rotate_strut_in_text(&moved, Pulley::I, -3f64.to_radians()).unwrap();
+    moved = rotate_strut_in_text(&moved, Pulley::H, 2.5f64.to_radians()).unwrap();
     let before = CraneModel::from_urdf_str(&moved).unwrap();
     assert!((before.geometry.points.d - reference.d).norm() > 0.01);
     let targets = lsms_control::Transitions {

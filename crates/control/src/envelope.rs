@@ -16,8 +16,11 @@ impl SafeEnvelope {
         (0..3).all(|i| theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i])
     }
 
-    /// The first joint index whose angle lies outside Ω_s, if any.
-    pub fn violation(&self, theta: &[f64; 3]) -> Option<usize> {
-        (0..3).find(|&i| !(theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i]))
+    /// The first joint whose angle lies outside Ω_s, if any.
+    pub fn violation(&self, theta: &[f64; 3]) -> Option<crate::Joint> {
+        crate::Joint::ALL.into_iter().find(|j| {
+            let i = j.index();
+            !(theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i])
+        })
     }
 }

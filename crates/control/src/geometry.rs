@@ -87,13 +87,20 @@ pub struct Geometry {
 /// same named points as [`CranePoints`], all in {G}.
 pub type GroundPoints = CranePoints;
 
-/// Forward kinematics: the points A–K in {G} for θ = (θ0, θ1, θ2), by the rotations of Eq. (1).
-pub fn forward_kinematics(p: &CranePoints, theta: &[f64; 3]) -> GroundPoints {
+/// The frames {0}, {1}, {2} in {G} for θ (Eq. 1): each link's rotation R_i^G and origin (the base,
+/// C and G), as forward kinematics needs them.
+pub fn link_frames(p: &CranePoints, theta: &[f64; 3]) -> [(Matrix3<f64>, Vec3); 3] {
     let rg0 = r0g(theta[0]);
     let rg1 = rg0 * r10(theta[1]);
     let rg2 = rg1 * r21(theta[2]);
     let c = rg0 * p.c;
     let g = c + rg1 * p.g;
+    [(rg0, Vec3::zeros()), (rg1, c), (rg2, g)]
+}
+
+/// Forward kinematics: the points A–K in {G} for θ = (θ0, θ1, θ2), by the rotations of Eq. (1).
+pub fn forward_kinematics(p: &CranePoints, theta: &[f64; 3]) -> GroundPoints {
+    let [(rg0, _), (rg1, c), (rg2, g)] = link_frames(p, theta);
     GroundPoints {
         a: rg0 * p.a,
         b: rg0 * p.b,

@@ -337,7 +337,10 @@ mod tests {
         assert_eq!(Point::from_letter('Z'), None);
         assert_eq!(Point::K.letter(), 'K');
         // Display pads like the letters and names it replaces (tables align on it).
-        assert_eq!(format!("{:<3}|{:>3}|{:<9}|", Cable::B, Pulley::H, Joint::Elbow), "B  |  H|elbow    |");
+        assert_eq!(
+            format!("{:<3}|{:>3}|{:<9}|", Cable::B, Pulley::H, Joint::Elbow),
+            "B  |  H|elbow    |"
+        );
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use crate::urdf::{point_link, CraneModel, ModelError};
 use lsms_control::transitions::{Spreader, Transitions};
+use lsms_control::Pulley;
 use lsms_control::{CranePoints, Vec3};
 use nalgebra::Rotation3;
 
@@ -118,11 +119,9 @@ pub fn calibrate(model: &CraneModel, targets: &Targets) -> Result<Calibration, M
 
 /// Rewrite the URDF text with strut `point` turned by `phi` about its carrier's origin: the fixed
 /// joint's origin xyz is rotated and its yaw grows by φ (the strut's visual turns with it).
-pub fn rotate_strut_in_text(text: &str, point: char, phi: f64) -> Result<String, ModelError> {
+pub fn rotate_strut_in_text(text: &str, point: Pulley, phi: f64) -> Result<String, ModelError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
-    let link = lsms_control::Point::from_letter(point)
-        .map(point_link)
-        .ok_or_else(|| ModelError::Missing(format!("a point named '{point}' (A-K)")))?;
+    let link = point_link(point.point());
     let joint = doc
         .root_element()
         .children()
@@ -192,8 +191,8 @@ pub fn calibrate_urdf_text(
 ) -> Result<(String, Calibration), ModelError> {
     let model = CraneModel::from_urdf_str(text)?;
     let cal = calibrate(&model, targets)?;
-    let mut out = rotate_strut_in_text(text, 'D', cal.phi_d)?;
-    out = rotate_strut_in_text(&out, 'I', cal.phi_i)?;
-    out = rotate_strut_in_text(&out, 'H', cal.phi_h)?;
+    let mut out = rotate_strut_in_text(text, Pulley::D, cal.phi_d)?;
+    out = rotate_strut_in_text(&out, Pulley::I, cal.phi_i)?;
+    out = rotate_strut_in_text(&out, Pulley::H, cal.phi_h)?;
     Ok((out, cal))
 }

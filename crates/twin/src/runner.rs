@@ -115,25 +115,15 @@ impl Reference for Trajectory {
     }
 }
 
-/// Poses of kingpost, arm and forearm in {G} at θ (Eq. 1).
-pub fn link_poses(
-    points: &lsms_control::CranePoints,
-    theta: &[f64; 3],
-) -> [nalgebra::Isometry3<f64>; 3] {
-    use lsms_control::geometry::{r0g, r10, r21};
+/// Poses of kingpost, arm and forearm in {G} at θ: the frames of Eq. (1) as isometries.
+pub fn link_poses(points: &CranePoints, theta: &[f64; 3]) -> [nalgebra::Isometry3<f64>; 3] {
     use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
-    let rg0 = r0g(theta[0]);
-    let rg1 = rg0 * r10(theta[1]);
-    let rg2 = rg1 * r21(theta[2]);
-    let c = rg0 * points.c;
-    let g = c + rg1 * points.g;
-    let iso = |r: nalgebra::Matrix3<f64>, p: Vec3| {
+    lsms_control::geometry::link_frames(points, theta).map(|(r, p)| {
         Isometry3::from_parts(
             Translation3::from(p),
             UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
         )
-    };
-    [iso(rg0, Vec3::zeros()), iso(rg1, c), iso(rg2, g)]
+    })
 }
 
 /// The analytic plant: Eq. (18)–(20) integrated by RK4 with ideal motors (ω = ω_c, Assumption 3).

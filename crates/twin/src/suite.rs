@@ -397,8 +397,11 @@ pub fn run_suite(
             &opts.scenario,
             traj.sample(traj.start_time()).theta,
         )?;
-        control_hz = 1.0 / (steps_per_tick(opts.control.control_hz, plant.dt()) as f64 * plant.dt());
-        hooks.begin(test, traj.end_time()).map_err(SuiteError::Hook)?;
+        control_hz =
+            1.0 / (steps_per_tick(opts.control.control_hz, plant.dt()) as f64 * plant.dt());
+        hooks
+            .begin(test, traj.end_time())
+            .map_err(SuiteError::Hook)?;
         let run = fly(plant.as_mut(), law, &traj, &opts.control, hooks.observer());
         hooks.end(test, &run).map_err(SuiteError::Hook)?;
         let mut report = test_report(crane, opts.profile, law, test, &traj, run);

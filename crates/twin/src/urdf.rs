@@ -344,7 +344,10 @@ fn parse_extension(
         motor_max_accel: attr_f64(w, "motor_max_accel", "<waist>")?,
     };
     let mut cables = Vec::new();
-    for (want, spool, attach) in [(Cable::A, Point::A, Point::E), (Cable::B, Point::B, Point::J)] {
+    for (want, spool, attach) in [
+        (Cable::A, Point::A, Point::E),
+        (Cable::B, Point::B, Point::J),
+    ] {
         let c = ext
             .children()
             .find(|n| n.has_tag_name("cable") && n.attribute("name") == Some(&want.to_string()))

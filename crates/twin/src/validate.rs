@@ -5,8 +5,7 @@
 
 use crate::beads::{BeadOptions, BeadTwin};
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, Tick,
-    TwinPlant,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, Tick, TwinPlant,
 };
 use crate::twin::{TwinError, TwinOptions};
 use crate::urdf::CraneModel;

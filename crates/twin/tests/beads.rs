@@ -5,8 +5,8 @@
 //! docs/beads.md): the closed loop on the bead plant and the speed target. The studies behind
 //! docs/beads.md are `examples/bead_studies.rs`.
 
-use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_control::Pulley;
+use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_twin::runner::Plant;
 use lsms_twin::{CraneModel, Twin, TwinOptions};
 

@@ -50,7 +50,13 @@ fn analytic_plant_tracks_the_suite_with_zero_order_hold() {
         let traj = test.trajectory(0.2, &c.envelope, &c.limits).unwrap();
         let mut plant =
             AnalyticPlant::new(m, c.geometry.points, traj.sample(0.0).theta, 1.0 / 2000.0);
-        let run = fly(&mut plant, &mut ctl, &traj, &LoopOptions::default(), &mut ());
+        let run = fly(
+            &mut plant,
+            &mut ctl,
+            &traj,
+            &LoopOptions::default(),
+            &mut (),
+        );
         assert!(run.error.is_none());
         let s = error_stats(&run.ticks, 0.0);
         eprintln!(

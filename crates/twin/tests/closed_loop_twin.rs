@@ -93,7 +93,13 @@ fn lemma1_decay_rates_in_the_twin() {
     let k = Gains::PAPER.as_array();
     let u0 = [0, 1, 2].map(|j| s0.theta_dot[j] - k[j] * e0[j]);
     plant.twin.set_velocity(u0).unwrap();
-    let run = fly(&mut plant, &mut ctl, &traj, &LoopOptions::default(), &mut ());
+    let run = fly(
+        &mut plant,
+        &mut ctl,
+        &traj,
+        &LoopOptions::default(),
+        &mut (),
+    );
     assert!(run.error.is_none(), "{:?}", run.error);
     assert!(
         run.ticks
@@ -168,7 +174,13 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
         .iter()
         .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
         .fold(0.0, f64::max);
-    let (th1, th2) = theorem_bounds(&c, &nominal, ProfileKind::Hardware, &Gains::PAPER, theta_d_bar);
+    let (th1, th2) = theorem_bounds(
+        &c,
+        &nominal,
+        ProfileKind::Hardware,
+        &Gains::PAPER,
+        theta_d_bar,
+    );
     assert!(
         th1.conditions_met && th2.conditions_met && th2.gain_ratio_ok,
         "{th2:?}"

@@ -20,7 +20,11 @@ fn model() -> TwinModel {
 /// Motor commands that change with time, so that motors, spools and contacts all move.
 fn command(k: usize) -> [f64; 3] {
     let t = k as f64 * 1e-3;
-    [2.0 * t.sin(), 40.0 * (0.7 * t).cos(), -30.0 * (1.3 * t).sin()]
+    [
+        2.0 * t.sin(),
+        40.0 * (0.7 * t).cos(),
+        -30.0 * (1.3 * t).sin(),
+    ]
 }
 
 fn run(m: &TwinModel, d: &mut TwinData, from: usize, n: usize) -> Vec<TwinState> {

@@ -1,9 +1,9 @@
 //! Integration tests of the physics twin (crates/twin): Rapier multibody, cables over pulley
 //! colliders, spools (Eq. 13), motors, waist (Eq. 18), faults, validation against the analytic model.
 
+use lsms_control::{Cable, Joint, Pulley};
 use lsms_twin::motor::{MotorModel, SpeedError};
 use lsms_twin::sensor::SensorModel;
-use lsms_control::{Cable, Joint, Pulley};
 use lsms_twin::twin::{Twin, TwinEvent, TwinOptions, WaistFriction};
 use lsms_twin::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
 use lsms_twin::{default_urdf_path, CraneModel};
@@ -350,8 +350,7 @@ fn kinematic_probe_matches_the_analytic_lengths_with_point_pulleys() {
     let m = model();
     let a = m.analytic();
     for (t1, t2) in [(-35.0, -40.0), (-20.0, 0.0), (0.0, 40.0), (30.0, -30.0)] {
-        let cs =
-            lsms_twin::twin_cable_lengths_at(&m, [0.0, deg(t1), deg(t2)], Some(0.0)).unwrap();
+        let cs = lsms_twin::twin_cable_lengths_at(&m, [0.0, deg(t1), deg(t2)], Some(0.0)).unwrap();
         let ([la, lb], [d, h, i]) = (cs.length, cs.contact);
         let c = a.cables(deg(t1), deg(t2));
         assert!((la - c.a.length).abs() < 1e-9 && (lb - c.b.length).abs() < 1e-9);

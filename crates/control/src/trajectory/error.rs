@@ -7,6 +7,21 @@ use crate::ids::Joint;
 /// Everything that can go wrong building, checking or parsing a trajectory.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TrajectoryError {
+    /// A row of a trajectory file lies outside Ω_s (checked row by row, so that the error names the
+    /// file's line, before the trajectory through the rows is checked).
+    #[error("line {line}: {joint} angle {value_deg:.3} deg is outside the safe envelope [{min_deg:.2}, {max_deg:.2}] deg")]
+    RowOutsideEnvelope {
+        /// 1-based line number.
+        line: usize,
+        /// The joint.
+        joint: crate::Joint,
+        /// Its angle in the row (deg).
+        value_deg: f64,
+        /// Lower end of Ω_s (deg).
+        min_deg: f64,
+        /// Upper end of Ω_s (deg).
+        max_deg: f64,
+    },
     /// The file has no header line (empty, or only blank and comment lines).
     #[error("empty file: expected header `{expected}`")]
     EmptyFile {

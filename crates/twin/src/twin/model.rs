@@ -479,7 +479,8 @@ fn build_cables(
             rig.pulley_body[k] = b;
             rig.pulley[k] = p.point;
             seen += 1;
-            pulleys[k] = RoutePulley::new(Vector3::zeros(), r, 1.0, p.contact == PulleyContact::Always);
+            pulleys[k] =
+                RoutePulley::new(Vector3::zeros(), r, 1.0, p.contact == PulleyContact::Always);
         }
         let route =
             CableRoute::new(&pulleys[..n], Vector3::y()).map_err(|source| TwinError::Cable {
