@@ -90,6 +90,10 @@ fn model_and_data(c: &mut Criterion) {
     c.bench_function("twin_model_new", |b| {
         b.iter(|| black_box(TwinModel::new(&crane, opts).expect("model")))
     });
+    let text = std::fs::read_to_string(default_urdf_path()).expect("URDF text");
+    c.bench_function("crane_model_from_urdf", |b| {
+        b.iter(|| black_box(CraneModel::from_urdf_str(&text).expect("URDF")))
+    });
 }
 
 criterion_group! {
