@@ -250,11 +250,11 @@ fn finish(p: &Progress) {
     }
 }
 
-/// Write the control-tick log as CSV.
+/// Write the control-tick log as CSV, whole or not at all ([`lsms_twin::files::write_whole`]).
 pub fn write_csv(path: &Path, ticks: &[Tick]) -> Result<(), Failure> {
-    let f = std::fs::File::create(path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
-    let mut w = std::io::BufWriter::new(f);
-    let io = |e: std::io::Error| Failure(format!("{}: {e}", path.display()));
+    use std::fmt::Write as _;
+    let mut w = String::with_capacity(200 * (ticks.len() + 1));
+    let io = |e: std::fmt::Error| Failure(format!("{}: {e}", path.display()));
     writeln!(
         w,
         "t,theta0_deg,theta1_deg,theta2_deg,theta_d0_deg,theta_d1_deg,theta_d2_deg,\
@@ -276,7 +276,8 @@ config_a,config_b,contact_d,contact_h,contact_i"
         )
         .map_err(io)?;
     }
-    Ok(())
+    lsms_twin::files::write_whole(path, w.as_bytes())
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }
 
 fn stats_json(s: &ErrorStats) -> serde_json::Value {
@@ -446,7 +447,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         ses.close()?;
     }
     if a.fly.json {
-        println!("{}", serde_json::to_string_pretty(&suite_json(&report))?);
+        out!("{}", serde_json::to_string_pretty(&suite_json(&report))?);
     } else {
         print_suite(&report);
     }
@@ -500,21 +501,22 @@ fn print_suite(r: &SuiteReport) {
         ),
         None => String::new(),
     };
-    println!(
+    out!(
         "LSMS suite, profile {}, plant {}, control at {:.0} Hz{gains}",
         r.profile.key(),
         r.plant.describe(),
         r.control_hz,
     );
-    println!(
+    out!(
         "scenario: payload {} kg, gravity {} m/s^2",
-        r.scenario.payload_kg, r.scenario.gravity
+        r.scenario.payload_kg,
+        r.scenario.gravity
     );
-    println!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
+    out!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
     for t in &r.tests {
-        println!("{}", stats_row(t.test.title(), &t.stats));
+        out!("{}", stats_row(t.test.title(), &t.stats));
     }
-    println!("\nPosition-hold errors (joints whose desired rate is zero), max |e| [deg]:");
+    out!("\nPosition-hold errors (joints whose desired rate is zero), max |e| [deg]:");
     for t in &r.tests {
         let parts: Vec<String> = t
             .hold
@@ -522,20 +524,24 @@ fn print_suite(r: &SuiteReport) {
             .map(|(j, v)| format!("{} {v:.4}", j.name()))
             .collect();
         if !parts.is_empty() {
-            println!("  {:<14} {}", t.test.title(), parts.join(", "));
+            out!("  {:<14} {}", t.test.title(), parts.join(", "));
         }
     }
     if r.tests.iter().any(|t| t.theorems.is_some()) {
-        println!(
+        out!(
             "\nTheorems 1-2 (Eq. 38, 41; mu = xi = {THEOREM_MU}): ultimate bound vs measured max, deg"
         );
-        println!(
+        out!(
             "  {:<14} {:>10} {:>10}   {:>12} {:>12}  conditions",
-            "test", "|e0| bound", "measured", "||e|| bound", "measured"
+            "test",
+            "|e0| bound",
+            "measured",
+            "||e|| bound",
+            "measured"
         );
         for t in &r.tests {
             let Some(b) = &t.theorems else { continue };
-            println!(
+            out!(
                 "  {:<14} {:>10.4} {:>10.4}   {:>12.4} {:>12.4}  {}",
                 t.test.title(),
                 b.waist_bound.to_degrees(),
@@ -546,17 +552,20 @@ fn print_suite(r: &SuiteReport) {
             );
         }
     }
-    println!(
-        "\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant"
-    );
+    out!("\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant");
     for t in &r.tests {
-        println!("  {}:", t.test.title());
-        println!(
+        out!("  {}:", t.test.title());
+        out!(
             "    {:>9}  {:<5} {:<6} {:<10} {:>10} {:>10}",
-            "t [s]", "cable", "change", "source", "theta1", "theta2"
+            "t [s]",
+            "cable",
+            "change",
+            "source",
+            "theta1",
+            "theta2"
         );
         for x in &t.switches {
-            println!(
+            out!(
                 "    {:>9.3}  {:<5} {:<6} {:<10} {:>10.3} {:>10.3}",
                 x.t,
                 x.cable,
@@ -602,10 +611,10 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
     }
     let st = error_stats(&run.ticks, traj.start_time());
     if a.fly.json {
-        println!("{}", serde_json::to_string_pretty(&stats_json(&st))?);
+        out!("{}", serde_json::to_string_pretty(&stats_json(&st))?);
     } else {
-        println!("{TABLE_HEADER}");
-        println!("{}", stats_row("run", &st));
+        out!("{TABLE_HEADER}");
+        out!("{}", stats_row("run", &st));
     }
     Ok(())
 }

@@ -8,8 +8,30 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `println!` for the command's output on stdout: a closed pipe (`lsms sweep … | head -1`) ends the
+/// program quietly with exit code 0, any other write error (a full device) with one line on stderr
+/// and exit code 2.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::emit(format_args!($($arg)*))
+    };
+}
+
 mod fly;
 mod validate;
+
+/// Write one line of output to stdout; see [`out!`].
+pub(crate) fn emit(line: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = writeln!(stdout, "{line}").and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing the output: {e}");
+        std::process::exit(2);
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -192,20 +214,20 @@ fn geometry(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
         for (k, v) in act {
             o.insert(k.into(), json!(v));
         }
-        println!("{}", serde_json::to_string_pretty(&o)?);
+        out!("{}", serde_json::to_string_pretty(&o)?);
     } else {
-        println!("model {}", model.name);
-        println!("distances (Assumption 2), m:");
+        out!("model {}", model.name);
+        out!("distances (Assumption 2), m:");
         for (k, v) in d {
-            println!("  {k:<10} {v:>10.6}");
+            out!("  {k:<10} {v:>10.6}");
         }
-        println!("structural angles (Eq. 3), deg:");
+        out!("structural angles (Eq. 3), deg:");
         for (k, v) in th {
-            println!("  {k:<10} {:>10.4}", v.to_degrees());
+            out!("  {k:<10} {:>10.4}", v.to_degrees());
         }
-        println!("actuation (Eq. 13, 18):");
+        out!("actuation (Eq. 13, 18):");
         for (k, v) in act {
-            println!("  {k:<10} {v:>10.6}");
+            out!("  {k:<10} {v:>10.6}");
         }
     }
     Ok(())
@@ -215,7 +237,7 @@ fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
     let m = load(urdf)?.analytic();
     let t = &m.tr;
     if as_json {
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(&json!({
                 "theta1_star_deg": t.theta1_star.to_degrees(),
@@ -224,10 +246,10 @@ fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
             }))?
         );
     } else {
-        println!("cable  transition  value [deg]  spreader contact");
-        println!("A      theta1*     {:>10.4}  D", t.theta1_star.to_degrees());
-        println!("B      theta2*     {:>10.4}  I", t.theta2_star.to_degrees());
-        println!(
+        out!("cable  transition  value [deg]  spreader contact");
+        out!("A      theta1*     {:>10.4}  D", t.theta1_star.to_degrees());
+        out!("B      theta2*     {:>10.4}  I", t.theta2_star.to_degrees());
+        out!(
             "B      theta2**    {:>10.4}  H",
             t.theta2_star2.to_degrees()
         );
@@ -276,9 +298,9 @@ fn sweep(
     let n = ((to - from).abs() / step + 1e-9).floor() as usize;
     let dir = if to >= from { 1.0 } else { -1.0 };
     if csv {
-        println!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b,twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i");
+        out!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b,twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i");
     } else {
-        println!(
+        out!(
             "{:>10} {:>10} {:>10} {:>10} {:>4} {:>4} {:>12} {:>12} {:>3} {:>3} {:>3}",
             "theta1",
             "theta2",
@@ -302,7 +324,7 @@ fn sweep(
         let [la, lb] = cs.length;
         let [cd, ch, ci] = cs.contact.map(u8::from);
         if csv {
-            println!(
+            out!(
                 "{:.6},{:.6},{:.9},{:.9},{},{},{la:.9},{lb:.9},{cd},{ch},{ci}",
                 a1.to_degrees(),
                 a2.to_degrees(),
@@ -312,7 +334,7 @@ fn sweep(
                 c.b.config
             );
         } else {
-            println!(
+            out!(
                 "{:>10.4} {:>10.4} {:>10.6} {:>10.6} {:>4} {:>4} {la:>12.6} {lb:>12.6} {cd:>3} {ch:>3} {ci:>3}",
                 a1.to_degrees(),
                 a2.to_degrees(),
@@ -344,15 +366,16 @@ fn calibrate(targets_deg: [f64; 3], out: &PathBuf, urdf: &Option<PathBuf>) -> Re
     let (new_text, cal) = calibrate_urdf_text(&text, &targets)?;
     // Read the result back: the file we write must load and hit the targets.
     let check = CraneModel::from_urdf_str(&new_text)?.analytic().tr;
-    std::fs::write(out, new_text).map_err(|e| Failure(format!("{}: {e}", out.display())))?;
-    println!(
+    lsms_twin::files::write_whole(out, new_text.as_bytes())
+        .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    out!(
         "turned strut D by {:+.4} deg, I by {:+.4} deg, H by {:+.4} deg; wrote {}",
         cal.phi_d.to_degrees(),
         cal.phi_i.to_degrees(),
         cal.phi_h.to_degrees(),
         out.display()
     );
-    println!(
+    out!(
         "transitions now theta1* = {:.4}, theta2* = {:.4}, theta2** = {:.4} deg",
         check.theta1_star.to_degrees(),
         check.theta2_star.to_degrees(),

@@ -68,13 +68,22 @@ fn opt_e(v: Option<f64>) -> String {
 }
 
 fn print_table(r: &ValidateReport, radius: &str) {
-    println!(
+    out!(
         "pulley radius {radius}; sim {:.1} s in {} steps at {} Hz",
-        r.sim_time_s, r.steps, r.physics_hz
+        r.sim_time_s,
+        r.steps,
+        r.physics_hz
     );
-    println!(
+    out!(
         "{:<9} {:>11} {:>11} {:>11} {:>11} {:>11} {:>8} {:>13}",
-        "spreader", "analytic", "down", "up", "down-an", "up-an", "changes", "max|dl| [m]"
+        "spreader",
+        "analytic",
+        "down",
+        "up",
+        "down-an",
+        "up-an",
+        "changes",
+        "max|dl| [m]"
     );
     for s in &r.spreaders {
         let name = match s.spreader {
@@ -82,7 +91,7 @@ fn print_table(r: &ValidateReport, radius: &str) {
             Pulley::I => "I theta2*",
             _ => "H theta2**",
         };
-        println!(
+        out!(
             "{:<9} {:>+11.5} {:>11} {:>11} {:>11} {:>11} {:>8} {:>13.3e}",
             name,
             s.analytic_deg,
@@ -94,7 +103,7 @@ fn print_table(r: &ValidateReport, radius: &str) {
             s.max_length_diff_m
         );
     }
-    println!(
+    out!(
         "angles in deg; max |l_analytic - l_twin|: A {:.3e} m, B {:.3e} m\nmax tracking error: shoulder {:.4} deg, elbow {:.4} deg; min tension: A {:.2} N, B {:.2} N; slack steps: A {}, B {}",
         r.max_length_diff_m[0],
         r.max_length_diff_m[1],
@@ -216,7 +225,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         o.insert("physics_hz".into(), json!(r.physics_hz));
         o.insert("ea_scale".into(), json!(args.ea_scale));
         o.insert("damping_scale".into(), json!(args.damping_scale));
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?
         );

@@ -316,3 +316,64 @@ fn sweep_twin_columns_show_the_finite_pulley_shift() {
         "contact with D ends at {first_free} deg"
     );
 }
+
+#[test]
+fn a_closed_output_pipe_ends_quietly_and_a_full_device_is_an_error() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    // `lsms sweep … | head -1`: the reader goes away after one line.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lsms"))
+        .args([
+            "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "0.01", "--csv",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("theta1_deg,"), "{first}");
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stderr: {err}");
+    assert!(err.is_empty(), "stderr: {err}");
+    // Output to a full device: exit code 2 and one line naming the cause.
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
+            .args(["transitions"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("No space left"), "{err}");
+    }
+}
+
+#[test]
+fn a_failed_run_leaves_an_existing_csv_untouched() {
+    // A trajectory that the envelope check refuses never writes its log.
+    let traj = write_tmp(
+        "refused.csv",
+        "t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n10,0,80,0\n",
+    );
+    let log = write_tmp("existing_log.csv", "precious\n");
+    let (code, _, err) = lsms(&[
+        "run",
+        "--plant",
+        "analytic",
+        "--trajectory",
+        traj.to_str().unwrap(),
+        "--csv",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(std::fs::read_to_string(&log).unwrap(), "precious\n");
+}

@@ -376,8 +376,13 @@ pub fn write_png(
     joints: [bool; 3],
     size: (u32, u32),
 ) -> Result<(), RecordError> {
+    use image::ImageEncoder;
     let buf = render_rgb(title, ticks, joints, size)?;
-    image::save_buffer(path, &buf, size.0, size.1, image::ColorType::Rgb8)
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&buf, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
+    lsms_twin::files::write_whole(path, &png)
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }
 
