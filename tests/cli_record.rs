@@ -41,10 +41,12 @@ fn lsms_suite_writes_rrd_and_figures_and_run_records_refusals() {
     assert_eq!(recs.len(), 1);
     assert!(recs[0].entities["plots/angles"].rows > 100);
 
-    // A refused trajectory is logged as an event, and the command still fails.
+    // A refused trajectory is logged as an event in `<stem>.failed.rrd`, the command still fails,
+    // and an existing file at the target is left as it was.
     let bad = d.join("bad.csv");
     std::fs::write(&bad, "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n0,80,0\n").unwrap();
     let rrd2 = d.join("refused.rrd");
+    std::fs::write(&rrd2, b"an older file").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
         .args(["run", "--plant", "analytic", "--trajectory"])
         .arg(&bad)
@@ -53,7 +55,14 @@ fn lsms_suite_writes_rrd_and_figures_and_run_records_refusals() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    let recs = read_rrd(&rrd2).unwrap();
+    assert_eq!(std::fs::read(&rrd2).unwrap(), b"an older file");
+    let leftovers: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let recs = read_rrd(&d.join("refused.failed.rrd")).unwrap();
     let ev = &recs[0].entities["events"].texts;
     assert!(
         ev.iter().any(|t| t.contains("refused trajectory")),

@@ -17,4 +17,4 @@ mod visuals;
 pub use blueprint::blueprint;
 pub use paths::{ENTITY_PATHS, SIM_TIME};
 pub use recorder::{Recorder, RecorderSummary, SLACK_TENSION_N};
-pub use session::{RecordError, RecordOptions, Session};
+pub use session::{failed_path, RecordError, RecordOptions, Session};

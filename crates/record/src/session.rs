@@ -85,9 +85,14 @@ impl LogSink for SharedFile {
 }
 
 /// The open sinks of one command: every run of it becomes one recording in them.
+///
+/// The `.rrd` is written to a temporary file beside its target and renamed onto the target by
+/// [`Session::close`], so a command that fails leaves an existing file untouched; what it had
+/// recorded (a refused trajectory, a run that stopped) is kept in `<stem>.failed.rrd` instead.
 pub struct Session {
     file: Option<Arc<FileSink>>,
     path: Option<PathBuf>,
+    tmp: Option<PathBuf>,
     grpc: Option<String>,
     scene_hz: f64,
 }
@@ -129,13 +134,36 @@ fn check_scene_hz(scene_hz: f64) -> Result<(), RecordError> {
 }
 
 /// Create the `.rrd` file at `p` (and its directory).
-fn open_file(p: &Path) -> Result<Arc<FileSink>, RecordError> {
+/// The temporary file beside `p` that a session records into until it is closed.
+fn temp_beside(p: &Path) -> PathBuf {
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "recording.rrd".into());
+    p.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Where the recording of a failed command goes: `<stem>.failed.rrd` beside the target.
+pub fn failed_path(p: &Path) -> PathBuf {
+    let stem = p
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "recording".into());
+    p.with_file_name(format!("{stem}.failed.rrd"))
+}
+
+/// Open the temporary file of target `p`; returns the sink and the temporary path.
+fn open_file(p: &Path) -> Result<(Arc<FileSink>, PathBuf), RecordError> {
     if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| RecordError(format!("{}: {e}", dir.display())))?;
     }
+    if p.is_dir() {
+        return Err(RecordError(format!("{}: is a directory", p.display())));
+    }
+    let tmp = temp_beside(p);
     let sink =
-        FileSink::new(p.to_path_buf()).map_err(|e| RecordError(format!("{}: {e}", p.display())))?;
-    Ok(Arc::new(sink))
+        FileSink::new(tmp.clone()).map_err(|e| RecordError(format!("{}: {e}", p.display())))?;
+    Ok((Arc::new(sink), tmp))
 }
 
 /// Spawn a viewer and give its proxy URL; `None` (and a line on stderr) when none is installed.
@@ -166,7 +194,10 @@ impl Session {
         if let Some(url) = &grpc {
             parse_proxy(url)?;
         }
-        let file = opts.rrd.as_deref().map(open_file).transpose()?;
+        let (file, tmp) = match opts.rrd.as_deref().map(open_file).transpose()? {
+            Some((f, t)) => (Some(f), Some(t)),
+            None => (None, None),
+        };
         if opts.spawn {
             let spawned = spawn_viewer()?;
             if grpc.is_none() {
@@ -179,6 +210,7 @@ impl Session {
         Ok(Some(Session {
             file,
             path: opts.rrd.clone(),
+            tmp,
             grpc,
             scene_hz: opts.scene_hz,
         }))
@@ -215,13 +247,46 @@ impl Session {
         r.finish(None).map(|_| ())
     }
 
-    /// Flush everything and write the file's footer (recorders must have finished).
-    pub fn close(self) -> Result<(), RecordError> {
-        if let Some(f) = self.file {
-            LogSink::flush_blocking(&*f, Duration::from_secs(60))
-                .map_err(|e| RecordError(format!("flushing the .rrd: {e}")))?;
-            drop(f);
+    /// Flush everything, write the file's footer and put the `.rrd` in place (recorders must have
+    /// finished).
+    pub fn close(mut self) -> Result<(), RecordError> {
+        match (self.path.take(), self.tmp.take()) {
+            (Some(path), Some(tmp)) => self.finish_file(&tmp, &path),
+            _ => Ok(()),
         }
-        Ok(())
+    }
+
+    /// Flush and close the file sink, then rename the temporary file `tmp` to `to`.
+    fn finish_file(&mut self, tmp: &Path, to: &Path) -> Result<(), RecordError> {
+        if let Some(f) = self.file.take() {
+            let flushed = LogSink::flush_blocking(&*f, Duration::from_secs(60))
+                .map_err(|e| RecordError(format!("flushing the .rrd: {e}")));
+            drop(f);
+            if let Err(e) = flushed {
+                let _ = std::fs::remove_file(tmp);
+                return Err(e);
+            }
+        }
+        std::fs::rename(tmp, to).map_err(|e| {
+            let _ = std::fs::remove_file(tmp);
+            RecordError(format!("{}: {e}", to.display()))
+        })
+    }
+}
+
+impl Drop for Session {
+    /// A session dropped without [`Session::close`] belongs to a command that failed: its
+    /// recording goes to `<stem>.failed.rrd`, and the target is left as it was.
+    fn drop(&mut self) {
+        if let (Some(path), Some(tmp)) = (self.path.take(), self.tmp.take()) {
+            let failed = failed_path(&path);
+            match self.finish_file(&tmp, &failed) {
+                Ok(()) => eprintln!(
+                    "the recording of the failed command is in {}",
+                    failed.display()
+                ),
+                Err(e) => eprintln!("error: keeping the recording of the failed command: {e}"),
+            }
+        }
     }
 }

@@ -161,7 +161,15 @@ fn a_run_that_stops_on_an_error_leaves_a_complete_file() {
         assert!(err.contains("injected failure"), "{err}");
         // 5 plant steps per control tick: 200 ticks flown, plus the one whose step failed.
         assert_eq!(run.ticks.len(), 201);
-        let recs = read_rrd(&rrd).unwrap();
+        // A session dropped without close (the command failed) keeps its recording in
+        // `<stem>.failed.rrd` and leaves the target alone.
+        let kept = if finish {
+            rrd.clone()
+        } else {
+            assert!(!rrd.exists());
+            lsms_record::failed_path(&rrd)
+        };
+        let recs = read_rrd(&kept).unwrap();
         let r = &recs[0];
         assert_eq!(
             r.entities["plots/angles"].rows,
