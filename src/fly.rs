@@ -580,8 +580,8 @@ fn print_suite(r: &SuiteReport) {
 
 /// Read a trajectory file ([`lsms_control::trajectory::load`]); errors name the file.
 fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    let text = lsms_twin::files::read_input(path)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }

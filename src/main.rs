@@ -257,6 +257,9 @@ fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Most rows `lsms sweep` prints.
+const MAX_SWEEP_ROWS: f64 = 1e6;
+
 /// `lsms sweep`: Eq. (2) and Tables I–II along one joint, beside the twin's cable paths at each pose.
 fn sweep(
     joint: Joint,
@@ -279,6 +282,12 @@ fn sweep(
     finite_arg("step", step)?;
     if step <= 0.0 {
         return Err(Failure(format!("--step {step} must be positive")));
+    }
+    if (to - from).abs() / step > MAX_SWEEP_ROWS {
+        return Err(Failure(format!(
+            "--step {step}: {:.0} rows; a sweep prints at most {MAX_SWEEP_ROWS} (use a larger step)",
+            (to - from).abs() / step
+        )));
     }
     if let Some(r) = pulley_radius {
         if !(r.is_finite() && r >= 0.0) {

@@ -133,9 +133,32 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             return Err(format!("--{name} {v} is not a finite number"));
         }
     }
+    // Bounds that keep the run's size finite and its physics meaningful.
+    if !(0.01..=100.0).contains(&args.rate) {
+        return Err(format!("--rate {} must be in [0.01, 100] deg/s", args.rate));
+    }
+    if let Some(hz) = args.physics_hz {
+        if !(200.0..=100_000.0).contains(&hz) {
+            return Err(format!("--physics-hz {hz} must be in [200, 100000] Hz"));
+        }
+    }
+    if !(args.ea_scale > 0.0 && args.ea_scale <= 1e4) {
+        return Err(format!(
+            "--ea-scale {} must be in (0, 10000]",
+            args.ea_scale
+        ));
+    }
+    if !(0.0..=1e4).contains(&args.damping_scale) {
+        return Err(format!(
+            "--damping-scale {} must be in [0, 10000]",
+            args.damping_scale
+        ));
+    }
     if let Some(r) = args.pulley_radius {
-        if !(r.is_finite() && r >= 0.0) {
-            return Err(format!("--pulley-radius {r} must be a finite number >= 0"));
+        if !(r.is_finite() && (0.0..=0.2).contains(&r)) {
+            return Err(format!(
+                "--pulley-radius {r} must be a length in [0, 0.2] m"
+            ));
         }
     }
     let opts = ValidateOptions {

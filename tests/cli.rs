@@ -377,3 +377,73 @@ fn a_failed_run_leaves_an_existing_csv_untouched() {
     assert_eq!(code, 2, "{err}");
     assert_eq!(std::fs::read_to_string(&log).unwrap(), "precious\n");
 }
+
+#[test]
+fn work_of_unbounded_size_is_refused_before_it_starts() {
+    // A run longer than the runner's tick limit (runner::MAX_TICKS).
+    let long = write_tmp(
+        "long.csv",
+        "t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n10000000,0,0,0\n",
+    );
+    assert_bad(
+        &[
+            "run",
+            "--plant",
+            "analytic",
+            "--trajectory",
+            long.to_str().unwrap(),
+        ],
+        "control ticks",
+    );
+    // A sweep of 10^14 rows, a validation that never ends, a physics rate of 1 Hz.
+    assert_bad(
+        &[
+            "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "1e-12",
+        ],
+        "--step",
+    );
+    assert_bad(&["validate", "--rate", "1e-9"], "--rate");
+    assert_bad(&["validate", "--physics-hz", "1"], "--physics-hz");
+    assert_bad(&["suite", "--payload", "1e308"], "--payload");
+    assert_bad(&["suite", "--gravity", "jupiter"], "--gravity");
+}
+
+#[test]
+fn only_regular_files_are_read_as_input() {
+    let dir = std::env::temp_dir().join(format!("lsms-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("fifo.csv");
+    let _ = std::fs::remove_file(&fifo);
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success());
+    if made.unwrap_or(false) {
+        // Without the check, opening a FIFO with no writer blocks forever.
+        assert_bad(
+            &["run", "--trajectory", fifo.to_str().unwrap()],
+            "not a regular file",
+        );
+        assert_bad(
+            &["geometry", "--urdf", fifo.to_str().unwrap()],
+            "not a regular file",
+        );
+    }
+    assert_bad(
+        &["geometry", "--urdf", dir.to_str().unwrap()],
+        "not a regular file",
+    );
+    // A byte-order mark before the header is not an unknown header.
+    let bom = write_tmp(
+        "bom.csv",
+        "\u{feff}t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n2,0,1,0\n",
+    );
+    let (code, _, err) = lsms(&[
+        "run",
+        "--plant",
+        "analytic",
+        "--trajectory",
+        bom.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

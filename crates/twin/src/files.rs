@@ -1,8 +1,48 @@
 //! Output files written whole or not at all: the bytes go to a temporary file beside the target,
 //! which is flushed, synced and renamed over the target only when everything was written.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+
+/// Largest input file the program reads (bytes): a URDF or trajectory file is kilobytes; anything
+/// near this is not one.
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Read a text input file: only a regular file (a FIFO, a device or a directory is an error, so
+/// nothing blocks), at most [`MAX_INPUT_BYTES`], UTF-8 with an optional byte-order mark dropped.
+pub fn read_input(path: &Path) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "not a regular file (a FIFO, device or directory cannot be read as input)",
+        ));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "{} bytes: larger than the {MAX_INPUT_BYTES}-byte input limit",
+                meta.len()
+            ),
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("larger than the {MAX_INPUT_BYTES}-byte input limit"),
+        ));
+    }
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
 
 /// The temporary file beside `path` that [`write_whole`] writes first.
 fn temp_beside(path: &Path) -> PathBuf {
@@ -33,6 +73,21 @@ pub fn write_whole(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_regular_files_are_read_and_a_byte_order_mark_is_dropped() {
+        let dir = std::env::temp_dir().join(format!("lsms-input-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("t.csv");
+        std::fs::write(&f, "\u{feff}t,theta0_deg\n").unwrap();
+        assert_eq!(read_input(&f).unwrap(), "t,theta0_deg\n");
+        let e = read_input(&dir).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        if Path::new("/dev/zero").exists() {
+            assert!(read_input(Path::new("/dev/zero")).is_err());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_failed_write_leaves_the_old_file_and_no_temporary() {

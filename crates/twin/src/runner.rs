@@ -284,14 +284,29 @@ impl Default for LoopOptions {
     }
 }
 
-/// The error that stopped a run: the plant's, with the time of the control tick before it.
+/// Most control ticks one run may log (5000 s at 400 Hz; about 230 bytes each): a longer run is
+/// refused before it starts.
+pub const MAX_TICKS: usize = 2_000_000;
+
+/// Why a run stopped or did not start.
 #[derive(Debug, thiserror::Error)]
-#[error("t = {t:.4} s: {source}")]
-pub struct RunError {
-    /// Time of the last control tick (s).
-    pub t: f64,
-    /// The plant's error.
-    pub source: PlantError,
+pub enum RunError {
+    /// The plant refused a step; `t` is the time of the control tick before it.
+    #[error("t = {t:.4} s: {source}")]
+    Plant {
+        /// Time of the last control tick (s).
+        t: f64,
+        /// The plant's error.
+        source: PlantError,
+    },
+    /// The run would log more control ticks than [`MAX_TICKS`] (or its length is not finite).
+    #[error("the run of {duration_s} s would log {ticks} control ticks; at most {MAX_TICKS} are allowed")]
+    TooLong {
+        /// Simulated duration asked for (s).
+        duration_s: f64,
+        /// Control ticks it would take.
+        ticks: f64,
+    },
 }
 
 /// A finished (or stopped) run: the log, and the error that stopped it, if any.
@@ -351,7 +366,18 @@ pub fn fly(
     let t_end = opts.t_end.unwrap_or(reference.end_time());
     let dt = plant.dt();
     let sub = steps_per_tick(opts.control_hz, dt);
-    let n_steps = ((t_end - t0) / dt).ceil().max(0.0) as usize;
+    let steps = ((t_end - t0) / dt).ceil().max(0.0);
+    let n_ticks = steps / sub as f64 + 1.0;
+    if !(n_ticks <= MAX_TICKS as f64) {
+        return Run {
+            ticks: Vec::new(),
+            error: Some(RunError::TooLong {
+                duration_s: t_end - t0,
+                ticks: n_ticks,
+            }),
+        };
+    }
+    let n_steps = steps as usize;
     let mut ticks = Vec::with_capacity(n_steps / sub + 1);
     let mut omega_c = [0.0; 3];
     let mut tick_t = t0;
@@ -366,7 +392,7 @@ pub fn fly(
         if let Err(source) = plant.step(&omega_c) {
             return Run {
                 ticks,
-                error: Some(RunError { t: tick_t, source }),
+                error: Some(RunError::Plant { t: tick_t, source }),
             };
         }
         observer.step(&*plant);

@@ -456,7 +456,7 @@ impl CraneModel {
     /// Load a crane from a URDF file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        let text = crate::files::read_input(path).map_err(|source| ModelError::Io {
             path: path.to_path_buf(),
             source,
         })?;

@@ -5,7 +5,8 @@
 
 use crate::beads::{BeadOptions, BeadTwin};
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, Tick, TwinPlant,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, RunError, Tick,
+    TwinPlant,
 };
 use crate::twin::{TwinError, TwinOptions};
 use crate::urdf::CraneModel;
@@ -367,15 +368,33 @@ fn validate_on(
         t_end: None,
     };
     let run = fly(plant, &mut ctrl, sweep, &loop_opts, &mut v);
-    if let Some(e) = run.error {
-        return Err(match e.source {
-            PlantError::Twin(t) => t,
-            PlantError::NonFinite(theta) => TwinError::NonFinite {
+    match run.error {
+        None => {}
+        Some(RunError::Plant {
+            source: PlantError::Twin(e),
+            ..
+        }) => return Err(e),
+        Some(RunError::Plant {
+            t,
+            source: PlantError::NonFinite(theta),
+        }) => {
+            return Err(TwinError::NonFinite {
                 quantity: "theta",
                 value: theta[1],
-                t: e.t,
-            },
-        });
+                t,
+            })
+        }
+        Some(RunError::TooLong { duration_s, .. }) => {
+            return Err(TwinError::BadOption {
+                name: "rate_deg_s",
+                value: opts.rate_deg_s,
+                reason: if duration_s.is_finite() {
+                    "makes the sweep longer than a run may be (runner::MAX_TICKS)"
+                } else {
+                    "makes the sweep endless"
+                },
+            })
+        }
     }
     let mut res = v.res;
     res[0].max_length_diff_m = v.max_dl[0];
