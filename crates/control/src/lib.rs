@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod ids;
 pub mod law;
 pub mod model;
+pub mod sheave;
 pub mod statics;
 pub mod transitions;
 
@@ -20,5 +21,6 @@ pub use geometry::{Actuation, CranePoints, Geometry, StructuralParams, Vec3};
 pub use ids::{Cable, Joint, Point, Pulley};
 pub use law::{ControlLaw, ControlOutput, Controller, Gains};
 pub use model::{AnalyticModel, CableState};
+pub use sheave::{PulleyRadii, SheaveError, SheaveModel};
 pub use transitions::{Spreader, TransitionError, Transitions};
 pub mod trajectory;

@@ -266,12 +266,54 @@ fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, Model
     for (k, v) in inertia.iter().enumerate() {
         finite(format!("{el} inertia[{k}]"), *v)?;
     }
+    in_range(&format!("{el} mass"), mass, 1e-6, 1e5, "kg")?;
+    check_inertia(&el, &inertia)?;
     Ok(LinkInertia {
         mass,
         com,
         inertia,
         rpy: [rpy.x, rpy.y, rpy.z],
     })
+}
+
+/// `value` of `element` within its plausible range [lo, hi] (in `unit`), or an error naming both.
+fn in_range(element: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, ModelError> {
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ModelError::Invalid {
+            element: element.to_string(),
+            message: format!("{value} is outside the plausible range [{lo}, {hi}] {unit}"),
+        })
+    }
+}
+
+/// An inertia tensor (ixx, iyy, izz, ixy, ixz, iyz) that a rigid body can have: symmetric positive
+/// definite with principal moments satisfying the triangle inequality (each at most the sum of the
+/// other two).
+fn check_inertia(el: &str, i: &[f64; 6]) -> Result<(), ModelError> {
+    let [ixx, iyy, izz, ixy, ixz, iyz] = *i;
+    let m = nalgebra::Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    let e = m.symmetric_eigenvalues();
+    let (lo, hi) = (e.min(), e.max());
+    let bad = |message: String| ModelError::Invalid {
+        element: format!("{el} inertia"),
+        message,
+    };
+    if !(lo > 0.0) || hi > 1e6 {
+        return Err(bad(format!(
+            "principal moments {:.3e}, {:.3e}, {:.3e} kg m² must be positive (and at most 1e6)",
+            e[0], e[1], e[2]
+        )));
+    }
+    let sum = e[0] + e[1] + e[2];
+    if e.iter().any(|&x| x > sum - x + 1e-9 * sum) {
+        return Err(bad(format!(
+            "principal moments {:.3e}, {:.3e}, {:.3e} kg m² break the triangle inequality",
+            e[0], e[1], e[2]
+        )));
+    }
+    Ok(())
 }
 
 /// The radius of the collision cylinder of `point_X`.
@@ -446,6 +488,51 @@ fn parse_extension(
                 message: format!("must be positive (is {v})"),
             });
         }
+    }
+    // Plausible ranges of every physical value of the extension (documented in docs/model.md).
+    let w = "<lsms><waist>";
+    in_range(&format!("{w} gear_ratio"), waist.gear_ratio, 1e-6, 1.0, "")?;
+    in_range(
+        &format!("{w} motor_max_speed"),
+        waist.motor_max_speed,
+        1e-3,
+        1e5,
+        "rad/s",
+    )?;
+    in_range(
+        &format!("{w} motor_max_accel"),
+        waist.motor_max_accel,
+        1e-3,
+        1e7,
+        "rad/s²",
+    )?;
+    for c in &cables {
+        let e = format!("<lsms><cable name=\"{}\">", c.name);
+        in_range(&format!("{e} spool_radius"), c.spool_radius, 1e-4, 1.0, "m")?;
+        in_range(&format!("{e} gear_ratio"), c.gear_ratio, 1e-6, 1.0, "")?;
+        in_range(&format!("{e} ea"), c.ea, 1.0, 1e10, "N")?;
+        in_range(&format!("{e} damping"), c.damping, 0.0, 1e8, "N s")?;
+        in_range(
+            &format!("{e} mass_per_length"),
+            c.mass_per_length,
+            0.0,
+            100.0,
+            "kg/m",
+        )?;
+        in_range(
+            &format!("{e} motor_max_speed"),
+            c.motor_max_speed,
+            1e-3,
+            1e5,
+            "rad/s",
+        )?;
+        in_range(
+            &format!("{e} motor_max_accel"),
+            c.motor_max_accel,
+            1e-3,
+            1e7,
+            "rad/s²",
+        )?;
     }
     let b = cables.pop().expect("two cables");
     let a = cables.pop().expect("two cables");
