@@ -4,7 +4,9 @@ use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{Controller, Gains};
 use lsms_record::{RecordOptions, Recorder, Session};
-use lsms_twin::profile::{nominal_model, ProfileKind, HARDWARE_EPSILON, THEOREM_MU};
+use lsms_twin::profile::{
+    nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
+};
 use lsms_twin::runner::{error_stats, fly, ErrorStats, LoopOptions, Observer, Plant, Run, Tick};
 use lsms_twin::suite::{
     make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
@@ -56,9 +58,30 @@ pub enum TestArg {
     All,
 }
 
+/// The cable geometry of the controller's analytic model on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Point pulleys: the paper's model (Tables I–II, Eq. 4–12).
+    Point,
+    /// Sheaves with the URDF's pulley radii: tangent spans and arcs (lsms_control::sheave).
+    Sheave,
+}
+
+impl From<ModelArg> for CableGeometry {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Point => CableGeometry::Point,
+            ModelArg::Sheave => CableGeometry::Sheave,
+        }
+    }
+}
+
 /// Options shared by `suite` and `run`.
 #[derive(clap::Args)]
 pub struct FlyArgs {
+    /// The cable geometry of the controller's analytic model (its belief).
+    #[arg(long, value_enum, default_value = "point")]
+    pub model: ModelArg,
     /// Simulation profile.
     #[arg(long, value_enum, default_value = "hardware")]
     pub profile: ProfileArg,
@@ -177,6 +200,7 @@ pub struct RunArgs {
 struct Setup {
     model: CraneModel,
     controller: Controller,
+    cables: CableGeometry,
     kind: ProfileKind,
     plant: PlantKind,
     scenario: Scenario,
@@ -192,7 +216,7 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         ProfileKind::Ideal => 0.0,
         ProfileKind::Hardware => HARDWARE_EPSILON,
     };
-    let nominal = nominal_model(&model, eps)?;
+    let controller = nominal_controller(&model, eps, a.model.into(), Gains::PAPER)?;
     let plant = match (a.plant, a.cable) {
         (PlantArg::Analytic, _) => PlantKind::Analytic,
         (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
@@ -205,7 +229,8 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         );
     }
     Ok(Setup {
-        controller: Controller::new(nominal, Gains::PAPER),
+        controller,
+        cables: a.model.into(),
         model,
         kind,
         plant,
@@ -447,9 +472,11 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         ses.close()?;
     }
     if a.fly.json {
-        out!("{}", serde_json::to_string_pretty(&suite_json(&report))?);
+        let mut j = suite_json(&report);
+        j["scenario"]["controller_cables"] = json!(s.cables.key());
+        out!("{}", serde_json::to_string_pretty(&j)?);
     } else {
-        print_suite(&report);
+        print_suite(&report, s.cables);
     }
     Ok(())
 }
@@ -493,7 +520,7 @@ fn suite_json(r: &SuiteReport) -> serde_json::Value {
 }
 
 /// The suite report as tables: Table III, position-hold errors, Theorems 1–2, the switch log.
-fn print_suite(r: &SuiteReport) {
+fn print_suite(r: &SuiteReport, cables: CableGeometry) {
     let gains = match r.gains {
         Some(g) => format!(
             ", gains kappa = ({:.2}, {:.2}, {:.2})",
@@ -508,9 +535,10 @@ fn print_suite(r: &SuiteReport) {
         r.control_hz,
     );
     out!(
-        "scenario: payload {} kg, gravity {} m/s^2",
+        "scenario: payload {} kg, gravity {} m/s^2; the controller's cable model: {}",
         r.scenario.payload_kg,
-        r.scenario.gravity
+        r.scenario.gravity,
+        cables.key()
     );
     out!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
     for t in &r.tests {

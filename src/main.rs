@@ -1,6 +1,7 @@
 //! `lsms`: the command line of the LSMS digital twin.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use lsms_control::sheave::PulleyRadii;
 use lsms_control::{AnalyticModel, Transitions};
 use lsms_twin::calibrate::calibrate_urdf_text;
 use lsms_twin::{default_urdf_path, CraneModel};
@@ -75,6 +76,9 @@ enum Cmd {
         /// Machine-readable JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Cable geometry: point pulleys (the paper's Eq. 4–12) or sheaves of the URDF's radii.
+        #[arg(long, value_enum, default_value = "point")]
+        model: fly::ModelArg,
     },
     /// Sweep one joint and print the cable lengths and configurations (Eq. 2, Tables I–II).
     Sweep {
@@ -102,6 +106,10 @@ enum Cmd {
         /// Pulley radius (m) of the twin's columns instead of the URDF's (0 = point pulleys).
         #[arg(long = "pulley-radius")]
         pulley_radius: Option<f64>,
+        /// Cable geometry of the analytic columns: point pulleys, or sheaves of the URDF's radii
+        /// (of --pulley-radius when given).
+        #[arg(long, value_enum, default_value = "point")]
+        model: fly::ModelArg,
         /// CSV output: theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b (analytic model), then
         /// twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i (the twin's cable paths, contact as 0/1).
         #[arg(long)]
@@ -233,9 +241,12 @@ fn geometry(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-fn transitions(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
-    let m = load(urdf)?.analytic();
-    let t = &m.tr;
+fn transitions(urdf: &Option<PathBuf>, as_json: bool, model: fly::ModelArg) -> Result<(), Failure> {
+    let crane = load(urdf)?;
+    let t = &match model {
+        fly::ModelArg::Point => crane.analytic().tr,
+        fly::ModelArg::Sheave => crane.sheave(None)?.tr,
+    };
     if as_json {
         out!(
             "{}",
@@ -264,10 +275,10 @@ const MAX_SWEEP_ROWS: f64 = 1e6;
 fn sweep(
     joint: Joint,
     [from, to, step]: [f64; 3],
-    theta1: f64,
-    theta2: f64,
+    [theta1, theta2]: [f64; 2],
     urdf: &Option<PathBuf>,
     pulley_radius: Option<f64>,
+    model_arg: fly::ModelArg,
     csv: bool,
 ) -> Result<(), Failure> {
     let model = load(urdf)?;
@@ -297,6 +308,10 @@ fn sweep(
         }
     }
     let m: AnalyticModel = model.analytic();
+    let sheave = match model_arg {
+        fly::ModelArg::Point => None,
+        fly::ModelArg::Sheave => Some(model.sheave(pulley_radius.map(PulleyRadii::uniform))?),
+    };
     let mut twin = lsms_twin::Twin::new(
         &model,
         lsms_twin::TwinOptions {
@@ -327,7 +342,10 @@ fn sweep(
     for k in 0..=n {
         let x = (from + dir * step * k as f64).to_radians();
         let (a1, a2) = if j == 1 { (x, t2) } else { (t1, x) };
-        let c = m.cables(a1, a2);
+        let c = match &sheave {
+            Some(sm) => sm.cables(a1, a2),
+            None => m.cables(a1, a2),
+        };
         twin.set_pose([0.0, a1, a2])?;
         let cs = twin.cable_summary();
         let [la, lb] = cs.length;
@@ -400,7 +418,7 @@ fn main() -> ExitCode {
         Cmd::Run(a) => fly::run(a),
         Cmd::Validate(a) => validate::run_validate(a).map_err(Failure),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
-        Cmd::Transitions { urdf, json } => transitions(urdf, *json),
+        Cmd::Transitions { urdf, json, model } => transitions(urdf, *json, *model),
         Cmd::Sweep {
             joint,
             from,
@@ -410,14 +428,15 @@ fn main() -> ExitCode {
             theta2,
             urdf,
             pulley_radius,
+            model,
             csv,
         } => sweep(
             *joint,
             [*from, *to, *step],
-            *theta1,
-            *theta2,
+            [*theta1, *theta2],
             urdf,
             *pulley_radius,
+            *model,
             *csv,
         ),
         Cmd::Calibrate {

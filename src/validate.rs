@@ -32,6 +32,9 @@ pub struct ValidateArgs {
     pub rate: f64,
     #[command(flatten)]
     pub scenario: crate::fly::ScenarioArgs,
+    /// The analytic model the controller uses and the twin is compared with.
+    #[arg(long, value_enum, default_value = "point")]
+    pub model: crate::fly::ModelArg,
     /// Physics rate (Hz). Default: 1000 for the wrap model (quasi-static: the results equal those at
     /// 2 kHz, see lsms_twin::validate::QUASI_STATIC_HZ), the twin's 2000 for the bead chains.
     #[arg(long = "physics-hz")]
@@ -169,6 +172,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         payload_kg: scenario.payload_kg,
         gravity: scenario.gravity,
         physics_hz: args.physics_hz,
+        model: args.model.into(),
         ..ValidateOptions::default()
     };
     let start = Instant::now();

@@ -447,3 +447,20 @@ fn only_regular_files_are_read_as_input() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn transitions_of_the_sheave_model_have_the_same_keys_and_move_d_and_i() {
+    let (code, point, err) = lsms(&["transitions", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, sheave, err) = lsms(&["transitions", "--json", "--model", "sheave"]);
+    assert_eq!(code, 0, "{err}");
+    let p: serde_json::Value = serde_json::from_str(&point).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&sheave).unwrap();
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(&p), keys(&s));
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    // Finite pulleys shift D and I by degrees; H and I have equal radii, so θ2** stays.
+    assert!(f(&s, "theta1_star_deg") - f(&p, "theta1_star_deg") > 1.0);
+    assert!(f(&s, "theta2_star_deg") - f(&p, "theta2_star_deg") > 1.0);
+    assert!((f(&s, "theta2_star2_deg") - f(&p, "theta2_star2_deg")).abs() < 1e-6);
+}

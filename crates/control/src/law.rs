@@ -1,7 +1,8 @@
 //! The trajectory-tracking control law of Eq. (23), (24) and (27).
 
 use crate::cables::{CableAConfig, CableBConfig};
-use crate::model::AnalyticModel;
+use crate::model::{AnalyticModel, CableState};
+use crate::sheave::SheaveModel;
 
 /// Control gains κ0, κ1, κ2 of Eq. (23)–(27) (1/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,26 +42,63 @@ pub struct ControlOutput {
     pub config_b: CableBConfig,
 }
 
-/// The controller: a nominal model (Assumption 4: the controller's belief) and the gains.
+/// The cable geometry the controller believes in: the paper's point pulleys, or sheaves of finite
+/// radius ([`crate::sheave`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cables {
+    /// Point pulleys (Section II, Tables I–II): the paper's model.
+    Point,
+    /// Sheaves of finite radius: tangent spans and arcs.
+    Sheave(SheaveModel),
+}
+
+/// The controller: a nominal model (Assumption 4: the controller's belief), the cable geometry it
+/// evaluates (point pulleys unless set) and the gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Controller {
-    /// The nominal analytic model the control law uses.
+    /// The nominal analytic model the control law uses (structure, actuation, point transitions).
     pub model: AnalyticModel,
     /// The gains.
     pub gains: Gains,
+    /// Which cable geometry gives ℓ, ∂ℓ/∂θ (the sin ν of Eq. 36) and the configurations.
+    pub cables: Cables,
 }
 
 impl Controller {
-    /// A controller for a nominal model and gains.
+    /// The paper's controller (point pulleys) for a nominal model and gains.
     pub fn new(model: AnalyticModel, gains: Gains) -> Self {
-        Controller { model, gains }
+        Controller {
+            model,
+            gains,
+            cables: Cables::Point,
+        }
+    }
+
+    /// The same law evaluated with the sheave model `sheave` (its structure and actuation are the
+    /// nominal model's; its radii are the belief's).
+    pub fn with_sheaves(model: AnalyticModel, sheave: SheaveModel, gains: Gains) -> Self {
+        Controller {
+            model,
+            gains,
+            cables: Cables::Sheave(sheave),
+        }
+    }
+
+    /// Both cables at (θ1, θ2) in the geometry the controller believes (Tables I–II, Eq. 2, 36).
+    #[inline]
+    pub fn believed_cables(&self, theta1: f64, theta2: f64) -> CableState {
+        match &self.cables {
+            Cables::Point => self.model.cables(theta1, theta2),
+            Cables::Sheave(m) => m.cables(theta1, theta2),
+        }
     }
 
     /// Eq. (23), (24), (27): motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s).
     ///
     /// With u_i := θ̇_di − κ_i e_θi, Eq. (24) is ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is
     /// ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B) with m = d_BC sin ν_B / (i_B r_B), where sin ν of
-    /// Eq. (36) carries the d_CX sin α / ℓ factors of each configuration. No allocation.
+    /// Eq. (36) carries the d_CX sin α / ℓ factors of each configuration (for sheaves, d sin ν =
+    /// −∂ℓ/∂θ, the moment arm of the tangent span). No allocation.
     #[inline]
     pub fn command(
         &self,
@@ -80,7 +118,10 @@ impl Controller {
             theta_d_dot[1] - k[1] * e[1],
             theta_d_dot[2] - k[2] * e[2],
         ];
-        let c = m.cables(theta[1], theta[2]);
+        let c = match &self.cables {
+            Cables::Point => m.cables(theta[1], theta[2]),
+            Cables::Sheave(sm) => sm.cables(theta[1], theta[2]),
+        };
         let ir_a = m.act.i_a * m.act.r_a;
         let ir_b = m.act.i_b * m.act.r_b;
         let omega_c = [

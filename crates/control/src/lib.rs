@@ -19,7 +19,7 @@ pub use cables::{CableA, CableAConfig, CableB, CableBConfig};
 pub use envelope::SafeEnvelope;
 pub use geometry::{Actuation, CranePoints, Geometry, StructuralParams, Vec3};
 pub use ids::{Cable, Joint, Point, Pulley};
-pub use law::{ControlLaw, ControlOutput, Controller, Gains};
+pub use law::{Cables, ControlLaw, ControlOutput, Controller, Gains};
 pub use model::{AnalyticModel, CableState};
 pub use sheave::{PulleyRadii, SheaveError, SheaveModel};
 pub use transitions::{Spreader, TransitionError, Transitions};

@@ -116,6 +116,17 @@ impl Index<Pulley> for PulleyRadii {
     }
 }
 
+impl std::ops::IndexMut<Pulley> for PulleyRadii {
+    fn index_mut(&mut self, p: Pulley) -> &mut f64 {
+        match p {
+            Pulley::D => &mut self.d,
+            Pulley::F => &mut self.f,
+            Pulley::H => &mut self.h,
+            Pulley::I => &mut self.i,
+        }
+    }
+}
+
 /// Why the finite-radius model (Tables I–II, Eq. 4–12 with sheaves) cannot be built.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum SheaveError {

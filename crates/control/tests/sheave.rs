@@ -546,3 +546,37 @@ fn evaluation_does_not_allocate() {
         points.len()
     );
 }
+
+/// The paper's law evaluated with sheaves of radius 0 commands what it commands with point pulleys
+/// (Eq. 23, 24, 27 with d sin ν = −∂ℓ/∂θ).
+#[test]
+fn the_control_law_with_zero_radius_sheaves_equals_the_papers() {
+    use lsms_control::{Controller, Gains, PulleyRadii, SheaveModel};
+    let g = common::geometry();
+    let point = Controller::new(lsms_control::AnalyticModel::new(&g).unwrap(), Gains::PAPER);
+    let sheave = Controller::with_sheaves(
+        point.model,
+        SheaveModel::new(&g, PulleyRadii::POINT).unwrap(),
+        Gains::PAPER,
+    );
+    let mut worst = 0.0f64;
+    for i in 0..=40 {
+        for j in 0..=45 {
+            let th = [
+                0.1,
+                (-40.0 + 2.0 * i as f64).to_radians(),
+                (-45.0 + 2.0 * j as f64).to_radians(),
+            ];
+            let d = [0.0, th[1] + 0.01, th[2] - 0.02];
+            let rate = [0.01, 0.02, -0.03];
+            let a = point.command(&th, &d, &rate);
+            let b = sheave.command(&th, &d, &rate);
+            assert_eq!((a.config_a, a.config_b), (b.config_a, b.config_b), "{th:?}");
+            for k in 0..3 {
+                let rel = (a.omega_c[k] - b.omega_c[k]).abs() / a.omega_c[k].abs().max(1e-9);
+                worst = worst.max(rel);
+            }
+        }
+    }
+    assert!(worst < 1e-9, "largest relative difference {worst}");
+}

@@ -23,6 +23,47 @@ impl ProfileKind {
     }
 }
 
+/// The cable geometry of the controller's (or a comparison's) analytic model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CableGeometry {
+    /// Point pulleys: the paper's model (Tables I–II, Eq. 4–12).
+    Point,
+    /// Sheaves with the URDF's pulley radii ([`lsms_control::sheave`]).
+    Sheave,
+}
+
+impl CableGeometry {
+    /// The name on the command line and in reports.
+    pub fn key(self) -> &'static str {
+        match self {
+            CableGeometry::Point => "point",
+            CableGeometry::Sheave => "sheave",
+        }
+    }
+}
+
+/// The paper's controller for a profile's belief: the ε-perturbed nominal model, evaluated with
+/// point pulleys or with the nominal sheaves ([`nominal_sheave`]).
+pub fn nominal_controller(
+    model: &CraneModel,
+    epsilon: f64,
+    cables: CableGeometry,
+    gains: lsms_control::Gains,
+) -> Result<lsms_control::Controller, crate::urdf::ModelError> {
+    let nominal = nominal_model(model, epsilon)?;
+    Ok(match cables {
+        CableGeometry::Point => lsms_control::Controller::new(nominal, gains),
+        CableGeometry::Sheave => lsms_control::Controller::with_sheaves(
+            nominal,
+            nominal_sheave(model, epsilon).map_err(|e| crate::urdf::ModelError::Invalid {
+                element: "sheave model".into(),
+                message: e.to_string(),
+            })?,
+            gains,
+        ),
+    })
+}
+
 /// Geometric tolerance ε of Assumption 4 in the hardware profile: 0.5 %, i.e. ±5 mm on the 1 m
 /// distances, what a tape-and-CAD survey of a lab crane gets.
 pub const HARDWARE_EPSILON: f64 = 0.005;
@@ -61,6 +102,21 @@ pub fn nominal_model(model: &CraneModel, epsilon: f64) -> Result<AnalyticModel, 
         points: perturb_points(&model.geometry.points, epsilon),
         actuation: model.geometry.actuation,
     })
+}
+
+/// The controller's nominal sheave model for a profile: the ε-perturbed points of
+/// [`nominal_model`] with the URDF's pulley radii (the belief's sheaves).
+pub fn nominal_sheave(
+    model: &CraneModel,
+    epsilon: f64,
+) -> Result<lsms_control::SheaveModel, lsms_control::SheaveError> {
+    lsms_control::SheaveModel::new(
+        &Geometry {
+            points: perturb_points(&model.geometry.points, epsilon),
+            actuation: model.geometry.actuation,
+        },
+        model.pulley_radii(),
+    )
 }
 
 /// Motor speed-error bounds δ̄ of the hardware profile (rad/s at the motor; Assumption 5): 1 % of the

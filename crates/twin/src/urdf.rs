@@ -649,6 +649,25 @@ impl CraneModel {
         AnalyticModel::new(&self.geometry).expect("checked when loaded")
     }
 
+    /// The radii of the pulleys D, F, H, I (their collision cylinders), for the sheave model.
+    pub fn pulley_radii(&self) -> lsms_control::sheave::PulleyRadii {
+        let mut r = lsms_control::sheave::PulleyRadii::POINT;
+        for c in &self.cables {
+            for p in &c.pulleys {
+                r[p.point] = p.radius;
+            }
+        }
+        r
+    }
+
+    /// The sheave model (finite-radius cables) of this crane with `radii` (the URDF's by default).
+    pub fn sheave(
+        &self,
+        radii: Option<lsms_control::sheave::PulleyRadii>,
+    ) -> Result<lsms_control::SheaveModel, lsms_control::SheaveError> {
+        lsms_control::SheaveModel::new(&self.geometry, radii.unwrap_or(self.pulley_radii()))
+    }
+
     /// The point A–K of [`CranePoints`], in its carrier's frame.
     pub fn point(&self, p: Point) -> Vec3 {
         self.geometry.points[p]

@@ -4,14 +4,16 @@
 //! the twin's cable path lengths with the analytic ℓ_A, ℓ_B (Tables I–II) at the twin's actual θ.
 
 use crate::beads::{BeadOptions, BeadTwin};
+use crate::profile::CableGeometry;
 use crate::runner::{
     fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, RunError, Tick,
     TwinPlant,
 };
 use crate::twin::{TwinError, TwinOptions};
 use crate::urdf::CraneModel;
+use lsms_control::sheave::PulleyRadii;
 use lsms_control::trajectory::Sample;
-use lsms_control::{AnalyticModel, Controller, Gains, Joint, Pulley};
+use lsms_control::{Cables, Controller, Gains, Joint, Pulley};
 use std::f64::consts::TAU;
 
 /// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
@@ -43,6 +45,9 @@ pub struct ValidateOptions {
     pub rate_deg_s: f64,
     /// Distance (deg) kept from the joint limits at both ends of the ramp.
     pub margin_deg: f64,
+    /// The analytic model the controller uses and the twin is compared with: point pulleys (the
+    /// paper's) or sheaves of the twin's pulley radii (`pulley_radius` when set).
+    pub model: CableGeometry,
 }
 
 impl Default for ValidateOptions {
@@ -57,6 +62,7 @@ impl Default for ValidateOptions {
             control_hz: 400.0,
             rate_deg_s: 2.0,
             margin_deg: 1.0,
+            model: CableGeometry::Point,
         }
     }
 }
@@ -258,7 +264,7 @@ const SPREADERS: [(Pulley, Joint); 3] = [
 /// changes of D, I, H (interpolated within the step by the contact measure), the largest analytic −
 /// plant length difference, the smallest tension, slack steps; at every tick, the tracking error.
 struct Validation<'a> {
-    analytic: AnalyticModel,
+    ctrl: Controller,
     period: f64,
     res: [SpreaderResult; 3],
     max_dl: [f64; 2],
@@ -301,7 +307,7 @@ impl Observer for Validation<'_> {
                 }
             }
         }
-        let c = self.analytic.cables(s.theta[1], s.theta[2]);
+        let c = self.ctrl.believed_cables(s.theta[1], s.theta[2]);
         self.max_dl[0] = self.max_dl[0].max((c.a.length - s.path_length[0]).abs());
         self.max_dl[1] = self.max_dl[1].max((c.b.length - s.path_length[1]).abs());
         for c in 0..2 {
@@ -330,7 +336,20 @@ fn validate_on(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     let analytic = model.analytic();
-    let mut ctrl = Controller::new(analytic, Gains::PAPER);
+    let mut ctrl = match opts.model {
+        CableGeometry::Point => Controller::new(analytic, Gains::PAPER),
+        CableGeometry::Sheave => {
+            let radii = opts.pulley_radius.map(PulleyRadii::uniform);
+            let sheave = model
+                .sheave(radii)
+                .map_err(|e| TwinError::Model(format!("sheave model of the validation: {e}")))?;
+            Controller::with_sheaves(analytic, sheave, Gains::PAPER)
+        }
+    };
+    let tr = match &ctrl.cables {
+        Cables::Point => analytic.tr,
+        Cables::Sheave(m) => m.tr,
+    };
     let dt = plant.dt();
     // The runner's step count: ⌈(t_end − t0)/dt⌉.
     let total = ((sweep.end_time() / dt).ceil() as u64).max(1);
@@ -338,9 +357,9 @@ fn validate_on(
         spreader: p,
         joint,
         analytic_deg: match p {
-            Pulley::D => analytic.tr.theta1_star,
-            Pulley::I => analytic.tr.theta2_star,
-            _ => analytic.tr.theta2_star2,
+            Pulley::D => tr.theta1_star,
+            Pulley::I => tr.theta2_star,
+            _ => tr.theta2_star2,
         }
         .to_degrees(),
         emerged_down_deg: None,
@@ -350,7 +369,7 @@ fn validate_on(
         max_length_diff_m: 0.0,
     });
     let mut v = Validation {
-        analytic,
+        ctrl,
         period: sweep.period,
         res,
         max_dl: [0.0; 2],

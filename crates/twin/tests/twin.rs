@@ -517,3 +517,43 @@ fn quasi_static_validation_rate_does_not_change_the_results() {
         );
     }
 }
+
+#[test]
+fn with_the_sheave_model_contact_emerges_at_its_finite_radius_transitions() {
+    // The twin's wrap cables over the URDF's 20 mm pulleys, compared with the sheave model: contact
+    // must emerge at the sheave model's transitions, and the lengths must agree.
+    let m = model();
+    let opts = ValidateOptions {
+        model: lsms_twin::profile::CableGeometry::Sheave,
+        rate_deg_s: 8.0,
+        ..ValidateOptions::default()
+    };
+    let r = run_validation(&m, &opts, &mut |_| {}).unwrap();
+    for s in &r.spreaders {
+        for (dir, d) in [("down", s.diff_down_deg()), ("up", s.diff_up_deg())] {
+            let d = d.unwrap_or_else(|| panic!("{} {dir}: no contact change", s.spreader));
+            assert!(
+                d.abs() < 0.01,
+                "{} {dir}: {d} deg from the sheave model",
+                s.spreader
+            );
+        }
+        assert_eq!((s.changes_down, s.changes_up), (1, 1), "{}", s.spreader);
+    }
+    assert!(
+        r.max_length_diff_m.iter().all(|&d| d < 1e-6),
+        "lengths differ by {:?} m",
+        r.max_length_diff_m
+    );
+    // The point model is several degrees off at D and I with these pulleys.
+    let point = run_validation(
+        &m,
+        &ValidateOptions {
+            rate_deg_s: 8.0,
+            ..ValidateOptions::default()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(point.spreaders[0].diff_down_deg().unwrap().abs() > 1.0);
+}
