@@ -67,6 +67,11 @@ pub enum ModelArg {
     Sheave,
 }
 
+/// The model's name in reports (`point`, `sheave`).
+pub fn model_key(m: ModelArg) -> &'static str {
+    CableGeometry::from(m).key()
+}
+
 impl From<ModelArg> for CableGeometry {
     fn from(m: ModelArg) -> Self {
         match m {

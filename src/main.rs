@@ -115,17 +115,37 @@ enum Cmd {
         #[arg(long)]
         csv: bool,
     },
-    /// Turn spreader struts D, I, H so that the transitions hit measured angles; write a new URDF.
+    /// Turn spreader struts D, I, H so that the transitions of the controller's model hit measured
+    /// angles (given, or from `lsms validate --json`); write a new URDF.
     Calibrate {
         /// Measured θ1* (deg).
-        #[arg(long = "theta1-star", allow_negative_numbers = true)]
-        theta1_star: f64,
+        #[arg(
+            long = "theta1-star",
+            allow_negative_numbers = true,
+            required_unless_present = "from_validate"
+        )]
+        theta1_star: Option<f64>,
         /// Measured θ2* (deg).
-        #[arg(long = "theta2-star", allow_negative_numbers = true)]
-        theta2_star: f64,
+        #[arg(
+            long = "theta2-star",
+            allow_negative_numbers = true,
+            required_unless_present = "from_validate"
+        )]
+        theta2_star: Option<f64>,
         /// Measured θ2** (deg).
-        #[arg(long = "theta2-star2", allow_negative_numbers = true)]
-        theta2_star2: f64,
+        #[arg(
+            long = "theta2-star2",
+            allow_negative_numbers = true,
+            required_unless_present = "from_validate"
+        )]
+        theta2_star2: Option<f64>,
+        /// Take the measured transitions from a `lsms validate --json` report (the mean of the
+        /// down and up crossings of D, I, H).
+        #[arg(long = "from-validate", value_name = "REPORT.json", conflicts_with_all = ["theta1_star", "theta2_star", "theta2_star2"])]
+        from_validate: Option<PathBuf>,
+        /// The model whose transitions are fitted: point pulleys or sheaves of the URDF's radii.
+        #[arg(long, value_enum, default_value = "point")]
+        model: fly::ModelArg,
         /// Where to write the calibrated URDF.
         #[arg(long)]
         out: PathBuf,
@@ -375,24 +395,66 @@ fn sweep(
     Ok(())
 }
 
-fn calibrate(targets_deg: [f64; 3], out: &PathBuf, urdf: &Option<PathBuf>) -> Result<(), Failure> {
-    let path = urdf.clone().unwrap_or_else(default_urdf_path);
-    for (name, v) in ["theta1-star", "theta2-star", "theta2-star2"]
-        .iter()
-        .zip(targets_deg)
-    {
-        finite_arg(name, v)?;
+/// The measured transitions (deg) of `lsms calibrate`: the three flags, or a validate report's mean
+/// crossings of D, I, H.
+fn calibrate_targets(
+    flags: [Option<f64>; 3],
+    report: Option<&std::path::Path>,
+) -> Result<[f64; 3], Failure> {
+    let Some(path) = report else {
+        let mut t = [0.0; 3];
+        for ((name, v), slot) in ["theta1-star", "theta2-star", "theta2-star2"]
+            .iter()
+            .zip(flags)
+            .zip(&mut t)
+        {
+            let v = v.ok_or_else(|| Failure(format!("--{name} is required")))?;
+            *slot = finite_arg(name, v)?;
+        }
+        return Ok(t);
+    };
+    let at = |m: String| Failure(format!("{}: {m}", path.display()));
+    let text = lsms_twin::files::read_input(path).map_err(|e| at(e.to_string()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| at(format!("not a validate report: {e}")))?;
+    let mut t = [0.0; 3];
+    for (slot, key) in t.iter_mut().zip(["D", "I", "H"]) {
+        let s = &v[key];
+        let crossings: Vec<f64> = ["emerged_down_deg", "emerged_up_deg"]
+            .iter()
+            .filter_map(|k| s[k].as_f64())
+            .collect();
+        if crossings.is_empty() {
+            return Err(at(format!(
+                "spreader {key}: the report has no emerged transition"
+            )));
+        }
+        *slot = finite_arg(key, crossings.iter().sum::<f64>() / crossings.len() as f64)?;
     }
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    Ok(t)
+}
+
+fn calibrate(
+    targets_deg: [f64; 3],
+    model: fly::ModelArg,
+    out: &PathBuf,
+    urdf: &Option<PathBuf>,
+) -> Result<(), Failure> {
+    let path = urdf.clone().unwrap_or_else(default_urdf_path);
+    let text = lsms_twin::files::read_input(&path)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     let targets = Transitions {
         theta1_star: targets_deg[0].to_radians(),
         theta2_star: targets_deg[1].to_radians(),
         theta2_star2: targets_deg[2].to_radians(),
     };
-    let (new_text, cal) = calibrate_urdf_text(&text, &targets)?;
+    let (new_text, cal) = calibrate_urdf_text(&text, &targets, model.into())?;
     // Read the result back: the file we write must load and hit the targets.
-    let check = CraneModel::from_urdf_str(&new_text)?.analytic().tr;
+    let crane = CraneModel::from_urdf_str(&new_text)?;
+    let check = match model {
+        fly::ModelArg::Point => crane.analytic().tr,
+        fly::ModelArg::Sheave => crane.sheave(None)?.tr,
+    };
     lsms_twin::files::write_whole(out, new_text.as_bytes())
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     out!(
@@ -403,10 +465,11 @@ fn calibrate(targets_deg: [f64; 3], out: &PathBuf, urdf: &Option<PathBuf>) -> Re
         out.display()
     );
     out!(
-        "transitions now theta1* = {:.4}, theta2* = {:.4}, theta2** = {:.4} deg",
+        "transitions now theta1* = {:.4}, theta2* = {:.4}, theta2** = {:.4} deg ({} model)",
         check.theta1_star.to_degrees(),
         check.theta2_star.to_degrees(),
-        check.theta2_star2.to_degrees()
+        check.theta2_star2.to_degrees(),
+        crate::fly::model_key(model)
     );
     Ok(())
 }
@@ -443,9 +506,15 @@ fn main() -> ExitCode {
             theta1_star,
             theta2_star,
             theta2_star2,
+            from_validate,
+            model,
             out,
             urdf,
-        } => calibrate([*theta1_star, *theta2_star, *theta2_star2], out, urdf),
+        } => calibrate_targets(
+            [*theta1_star, *theta2_star, *theta2_star2],
+            from_validate.as_deref(),
+        )
+        .and_then(|t| calibrate(t, *model, out, urdf)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

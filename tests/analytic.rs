@@ -48,7 +48,8 @@ fn calibrate_recovers_the_reference_spreaders() {
         theta2_star: 38.93f64.to_radians(),
         theta2_star2: (-31.26f64).to_radians(),
     };
-    let (out, _) = calibrate_urdf_text(&moved, &targets).unwrap();
+    let (out, _) =
+        calibrate_urdf_text(&moved, &targets, lsms_twin::profile::CableGeometry::Point).unwrap();
     let back = CraneModel::from_urdf_str(&out).unwrap().geometry.points;
     for (a, b) in [
         (back.d, reference.d),
@@ -56,5 +57,52 @@ fn calibrate_recovers_the_reference_spreaders() {
         (back.i, reference.i),
     ] {
         assert!((a - b).norm() < 1e-6, "{a} vs {b}");
+    }
+}
+
+/// Calibration from measurements, round trip: turn the struts of the real crane, let contact emerge
+/// in the twin (`validate`), and calibrate the nominal URDF's sheave model to the emerged
+/// transitions: the struts come back to the real ones.
+#[test]
+fn calibrating_the_sheave_model_to_the_twins_transitions_recovers_the_struts() {
+    use lsms_control::Pulley;
+    use lsms_twin::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
+    use lsms_twin::profile::CableGeometry;
+    use lsms_twin::validate::{run_validation, ValidateOptions};
+    let text = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();
+    let turns = [(Pulley::D, 1.5f64), (Pulley::I, -1.0), (Pulley::H, 0.8)];
+    let mut real = text.clone();
+    for (p, deg) in turns {
+        real = rotate_strut_in_text(&real, p, deg.to_radians()).unwrap();
+    }
+    let real_crane = CraneModel::from_urdf_str(&real).unwrap();
+    let opts = ValidateOptions {
+        rate_deg_s: 8.0,
+        ..ValidateOptions::default()
+    };
+    let r = run_validation(&real_crane, &opts, &mut |_| {}).unwrap();
+    let mean = |k: usize| {
+        let s = &r.spreaders[k];
+        (s.emerged_down_deg.unwrap() + s.emerged_up_deg.unwrap()) / 2.0
+    };
+    // Spreaders in the report's order D, I, H.
+    let measured = lsms_control::Transitions {
+        theta1_star: mean(0).to_radians(),
+        theta2_star: mean(1).to_radians(),
+        theta2_star2: mean(2).to_radians(),
+    };
+    let (_, cal) = calibrate_urdf_text(&text, &measured, CableGeometry::Sheave).unwrap();
+    for (got, (p, want)) in [cal.phi_d, cal.phi_i, cal.phi_h].iter().zip(turns) {
+        assert!(
+            (got - want.to_radians()).abs() < 1e-6,
+            "strut {p}: calibrated {got} rad, turned {} rad",
+            want.to_radians()
+        );
+    }
+    // The point model cannot: its transitions differ from the emerged ones by degrees, so the
+    // struts it finds (if any) are far from the real ones.
+    match calibrate_urdf_text(&text, &measured, CableGeometry::Point) {
+        Ok((_, point)) => assert!((point.phi_d - turns[0].1.to_radians()).abs() > 1e-2),
+        Err(e) => assert!(e.to_string().contains("closest it reaches"), "{e}"),
     }
 }

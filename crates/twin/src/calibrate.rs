@@ -1,7 +1,10 @@
 //! `lsms calibrate`: turn the spreader struts D, I and H about their roots (C for D, G for H and I) so
-//! that the point-pulley transitions (Eq. 4–12) hit measured angles, and rewrite the URDF.
+//! that the transitions of the controller's model — point pulleys (Eq. 4–12) or sheaves of the
+//! URDF's radii ([`lsms_control::sheave`]) — hit measured angles, and rewrite the URDF.
 
+use crate::profile::CableGeometry;
 use crate::urdf::{point_link, CraneModel, ModelError};
+use lsms_control::sheave::PulleyRadii;
 use lsms_control::transitions::{Spreader, Transitions};
 use lsms_control::Pulley;
 use lsms_control::{CranePoints, Vec3};
@@ -27,10 +30,19 @@ fn rotate(p: &Vec3, phi: f64) -> Vec3 {
     Rotation3::from_axis_angle(&Vec3::z_axis(), phi) * p
 }
 
-/// The transition of `spreader` for `points` (Eq. 4–12).
-fn transition_of(points: &CranePoints, s: Spreader) -> Option<f64> {
+/// The transition of `spreader` for `points`: point pulleys (Eq. 4–12) when `radii` is `None`,
+/// else the sheave model's.
+fn transition_of(points: &CranePoints, s: Spreader, radii: Option<&PulleyRadii>) -> Option<f64> {
     use lsms_control::transitions::*;
     let p = points;
+    if let Some(r) = radii {
+        let t = lsms_control::sheave::sheave_transitions(p, r).ok()?;
+        return Some(match s {
+            Spreader::D => t.theta1_star,
+            Spreader::I => t.theta2_star,
+            Spreader::H => t.theta2_star2,
+        });
+    }
     match s {
         Spreader::D => solve_transition(colinearity_d(p), s, |t| betweenness_d(p, t)).ok(),
         Spreader::I => solve_transition(colinearity_i(p), s, |t| betweenness_i(p, t)).ok(),
@@ -43,13 +55,16 @@ fn solve_strut(
     base: &CranePoints,
     s: Spreader,
     target: f64,
+    radii: Option<&PulleyRadii>,
     set: impl Fn(&mut CranePoints, f64),
 ) -> Result<f64, ModelError> {
-    let residual = |phi: f64| {
+    let transition = |phi: f64| {
         let mut p = *base;
         set(&mut p, phi);
-        transition_of(&p, s).map(|t| lsms_control::transitions::wrap_pi(t - target))
+        transition_of(&p, s, radii)
     };
+    let residual =
+        |phi: f64| transition(phi).map(|t| lsms_control::transitions::wrap_pi(t - target));
     // Scan outward from φ = 0 for a sign change of the residual.
     let step = 0.25f64.to_radians();
     let mut bracket = None;
@@ -67,12 +82,33 @@ fn solve_strut(
             }
         }
     }
-    let (mut a, mut b, mut ra) = bracket.ok_or_else(|| ModelError::Invalid {
-        element: format!("{s}"),
-        message: format!(
-            "no strut rotation gives the transition {:.4} deg",
+    let (mut a, mut b, mut ra) = bracket.ok_or_else(|| {
+        // The transition closest to the target that some strut rotation gives, for the message.
+        let closest = (-720..720)
+            .filter_map(|k| {
+                let phi = k as f64 * step;
+                transition(phi).map(|t| (t, phi))
+            })
+            .min_by(|x, y| {
+                let d = |t: f64| lsms_control::transitions::wrap_pi(t - target).abs();
+                d(x.0).total_cmp(&d(y.0))
+            });
+        let model = if radii.is_some() { "sheave" } else { "point" };
+        let head = format!(
+            "no strut rotation gives the transition {:.4} deg with the {model} model",
             target.to_degrees()
-        ),
+        );
+        ModelError::Invalid {
+            element: format!("{s}"),
+            message: match closest {
+                Some((t, phi)) => format!(
+                    "{head}; the closest it reaches is {:.4} deg (strut turned {:+.2} deg)",
+                    t.to_degrees(),
+                    phi.to_degrees()
+                ),
+                None => head,
+            },
+        }
     })?;
     for _ in 0..200 {
         let m = 0.5 * (a + b);
@@ -90,22 +126,31 @@ fn solve_strut(
     Ok(0.5 * (a + b))
 }
 
-/// Rotate struts D, I, H of `model` so its transitions equal `targets`.
-pub fn calibrate(model: &CraneModel, targets: &Targets) -> Result<Calibration, ModelError> {
+/// Rotate struts D, I, H of `model` so the transitions of `geometry`'s model equal `targets`.
+pub fn calibrate(
+    model: &CraneModel,
+    targets: &Targets,
+    geometry: CableGeometry,
+) -> Result<Calibration, ModelError> {
+    let radii = match geometry {
+        CableGeometry::Point => None,
+        CableGeometry::Sheave => Some(model.pulley_radii()),
+    };
+    let radii = radii.as_ref();
     let mut p = model.geometry.points;
     let base_d = p.d;
-    let phi_d = solve_strut(&p, Spreader::D, targets.theta1_star, |q, phi| {
+    let phi_d = solve_strut(&p, Spreader::D, targets.theta1_star, radii, |q, phi| {
         q.d = rotate(&base_d, phi)
     })?;
     p.d = rotate(&base_d, phi_d);
     // θ2* depends on I (F, I, J colinear); θ2** on H and the calibrated I (F, H, I).
     let base_i = p.i;
-    let phi_i = solve_strut(&p, Spreader::I, targets.theta2_star, |q, phi| {
+    let phi_i = solve_strut(&p, Spreader::I, targets.theta2_star, radii, |q, phi| {
         q.i = rotate(&base_i, phi)
     })?;
     p.i = rotate(&base_i, phi_i);
     let base_h = p.h;
-    let phi_h = solve_strut(&p, Spreader::H, targets.theta2_star2, |q, phi| {
+    let phi_h = solve_strut(&p, Spreader::H, targets.theta2_star2, radii, |q, phi| {
         q.h = rotate(&base_h, phi)
     })?;
     p.h = rotate(&base_h, phi_h);
@@ -188,9 +233,10 @@ pub fn rotate_strut_in_text(text: &str, point: Pulley, phi: f64) -> Result<Strin
 pub fn calibrate_urdf_text(
     text: &str,
     targets: &Targets,
+    geometry: CableGeometry,
 ) -> Result<(String, Calibration), ModelError> {
     let model = CraneModel::from_urdf_str(text)?;
-    let cal = calibrate(&model, targets)?;
+    let cal = calibrate(&model, targets, geometry)?;
     let mut out = rotate_strut_in_text(text, Pulley::D, cal.phi_d)?;
     out = rotate_strut_in_text(&out, Pulley::I, cal.phi_i)?;
     out = rotate_strut_in_text(&out, Pulley::H, cal.phi_h)?;
