@@ -99,6 +99,10 @@ pub struct FlyArgs {
     /// URDF of the crane (default: the built-in assets/lsms.urdf).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
+    /// URDF of the crane the controller believes in (default: the plant's, --urdf); the hardware
+    /// profile's ε perturbs this belief.
+    #[arg(long = "controller-urdf", value_name = "FILE")]
+    pub controller_urdf: Option<PathBuf>,
     /// Machine-readable JSON on stdout instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -221,7 +225,13 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         ProfileKind::Ideal => 0.0,
         ProfileKind::Hardware => HARDWARE_EPSILON,
     };
-    let controller = nominal_controller(&model, eps, a.model.into(), Gains::PAPER)?;
+    let belief = match &a.controller_urdf {
+        Some(p) => {
+            CraneModel::from_file(p).map_err(|e| Failure(format!("{}: {e}", p.display())))?
+        }
+        None => model.clone(),
+    };
+    let controller = nominal_controller(&belief, eps, a.model.into(), Gains::PAPER)?;
     let plant = match (a.plant, a.cable) {
         (PlantArg::Analytic, _) => PlantKind::Analytic,
         (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),

@@ -3,7 +3,9 @@
 
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
-use lsms_twin::validate::{run_validation, run_validation_beads, ValidateOptions, ValidateReport};
+use lsms_twin::validate::{
+    run_validation, run_validation_beads, run_validation_believing, ValidateOptions, ValidateReport,
+};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
@@ -35,6 +37,9 @@ pub struct ValidateArgs {
     /// The analytic model the controller uses and the twin is compared with.
     #[arg(long, value_enum, default_value = "point")]
     pub model: crate::fly::ModelArg,
+    /// URDF of the crane the controller believes in (default: the plant's, --urdf).
+    #[arg(long = "controller-urdf", value_name = "FILE")]
+    pub controller_urdf: Option<PathBuf>,
     /// Physics rate (Hz). Default: 1000 for the wrap model (quasi-static: the results equal those at
     /// 2 kHz, see lsms_twin::validate::QUASI_STATIC_HZ), the twin's 2000 for the bead chains.
     #[arg(long = "physics-hz")]
@@ -186,7 +191,14 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         }
     };
     let r = match args.cable {
-        CableArg::Wrap => run_validation(&model, &opts, &mut progress),
+        CableArg::Wrap => match &args.controller_urdf {
+            Some(p) => {
+                let belief =
+                    CraneModel::from_file(p).map_err(|e| format!("{}: {e}", p.display()))?;
+                run_validation_believing(&model, &belief, &opts, &mut progress)
+            }
+            None => run_validation(&model, &opts, &mut progress),
+        },
         CableArg::Beads => {
             let mut b = BeadOptions::default();
             if let Some(n) = args.beads {

@@ -464,3 +464,57 @@ fn transitions_of_the_sheave_model_have_the_same_keys_and_move_d_and_i() {
     assert!(f(&s, "theta2_star_deg") - f(&p, "theta2_star_deg") > 1.0);
     assert!((f(&s, "theta2_star2_deg") - f(&p, "theta2_star2_deg")).abs() < 1e-6);
 }
+
+#[test]
+fn the_controller_believes_its_own_urdf_and_the_plant_keeps_the_other() {
+    // A belief whose θ1* is −24°: the controller switches there, the plant's contact stays at the
+    // plant's geometry (point pulleys in the ideal profile: −26.07°).
+    let dir = std::env::temp_dir().join(format!("lsms-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let belief = dir.join("belief.urdf");
+    let (code, _, err) = lsms(&[
+        "calibrate",
+        "--theta1-star",
+        "-24",
+        "--theta2-star",
+        "38.93",
+        "--theta2-star2",
+        "-31.26",
+        "--out",
+        belief.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = lsms(&[
+        "suite",
+        "--test",
+        "shoulder",
+        "--time-scale",
+        "0.2",
+        "--profile",
+        "ideal",
+        "--controller-urdf",
+        belief.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let first = |believed: bool| {
+        v["shoulder"]["switches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["cable"] == "A" && x["believed"] == believed)
+            .map(|x| x["theta1_deg"].as_f64().unwrap())
+            .unwrap()
+    };
+    assert!(
+        (first(true) - -24.0).abs() < 0.05,
+        "believed at {}",
+        first(true)
+    );
+    assert!(
+        (first(false) - -26.07).abs() < 0.05,
+        "contact at {}",
+        first(false)
+    );
+}

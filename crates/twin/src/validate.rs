@@ -229,10 +229,21 @@ pub fn run_validation(
     opts: &ValidateOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
+    run_validation_believing(model, model, opts, progress)
+}
+
+/// [`run_validation`] of the twin of `model` with a controller, and a comparison, that believe in
+/// the crane `belief` (its URDF's points and, for the sheave model, its pulley radii).
+pub fn run_validation_believing(
+    model: &CraneModel,
+    belief: &CraneModel,
+    opts: &ValidateOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ValidateReport, TwinError> {
     check(opts)?;
     let sweep = Sweep::new(model, opts);
     let mut plant = TwinPlant::new(model, twin_options(opts, sweep.start(), QUASI_STATIC_HZ))?;
-    validate_on(&mut plant, model, opts, &sweep, progress)
+    validate_on(&mut plant, belief, opts, &sweep, progress)
 }
 
 /// Refuse validation options out of range, naming the option.
@@ -326,8 +337,9 @@ impl Observer for Validation<'_> {
     }
 }
 
-/// The validation run on any [`Plant`]: the paper's controller flies the [`Sweep`] through the same
-/// runner as every closed loop, and a [`Validation`] observer keeps the figures.
+/// The validation run on any [`Plant`]: the paper's controller (believing in the crane `model`)
+/// flies the [`Sweep`] through the same runner as every closed loop, and a [`Validation`] observer
+/// keeps the figures.
 fn validate_on(
     plant: &mut dyn Plant,
     model: &CraneModel,
