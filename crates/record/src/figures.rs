@@ -21,7 +21,8 @@ const MAX_POINTS: usize = 3000;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
 
-fn register_font() {
+/// Register the shipped font for plotters' `sans-serif` (once).
+pub(crate) fn register_font() {
     FONT_ONCE.call_once(|| {
         for style in [
             FontStyle::Normal,
@@ -368,6 +369,19 @@ pub fn render_rgb(
     Ok(buf)
 }
 
+/// PNG bytes of an RGB buffer of `size` (px).
+pub(crate) fn encode_png(buf: &[u8], size: (u32, u32)) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png).write_image(
+        buf,
+        size.0,
+        size.1,
+        image::ColorType::Rgb8,
+    )?;
+    Ok(png)
+}
+
 /// Write a figure of `ticks` to the PNG file `path`.
 pub fn write_png(
     path: &Path,
@@ -376,12 +390,9 @@ pub fn write_png(
     joints: [bool; 3],
     size: (u32, u32),
 ) -> Result<(), RecordError> {
-    use image::ImageEncoder;
     let buf = render_rgb(title, ticks, joints, size)?;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&buf, size.0, size.1, image::ColorType::Rgb8)
-        .map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
+    let png =
+        encode_png(&buf, size).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
     lsms_twin::files::write_whole(path, &png)
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }

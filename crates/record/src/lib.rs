@@ -8,6 +8,7 @@
 
 mod blueprint;
 pub mod figures;
+pub mod geometry_figure;
 pub mod inspect;
 mod paths;
 mod recorder;
