@@ -642,6 +642,18 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
             return Err(e);
         }
     };
+    if lsms_twin::suite::motors_limited(s.kind, s.plant) {
+        if let Err(e) = lsms_twin::feasibility::check_motor_limits(&s.model, &s.controller, &traj) {
+            let msg = format!(
+                "{}: the motors cannot fly this trajectory: {e}",
+                a.trajectory.display()
+            );
+            if let Some(ses) = &session {
+                ses.refused("run", &s.model, &msg)?;
+            }
+            return Err(Failure(msg));
+        }
+    }
     let run = fly_one(&mut s, &traj, "run", session.as_ref())?;
     if let Some(ses) = session {
         ses.close()?;

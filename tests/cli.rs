@@ -518,3 +518,24 @@ fn the_controller_believes_its_own_urdf_and_the_plant_keeps_the_other() {
         first(false)
     );
 }
+
+#[test]
+fn a_trajectory_the_motors_cannot_fly_is_refused_before_the_run() {
+    // The shoulder test five times faster: inside Ω_s and within the (relaxed) joint-rate limits,
+    // but motor A would need more than its 300 rad/s through the cable geometry.
+    assert_bad(
+        &["suite", "--test", "shoulder", "--time-scale", "0.2"],
+        "motor A would need",
+    );
+    // The analytic plant has ideal motors: the same trajectory flies.
+    let (code, _, err) = lsms(&[
+        "suite",
+        "--test",
+        "shoulder",
+        "--time-scale",
+        "0.2",
+        "--plant",
+        "analytic",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}

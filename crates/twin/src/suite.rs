@@ -3,6 +3,7 @@
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
 use crate::beads::{BeadOptions, BeadTwin};
+use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
 use crate::runner::{
     error_stats, fly, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions, Observer,
@@ -230,6 +231,12 @@ pub fn make_plant(
     })
 }
 
+/// Whether the plant's motors have the URDF's speed and acceleration limits (the twin on the
+/// hardware profile): then a trajectory is checked in actuator space before it is flown.
+pub fn motors_limited(profile: ProfileKind, plant: PlantKind) -> bool {
+    profile == ProfileKind::Hardware && matches!(plant, PlantKind::Twin(_))
+}
+
 /// Options of a suite run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SuiteOptions {
@@ -337,6 +344,14 @@ pub enum SuiteError {
         /// The error.
         source: RunError,
     },
+    /// A test's trajectory needs more than the motors can give (hardware profile on the twin).
+    #[error("{test}: the motors cannot fly this trajectory: {source}", test = .test.key())]
+    MotorLimits {
+        /// The test.
+        test: SuiteTest,
+        /// Which motor, when, and the figures.
+        source: MotorLimitError,
+    },
     /// An observer hook (recording, figures, files) failed.
     #[error("{0}")]
     Hook(String),
@@ -390,6 +405,11 @@ pub fn run_suite(
                 return Err(SuiteError::Trajectory { test, source });
             }
         };
+        if motors_limited(opts.profile, opts.plant) {
+            let ctl = lsms_control::Controller::new(*law.model(), Gains::PAPER);
+            check_motor_limits(crane, &ctl, &traj)
+                .map_err(|source| SuiteError::MotorLimits { test, source })?;
+        }
         let mut plant = make_plant(
             crane,
             opts.profile,
