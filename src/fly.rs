@@ -128,6 +128,9 @@ pub struct ScenarioArgs {
     /// Gravity: lunar, mars, earth, or a value in m/s² (0 to 30).
     #[arg(long, value_name = "G", default_value = "lunar")]
     pub gravity: String,
+    /// Physics rate of the plant (Hz, 400 to 100000; default lsms_twin::suite::PLANT_HZ).
+    #[arg(long = "physics-hz", value_name = "HZ")]
+    pub physics_hz: Option<f64>,
 }
 
 impl ScenarioArgs {
@@ -153,9 +156,16 @@ impl ScenarioArgs {
                 }
             },
         };
+        let physics_hz = self.physics_hz.unwrap_or(lsms_twin::suite::PLANT_HZ);
+        if !(400.0..=100_000.0).contains(&physics_hz) {
+            return Err(Failure(format!(
+                "--physics-hz {physics_hz} must be in [400, 100000] Hz"
+            )));
+        }
         Ok(Scenario {
             payload_kg: self.payload,
             gravity,
+            physics_hz,
         })
     }
 }
@@ -528,6 +538,7 @@ fn suite_json(r: &SuiteReport) -> serde_json::Value {
     out.insert(
         "scenario".into(),
         json!({"payload_kg": r.scenario.payload_kg, "gravity_m_s2": r.scenario.gravity,
+               "physics_hz": r.scenario.physics_hz,
                "plant": r.plant.describe(), "control_hz": r.control_hz,
                "gains": r.gains.map(|g| g.as_array())}),
     );

@@ -40,10 +40,6 @@ pub struct ValidateArgs {
     /// URDF of the crane the controller believes in (default: the plant's, --urdf).
     #[arg(long = "controller-urdf", value_name = "FILE")]
     pub controller_urdf: Option<PathBuf>,
-    /// Physics rate (Hz). Default: 1000 for the wrap model (quasi-static: the results equal those at
-    /// 2 kHz, see lsms_twin::validate::QUASI_STATIC_HZ), the twin's 2000 for the bead chains.
-    #[arg(long = "physics-hz")]
-    pub physics_hz: Option<f64>,
     /// Cable model: the wrap model, or bead chains over pulley colliders (lsms_twin::beads).
     #[arg(long, value_enum, default_value = "wrap")]
     pub cable: CableArg,
@@ -135,7 +131,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         ("rate", args.rate),
     ]
     .into_iter()
-    .chain(args.physics_hz.map(|hz| ("physics-hz", hz)))
+    .chain(args.scenario.physics_hz.map(|hz| ("physics-hz", hz)))
     {
         if !v.is_finite() {
             return Err(format!("--{name} {v} is not a finite number"));
@@ -145,11 +141,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     if !(0.01..=100.0).contains(&args.rate) {
         return Err(format!("--rate {} must be in [0.01, 100] deg/s", args.rate));
     }
-    if let Some(hz) = args.physics_hz {
-        if !(200.0..=100_000.0).contains(&hz) {
-            return Err(format!("--physics-hz {hz} must be in [200, 100000] Hz"));
-        }
-    }
+
     if !(args.ea_scale > 0.0 && args.ea_scale <= 1e4) {
         return Err(format!(
             "--ea-scale {} must be in (0, 10000]",
@@ -176,7 +168,9 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         rate_deg_s: args.rate,
         payload_kg: scenario.payload_kg,
         gravity: scenario.gravity,
-        physics_hz: args.physics_hz,
+        // Validation's own default (lsms_twin::validate::QUASI_STATIC_HZ for the wrap model, the
+        // twin's 2 kHz for the bead chains) unless --physics-hz is given.
+        physics_hz: args.scenario.physics_hz,
         model: args.model.into(),
         ..ValidateOptions::default()
     };

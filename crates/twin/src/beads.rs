@@ -613,8 +613,8 @@ impl BeadTwin {
         self.state.theta = ts.theta;
         self.state.theta_dot = ts.theta_dot;
         self.state.t = ts.t;
-        let (m, d) = self.twin.split_mut();
-        self.state.theta_sensed = m.options().sensors.sense(&ts.theta, &mut d.rng);
+        let o = self.twin.options();
+        self.state.theta_sensed = o.sensors.sense(&ts.theta, o.seed, ts.t);
     }
 
     /// One physics step with motor commands ω_c (rad/s).

@@ -33,6 +33,10 @@ impl SplitMix64 {
     }
 }
 
+/// Rate (Hz) of the state estimator's samples whose noise the sensors report: the paper's control
+/// rate, so every control tick sees a fresh draw whatever the physics rate.
+pub const NOISE_HZ: f64 = 400.0;
+
 /// Joint-angle sensor model: θ_sensed = q·round((θ + n)/q) with n ~ N(0, σ²) per joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorModel {
@@ -49,12 +53,21 @@ impl SensorModel {
         quantization: [0.0; 3],
     };
 
-    /// The sensed angles for true angles `theta`, drawing noise from `rng`.
-    pub fn sense(&self, theta: &[f64; 3], rng: &mut SplitMix64) -> [f64; 3] {
+    /// The sensed angles for true angles `theta` at time `t` (s): the noise is the draw of the
+    /// estimator's sample nearest `t` (samples at [`NOISE_HZ`]; each sample's draw depends only on
+    /// `seed` and its index), so the realization is the same at every physics rate.
+    pub fn sense(&self, theta: &[f64; 3], seed: u64, t: f64) -> [f64; 3] {
         let mut out = *theta;
+        let mut rng = None;
         for i in 0..3 {
             if self.noise_std[i] > 0.0 {
-                out[i] += self.noise_std[i] * rng.normal();
+                let r = rng.get_or_insert_with(|| {
+                    let k = (t * NOISE_HZ).round() as i64 as u64;
+                    SplitMix64::new(
+                        seed ^ 0x5e45_0000_0000_0000 ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    )
+                });
+                out[i] += self.noise_std[i] * r.normal();
             }
             let q = self.quantization[i];
             if q > 0.0 {

@@ -160,14 +160,17 @@ pub struct Scenario {
     pub payload_kg: f64,
     /// Gravity (m/s², +z of {G}).
     pub gravity: f64,
+    /// Physics rate (Hz) of the plant (the analytic plant's RK4 step and the twin's step).
+    pub physics_hz: f64,
 }
 
 impl Default for Scenario {
-    /// The L35's rating: 35 kg in lunar gravity.
+    /// The L35's rating: 35 kg in lunar gravity; physics at [`PLANT_HZ`].
     fn default() -> Self {
         Scenario {
             payload_kg: 35.0,
             gravity: crate::twin::LUNAR_GRAVITY,
+            physics_hz: PLANT_HZ,
         }
     }
 }
@@ -204,7 +207,7 @@ impl PlantKind {
 /// Physics step (s) of the analytic plant and the twin's default rate: 2 kHz.
 pub const PLANT_HZ: f64 = 2000.0;
 
-/// The plant of a profile and scenario, at rest at θ0.
+/// The plant of a profile and scenario, at rest at θ0, stepping at `scenario.physics_hz`.
 pub fn make_plant(
     crane: &CraneModel,
     profile: ProfileKind,
@@ -215,6 +218,7 @@ pub fn make_plant(
     let opts = TwinOptions {
         payload_kg: scenario.payload_kg,
         gravity: scenario.gravity,
+        physics_hz: scenario.physics_hz,
         ..profile_options(profile, theta0)
     };
     Ok(match plant {
@@ -222,7 +226,7 @@ pub fn make_plant(
             crane.analytic(),
             crane.geometry.points,
             theta0,
-            1.0 / PLANT_HZ,
+            1.0 / scenario.physics_hz,
         )),
         PlantKind::Twin(CableKind::Beads) => {
             Box::new(BeadTwin::new(crane, opts, BeadOptions::default())?)

@@ -4,7 +4,6 @@ use super::events::EventBuffer;
 use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
-use crate::sensor::SplitMix64;
 use lsms_control::{Cable, Pulley};
 use nalgebra::Isometry3;
 use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
@@ -47,14 +46,13 @@ pub(crate) struct CableData {
     pub n_nodes: usize,
 }
 
-/// Everything a step of the twin changes: the Rapier world, motor states, the noise generator, link
+/// Everything a step of the twin changes: the Rapier world, motor states, link
 /// poses, the state snapshot, the cables' paths and forces, events. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
 #[derive(Clone)]
 pub struct TwinData {
     pub(crate) world: World,
     pub(crate) motors: Motors,
-    pub(crate) rng: SplitMix64,
     /// Poses of kingpost {0}, arm {1}, forearm {2} in {G}.
     pub(crate) poses: [Isometry3<f64>; 3],
     pub(crate) state: TwinState,

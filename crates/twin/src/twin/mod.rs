@@ -6,7 +6,7 @@
 //! As MuJoCo's `mjModel`/`mjData`: a [`TwinModel`] is built once from a [`CraneModel`] and the
 //! [`TwinOptions`] (masses, inertias, limits, cable routing and material, Rapier handles; immutable,
 //! `Send + Sync`, shared by reference or `Arc`), and a [`TwinData`] holds everything a step changes
-//! (the Rapier world, motor states, the noise generator, cable paths, tensions, events; `Clone`, so a
+//! (the Rapier world, motor states, cable paths, tensions, events; `Clone`, so a
 //! run can be saved and restored). [`TwinModel::make_data`] gives a fresh data at the initial pose by
 //! cloning the model's template, far cheaper than building the model.
 //!

@@ -6,7 +6,6 @@ use super::{stages, AppliedForce, PulleyState, TwinError, TwinOptions, TwinState
 use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
 use crate::convert::{to_rapier_mat, to_rapier_pose, to_rapier_vec};
 use crate::motor::{MotorModel, Motors};
-use crate::sensor::SplitMix64;
 use crate::urdf::{point_link, CraneModel, LinkInertia, PulleyContact};
 use lsms_control::{Cable, Joint, Point, Pulley};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -90,7 +89,6 @@ impl TwinModel {
         let template = TwinData {
             world: World(world),
             motors,
-            rng: SplitMix64::new(opts.seed),
             poses: [Isometry3::identity(); 3],
             state: initial_state(&cables),
             cables: routes.map(|route| CableData {

@@ -123,7 +123,7 @@ pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinEr
             d.at_limit[j] = at;
         }
     }
-    d.state.theta_sensed = m.opts.sensors.sense(&d.state.theta, &mut d.rng);
+    d.state.theta_sensed = m.opts.sensors.sense(&d.state.theta, m.opts.seed, d.state.t);
     check_finite(d)
 }
 
