@@ -156,12 +156,14 @@ impl ScenarioArgs {
                 }
             },
         };
-        let physics_hz = self.physics_hz.unwrap_or(lsms_twin::suite::PLANT_HZ);
-        if !(400.0..=100_000.0).contains(&physics_hz) {
-            return Err(Failure(format!(
-                "--physics-hz {physics_hz} must be in [400, 100000] Hz"
-            )));
+        if let Some(hz) = self.physics_hz {
+            if !(400.0..=100_000.0).contains(&hz) {
+                return Err(Failure(format!(
+                    "--physics-hz {hz} must be in [400, 100000] Hz"
+                )));
+            }
         }
+        let physics_hz = self.physics_hz;
         Ok(Scenario {
             payload_kg: self.payload,
             gravity,
@@ -538,7 +540,7 @@ fn suite_json(r: &SuiteReport) -> serde_json::Value {
     out.insert(
         "scenario".into(),
         json!({"payload_kg": r.scenario.payload_kg, "gravity_m_s2": r.scenario.gravity,
-               "physics_hz": r.scenario.physics_hz,
+               "physics_hz": r.physics_hz,
                "plant": r.plant.describe(), "control_hz": r.control_hz,
                "gains": r.gains.map(|g| g.as_array())}),
     );
@@ -555,10 +557,11 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
         None => String::new(),
     };
     out!(
-        "LSMS suite, profile {}, plant {}, control at {:.0} Hz{gains}",
+        "LSMS suite, profile {}, plant {}, control at {:.0} Hz{gains}, physics at {:.0} Hz",
         r.profile.key(),
         r.plant.describe(),
         r.control_hz,
+        r.physics_hz,
     );
     out!(
         "scenario: payload {} kg, gravity {} m/s^2; the controller's cable model: {}",

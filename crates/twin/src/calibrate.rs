@@ -132,6 +132,28 @@ pub fn calibrate(
     targets: &Targets,
     geometry: CableGeometry,
 ) -> Result<Calibration, ModelError> {
+    // The targets lie in Ω_s: θ1* within the shoulder's limits, θ2* and θ2** within the elbow's
+    // (a transition outside the envelope is one the crane never reaches).
+    let env = &model.envelope;
+    for (name, value, joint) in [
+        ("theta1*", targets.theta1_star, 1),
+        ("theta2*", targets.theta2_star, 2),
+        ("theta2**", targets.theta2_star2, 2),
+    ] {
+        let (lo, hi) = (env.theta_min[joint], env.theta_max[joint]);
+        if !(value.is_finite() && lo < value && value < hi) {
+            return Err(ModelError::Invalid {
+                element: format!("calibration target {name}"),
+                message: format!(
+                    "{:.4} deg is outside Ω_s of the {} ({:.4} to {:.4} deg, the URDF's joint limits)",
+                    value.to_degrees(),
+                    ["waist", "shoulder", "elbow"][joint],
+                    lo.to_degrees(),
+                    hi.to_degrees()
+                ),
+            });
+        }
+    }
     let radii = match geometry {
         CableGeometry::Point => None,
         CableGeometry::Sheave => Some(model.pulley_radii()),

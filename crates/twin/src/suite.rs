@@ -160,17 +160,18 @@ pub struct Scenario {
     pub payload_kg: f64,
     /// Gravity (m/s², +z of {G}).
     pub gravity: f64,
-    /// Physics rate (Hz) of the plant (the analytic plant's RK4 step and the twin's step).
-    pub physics_hz: f64,
+    /// Physics rate (Hz) of the plant (the analytic plant's RK4 step and the twin's step); `None` =
+    /// the plant's default ([`PLANT_HZ`]; the bead chains keep the twin's 2 kHz).
+    pub physics_hz: Option<f64>,
 }
 
 impl Default for Scenario {
-    /// The L35's rating: 35 kg in lunar gravity; physics at [`PLANT_HZ`].
+    /// The L35's rating: 35 kg in lunar gravity; each plant at its default physics rate.
     fn default() -> Self {
         Scenario {
             payload_kg: 35.0,
             gravity: crate::twin::LUNAR_GRAVITY,
-            physics_hz: PLANT_HZ,
+            physics_hz: None,
         }
     }
 }
@@ -204,10 +205,14 @@ impl PlantKind {
     }
 }
 
-/// Physics step (s) of the analytic plant and the twin's default rate: 2 kHz.
-pub const PLANT_HZ: f64 = 2000.0;
+/// Default physics rate (Hz) of the plants the suite and `lsms run` fly: the lowest rate of the
+/// study in docs/physics_rate.md (400, 800, 1200, 2000 Hz against a 16 kHz run) that keeps every
+/// Table III figure of both profiles within 0.001° of the converged run (1200 Hz: 6.8·10⁻⁴° on the
+/// hardware profile, 3.5·10⁻⁵° on the ideal one).
+pub const PLANT_HZ: f64 = 1200.0;
 
-/// The plant of a profile and scenario, at rest at θ0, stepping at `scenario.physics_hz`.
+/// The plant of a profile and scenario, at rest at θ0, stepping at `scenario.physics_hz` (or the
+/// plant's default).
 pub fn make_plant(
     crane: &CraneModel,
     profile: ProfileKind,
@@ -215,10 +220,15 @@ pub fn make_plant(
     scenario: &Scenario,
     theta0: [f64; 3],
 ) -> Result<Box<dyn Plant>, TwinError> {
+    let default_hz = match plant {
+        PlantKind::Twin(CableKind::Beads) => TwinOptions::default().physics_hz,
+        _ => PLANT_HZ,
+    };
+    let hz = scenario.physics_hz.unwrap_or(default_hz);
     let opts = TwinOptions {
         payload_kg: scenario.payload_kg,
         gravity: scenario.gravity,
-        physics_hz: scenario.physics_hz,
+        physics_hz: hz,
         ..profile_options(profile, theta0)
     };
     Ok(match plant {
@@ -226,7 +236,7 @@ pub fn make_plant(
             crane.analytic(),
             crane.geometry.points,
             theta0,
-            1.0 / scenario.physics_hz,
+            1.0 / hz,
         )),
         PlantKind::Twin(CableKind::Beads) => {
             Box::new(BeadTwin::new(crane, opts, BeadOptions::default())?)
@@ -320,6 +330,8 @@ pub struct SuiteReport {
     pub scenario: Scenario,
     /// Control rate (Hz) the law actually ran at (the plant's step times the ticks' step count).
     pub control_hz: f64,
+    /// Physics rate (Hz) of the plant.
+    pub physics_hz: f64,
     /// The law's gains, when it is the paper's law.
     pub gains: Option<Gains>,
     /// The tests in the order flown.
@@ -401,6 +413,7 @@ pub fn run_suite(
 ) -> Result<SuiteReport, SuiteError> {
     let mut tests = Vec::with_capacity(opts.tests.len());
     let mut control_hz = opts.control.control_hz;
+    let mut physics_hz = f64::NAN;
     for &test in &opts.tests {
         let traj = match test.trajectory(opts.time_scale, &crane.envelope, &crane.limits) {
             Ok(t) => t,
@@ -423,6 +436,7 @@ pub fn run_suite(
         )?;
         control_hz =
             1.0 / (steps_per_tick(opts.control.control_hz, plant.dt()) as f64 * plant.dt());
+        physics_hz = 1.0 / plant.dt();
         hooks
             .begin(test, traj.end_time())
             .map_err(SuiteError::Hook)?;
@@ -439,6 +453,7 @@ pub fn run_suite(
         plant: opts.plant,
         scenario: opts.scenario,
         control_hz,
+        physics_hz,
         gains: law.gains(),
         tests,
     })

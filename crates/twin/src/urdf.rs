@@ -9,6 +9,7 @@ use lsms_control::{
     Actuation, AnalyticModel, Cable, CranePoints, Geometry, Point, Pulley, SafeEnvelope,
     TransitionError, Vec3,
 };
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Error while loading a crane model; its message names the element or value at fault.
@@ -185,13 +186,19 @@ fn near(a: &[f64; 3], b: &[f64; 3]) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
 }
 
-/// Check a revolute joint's form: parent, child, origin and axis (the frames of Eq. 1).
+/// Largest joint rate, acceleration and effort limit of a revolute joint (rad/s, rad/s², N m).
+pub const MAX_JOINT_LIMIT: f64 = 1e4;
+
+/// Check a revolute joint's form: parent, child, origin and axis (the frames of Eq. 1), and its
+/// limits: position within ±`bound` rad (±2π for the waist, ±π/2 for shoulder and elbow), lower
+/// below upper, velocity, acceleration and effort positive and at most [`MAX_JOINT_LIMIT`].
 fn check_revolute(
     robot: &urdf_rs::Robot,
     name: &str,
     parent: &str,
     child: &str,
     rpy: [f64; 3],
+    bound: f64,
 ) -> Result<[f64; 4], ModelError> {
     let j = joint_by_name(robot, name)?;
     let el = format!("joint '{name}'");
@@ -227,6 +234,8 @@ fn check_revolute(
     }
     let lo = finite(format!("{el} limit lower"), j.limit.lower)?;
     let hi = finite(format!("{el} limit upper"), j.limit.upper)?;
+    in_range(&format!("{el} limit lower"), lo, -bound, bound, "rad")?;
+    in_range(&format!("{el} limit upper"), hi, -bound, bound, "rad")?;
     if !(lo < hi) {
         return Err(ModelError::Invalid {
             element: el,
@@ -235,13 +244,65 @@ fn check_revolute(
     }
     let rate = finite(format!("{el} limit velocity"), j.limit.velocity)?;
     let accel = j.limit.acceleration;
-    if !(rate > 0.0) || accel.is_nan() || !(accel > 0.0) {
+    if !accel.is_finite() {
         return Err(ModelError::Invalid {
-            element: el,
-            message: format!("limit velocity {rate} and acceleration {accel} must be positive (URDF 1.2 <limit acceleration>)"),
+            element: format!("{el} limit acceleration"),
+            message: format!(
+                "is {accel}: the limit must be given (URDF 1.2 <limit acceleration>, read only with <robot version=\"1.2\">)"
+            ),
         });
     }
+    for (what, v, unit) in [
+        ("velocity", rate, "rad/s"),
+        ("acceleration", accel, "rad/s²"),
+        ("effort", j.limit.effort, "N m"),
+    ] {
+        let e = format!("{el} limit {what}");
+        finite(e.clone(), v)?;
+        if !(v > 0.0) {
+            return Err(ModelError::Invalid {
+                element: e,
+                message: format!("must be positive (is {v})"),
+            });
+        }
+        in_range(&e, v, 0.0, MAX_JOINT_LIMIT, unit)?;
+    }
     Ok([lo, hi, rate, accel])
+}
+
+/// Farthest a point A–K may lie from the origin of its carrier's frame, per coordinate (m).
+pub const MAX_POINT_COORDINATE: f64 = 100.0;
+/// Largest distance of a point from the crane plane where the paper's planar model needs it (m).
+pub const PLANE_TOLERANCE: f64 = 1e-9;
+
+/// A point A–K where the paper's model needs it: every coordinate within
+/// ±[`MAX_POINT_COORDINATE`], and in the crane plane within [`PLANE_TOLERANCE`]: y = 0 in {0} for
+/// A, B, C; z = 0 in {1} for D–G and in {2} for H–K.
+fn check_point_placement(p: Point, el: &str, v: &Vec3) -> Result<(), ModelError> {
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        in_range(
+            &format!("{el} origin xyz {axis}"),
+            v[k],
+            -MAX_POINT_COORDINATE,
+            MAX_POINT_COORDINATE,
+            "m",
+        )?;
+    }
+    let (k, axis, frame) = match p.frame() {
+        lsms_control::Joint::Waist => (1, "y", "{0}"),
+        lsms_control::Joint::Shoulder => (2, "z", "{1}"),
+        lsms_control::Joint::Elbow => (2, "z", "{2}"),
+    };
+    if v[k].abs() > PLANE_TOLERANCE {
+        return Err(ModelError::Invalid {
+            element: format!("{el} origin xyz"),
+            message: format!(
+                "point {p} is off the crane plane: {axis} = {} m in {frame} (must be 0 within {PLANE_TOLERANCE:e} m)",
+                v[k]
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, ModelError> {
@@ -260,6 +321,16 @@ fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, Model
         });
     }
     let com = finite3(&format!("{el} origin xyz"), &i.origin.xyz.0)?;
+    for k in 0..3 {
+        // The centre of mass lies within the crane's reach of the link frame.
+        in_range(
+            &format!("{el} origin xyz[{k}]"),
+            com[k],
+            -MAX_POINT_COORDINATE,
+            MAX_POINT_COORDINATE,
+            "m",
+        )?;
+    }
     let rpy = finite3(&format!("{el} origin rpy"), &i.origin.rpy.0)?;
     let t = &i.inertia;
     let inertia = [t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz];
@@ -333,7 +404,14 @@ fn pulley_radius(robot: &urdf_rs::Robot, point: Pulley) -> Result<f64, ModelErro
                     message: format!("negative radius {r}"),
                 });
             }
-            return Ok(r);
+            // A pulley's radius: at most 1 m.
+            return in_range(
+                &format!("link '{name}' collision cylinder radius"),
+                r,
+                0.0,
+                1.0,
+                "m",
+            );
         }
     }
     Err(ModelError::Missing(format!(
@@ -365,16 +443,120 @@ fn attr_point(node: roxmltree::Node, name: &str, what: &str) -> Result<Point, Mo
         })
 }
 
+/// Longest model name of `<lsms model>` (characters).
+pub const MAX_MODEL_NAME_CHARS: usize = 64;
+
+/// The `<lsms>` element: one `<waist>`, one `<cable name="A">` and one `name="B"`, nothing else;
+/// in a cable only `<pulley>` and one `<attach>`.
+fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
+    let mut waist: Option<Node> = None;
+    let mut cables: [Option<Node>; 2] = [None, None];
+    for n in elements(ext) {
+        let slot = match (n.tag_name().name(), n.attribute("name")) {
+            ("waist", _) => &mut waist,
+            ("cable", Some("A")) => &mut cables[0],
+            ("cable", Some("B")) => &mut cables[1],
+            ("cable", other) => {
+                return Err(invalid(
+                    n,
+                    Some("name"),
+                    format!(
+                        "'{}' is not a cable of the crane (A or B)",
+                        show(other.unwrap_or(""))
+                    ),
+                ))
+            }
+            (tag, _) => {
+                return Err(invalid(
+                    n,
+                    None,
+                    format!(
+                        "unknown element <{}> in <lsms> (expected <waist> and <cable>)",
+                        show(tag)
+                    ),
+                ))
+            }
+        };
+        if let Some(first) = slot {
+            return Err(invalid(
+                n,
+                None,
+                format!(
+                    "declared twice (first at line {}); it may appear once",
+                    line_of(*first)
+                ),
+            ));
+        }
+        *slot = Some(n);
+        if n.has_tag_name("cable") {
+            let mut attach: Option<Node> = None;
+            for c in elements(n) {
+                match c.tag_name().name() {
+                    "pulley" => {}
+                    "attach" => {
+                        if let Some(first) = attach {
+                            return Err(invalid(
+                                c,
+                                None,
+                                format!(
+                                    "a second <attach> (the first is at line {}); a cable has one end",
+                                    line_of(first)
+                                ),
+                            ));
+                        }
+                        attach = Some(c);
+                    }
+                    tag => {
+                        return Err(invalid(
+                            c,
+                            None,
+                            format!(
+                                "unknown element <{}> in a cable (expected <pulley> and <attach>)",
+                                show(tag)
+                            ),
+                        ))
+                    }
+                }
+            }
+        }
+    }
+    if let Some(w) = waist {
+        if let Some(j) = w.attribute("joint") {
+            if j != "waist" {
+                return Err(invalid(
+                    w,
+                    Some("joint"),
+                    format!("'{}' must be 'waist'", show(j)),
+                ));
+            }
+        }
+    }
+    if let Some(m) = ext.attribute("model") {
+        if m.is_empty()
+            || m.chars().count() > MAX_MODEL_NAME_CHARS
+            || m.chars().any(char::is_control)
+        {
+            return Err(invalid(
+                ext,
+                Some("model"),
+                format!(
+                    "'{}' must be 1 to {MAX_MODEL_NAME_CHARS} characters, none of them a control character",
+                    show(m)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn parse_extension(
-    text: &str,
+    doc: &roxmltree::Document,
     robot: &urdf_rs::Robot,
 ) -> Result<(String, WaistSpec, [CableSpec; 2]), ModelError> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
-    let ext = doc
-        .root_element()
-        .children()
-        .find(|n| n.has_tag_name("lsms"))
+    let ext = elements(doc.root_element())
+        .find(|n| n.has_tag_name("lsms") && n.tag_name().namespace().is_none())
         .ok_or_else(|| ModelError::Missing("the <lsms> extension element".into()))?;
+    check_extension_structure(ext)?;
     let name = ext.attribute("model").unwrap_or("LSMS").to_string();
     let w = ext
         .children()
@@ -473,18 +655,19 @@ fn parse_extension(
             motor_max_accel: attr_f64(c, "motor_max_accel", &what)?,
         });
     }
-    for (k, v) in [
-        ("waist gear_ratio", waist.gear_ratio),
-        ("cable A spool_radius", cables[0].spool_radius),
-        ("cable A gear_ratio", cables[0].gear_ratio),
-        ("cable B spool_radius", cables[1].spool_radius),
-        ("cable B gear_ratio", cables[1].gear_ratio),
-        ("cable A ea", cables[0].ea),
-        ("cable B ea", cables[1].ea),
+    let (ca, cb) = ("<lsms><cable name=\"A\">", "<lsms><cable name=\"B\">");
+    for (e, k, v) in [
+        ("<lsms><waist>", "gear_ratio", waist.gear_ratio),
+        (ca, "spool_radius", cables[0].spool_radius),
+        (ca, "gear_ratio", cables[0].gear_ratio),
+        (cb, "spool_radius", cables[1].spool_radius),
+        (cb, "gear_ratio", cables[1].gear_ratio),
+        (ca, "ea", cables[0].ea),
+        (cb, "ea", cables[1].ea),
     ] {
         if v <= 0.0 {
             return Err(ModelError::Invalid {
-                element: format!("<lsms> {k}"),
+                element: format!("{e} {k}"),
                 message: format!("must be positive (is {v})"),
             });
         }
@@ -539,6 +722,552 @@ fn parse_extension(
     Ok((name, waist, [a, b]))
 }
 
+// ---------------------------------------------------------------------------------------------
+// The document as written: checked with roxmltree before urdf-rs reads it, so that nothing the
+// URDF parser would drop, merge or misread silently (duplicates, junk tokens, dangling joints,
+// depth) gets through.
+// ---------------------------------------------------------------------------------------------
+
+/// Deepest element nesting accepted: URDF needs 5 levels; urdf-rs's XML reader recurses per level.
+pub const MAX_XML_DEPTH: usize = 64;
+/// Most XML nodes (elements, text, comments) a URDF may hold; the reference model has about 700.
+pub const MAX_XML_NODES: u32 = 100_000;
+/// Largest magnitude of any number of a `<link>`, `<joint>` or `<material>` (SI units).
+pub const MAX_URDF_NUMBER: f64 = 1e6;
+/// Longest link, joint or material name (characters).
+pub const MAX_NAME_CHARS: usize = 128;
+
+type Node<'a, 'i> = roxmltree::Node<'a, 'i>;
+
+/// A value from the file for a message: one line, control characters escaped, at most 60 chars.
+fn show(raw: &str) -> String {
+    let flat = raw.split_whitespace().collect::<Vec<_>>().join(" ");
+    let esc: String = flat.chars().flat_map(char::escape_debug).collect();
+    if esc.chars().count() > 60 {
+        format!("{}…", esc.chars().take(60).collect::<String>())
+    } else {
+        esc
+    }
+}
+
+fn line_of(node: Node) -> u32 {
+    node.document().text_pos_at(node.range().start).row
+}
+
+/// `link 'arm'`, `joint 'fix_A'`, `<cable name="A">`, or `<tag>`.
+fn node_label(node: Node) -> String {
+    let tag = node.tag_name().name();
+    match (tag, node.attribute("name")) {
+        ("link" | "joint" | "material", Some(n)) => format!("{tag} '{}'", show(n)),
+        ("cable", Some(n)) => format!("<cable name=\"{}\">", show(n)),
+        _ => format!("<{}>", show(tag)),
+    }
+}
+
+/// The element for a message: its top-level element (`joint 'fix_A'`), the tags down to it
+/// (`<origin>`, `<visual #2>` among siblings of one tag), the attribute if any, and the line.
+fn describe(node: Node, attr: Option<&str>) -> String {
+    let mut chain: Vec<Node> = node.ancestors().filter(|n| n.is_element()).collect();
+    chain.reverse();
+    let mut s = match chain.get(1) {
+        Some(top) => node_label(*top),
+        None => format!("root element {}", node_label(node)),
+    };
+    for n in chain.iter().skip(2) {
+        let tag = n.tag_name().name();
+        let same: Vec<Node> = n
+            .parent()
+            .into_iter()
+            .flat_map(|p| p.children())
+            .filter(|c| c.is_element() && c.tag_name().name() == tag)
+            .collect();
+        s.push(' ');
+        if tag == "cable" {
+            s.push_str(&node_label(*n));
+        } else if same.len() > 1 {
+            let k = same.iter().position(|c| c == n).unwrap_or(0) + 1;
+            s.push_str(&format!("<{} #{k}>", show(tag)));
+        } else {
+            s.push_str(&format!("<{}>", show(tag)));
+        }
+    }
+    if let Some(a) = attr {
+        s.push_str(&format!(" attribute '{a}'"));
+    }
+    format!("{s} (line {})", line_of(node))
+}
+
+fn invalid(node: Node, attr: Option<&str>, message: impl Into<String>) -> ModelError {
+    ModelError::Invalid {
+        element: describe(node, attr),
+        message: message.into(),
+    }
+}
+
+fn elements<'a, 'i>(node: Node<'a, 'i>) -> impl Iterator<Item = Node<'a, 'i>> {
+    node.children().filter(|n| n.is_element())
+}
+
+/// Parse the text with roxmltree: no DTD (so no entity expansion), at most [`MAX_XML_NODES`] nodes.
+fn parse_document(text: &str) -> Result<roxmltree::Document<'_>, ModelError> {
+    let opt = roxmltree::ParsingOptions {
+        allow_dtd: false,
+        nodes_limit: MAX_XML_NODES,
+        ..Default::default()
+    };
+    roxmltree::Document::parse_with_options(text, opt).map_err(|e| match e {
+        roxmltree::Error::NodesLimitReached => ModelError::Invalid {
+            element: "document".into(),
+            message: format!("more than {MAX_XML_NODES} XML nodes (the limit for a URDF)"),
+        },
+        e => ModelError::Urdf(e.to_string()),
+    })
+}
+
+/// Number attributes: (element, [(attribute, count of numbers)]).
+const NUMBER_ATTRS: &[(&str, &[(&str, usize)])] = &[
+    ("origin", &[("xyz", 3), ("rpy", 3), ("quat_xyzw", 4)]),
+    ("axis", &[("xyz", 3)]),
+    ("mass", &[("value", 1)]),
+    (
+        "inertia",
+        &[
+            ("ixx", 1),
+            ("ixy", 1),
+            ("ixz", 1),
+            ("iyy", 1),
+            ("iyz", 1),
+            ("izz", 1),
+        ],
+    ),
+    (
+        "limit",
+        &[
+            ("lower", 1),
+            ("upper", 1),
+            ("effort", 1),
+            ("velocity", 1),
+            ("acceleration", 1),
+            ("deceleration", 1),
+            ("jerk", 1),
+        ],
+    ),
+    ("dynamics", &[("damping", 1), ("friction", 1)]),
+    (
+        "safety_controller",
+        &[
+            ("soft_lower_limit", 1),
+            ("soft_upper_limit", 1),
+            ("k_position", 1),
+            ("k_velocity", 1),
+        ],
+    ),
+    (
+        "calibration",
+        &[("rising", 1), ("falling", 1), ("reference_position", 1)],
+    ),
+    ("mimic", &[("multiplier", 1), ("offset", 1)]),
+    ("box", &[("size", 3)]),
+    ("cylinder", &[("radius", 1), ("length", 1)]),
+    ("sphere", &[("radius", 1)]),
+    ("capsule", &[("radius", 1), ("length", 1)]),
+    ("mesh", &[("scale", 3)]),
+    ("color", &[("rgba", 4)]),
+];
+
+/// Children that an element may have at most once: (element, [children]).
+const SINGLE_CHILDREN: &[(&str, &[&str])] = &[
+    (
+        "joint",
+        &[
+            "parent",
+            "child",
+            "origin",
+            "axis",
+            "limit",
+            "dynamics",
+            "calibration",
+            "mimic",
+            "safety_controller",
+        ],
+    ),
+    ("link", &["inertial"]),
+    ("inertial", &["origin", "mass", "inertia"]),
+    ("visual", &["origin", "geometry", "material"]),
+    ("collision", &["origin", "geometry"]),
+    ("material", &["color", "texture"]),
+];
+
+/// The joint types of URDF.
+const JOINT_TYPES: &[&str] = &[
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// Every token of a number attribute a finite number, as many as the attribute holds, each within
+/// ±[`MAX_URDF_NUMBER`]; sizes and masses not negative, colours in [0, 1], quaternions not zero.
+fn check_number_attrs(node: Node) -> Result<(), ModelError> {
+    let tag = node.tag_name().name();
+    let Some((_, attrs)) = NUMBER_ATTRS.iter().find(|(t, _)| *t == tag) else {
+        return Ok(());
+    };
+    for &(name, count) in attrs.iter() {
+        let Some(raw) = node.attribute(name) else {
+            continue;
+        };
+        let mut values = Vec::with_capacity(count);
+        for tok in raw.split_whitespace() {
+            let v: f64 = tok.parse().map_err(|_| {
+                invalid(
+                    node,
+                    Some(name),
+                    format!(
+                        "'{}' must be {count} number{}: '{}' is not a number",
+                        show(raw),
+                        if count == 1 { "" } else { "s" },
+                        show(tok)
+                    ),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(ModelError::NonFinite {
+                    element: describe(node, Some(name)),
+                    value: v,
+                });
+            }
+            if v.abs() > MAX_URDF_NUMBER {
+                return Err(invalid(
+                    node,
+                    Some(name),
+                    format!(
+                        "{v:e} is outside the plausible range [-{MAX_URDF_NUMBER:e}, {MAX_URDF_NUMBER:e}]"
+                    ),
+                ));
+            }
+            values.push(v);
+        }
+        if values.len() != count {
+            return Err(invalid(
+                node,
+                Some(name),
+                format!(
+                    "'{}' holds {} numbers, must hold {count}",
+                    show(raw),
+                    values.len()
+                ),
+            ));
+        }
+        let negative = values.iter().any(|&v| v < 0.0);
+        match (tag, name) {
+            ("box" | "cylinder" | "sphere" | "capsule", _) | ("mass", _) if negative => {
+                return Err(invalid(
+                    node,
+                    Some(name),
+                    format!("'{}' must not be negative", show(raw)),
+                ));
+            }
+            ("color", _) if values.iter().any(|&v| !(0.0..=1.0).contains(&v)) => {
+                return Err(invalid(
+                    node,
+                    Some(name),
+                    format!("'{}' must lie in [0, 1]", show(raw)),
+                ));
+            }
+            ("origin", "quat_xyzw") if values.iter().map(|v| v * v).sum::<f64>() < 1e-12 => {
+                return Err(invalid(
+                    node,
+                    Some(name),
+                    format!("'{}' is not a rotation (zero quaternion)", show(raw)),
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The `name` of a link, joint or material: present, at most [`MAX_NAME_CHARS`], no control
+/// characters.
+fn element_name<'a>(node: Node<'a, '_>) -> Result<&'a str, ModelError> {
+    let tag = node.tag_name().name();
+    let name = node
+        .attribute("name")
+        .ok_or_else(|| invalid(node, Some("name"), format!("<{tag}> without a name")))?;
+    if name.is_empty()
+        || name.chars().count() > MAX_NAME_CHARS
+        || name.chars().any(char::is_control)
+    {
+        return Err(invalid(
+            node,
+            Some("name"),
+            format!(
+                "'{}' must be 1 to {MAX_NAME_CHARS} characters, none of them a control character",
+                show(name)
+            ),
+        ));
+    }
+    Ok(name)
+}
+
+/// The `link` of a joint's one `<parent>` or `<child>`.
+fn joint_end<'a>(joint: Node<'a, '_>, which: &str) -> Result<&'a str, ModelError> {
+    let mut ends = elements(joint).filter(|n| n.has_tag_name(which));
+    let end = ends
+        .next()
+        .ok_or_else(|| invalid(joint, None, format!("has no <{which} link=\"…\"/>")))?;
+    end.attribute("link")
+        .ok_or_else(|| invalid(end, Some("link"), "missing"))
+}
+
+/// Structure and numbers of one `<link>`, `<joint>` or `<material>` subtree: singleton children at
+/// most once, a geometry of exactly one shape, the joint type, every number attribute.
+fn check_subtree(top: Node) -> Result<(), ModelError> {
+    for node in top.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name();
+        if let Some((_, single)) = SINGLE_CHILDREN.iter().find(|(t, _)| *t == tag) {
+            for child in single.iter() {
+                let mut same = elements(node).filter(|n| n.has_tag_name(*child));
+                if let (Some(first), Some(second)) = (same.next(), same.next()) {
+                    return Err(invalid(
+                        second,
+                        None,
+                        format!(
+                            "a second <{child}> (the first is at line {}); it may appear once",
+                            line_of(first)
+                        ),
+                    ));
+                }
+            }
+        }
+        if tag == "geometry" {
+            let n = elements(node).count();
+            if n != 1 {
+                return Err(invalid(
+                    node,
+                    None,
+                    format!("holds {n} shapes, must hold exactly one"),
+                ));
+            }
+        }
+        if tag == "joint" && node == top {
+            let t = node.attribute("type").unwrap_or("");
+            if !JOINT_TYPES.contains(&t) {
+                return Err(invalid(
+                    node,
+                    Some("type"),
+                    format!(
+                        "'{}' is not a URDF joint type ({})",
+                        show(t),
+                        JOINT_TYPES.join(", ")
+                    ),
+                ));
+            }
+        }
+        check_number_attrs(node)?;
+    }
+    Ok(())
+}
+
+/// The document as a whole: nesting at most [`MAX_XML_DEPTH`] levels; the root `<robot>` of a
+/// valid version; every link, joint and material declared once; the joints' links declared; the
+/// links a tree rooted at `base` (one parent joint per link, no cycle, no other root); one
+/// `<lsms>` element.
+fn check_document(doc: &roxmltree::Document) -> Result<(), ModelError> {
+    // Depth first, iteratively over the parsed nodes (roxmltree itself does not recurse).
+    let mut depth = vec![0usize; doc.descendants().count()];
+    for node in doc.descendants() {
+        let id = node.id().get_usize();
+        let d = node
+            .parent()
+            .and_then(|p| depth.get(p.id().get_usize()).copied())
+            .unwrap_or(0)
+            + node.is_element() as usize;
+        if let Some(slot) = depth.get_mut(id) {
+            *slot = d;
+        }
+        if d > MAX_XML_DEPTH {
+            return Err(ModelError::Invalid {
+                element: format!(
+                    "<{}> (line {})",
+                    show(node.tag_name().name()),
+                    line_of(node)
+                ),
+                message: format!(
+                    "elements nested {d} deep: deeper than the limit of {MAX_XML_DEPTH} levels"
+                ),
+            });
+        }
+    }
+    let root = doc.root_element();
+    if root.tag_name().name() != "robot" || root.tag_name().namespace().is_some() {
+        return Err(invalid(root, None, "must be <robot> (a URDF document)"));
+    }
+    if let Some(v) = root.attribute("version") {
+        let ok = v
+            .trim()
+            .split_once('.')
+            .is_some_and(|(a, b)| a.parse::<u32>().is_ok() && b.parse::<u32>().is_ok());
+        if !ok {
+            return Err(invalid(
+                root,
+                Some("version"),
+                format!("'{}' is not a version such as 1.2", show(v)),
+            ));
+        }
+    }
+    let mut links: Vec<(&str, Node)> = Vec::new();
+    let mut joints: Vec<(&str, Node)> = Vec::new();
+    let mut seen: HashMap<(&str, &str), Node> = HashMap::new();
+    let mut lsms: Option<Node> = None;
+    for c in elements(root) {
+        if c.tag_name().namespace().is_some() {
+            continue;
+        }
+        let tag = c.tag_name().name();
+        match tag {
+            "link" | "joint" | "material" => {}
+            "lsms" => {
+                if let Some(first) = lsms {
+                    return Err(invalid(
+                        c,
+                        None,
+                        format!(
+                            "a second <lsms> element (the first is at line {}); it may appear once",
+                            line_of(first)
+                        ),
+                    ));
+                }
+                lsms = Some(c);
+                continue;
+            }
+            _ => continue,
+        }
+        let name = element_name(c)?;
+        if let Some(first) = seen.insert((tag, name), c) {
+            return Err(invalid(
+                c,
+                None,
+                format!(
+                    "declared twice (first at line {}); each {tag} must be unique",
+                    line_of(first)
+                ),
+            ));
+        }
+        match tag {
+            "link" => links.push((name, c)),
+            "joint" => joints.push((name, c)),
+            _ => {}
+        }
+        check_subtree(c)?;
+    }
+    // The kinematic tree.
+    let declared = |name: &str| seen.contains_key(&("link", name));
+    let mut parent_of: HashMap<&str, (&str, &str)> = HashMap::new(); // child -> (joint, parent)
+    for (jname, j) in &joints {
+        let parent = joint_end(*j, "parent")?;
+        let child = joint_end(*j, "child")?;
+        for (which, link) in [("parent", parent), ("child", child)] {
+            if !declared(link) {
+                let end = elements(*j).find(|n| n.has_tag_name(which)).unwrap_or(*j);
+                return Err(invalid(
+                    end,
+                    Some("link"),
+                    format!("link '{}' is not declared", show(link)),
+                ));
+            }
+        }
+        if parent == child {
+            return Err(invalid(
+                *j,
+                None,
+                format!("joins link '{}' to itself (a cycle)", show(parent)),
+            ));
+        }
+        if let Some((other, _)) = parent_of.insert(child, (jname, parent)) {
+            return Err(invalid(
+                *j,
+                None,
+                format!(
+                    "link '{}' is already the child of joint '{}': a tree has one parent per link",
+                    show(child),
+                    show(other)
+                ),
+            ));
+        }
+    }
+    if !declared("base") {
+        return Err(ModelError::Missing(
+            "link 'base' (the root of the kinematic tree)".into(),
+        ));
+    }
+    if let Some((j, _)) = parent_of.get("base") {
+        let node = seen.get(&("joint", *j)).copied().unwrap_or(root);
+        return Err(invalid(
+            node,
+            None,
+            "has child 'base', the root of the kinematic tree",
+        ));
+    }
+    for (name, node) in &links {
+        if *name != "base" && !parent_of.contains_key(name) {
+            return Err(invalid(
+                *node,
+                None,
+                "has no parent joint: the kinematic tree must have the one root 'base'",
+            ));
+        }
+    }
+    // Every link reaches 'base' going up: walk up from each, marking the links on the way (1) and
+    // those known to reach the root (2); meeting a link of the current walk again is a cycle.
+    let mut state: HashMap<&str, u8> = HashMap::new();
+    state.insert("base", 2);
+    for (name, node) in &links {
+        let mut path: Vec<&str> = Vec::new();
+        let mut at: &str = name;
+        loop {
+            match state.get(at).copied().unwrap_or(0) {
+                2 => break,
+                1 => {
+                    let from = path.iter().position(|l| *l == at).unwrap_or(0);
+                    let cycle: Vec<String> = path[from..]
+                        .iter()
+                        .map(|l| format!("'{}'", show(l)))
+                        .collect();
+                    let on = seen.get(&("link", path[from])).copied().unwrap_or(*node);
+                    return Err(invalid(
+                        on,
+                        None,
+                        format!(
+                            "lies on a joint cycle through links {} (the tree must be rooted at 'base')",
+                            cycle.join(", ")
+                        ),
+                    ));
+                }
+                _ => {
+                    state.insert(at, 1);
+                    path.push(at);
+                    match parent_of.get(at) {
+                        Some((_, p)) => at = p,
+                        None => break,
+                    }
+                }
+            }
+        }
+        for l in path {
+            state.insert(l, 2);
+        }
+    }
+    if lsms.is_none() {
+        return Err(ModelError::Missing("the <lsms> extension element".into()));
+    }
+    Ok(())
+}
+
 impl CraneModel {
     /// Load a crane from a URDF file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
@@ -554,6 +1283,10 @@ impl CraneModel {
 
     /// Load a crane from URDF text.
     pub fn from_urdf_str(text: &str) -> Result<Self, ModelError> {
+        // The document as written first (depth, duplicates, tree, number tokens): urdf-rs would
+        // recurse without bound, let the first duplicate win and skip junk tokens.
+        let doc = parse_document(text)?;
+        check_document(&doc)?;
         let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf(e.to_string()))?;
         let mut pts = [Vec3::zeros(); 11];
         for (k, p) in Point::ALL.iter().enumerate() {
@@ -580,17 +1313,20 @@ impl CraneModel {
             }
             finite3(&format!("{el} origin rpy"), &j.origin.rpy.0)?;
             pts[k] = finite3(&format!("{el} origin xyz"), &j.origin.xyz.0)?;
+            check_point_placement(*p, &el, &pts[k])?;
         }
+        use std::f64::consts::{FRAC_PI_2, TAU};
         let limits = [
-            check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3])?,
+            check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU)?,
             check_revolute(
                 &robot,
                 "shoulder",
                 "point_C",
                 "arm",
-                [-std::f64::consts::FRAC_PI_2, 0.0, 0.0],
+                [-FRAC_PI_2, 0.0, 0.0],
+                FRAC_PI_2,
             )?,
-            check_revolute(&robot, "elbow", "point_G", "forearm", [0.0; 3])?,
+            check_revolute(&robot, "elbow", "point_G", "forearm", [0.0; 3], FRAC_PI_2)?,
         ];
         let envelope = SafeEnvelope {
             theta_min: [limits[0][0], limits[1][0], limits[2][0]],
@@ -605,7 +1341,7 @@ impl CraneModel {
             link_inertia(&robot, "arm")?,
             link_inertia(&robot, "forearm")?,
         ];
-        let (name, waist, cables) = parse_extension(text, &robot)?;
+        let (name, waist, cables) = parse_extension(&doc, &robot)?;
         let points = CranePoints {
             a: pts[0],
             b: pts[1],
