@@ -739,10 +739,9 @@ pub const MAX_NAME_CHARS: usize = 128;
 
 type Node<'a, 'i> = roxmltree::Node<'a, 'i>;
 
-/// A value from the file for a message: one line, control characters escaped, at most 60 chars.
+/// A value from the file for a message: one line (control characters escaped), at most 60 chars.
 fn show(raw: &str) -> String {
-    let flat = raw.split_whitespace().collect::<Vec<_>>().join(" ");
-    let esc: String = flat.chars().flat_map(char::escape_debug).collect();
+    let esc: String = raw.trim().escape_debug().collect();
     if esc.chars().count() > 60 {
         format!("{}…", esc.chars().take(60).collect::<String>())
     } else {
