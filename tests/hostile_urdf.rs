@@ -178,6 +178,58 @@ fn splice(text: &str, range: Range<usize>, with: &str) -> String {
     s
 }
 
+/// The text without attribute `a` (and the blank before it).
+fn remove_attr(text: &str, a: &Attr) -> String {
+    let name_start = a.value.start - 2 - a.name.len();
+    let from = text[..name_start].trim_end().len();
+    splice(text, from..a.value.end + 1, "")
+}
+
+/// Attributes the URDF format requires: (element, attribute).
+const REQUIRED: &[(&str, &str)] = &[
+    ("mass", "value"),
+    ("inertia", "ixx"),
+    ("inertia", "ixy"),
+    ("inertia", "ixz"),
+    ("inertia", "iyy"),
+    ("inertia", "iyz"),
+    ("inertia", "izz"),
+    ("box", "size"),
+    ("cylinder", "radius"),
+    ("cylinder", "length"),
+    ("sphere", "radius"),
+    ("axis", "xyz"),
+    ("color", "rgba"),
+    ("material", "name"),
+    ("parent", "link"),
+    ("child", "link"),
+];
+
+fn missing_attrs(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
+    let c = "missing attr";
+    let candidates: Vec<&Attr> = s
+        .attrs
+        .iter()
+        .filter(|a| {
+            let e = &s.elems[a.elem];
+            e.top.is_some_and(|t| t != a.elem)
+                && REQUIRED.iter().any(|(t, n)| *t == e.tag && *n == a.name)
+        })
+        .collect();
+    assert!(candidates.len() > 40);
+    for _ in 0..30 {
+        let a = *rng.pick(&candidates);
+        let e = &s.elems[a.elem];
+        let owner = owner_needle(s, e);
+        out.push(Case {
+            class: c,
+            label: format!("{owner} <{}> without '{}'", e.tag, a.name),
+            text: remove_attr(text, a),
+            needles: vec![owner, format!("'{}'", a.name), "missing".into()],
+        });
+    }
+}
+
 /// Number attributes of the URDF proper: (element, attribute, count of numbers).
 const URDF_NUMBERS: &[(&str, &str, usize)] = &[
     ("origin", "xyz", 3),
@@ -1085,7 +1137,7 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
             "<link name=\"evil&#10;error: fake\"/>",
             "evil\\nerror",
         ),
-        ("a link without a name", "<link/>", "without a name"),
+        ("a link without a name", "<link/>", "needs a name"),
         ("a link with an empty name", "<link name=\"\"/>", "name"),
     ] {
         out.push(Case {
@@ -1093,6 +1145,53 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
             label: label.into(),
             text: splice(text, first_link..first_link, insert),
             needles: vec![needle.into()],
+        });
+    }
+    let first_geometry = elems_with(s, "geometry").next().unwrap().1.clone();
+    let inner = first_geometry.start.end..first_geometry.inner_end.unwrap();
+    out.push(Case {
+        class: c,
+        label: "an unknown shape".into(),
+        text: splice(text, inner, "<blob size=\"1 1 1\"/>"),
+        needles: vec!["link 'base'".into(), "blob".into()],
+    });
+    out.push(Case {
+        class: c,
+        label: "rpy beside quat_xyzw".into(),
+        text: text.replacen(
+            "rpy=\"0 0 1.4056476493802699\"",
+            "rpy=\"0 0 1.4056476493802699\" quat_xyzw=\"0 0 0 1\"",
+            1,
+        ),
+        needles: vec!["fix_F".into(), "quat_xyzw".into()],
+    });
+    for v in ["2.0", "1.3", "1", "one.two"] {
+        out.push(Case {
+            class: c,
+            label: format!("version {v}"),
+            text: text.replacen("version=\"1.2\"", &format!("version=\"{v}\""), 1),
+            needles: vec!["version".into(), v.into()],
+        });
+    }
+    out.push(Case {
+        class: c,
+        label: "a robot without a name".into(),
+        text: text.replacen("<robot name=\"lsms_l35\"", "<robot", 1),
+        needles: vec!["<robot>".into(), "name".into()],
+    });
+    for j in ["waist", "shoulder", "elbow"] {
+        let e = top_level(s, "joint")
+            .into_iter()
+            .find(|e| e.name.as_deref() == Some(j))
+            .unwrap();
+        let (_, limit) = elems_with(s, "limit")
+            .find(|(_, l)| e.range.contains(&l.range.start))
+            .unwrap();
+        out.push(Case {
+            class: c,
+            label: format!("joint '{j}' without <limit>"),
+            text: splice(text, limit.range.clone(), ""),
+            needles: vec![format!("joint '{j}'"), "<limit>".into()],
         });
     }
     out.push(Case {
@@ -1164,6 +1263,19 @@ fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
     inertias(&reference, &s, &mut rng, &mut cases);
     out_of_range(&reference, &nums, &mut rng, &mut cases);
     structure(&reference, &s, &mut rng, &mut cases);
+    missing_attrs(&reference, &s, &mut rng, &mut cases);
+    // Nesting within the limit (unknown elements at the top level are ignored, as URDF allows).
+    let end = reference.rfind("</robot>").unwrap();
+    accepted.push(Case {
+        class: "depth",
+        label: "60 nested unknown elements (within the limit)".into(),
+        text: splice(
+            &reference,
+            end..end,
+            &format!("{}{}", "<x>".repeat(60), "</x>".repeat(60)),
+        ),
+        needles: vec![],
+    });
     accepted.insert(
         0,
         Case {
@@ -1305,4 +1417,38 @@ fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
         failures.join("\n")
     );
     assert!(total >= 200, "at least 200 hostile cases (have {total})");
+}
+
+/// `calibrate` refuses targets outside Ω_s (the transitions it would write) and writes nothing.
+#[test]
+fn calibrate_refuses_transitions_outside_the_envelope() {
+    let dir = std::env::temp_dir().join(format!("lsms-hostile-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("cal.urdf");
+    let bin = env!("CARGO_BIN_EXE_lsms");
+    // Shoulder limits ±40°, elbow ±45° in the reference.
+    for (targets, needle) in [
+        (["60", "37", "-30"], "theta1*"),
+        (["-40", "37", "-30"], "theta1*"),
+        (["-25", "50", "-30"], "theta2*"),
+        (["-25", "37", "-90"], "theta2**"),
+        (["-25", "37", "1e300"], "theta2**"),
+    ] {
+        let o = Command::new(bin)
+            .args(["calibrate", "--theta1-star", targets[0], "--theta2-star"])
+            .args([targets[1], "--theta2-star2", targets[2], "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{targets:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(
+            err.contains(needle) && err.contains("outside"),
+            "{targets:?}: {err}"
+        );
+        assert!(!err.contains("panicked"));
+        assert!(!out.exists(), "nothing written for {targets:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -250,6 +250,45 @@ pub struct Theorem2 {
     pub ultimate_bound: f64,
 }
 
+/// [`NuRanges`] of the cable geometry `cables` believes in over Ω_s: the point model's (with its
+/// jumps at the transitions) or the sheave model's, whose sin ν is continuous across them (length and
+/// rate are), so the grid alone bounds it.
+pub fn nu_ranges_of(
+    model: &AnalyticModel,
+    cables: &crate::law::Cables,
+    env: &SafeEnvelope,
+    n: usize,
+) -> NuRanges {
+    let sheave = match cables {
+        crate::law::Cables::Point => return nu_ranges(model, env, n),
+        crate::law::Cables::Sheave(m) => m,
+    };
+    let n = n.max(2);
+    let mut out = NuRanges {
+        sin_nu_a: [f64::INFINITY, f64::NEG_INFINITY],
+        sin_nu_b: [f64::INFINITY, f64::NEG_INFINITY],
+        sin_nu_f: [f64::INFINITY, f64::NEG_INFINITY],
+    };
+    let grow = |r: &mut [f64; 2], v: f64| {
+        r[0] = r[0].min(v);
+        r[1] = r[1].max(v);
+    };
+    let at = |i: usize, j: usize| {
+        env.theta_min[j] + (env.theta_max[j] - env.theta_min[j]) * i as f64 / (n - 1) as f64
+    };
+    // With sheaves ν_F also depends on θ1 (F moves with the arm, the tangent from F to the
+    // forearm's first node changes with its radius): sample the whole grid.
+    for i in 0..n {
+        for j in 0..n {
+            let c = sheave.cables(at(i, 1), at(j, 2));
+            grow(&mut out.sin_nu_a, c.a.sin_nu_a);
+            grow(&mut out.sin_nu_b, c.b.sin_nu_b.abs());
+            grow(&mut out.sin_nu_f, c.b.sin_nu_f);
+        }
+    }
+    out
+}
+
 /// Evaluate Theorem 2 for the nominal model, Ω_s, the gains and the inputs.
 pub fn theorem2(
     model: &AnalyticModel,
@@ -257,7 +296,30 @@ pub fn theorem2(
     gains: &Gains,
     p: &Theorem2Inputs,
 ) -> Theorem2 {
-    let nu = nu_ranges(model, env, 721);
+    theorem2_with(model, &nu_ranges(model, env, 721), env, gains, p)
+}
+
+/// Theorem 2 for the controller's belief: its nominal model's structure with the sin ν ranges of
+/// the cable geometry it evaluates ([`nu_ranges_of`]).
+pub fn theorem2_for(ctl: &crate::Controller, env: &SafeEnvelope, p: &Theorem2Inputs) -> Theorem2 {
+    let n = match ctl.cables {
+        crate::law::Cables::Point => 721,
+        // A grid over both joints: 241² evaluations of the closed form.
+        crate::law::Cables::Sheave(_) => 241,
+    };
+    let nu = nu_ranges_of(&ctl.model, &ctl.cables, env, n);
+    theorem2_with(&ctl.model, &nu, env, &ctl.gains, p)
+}
+
+/// Theorem 2 (Eq. 39–42, 46–50) from the sin ν ranges `nu` over Ω_s.
+pub fn theorem2_with(
+    model: &AnalyticModel,
+    nu: &NuRanges,
+    env: &SafeEnvelope,
+    gains: &Gains,
+    p: &Theorem2Inputs,
+) -> Theorem2 {
+    let nu = *nu;
     let eta = eta_bounds(model, &nu, p.epsilon);
     let e_max = max_errors(env);
     let rho = e_max[1].hypot(e_max[2]);

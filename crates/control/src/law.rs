@@ -148,6 +148,11 @@ pub trait ControlLaw {
     fn gains(&self) -> Option<Gains> {
         None
     }
+    /// The cable geometry the law evaluates (for the bounds of Theorem 2); point pulleys unless the
+    /// law says otherwise.
+    fn cables(&self) -> Cables {
+        Cables::Point
+    }
     /// Motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s); the configurations in
     /// the output are the ones the law believes (for the switch log).
     fn command(
@@ -164,6 +169,9 @@ impl ControlLaw for Controller {
     }
     fn gains(&self) -> Option<Gains> {
         Some(self.gains)
+    }
+    fn cables(&self) -> Cables {
+        self.cables
     }
     #[inline]
     fn command(

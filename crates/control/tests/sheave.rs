@@ -580,3 +580,44 @@ fn the_control_law_with_zero_radius_sheaves_equals_the_papers() {
     }
     assert!(worst < 1e-9, "largest relative difference {worst}");
 }
+
+/// Theorem 2 for a sheave belief: with radius 0 its sin ν ranges and ultimate bound are the point
+/// model's (to the grid's resolution); with 20 mm sheaves the bound is finite and the conditions hold.
+#[test]
+fn theorem2_takes_the_sheave_belief() {
+    use lsms_control::bounds::{theorem2, theorem2_for, Theorem2Inputs};
+    use lsms_control::{AnalyticModel, Controller, Gains, PulleyRadii, SheaveModel};
+    let g = common::geometry();
+    let env = common::envelope();
+    let point = Controller::new(AnalyticModel::new(&g).unwrap(), Gains::PAPER);
+    let inputs = Theorem2Inputs {
+        epsilon: 0.005,
+        xi: 0.9,
+        mu: 0.9,
+        delta_bar: 3.0f64.hypot(3.0),
+        theta_d_bar: 0.1,
+        e_initial: 0.0,
+    };
+    let p = theorem2(&point.model, &env, &Gains::PAPER, &inputs);
+    let zero = Controller::with_sheaves(
+        point.model,
+        SheaveModel::new(&g, PulleyRadii::POINT).unwrap(),
+        Gains::PAPER,
+    );
+    let z = theorem2_for(&zero, &env, &inputs);
+    let rel = (z.ultimate_bound - p.ultimate_bound).abs() / p.ultimate_bound;
+    assert!(
+        rel < 0.01,
+        "bounds {} vs {} (rel {rel})",
+        z.ultimate_bound,
+        p.ultimate_bound
+    );
+    let twenty = Controller::with_sheaves(
+        point.model,
+        SheaveModel::new(&g, PulleyRadii::uniform(0.02)).unwrap(),
+        Gains::PAPER,
+    );
+    let t = theorem2_for(&twenty, &env, &inputs);
+    assert!(t.ultimate_bound.is_finite() && t.ultimate_bound > 0.0);
+    assert!(t.conditions_met && t.gain_ratio_ok);
+}

@@ -105,17 +105,19 @@ pub fn nominal_model(model: &CraneModel, epsilon: f64) -> Result<AnalyticModel, 
 }
 
 /// The controller's nominal sheave model for a profile: the ε-perturbed points of
-/// [`nominal_model`] with the URDF's pulley radii (the belief's sheaves).
+/// [`nominal_model`] with the URDF's pulley radii (the belief's sheaves), checked over Ω_s (every
+/// transition inside it, every tangent span existing).
 pub fn nominal_sheave(
     model: &CraneModel,
     epsilon: f64,
 ) -> Result<lsms_control::SheaveModel, lsms_control::SheaveError> {
-    lsms_control::SheaveModel::new(
+    lsms_control::SheaveModel::new_in(
         &Geometry {
             points: perturb_points(&model.geometry.points, epsilon),
             actuation: model.geometry.actuation,
         },
         model.pulley_radii(),
+        &model.envelope,
     )
 }
 
@@ -169,29 +171,34 @@ pub fn twin_options(kind: ProfileKind, theta0: [f64; 3]) -> crate::TwinOptions {
 /// bounds (they shrink as μ grows) that still leave a transient rate of (1 − μ)λ.
 pub const THEOREM_MU: f64 = 0.9;
 
-/// Theorems 1 and 2 (Eq. 38, 41) for a profile's disturbances and the controller's `gains`: δ̄ of [`HARDWARE_SPEED_ERROR`] and ε of
-/// [`HARDWARE_EPSILON`] for the hardware profile, zero for the ideal one; `theta_d_bar` ≥ ‖θ̇_d‖ of
-/// shoulder and elbow over the trajectory; the initial errors are zero (the suite starts on θ_d).
+/// Theorems 1 and 2 (Eq. 38, 41) for a profile's disturbances and the controller `ctl` (its nominal
+/// model, gains and cable geometry): δ̄ of [`HARDWARE_SPEED_ERROR`] and ε of [`HARDWARE_EPSILON`] for
+/// the hardware profile, zero for the ideal one; `theta_d_bar` ≥ ‖θ̇_d‖ of shoulder and elbow over the
+/// trajectory; the initial errors are zero (the suite starts on θ_d).
 pub fn theorem_bounds(
     model: &CraneModel,
-    nominal: &AnalyticModel,
+    ctl: &lsms_control::Controller,
     kind: ProfileKind,
-    gains: &lsms_control::Gains,
     theta_d_bar: f64,
 ) -> (
     lsms_control::bounds::Theorem1,
     lsms_control::bounds::Theorem2,
 ) {
-    use lsms_control::bounds::{theorem1, theorem2, Theorem2Inputs};
+    use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
     let (delta, eps) = match kind {
         ProfileKind::Ideal => ([0.0; 3], 0.0),
         ProfileKind::Hardware => (HARDWARE_SPEED_ERROR, HARDWARE_EPSILON),
     };
-    let t1 = theorem1(nominal.act.i0, gains.kappa0, delta[0], THEOREM_MU, 0.0);
-    let t2 = theorem2(
-        nominal,
+    let t1 = theorem1(
+        ctl.model.act.i0,
+        ctl.gains.kappa0,
+        delta[0],
+        THEOREM_MU,
+        0.0,
+    );
+    let t2 = theorem2_for(
+        ctl,
         &model.envelope,
-        gains,
         &Theorem2Inputs {
             epsilon: eps,
             xi: THEOREM_MU,

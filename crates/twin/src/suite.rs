@@ -481,7 +481,12 @@ fn test_report(
             .iter()
             .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
             .fold(0.0, f64::max);
-        let (t1, t2) = theorem_bounds(crane, law.model(), profile, &gains, theta_d_bar);
+        let ctl = lsms_control::Controller {
+            model: *law.model(),
+            gains,
+            cables: law.cables(),
+        };
+        let (t1, t2) = theorem_bounds(crane, &ctl, profile, theta_d_bar);
         TheoremCheck {
             waist_bound: t1.ultimate_bound,
             waist_measured: run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max),

@@ -298,7 +298,7 @@ fn check_point_placement(p: Point, el: &str, v: &Vec3) -> Result<(), ModelError>
             element: format!("{el} origin xyz"),
             message: format!(
                 "point {p} is off the crane plane: {axis} = {} m in {frame} (must be 0 within {PLANE_TOLERANCE:e} m)",
-                v[k]
+                num(v[k])
             ),
         });
     }
@@ -347,6 +347,15 @@ fn link_inertia(robot: &urdf_rs::Robot, name: &str) -> Result<LinkInertia, Model
     })
 }
 
+/// A number for a message: plain when moderate, in exponent form when tiny or huge.
+fn num(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e7).contains(&v.abs()) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// `value` of `element` within its plausible range [lo, hi] (in `unit`), or an error naming both.
 fn in_range(element: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, ModelError> {
     if (lo..=hi).contains(&value) {
@@ -354,7 +363,12 @@ fn in_range(element: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f
     } else {
         Err(ModelError::Invalid {
             element: element.to_string(),
-            message: format!("{value} is outside the plausible range [{lo}, {hi}] {unit}"),
+            message: format!(
+                "{} is outside the plausible range [{}, {}] {unit}",
+                num(value),
+                num(lo),
+                num(hi)
+            ),
         })
     }
 }
@@ -874,6 +888,30 @@ const NUMBER_ATTRS: &[(&str, &[(&str, usize)])] = &[
     ("color", &[("rgba", 4)]),
 ];
 
+/// Attributes an element must have: (element, [attributes]).
+const REQUIRED_ATTRS: &[(&str, &[&str])] = &[
+    ("mass", &["value"]),
+    ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
+    ("box", &["size"]),
+    ("cylinder", &["radius", "length"]),
+    ("sphere", &["radius"]),
+    ("capsule", &["radius", "length"]),
+    ("mesh", &["filename"]),
+    ("axis", &["xyz"]),
+    ("color", &["rgba"]),
+    ("texture", &["filename"]),
+    ("material", &["name"]),
+    ("parent", &["link"]),
+    ("child", &["link"]),
+    ("mimic", &["joint"]),
+];
+
+/// The shapes a `<geometry>` may hold.
+const SHAPES: &[&str] = &["box", "cylinder", "sphere", "capsule", "mesh"];
+
+/// The URDF versions understood (urdf-rs reads 1.2 features only from 1.2 on).
+const URDF_VERSIONS: &[&str] = &["1.0", "1.1", "1.2"];
+
 /// Children that an element may have at most once: (element, [children]).
 const SINGLE_CHILDREN: &[(&str, &[&str])] = &[
     (
@@ -908,10 +946,25 @@ const JOINT_TYPES: &[&str] = &[
     "spherical",
 ];
 
-/// Every token of a number attribute a finite number, as many as the attribute holds, each within
-/// ±[`MAX_URDF_NUMBER`]; sizes and masses not negative, colours in [0, 1], quaternions not zero.
+/// Required attributes present; every token of a number attribute a finite number, as many as the
+/// attribute holds, each within ±[`MAX_URDF_NUMBER`]; shape sizes positive, masses not negative,
+/// colours in [0, 1], quaternions not zero and not given beside `rpy`.
 fn check_number_attrs(node: Node) -> Result<(), ModelError> {
     let tag = node.tag_name().name();
+    if let Some((_, required)) = REQUIRED_ATTRS.iter().find(|(t, _)| *t == tag) {
+        for name in required.iter() {
+            if node.attribute(*name).is_none() {
+                return Err(invalid(node, Some(name), "missing"));
+            }
+        }
+    }
+    if tag == "origin" && node.has_attribute("rpy") && node.has_attribute("quat_xyzw") {
+        return Err(invalid(
+            node,
+            Some("quat_xyzw"),
+            "given beside 'rpy': an orientation is one or the other",
+        ));
+    }
     let Some((_, attrs)) = NUMBER_ATTRS.iter().find(|(t, _)| *t == tag) else {
         return Ok(());
     };
@@ -961,9 +1014,15 @@ fn check_number_attrs(node: Node) -> Result<(), ModelError> {
                 ),
             ));
         }
-        let negative = values.iter().any(|&v| v < 0.0);
         match (tag, name) {
-            ("box" | "cylinder" | "sphere" | "capsule", _) | ("mass", _) if negative => {
+            ("box" | "cylinder" | "sphere" | "capsule", _) if values.iter().any(|&v| v <= 0.0) => {
+                return Err(invalid(
+                    node,
+                    Some(name),
+                    format!("'{}' must be positive", show(raw)),
+                ));
+            }
+            ("mass", _) if values.iter().any(|&v| v < 0.0) => {
                 return Err(invalid(
                     node,
                     Some(name),
@@ -994,9 +1053,13 @@ fn check_number_attrs(node: Node) -> Result<(), ModelError> {
 /// characters.
 fn element_name<'a>(node: Node<'a, '_>) -> Result<&'a str, ModelError> {
     let tag = node.tag_name().name();
-    let name = node
-        .attribute("name")
-        .ok_or_else(|| invalid(node, Some("name"), format!("<{tag}> without a name")))?;
+    let name = node.attribute("name").ok_or_else(|| {
+        invalid(
+            node,
+            Some("name"),
+            format!("missing (a {tag} needs a name)"),
+        )
+    })?;
     if name.is_empty()
         || name.chars().count() > MAX_NAME_CHARS
         || name.chars().any(char::is_control)
@@ -1052,6 +1115,15 @@ fn check_subtree(top: Node) -> Result<(), ModelError> {
                     format!("holds {n} shapes, must hold exactly one"),
                 ));
             }
+            for shape in elements(node) {
+                if !SHAPES.contains(&shape.tag_name().name()) {
+                    return Err(invalid(
+                        shape,
+                        None,
+                        format!("not a URDF shape ({})", SHAPES.join(", ")),
+                    ));
+                }
+            }
         }
         if tag == "joint" && node == top {
             let t = node.attribute("type").unwrap_or("");
@@ -1065,6 +1137,11 @@ fn check_subtree(top: Node) -> Result<(), ModelError> {
                         JOINT_TYPES.join(", ")
                     ),
                 ));
+            }
+            if matches!(t, "revolute" | "prismatic")
+                && !elements(node).any(|n| n.has_tag_name("limit"))
+            {
+                return Err(invalid(node, None, format!("a {t} joint needs a <limit>")));
             }
         }
         check_number_attrs(node)?;
@@ -1107,17 +1184,33 @@ fn check_document(doc: &roxmltree::Document) -> Result<(), ModelError> {
         return Err(invalid(root, None, "must be <robot> (a URDF document)"));
     }
     if let Some(v) = root.attribute("version") {
-        let ok = v
-            .trim()
-            .split_once('.')
-            .is_some_and(|(a, b)| a.parse::<u32>().is_ok() && b.parse::<u32>().is_ok());
-        if !ok {
+        if !URDF_VERSIONS.contains(&v.trim()) {
             return Err(invalid(
                 root,
                 Some("version"),
-                format!("'{}' is not a version such as 1.2", show(v)),
+                format!(
+                    "'{}' is not a URDF version this program reads ({})",
+                    show(v),
+                    URDF_VERSIONS.join(", ")
+                ),
             ));
         }
+    }
+    let robot_name = root
+        .attribute("name")
+        .ok_or_else(|| invalid(root, Some("name"), "missing (a URDF robot has a name)"))?;
+    if robot_name.is_empty()
+        || robot_name.chars().count() > MAX_NAME_CHARS
+        || robot_name.chars().any(char::is_control)
+    {
+        return Err(invalid(
+            root,
+            Some("name"),
+            format!(
+                "'{}' must be 1 to {MAX_NAME_CHARS} characters, none of them a control character",
+                show(robot_name)
+            ),
+        ));
     }
     let mut links: Vec<(&str, Node)> = Vec::new();
     let mut joints: Vec<(&str, Node)> = Vec::new();
@@ -1428,4 +1521,76 @@ pub fn default_urdf_path() -> PathBuf {
         .join("..")
         .join("assets")
         .join("lsms.urdf")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference() -> String {
+        std::fs::read_to_string(default_urdf_path()).unwrap()
+    }
+
+    /// The depth check walks the parsed nodes without recursion: a document at the node limit,
+    /// nested as deep as it can be, is refused on a thread with a 128 KiB stack.
+    #[test]
+    fn a_deep_document_is_refused_without_deep_recursion() {
+        let n = MAX_XML_NODES as usize - 1000;
+        let text = reference().replace(
+            "</robot>",
+            &format!("{}{}</robot>", "<x>".repeat(n), "</x>".repeat(n)),
+        );
+        let err = std::thread::Builder::new()
+            .stack_size(128 << 10)
+            .spawn(move || CraneModel::from_urdf_str(&text).unwrap_err().to_string())
+            .unwrap()
+            .join()
+            .unwrap();
+        assert!(err.contains("deeper than the limit of 64"), "{err}");
+        let text = reference().replace("</robot>", &format!("{}</robot>", "<x/>".repeat(n + 2000)));
+        let err = CraneModel::from_urdf_str(&text).unwrap_err().to_string();
+        assert!(err.contains("XML nodes"), "{err}");
+    }
+
+    #[test]
+    fn the_reference_loads_and_its_document_passes_every_check() {
+        let text = reference();
+        let doc = parse_document(&text).unwrap();
+        check_document(&doc).unwrap();
+        CraneModel::from_urdf_str(&text).unwrap();
+    }
+
+    #[test]
+    fn junk_tokens_duplicates_and_dangling_joints_are_named() {
+        let text = reference();
+        for (from, to, needle) in [
+            (
+                "xyz=\"-0.200000 0 -0.200000\"",
+                "xyz=\"-0.2 junk 0 -0.2\"",
+                "joint 'fix_A' <origin> attribute 'xyz'",
+            ),
+            (
+                "<link name=\"point_C\"/>",
+                "<link name=\"point_C\"/><link name=\"point_C\"/>",
+                "link 'point_C'",
+            ),
+            (
+                "<link name=\"point_J\"/>",
+                "",
+                "link 'point_J' is not declared",
+            ),
+            (
+                "xyz=\"0.280000 0.100000 0\"",
+                "xyz=\"0.28 0.1 0.001\"",
+                "point J is off the crane plane",
+            ),
+        ] {
+            assert!(text.contains(from), "{from}");
+            let err = CraneModel::from_urdf_str(&text.replacen(from, to, 1))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(needle), "{err}");
+            assert_eq!(err.lines().count(), 1, "{err}");
+        }
+    }
 }

@@ -176,9 +176,8 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
         .fold(0.0, f64::max);
     let (th1, th2) = theorem_bounds(
         &c,
-        &nominal,
+        &Controller::new(nominal, Gains::PAPER),
         ProfileKind::Hardware,
-        &Gains::PAPER,
         theta_d_bar,
     );
     assert!(
