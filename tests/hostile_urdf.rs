@@ -343,7 +343,10 @@ struct Outcome {
     other: usize,
 }
 
-fn run_case(bin: &Path, file: &Path, err_file: &Path) -> Result<(i32, String), String> {
+/// A case's exit code and stderr, or why it did not finish.
+type RunResult = Result<(i32, String), String>;
+
+fn run_case(bin: &Path, file: &Path, err_file: &Path) -> RunResult {
     let err = std::fs::File::create(err_file).map_err(|e| e.to_string())?;
     let mut child = Command::new(bin)
         .args(["geometry", "--urdf"])
@@ -476,11 +479,7 @@ fn duplicates(text: &str, s: &Scan, _rng: &mut Rng, out: &mut Vec<Case>) {
         out.push(Case {
             class: c,
             label: "a second <attach>".into(),
-            text: splice(
-                text,
-                e.range.end..e.range.end,
-                &text[e.range.clone()].to_string(),
-            ),
+            text: splice(text, e.range.end..e.range.end, &text[e.range.clone()]),
             needles: vec!["attach".into(), "second".into()],
         });
     }
@@ -499,7 +498,7 @@ fn duplicates(text: &str, s: &Scan, _rng: &mut Rng, out: &mut Vec<Case>) {
                 text: splice(
                     text,
                     child.range.end..child.range.end,
-                    &text[child.range.clone()].to_string(),
+                    &text[child.range.clone()],
                 ),
                 needles: vec![format!("joint '{name}'"), format!("<{}>", child.tag)],
             });
@@ -510,11 +509,7 @@ fn duplicates(text: &str, s: &Scan, _rng: &mut Rng, out: &mut Vec<Case>) {
         out.push(Case {
             class: c,
             label: format!("link '{owner}' with a second <{}>", e.tag),
-            text: splice(
-                text,
-                e.range.end..e.range.end,
-                &text[e.range.clone()].to_string(),
-            ),
+            text: splice(text, e.range.end..e.range.end, &text[e.range.clone()]),
             needles: vec![format!("link '{owner}'"), format!("<{}>", e.tag)],
         });
     }
@@ -1299,7 +1294,7 @@ fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
         .chain(accepted.iter().map(|c| (false, c)))
         .collect();
     let workers = std::thread::available_parallelism().map_or(4, |n| n.get().min(8));
-    let results: Vec<(usize, Result<(i32, String), String>)> = std::thread::scope(|scope| {
+    let results: Vec<(usize, RunResult)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let all = &all;

@@ -259,7 +259,7 @@ fn check_revolute(
     ] {
         let e = format!("{el} limit {what}");
         finite(e.clone(), v)?;
-        if !(v > 0.0) {
+        if v <= 0.0 {
             return Err(ModelError::Invalid {
                 element: e,
                 message: format!("must be positive (is {v})"),

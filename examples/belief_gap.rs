@@ -1,0 +1,65 @@
+//! How far the controller's believed switches lie from the twin's contact changes, on the hardware
+//! twin, for the four beliefs {point, sheave} × {nominal with the profile's ε, exact geometry}:
+//! the part of the gap that the point-pulley model causes and the part that ε causes.
+//!
+//! ```text
+//! cargo run --release --example belief_gap
+//! ```
+
+use lsms_control::{Cable, Controller, Gains};
+use lsms_twin::profile::{nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON};
+use lsms_twin::runner::{fly, switches, LoopOptions};
+use lsms_twin::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
+use lsms_twin::CraneModel;
+
+/// The largest |θ_believed − θ_contact| (deg) over the switches of `cable`, pairing each contact
+/// change with the nearest believed change of the same kind.
+fn gap(sw: &[lsms_twin::runner::Switch], cable: Cable) -> f64 {
+    let j = if cable == Cable::A { 0 } else { 1 };
+    sw.iter()
+        .filter(|c| !c.believed && c.cable == cable)
+        .filter_map(|c| {
+            sw.iter()
+                .filter(|b| b.believed && b.cable == cable && b.change == c.change)
+                .min_by(|x, y| (x.t - c.t).abs().total_cmp(&(y.t - c.t).abs()))
+                .map(|b| (b.theta_deg[j] - c.theta_deg[j]).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    println!("| belief | ε | max gap cable A (D) [deg] | max gap cable B (I, H) [deg] |");
+    println!("|---|---|---|---|");
+    for geometry in [CableGeometry::Point, CableGeometry::Sheave] {
+        for eps in [HARDWARE_EPSILON, 0.0] {
+            let mut ctl: Controller = nominal_controller(&crane, eps, geometry, Gains::PAPER)?;
+            let (mut ga, mut gb) = (0.0f64, 0.0f64);
+            for test in [SuiteTest::Shoulder, SuiteTest::Elbow, SuiteTest::All] {
+                let traj = test.trajectory(1.0, &crane.envelope, &crane.limits)?;
+                let mut plant = make_plant(
+                    &crane,
+                    ProfileKind::Hardware,
+                    PlantKind::Twin(CableKind::Wrap),
+                    &Scenario::default(),
+                    traj.sample(0.0).theta,
+                )?;
+                let run = fly(
+                    plant.as_mut(),
+                    &mut ctl,
+                    &traj,
+                    &LoopOptions::default(),
+                    &mut (),
+                );
+                if let Some(e) = run.error {
+                    return Err(e.into());
+                }
+                let sw = switches(&run.ticks);
+                ga = ga.max(gap(&sw, Cable::A));
+                gb = gb.max(gap(&sw, Cable::B));
+            }
+            println!("| {} | {eps} | {ga:.3} | {gb:.3} |", geometry.key());
+        }
+    }
+    Ok(())
+}
