@@ -3,6 +3,12 @@
 //!
 //! The URDF is the one source of geometry: points A–K are the origins of the fixed joints that attach
 //! the links `point_A` … `point_K`; the shoulder joint hangs from `point_C` and the elbow from `point_G`.
+//!
+//! The text is checked once, before anything is read from it, and refused with a one-line error
+//! naming the element, the attribute and the value: the document as written (roxmltree: depth,
+//! node count, root, unique links, joints, materials and extension elements, a kinematic tree
+//! rooted at `base`, every token of a number attribute), then the model (points in the crane
+//! plane, joint limits, masses, inertias, the `<lsms>` values inside their plausible ranges).
 
 use lsms_control::trajectory::Limits;
 use lsms_control::{
@@ -744,7 +750,7 @@ fn parse_extension(
 
 /// Deepest element nesting accepted: URDF needs 5 levels; urdf-rs's XML reader recurses per level.
 pub const MAX_XML_DEPTH: usize = 64;
-/// Most XML nodes (elements, text, comments) a URDF may hold; the reference model has about 700.
+/// Most XML nodes (elements, text, comments) a URDF may hold; the reference model has about 420.
 pub const MAX_XML_NODES: u32 = 100_000;
 /// Largest magnitude of any number of a `<link>`, `<joint>` or `<material>` (SI units).
 pub const MAX_URDF_NUMBER: f64 = 1e6;
