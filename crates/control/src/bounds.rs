@@ -109,21 +109,31 @@ pub struct NuRanges {
     pub sin_nu_f: [f64; 2],
 }
 
-/// Sample Ω_s (n points per joint, each cable in the configuration the model assigns) for [`NuRanges`].
-pub fn nu_ranges(model: &AnalyticModel, env: &SafeEnvelope, n: usize) -> NuRanges {
-    let n = n.max(2);
-    let mut out = NuRanges {
+impl NuRanges {
+    /// No sample yet: every range empty.
+    const EMPTY: NuRanges = NuRanges {
         sin_nu_a: [f64::INFINITY, f64::NEG_INFINITY],
         sin_nu_b: [f64::INFINITY, f64::NEG_INFINITY],
         sin_nu_f: [f64::INFINITY, f64::NEG_INFINITY],
     };
-    let grow = |r: &mut [f64; 2], v: f64| {
-        r[0] = r[0].min(v);
-        r[1] = r[1].max(v);
-    };
-    let at = |i: usize, j: usize| {
-        env.theta_min[j] + (env.theta_max[j] - env.theta_min[j]) * i as f64 / (n - 1) as f64
-    };
+}
+
+/// Widen the range `r` to hold `v`.
+fn grow(r: &mut [f64; 2], v: f64) {
+    r[0] = r[0].min(v);
+    r[1] = r[1].max(v);
+}
+
+/// Angle i of n evenly spaced over joint j's range in Ω_s.
+fn grid(env: &SafeEnvelope, n: usize, i: usize, j: usize) -> f64 {
+    env.theta_min[j] + (env.theta_max[j] - env.theta_min[j]) * i as f64 / (n - 1) as f64
+}
+
+/// Sample Ω_s (n points per joint, each cable in the configuration the model assigns) for [`NuRanges`].
+pub fn nu_ranges(model: &AnalyticModel, env: &SafeEnvelope, n: usize) -> NuRanges {
+    let n = n.max(2);
+    let mut out = NuRanges::EMPTY;
+    let at = |i: usize, j: usize| grid(env, n, i, j);
     for i in 0..n {
         // ν_A and ν_B depend on θ1 only, ν_F on θ2 only.
         let c1 = model.cables(at(i, 1), 0.0);
@@ -264,18 +274,8 @@ pub fn nu_ranges_of(
         crate::law::Cables::Sheave(m) => m,
     };
     let n = n.max(2);
-    let mut out = NuRanges {
-        sin_nu_a: [f64::INFINITY, f64::NEG_INFINITY],
-        sin_nu_b: [f64::INFINITY, f64::NEG_INFINITY],
-        sin_nu_f: [f64::INFINITY, f64::NEG_INFINITY],
-    };
-    let grow = |r: &mut [f64; 2], v: f64| {
-        r[0] = r[0].min(v);
-        r[1] = r[1].max(v);
-    };
-    let at = |i: usize, j: usize| {
-        env.theta_min[j] + (env.theta_max[j] - env.theta_min[j]) * i as f64 / (n - 1) as f64
-    };
+    let mut out = NuRanges::EMPTY;
+    let at = |i: usize, j: usize| grid(env, n, i, j);
     // With sheaves ν_F also depends on θ1 (F moves with the arm, the tangent from F to the
     // forearm's first node changes with its radius): sample the whole grid.
     for i in 0..n {
