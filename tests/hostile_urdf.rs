@@ -1048,10 +1048,54 @@ fn depth(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
         .inner_end
         .unwrap();
     out.push(Case {
-        class: c,
+        class: "size",
         label: "150000 sibling elements".into(),
         text: splice(text, at..at, &"<x/>".repeat(150_000)),
         needles: vec!["100000".into(), "nodes".into()],
+    });
+    // Elements with too many attributes, and too many namespace declarations (XML parsers
+    // compare attributes pairwise and copy the namespaces in scope per element).
+    let c = "size";
+    for _ in 0..3 {
+        let n = 65 + rng.below(200);
+        let attrs: String = (0..n).map(|k| format!(" a{k}=\"{k}\"")).collect();
+        out.push(Case {
+            class: c,
+            label: format!("an element with {n} attributes"),
+            text: splice(text, at..at, &format!("<x{attrs}/>")),
+            needles: vec![format!("{n} attributes"), "64".into()],
+        });
+    }
+    let attrs: String = (0..1_000_000).map(|k| format!(" a{k}=\"1\"")).collect();
+    out.push(Case {
+        class: c,
+        label: "an element with 1000000 attributes".into(),
+        text: splice(text, at..at, &format!("<x{attrs}/>")),
+        needles: vec!["1000000 attributes".into()],
+    });
+    let ns: String = (0..17)
+        .map(|k| format!(" xmlns:n{k}=\"urn:{k}\""))
+        .collect();
+    out.push(Case {
+        class: c,
+        label: "17 namespace declarations on one element".into(),
+        text: splice(text, at..at, &format!("<x{ns}/>")),
+        needles: vec!["namespace".into(), "16".into()],
+    });
+    let nested: String = (0..20)
+        .map(|k| format!("<y xmlns:n{k}=\"urn:{k}\">"))
+        .collect();
+    out.push(Case {
+        class: c,
+        label: "20 nested elements declaring a namespace each".into(),
+        text: splice(text, at..at, &format!("{nested}{}", "</y>".repeat(20))),
+        needles: vec!["namespace".into(), "16".into()],
+    });
+    out.push(Case {
+        class: c,
+        label: "a 17 MiB comment".into(),
+        text: splice(text, at..at, &format!("<!--{}-->", "x".repeat(17 << 20))),
+        needles: vec!["bytes".into(), "limit".into()],
     });
     // A DTD (entity expansion) is refused.
     let robot = s
@@ -1259,6 +1303,15 @@ fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
     out_of_range(&reference, &nums, &mut rng, &mut cases);
     structure(&reference, &s, &mut rng, &mut cases);
     missing_attrs(&reference, &s, &mut rng, &mut cases);
+    // An unknown element with 64 attributes (the limit) is ignored, as URDF allows.
+    let end = reference.rfind("</robot>").unwrap();
+    let attrs: String = (0..64).map(|k| format!(" a{k}=\"{k}\"")).collect();
+    accepted.push(Case {
+        class: "size",
+        label: "an unknown element with 64 attributes (the limit)".into(),
+        text: splice(&reference, end..end, &format!("<x{attrs}/>")),
+        needles: vec![],
+    });
     // Nesting within the limit (unknown elements at the top level are ignored, as URDF allows).
     let end = reference.rfind("</robot>").unwrap();
     accepted.push(Case {

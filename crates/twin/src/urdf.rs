@@ -759,14 +759,18 @@ pub const MAX_NAME_CHARS: usize = 128;
 
 type Node<'a, 'i> = roxmltree::Node<'a, 'i>;
 
-/// A value from the file for a message: one line (control characters escaped), at most 60 chars.
+/// A value from the file for a message: one line (control characters escaped), its first 60
+/// characters.
 fn show(raw: &str) -> String {
-    let esc: String = raw.trim().escape_debug().collect();
-    if esc.chars().count() > 60 {
-        format!("{}…", esc.chars().take(60).collect::<String>())
-    } else {
-        esc
+    let mut out = String::new();
+    for (k, c) in raw.trim().chars().enumerate() {
+        if k == 60 {
+            out.push('…');
+            break;
+        }
+        out.extend(c.escape_debug());
     }
+    out
 }
 
 fn line_of(node: Node) -> u32 {
@@ -827,8 +831,111 @@ fn elements<'a, 'i>(node: Node<'a, 'i>) -> impl Iterator<Item = Node<'a, 'i>> {
     node.children().filter(|n| n.is_element())
 }
 
-/// Parse the text with roxmltree: no DTD (so no entity expansion), at most [`MAX_XML_NODES`] nodes.
+/// Largest URDF text (bytes): the reference is 10 kB and meshes are separate files.
+pub const MAX_URDF_BYTES: usize = 16 << 20;
+/// Most attributes one element may have (XML parsers compare them pairwise for duplicates).
+pub const MAX_XML_ATTRIBUTES: usize = 64;
+/// Most namespace declarations (`xmlns…`) in a URDF (parsers copy those in scope per element).
+pub const MAX_XML_NAMESPACES: usize = 16;
+
+/// A linear scan of the text before any XML parser sees it, for what would make a parser recurse,
+/// loop or allocate without bound: more than [`MAX_URDF_BYTES`], nesting deeper than
+/// [`MAX_XML_DEPTH`], an element with more than [`MAX_XML_ATTRIBUTES`] attributes, more than
+/// [`MAX_XML_NAMESPACES`] namespace declarations, a DTD with an internal subset. Malformed text is
+/// left to the parser to report.
+fn prescan(text: &str) -> Result<(), ModelError> {
+    if text.len() > MAX_URDF_BYTES {
+        return Err(ModelError::Invalid {
+            element: "document".into(),
+            message: format!(
+                "{} bytes: larger than the {MAX_URDF_BYTES}-byte limit for a URDF",
+                text.len()
+            ),
+        });
+    }
+    let b = text.as_bytes();
+    let line = |at: usize| 1 + b[..at].iter().filter(|&&c| c == b'\n').count();
+    let after = |from: usize, pat: &str| text.get(from..)?.find(pat).map(|k| from + k + pat.len());
+    let (mut i, mut depth, mut namespaces) = (0usize, 0usize, 0usize);
+    while let Some(k) = text.get(i..).and_then(|r| r.find('<')) {
+        i += k;
+        let rest = &b[i..];
+        let skip_to = if rest.starts_with(b"<!--") {
+            after(i + 4, "-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            after(i + 9, "]]>")
+        } else if rest.starts_with(b"<?") {
+            after(i + 2, "?>")
+        } else if rest.starts_with(b"<!") {
+            let end = after(i, ">");
+            if text[i..end.unwrap_or(text.len())].contains('[') {
+                return Err(ModelError::Invalid {
+                    element: format!("<!DOCTYPE> (line {})", line(i)),
+                    message: "a DTD with declarations is not allowed in a URDF".into(),
+                });
+            }
+            end
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            after(i, ">")
+        } else {
+            // A start tag: to its '>' outside quoted values, counting '=' (attributes) and xmlns.
+            let (mut j, mut attrs) = (i + 1, 0usize);
+            while j < b.len() {
+                match b[j] {
+                    // A quoted value: jump to its closing quote (a fast search, values can be long).
+                    q @ (b'"' | b'\'') => match text[j + 1..].find(q as char) {
+                        Some(k) => j += k + 1,
+                        None => return Ok(()),
+                    },
+                    b'=' => attrs += 1,
+                    b'>' => break,
+                    b'x' if b[j - 1].is_ascii_whitespace() && b[j..].starts_with(b"xmlns") => {
+                        namespaces += 1
+                    }
+                    _ => {}
+                }
+                j += 1;
+            }
+            if j >= b.len() {
+                return Ok(());
+            }
+            let bad = |message: String| ModelError::Invalid {
+                element: format!("element at line {}", line(i)),
+                message,
+            };
+            if attrs > MAX_XML_ATTRIBUTES {
+                return Err(bad(format!(
+                    "{attrs} attributes: more than the limit of {MAX_XML_ATTRIBUTES}"
+                )));
+            }
+            if namespaces > MAX_XML_NAMESPACES {
+                return Err(bad(format!(
+                    "more than {MAX_XML_NAMESPACES} namespace declarations in the document (the limit)"
+                )));
+            }
+            if b[j - 1] != b'/' {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(bad(format!(
+                        "elements nested {depth} deep: deeper than the limit of {MAX_XML_DEPTH} levels"
+                    )));
+                }
+            }
+            Some(j + 1)
+        };
+        match skip_to {
+            Some(next) => i = next,
+            None => return Ok(()),
+        }
+    }
+    Ok(())
+}
+
+/// Parse the text with roxmltree after [`prescan`]: no DTD (so no entity expansion), at most
+/// [`MAX_XML_NODES`] nodes.
 fn parse_document(text: &str) -> Result<roxmltree::Document<'_>, ModelError> {
+    prescan(text)?;
     let opt = roxmltree::ParsingOptions {
         allow_dtd: false,
         nodes_limit: MAX_XML_NODES,
@@ -1008,6 +1115,16 @@ fn check_number_attrs(node: Node) -> Result<(), ModelError> {
                 ));
             }
             values.push(v);
+            if values.len() > count {
+                break; // Enough to know it is too many: do not read megabytes of tokens.
+            }
+        }
+        if values.len() > count {
+            return Err(invalid(
+                node,
+                Some(name),
+                format!("'{}' holds more than {count} numbers", show(raw)),
+            ));
         }
         if values.len() != count {
             return Err(invalid(
@@ -1537,8 +1654,9 @@ mod tests {
         std::fs::read_to_string(default_urdf_path()).unwrap()
     }
 
-    /// The depth check walks the parsed nodes without recursion: a document at the node limit,
-    /// nested as deep as it can be, is refused on a thread with a 128 KiB stack.
+    /// The depth checks (the text scan, and the walk over the parsed nodes behind it) do not
+    /// recurse: a document nested as deep as the node limit allows is refused on a thread with a
+    /// 128 KiB stack.
     #[test]
     fn a_deep_document_is_refused_without_deep_recursion() {
         let n = MAX_XML_NODES as usize - 1000;
@@ -1546,16 +1664,50 @@ mod tests {
             "</robot>",
             &format!("{}{}</robot>", "<x>".repeat(n), "</x>".repeat(n)),
         );
-        let err = std::thread::Builder::new()
+        let errs = std::thread::Builder::new()
             .stack_size(128 << 10)
-            .spawn(move || CraneModel::from_urdf_str(&text).unwrap_err().to_string())
+            .spawn(move || {
+                let scanned = CraneModel::from_urdf_str(&text).unwrap_err().to_string();
+                let doc = roxmltree::Document::parse(&text).unwrap();
+                let walked = check_document(&doc).unwrap_err().to_string();
+                [scanned, walked]
+            })
             .unwrap()
             .join()
             .unwrap();
-        assert!(err.contains("deeper than the limit of 64"), "{err}");
+        for err in errs {
+            assert!(err.contains("deeper than the limit of 64"), "{err}");
+        }
         let text = reference().replace("</robot>", &format!("{}</robot>", "<x/>".repeat(n + 2000)));
         let err = CraneModel::from_urdf_str(&text).unwrap_err().to_string();
         assert!(err.contains("XML nodes"), "{err}");
+    }
+
+    #[test]
+    fn the_text_scan_bounds_attributes_namespaces_and_size() {
+        let with = |insert: &str| {
+            let text = reference().replace("</robot>", &format!("{insert}</robot>"));
+            CraneModel::from_urdf_str(&text)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        };
+        let attrs = |n: usize| (0..n).map(|k| format!(" a{k}='>{k}'")).collect::<String>();
+        assert_eq!(with(&format!("<x{}/>", attrs(64))), Ok(()));
+        let err = with(&format!("<x{}/>", attrs(65))).unwrap_err();
+        assert!(err.contains("65 attributes"), "{err}");
+        let ns: String = (0..17)
+            .map(|k| format!(" xmlns:n{k}=\"urn:{k}\""))
+            .collect();
+        let err = with(&format!("<x{ns}/>")).unwrap_err();
+        assert!(err.contains("namespace declarations"), "{err}");
+        // Markup inside comments and CDATA does not count.
+        let deep = "<x>".repeat(100);
+        assert_eq!(
+            with(&format!("<!--{deep}--><y><![CDATA[{deep}]]></y>")),
+            Ok(())
+        );
+        let err = with(&format!("<!--{}-->", "x".repeat(MAX_URDF_BYTES))).unwrap_err();
+        assert!(err.contains("byte limit"), "{err}");
     }
 
     #[test]
