@@ -423,7 +423,13 @@ pub fn run_suite(
             }
         };
         if motors_limited(opts.profile, opts.plant) {
-            let ctl = lsms_control::Controller::new(*law.model(), Gains::PAPER);
+            // The feedforward through the cable geometry the law believes in (gains do not enter
+            // it: the check evaluates the law on the desired path, at zero error).
+            let ctl = lsms_control::Controller {
+                model: *law.model(),
+                gains: Gains::PAPER,
+                cables: law.cables(),
+            };
             check_motor_limits(crane, &ctl, &traj)
                 .map_err(|source| SuiteError::MotorLimits { test, source })?;
         }

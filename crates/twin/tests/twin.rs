@@ -293,6 +293,32 @@ fn non_finite_commands_are_errors_naming_them() {
     assert!(e.to_string().contains("physics_hz"), "{e}");
 }
 
+/// Every spreader gains and loses contact once, within 0.01° of the compared model's transition,
+/// and the twin's cable lengths agree with the model's to 1 µm along the whole sweep.
+fn assert_contact_and_lengths_match_the_model(r: &lsms_twin::validate::ValidateReport) {
+    for s in &r.spreaders {
+        for (dir, d) in [("down", s.diff_down_deg()), ("up", s.diff_up_deg())] {
+            let d = d.unwrap_or_else(|| panic!("{} {dir}: no contact change", s.spreader));
+            assert!(
+                d.abs() < 0.01,
+                "{} {dir}: {d} deg from the model",
+                s.spreader
+            );
+        }
+        assert_eq!(
+            (s.changes_down, s.changes_up),
+            (1, 1),
+            "{} chattered",
+            s.spreader
+        );
+    }
+    assert!(
+        r.max_length_diff_m.iter().all(|&d| d < 1e-6),
+        "lengths differ by {:?} m",
+        r.max_length_diff_m
+    );
+}
+
 #[test]
 fn contact_emerges_at_the_analytic_transitions_for_point_pulleys() {
     let m = model();
@@ -302,30 +328,7 @@ fn contact_emerges_at_the_analytic_transitions_for_point_pulleys() {
         ..ValidateOptions::default()
     };
     let r = run_validation(&m, &opts, &mut |_| {}).unwrap();
-    for s in &r.spreaders {
-        let down = s
-            .diff_down_deg()
-            .unwrap_or_else(|| panic!("{} never gained contact", s.spreader));
-        let up = s
-            .diff_up_deg()
-            .unwrap_or_else(|| panic!("{} never lost contact", s.spreader));
-        assert!(
-            down.abs() < 0.01 && up.abs() < 0.01,
-            "{}: down {down} up {up} deg",
-            s.spreader
-        );
-        assert_eq!(
-            (s.changes_down, s.changes_up),
-            (1, 1),
-            "{} chattered",
-            s.spreader
-        );
-    }
-    assert!(
-        r.max_length_diff_m[0] < 1e-6 && r.max_length_diff_m[1] < 1e-6,
-        "{:?}",
-        r.max_length_diff_m
-    );
+    assert_contact_and_lengths_match_the_model(&r);
     // With the URDF's 20 mm pulleys the contacts shift (the point-pulley modelling error) but still emerge.
     let r = run_validation(
         &m,
@@ -529,22 +532,7 @@ fn with_the_sheave_model_contact_emerges_at_its_finite_radius_transitions() {
         ..ValidateOptions::default()
     };
     let r = run_validation(&m, &opts, &mut |_| {}).unwrap();
-    for s in &r.spreaders {
-        for (dir, d) in [("down", s.diff_down_deg()), ("up", s.diff_up_deg())] {
-            let d = d.unwrap_or_else(|| panic!("{} {dir}: no contact change", s.spreader));
-            assert!(
-                d.abs() < 0.01,
-                "{} {dir}: {d} deg from the sheave model",
-                s.spreader
-            );
-        }
-        assert_eq!((s.changes_down, s.changes_up), (1, 1), "{}", s.spreader);
-    }
-    assert!(
-        r.max_length_diff_m.iter().all(|&d| d < 1e-6),
-        "lengths differ by {:?} m",
-        r.max_length_diff_m
-    );
+    assert_contact_and_lengths_match_the_model(&r);
     // The point model is several degrees off at D and I with these pulleys.
     let point = run_validation(
         &m,
