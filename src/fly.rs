@@ -266,7 +266,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
 }
 
 /// A progress line on stderr while a long run goes, only when stderr is a terminal.
-struct Progress {
+pub(crate) struct Progress {
     label: String,
     t_end: f64,
     next: f64,
@@ -287,7 +287,7 @@ impl Observer for Progress {
     }
 }
 
-fn progress(label: &str, t_end: f64) -> Progress {
+pub(crate) fn progress(label: &str, t_end: f64) -> Progress {
     Progress {
         label: label.to_string(),
         t_end,
@@ -296,7 +296,7 @@ fn progress(label: &str, t_end: f64) -> Progress {
     }
 }
 
-fn finish(p: &Progress) {
+pub(crate) fn finish(p: &Progress) {
     if p.on {
         eprintln!("\r{}: done{:40}", p.label, "");
     }
@@ -636,7 +636,7 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
 }
 
 /// Read a trajectory file ([`lsms_control::trajectory::load`]); errors name the file.
-fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
+pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
     let text = lsms_twin::files::read_input(path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     lsms_control::trajectory::load(&text, &model.envelope, &model.limits)

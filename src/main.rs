@@ -19,6 +19,7 @@ macro_rules! out {
 }
 
 mod fly;
+mod montecarlo;
 mod validate;
 
 /// Write one line of output to stdout; see [`out!`].
@@ -59,6 +60,8 @@ enum Cmd {
     Run(fly::RunArgs),
     /// Drive shoulder and elbow across Ω_s in the dynamic twin; compare emerged spreader contact with the analytic transitions.
     Validate(validate::ValidateArgs),
+    /// Monte Carlo dispersion analysis: many runs of a test on dispersed cranes against Theorems 1–2.
+    Montecarlo(montecarlo::MonteCarloArgs),
     /// Print the derived parameters d_XY, θ_Z, i, r of Assumption 2 and Eq. (13).
     Geometry {
         /// URDF of the crane (default: the built-in assets/lsms.urdf).
@@ -480,6 +483,7 @@ fn main() -> ExitCode {
         Cmd::Suite(a) => fly::suite(a),
         Cmd::Run(a) => fly::run(a),
         Cmd::Validate(a) => validate::run_validate(a).map_err(Failure),
+        Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::Transitions { urdf, json, model } => transitions(urdf, *json, *model),
         Cmd::Sweep {

@@ -13,6 +13,7 @@ pub mod inspect;
 mod paths;
 mod recorder;
 mod session;
+pub mod study_figures;
 mod visuals;
 
 pub use blueprint::blueprint;

@@ -1,0 +1,435 @@
+//! Dispersions of a Monte Carlo study: which crane and conditions can occur, as distributions, read
+//! once from a TOML file (or the built-in default) into checked types.
+//!
+//! The file has one table per group and one distribution per parameter; every key is optional (an
+//! absent one keeps the built-in default) and an unknown key is an error:
+//!
+//! ```toml
+//! [points]                    # A, B, D, E, F, H, I, J (C, G are joint origins, K the payload)
+//! shift = { uniform = [0.0, 0.005] }      # |Δp| / |p|, in a uniformly drawn in-plane direction
+//! [pulleys]
+//! radius_offset_m = { uniform = [-0.0005, 0.0005] }   # each of D, F, H, I
+//! [cables]
+//! ea_scale = { uniform = [0.9, 1.1] }                 # each cable
+//! damping_scale = { uniform = [0.7, 1.3] }
+//! [payload]
+//! kg = { uniform = [0.0, 35.0] }
+//! [motors]
+//! lag_s = { uniform = [0.010, 0.020] }
+//! speed_error_fraction = { uniform = [0.0, 1.0] }     # of the hardware δ̄, each motor
+//! [initial]
+//! offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.2 } }
+//! ```
+//!
+//! A distribution is `{ uniform = [min, max] }`, `{ normal = { mean, std } }`,
+//! `{ truncated_normal = { mean, std, min, max } }` or `{ fixed = value }`.
+
+use lsms_twin::sensor::SplitMix64;
+use serde::{Deserialize, Serialize};
+
+/// A distribution of one dispersed parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Uniform on [min, max].
+    Uniform([f64; 2]),
+    /// Normal N(mean, std²), unbounded (a draw outside the parameter's physical range fails its run).
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation (≥ 0).
+        std: f64,
+    },
+    /// Normal N(mean, std²) conditioned on [min, max] (drawn by rejection).
+    TruncatedNormal {
+        /// Mean of the untruncated normal.
+        mean: f64,
+        /// Standard deviation of the untruncated normal (> 0).
+        std: f64,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Always this value.
+    Fixed(f64),
+}
+
+/// Most rejected draws of a truncated normal before its run is failed with that reason.
+const MAX_REJECTIONS: usize = 1_000_000;
+
+impl Distribution {
+    /// One draw from `rng`; `None` when a truncated normal rejected too often.
+    pub fn draw(&self, rng: &mut SplitMix64) -> Option<f64> {
+        match *self {
+            Distribution::Uniform([lo, hi]) => Some(lo + (hi - lo) * rng.uniform()),
+            Distribution::Normal { mean, std } => Some(mean + std * rng.normal()),
+            Distribution::TruncatedNormal {
+                mean,
+                std,
+                min,
+                max,
+            } => (0..MAX_REJECTIONS)
+                .map(|_| mean + std * rng.normal())
+                .find(|x| (min..=max).contains(x)),
+            Distribution::Fixed(v) => Some(v),
+        }
+    }
+
+    /// The bounds every draw lies in (infinite for an unbounded normal).
+    pub fn support(&self) -> [f64; 2] {
+        match *self {
+            Distribution::Uniform(r) => r,
+            Distribution::Normal { std, mean } if std == 0.0 => [mean, mean],
+            Distribution::Normal { .. } => [f64::NEG_INFINITY, f64::INFINITY],
+            Distribution::TruncatedNormal { min, max, .. } => [min, max],
+            Distribution::Fixed(v) => [v, v],
+        }
+    }
+
+    /// Check the distribution's own numbers (finite, ordered, σ ≥ 0) and that its support lies in
+    /// the parameter's physical `range`; the message names what is wrong.
+    fn check(&self, range: [f64; 2]) -> Result<(), String> {
+        let finite = |v: f64, what: &str| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{what} {v} is not a finite number"))
+            }
+        };
+        match *self {
+            Distribution::Uniform([lo, hi]) => {
+                finite(lo, "min")?;
+                finite(hi, "max")?;
+                if lo > hi {
+                    return Err(format!("uniform range [{lo}, {hi}] has min > max"));
+                }
+            }
+            Distribution::Normal { mean, std } => {
+                finite(mean, "mean")?;
+                finite(std, "std")?;
+                if std < 0.0 {
+                    return Err(format!("std {std} is negative"));
+                }
+            }
+            Distribution::TruncatedNormal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                finite(mean, "mean")?;
+                finite(std, "std")?;
+                finite(min, "min")?;
+                finite(max, "max")?;
+                if std <= 0.0 {
+                    return Err(format!("std {std} must be positive"));
+                }
+                if min >= max {
+                    return Err(format!("truncation [{min}, {max}] has min ≥ max"));
+                }
+                if max < mean - 6.0 * std || min > mean + 6.0 * std {
+                    return Err(format!(
+                        "truncation [{min}, {max}] lies beyond 6 σ of the mean {mean} (σ = {std})"
+                    ));
+                }
+            }
+            Distribution::Fixed(v) => finite(v, "value")?,
+        }
+        let [lo, hi] = self.support();
+        if lo.is_finite() && hi.is_finite() && (lo < range[0] || hi > range[1]) {
+            return Err(format!(
+                "range [{lo}, {hi}] leaves the physical range [{}, {}]",
+                range[0], range[1]
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The dispersed parameters: every distribution of a study.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Dispersions {
+    /// Shift of each crane point A, B, D, E, F, H, I, J as a fraction of its distance from its carrier's
+    /// origin (Assumption 4's ε), in a uniformly drawn in-plane direction.
+    pub point_shift: Distribution,
+    /// Offset of each pulley radius D, F, H, I from the URDF's (m).
+    pub pulley_radius_offset_m: Distribution,
+    /// Factor on each cable's EA.
+    pub cable_ea_scale: Distribution,
+    /// Factor on each cable's damping.
+    pub cable_damping_scale: Distribution,
+    /// Payload at K (kg).
+    pub payload_kg: Distribution,
+    /// Motor lag τ (s) of the three motors.
+    pub motor_lag_s: Distribution,
+    /// Speed-error amplitude of each motor as a fraction of the hardware δ̄ (Assumption 5).
+    pub speed_error_fraction: Distribution,
+    /// Initial offset of each joint from θ_d(t0) (deg).
+    pub initial_offset_deg: Distribution,
+}
+
+/// Physical range of each parameter (support of its distribution must lie in it).
+const RANGES: Ranges = Ranges {
+    point_shift: [0.0, 0.2],
+    pulley_radius_offset_m: [-0.01, 0.01],
+    cable_ea_scale: [0.01, 100.0],
+    cable_damping_scale: [0.0, 100.0],
+    payload_kg: [0.0, 1000.0],
+    motor_lag_s: [0.0, 1.0],
+    speed_error_fraction: [0.0, 10.0],
+    initial_offset_deg: [-10.0, 10.0],
+};
+
+struct Ranges {
+    point_shift: [f64; 2],
+    pulley_radius_offset_m: [f64; 2],
+    cable_ea_scale: [f64; 2],
+    cable_damping_scale: [f64; 2],
+    payload_kg: [f64; 2],
+    motor_lag_s: [f64; 2],
+    speed_error_fraction: [f64; 2],
+    initial_offset_deg: [f64; 2],
+}
+
+impl Default for Dispersions {
+    /// The built-in dispersions (their physical reasons are in docs/montecarlo.md).
+    fn default() -> Self {
+        Dispersions {
+            point_shift: Distribution::Uniform([0.0, 0.005]),
+            pulley_radius_offset_m: Distribution::Uniform([-0.0005, 0.0005]),
+            cable_ea_scale: Distribution::Uniform([0.9, 1.1]),
+            cable_damping_scale: Distribution::Uniform([0.7, 1.3]),
+            payload_kg: Distribution::Uniform([0.0, 35.0]),
+            motor_lag_s: Distribution::Uniform([0.010, 0.020]),
+            speed_error_fraction: Distribution::Uniform([0.0, 1.0]),
+            initial_offset_deg: Distribution::TruncatedNormal {
+                mean: 0.0,
+                std: 0.05,
+                min: -0.2,
+                max: 0.2,
+            },
+        }
+    }
+}
+
+/// The file's shape (every key optional, unknown keys refused).
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(default)]
+    points: PointsT,
+    #[serde(default)]
+    pulleys: PulleysT,
+    #[serde(default)]
+    cables: CablesT,
+    #[serde(default)]
+    payload: PayloadT,
+    #[serde(default)]
+    motors: MotorsT,
+    #[serde(default)]
+    initial: InitialT,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PointsT {
+    shift: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PulleysT {
+    radius_offset_m: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct CablesT {
+    ea_scale: Option<Distribution>,
+    damping_scale: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct PayloadT {
+    kg: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct MotorsT {
+    lag_s: Option<Distribution>,
+    speed_error_fraction: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct InitialT {
+    offset_deg: Option<Distribution>,
+}
+
+/// Why a dispersion file was refused (one line).
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{0}")]
+pub struct DispersionError(pub String);
+
+impl Dispersions {
+    /// Parse and check a dispersion file's text: unknown keys, non-finite or reversed ranges, negative
+    /// σ and ranges beyond a parameter's physical range are refused with one line naming the key.
+    pub fn from_toml(text: &str) -> Result<Self, DispersionError> {
+        let file: File = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            let msg = e.message().lines().next().unwrap_or("invalid TOML").trim();
+            DispersionError(match line {
+                Some(l) => format!("line {l}: {msg}"),
+                None => msg.to_string(),
+            })
+        })?;
+        let d = Dispersions::default();
+        let out = Dispersions {
+            point_shift: file.points.shift.unwrap_or(d.point_shift),
+            pulley_radius_offset_m: file
+                .pulleys
+                .radius_offset_m
+                .unwrap_or(d.pulley_radius_offset_m),
+            cable_ea_scale: file.cables.ea_scale.unwrap_or(d.cable_ea_scale),
+            cable_damping_scale: file.cables.damping_scale.unwrap_or(d.cable_damping_scale),
+            payload_kg: file.payload.kg.unwrap_or(d.payload_kg),
+            motor_lag_s: file.motors.lag_s.unwrap_or(d.motor_lag_s),
+            speed_error_fraction: file
+                .motors
+                .speed_error_fraction
+                .unwrap_or(d.speed_error_fraction),
+            initial_offset_deg: file.initial.offset_deg.unwrap_or(d.initial_offset_deg),
+        };
+        out.check()?;
+        Ok(out)
+    }
+
+    /// Check every distribution against its parameter's physical range.
+    pub fn check(&self) -> Result<(), DispersionError> {
+        let r = &RANGES;
+        let items = [
+            ("points.shift", self.point_shift, r.point_shift),
+            (
+                "pulleys.radius_offset_m",
+                self.pulley_radius_offset_m,
+                r.pulley_radius_offset_m,
+            ),
+            ("cables.ea_scale", self.cable_ea_scale, r.cable_ea_scale),
+            (
+                "cables.damping_scale",
+                self.cable_damping_scale,
+                r.cable_damping_scale,
+            ),
+            ("payload.kg", self.payload_kg, r.payload_kg),
+            ("motors.lag_s", self.motor_lag_s, r.motor_lag_s),
+            (
+                "motors.speed_error_fraction",
+                self.speed_error_fraction,
+                r.speed_error_fraction,
+            ),
+            (
+                "initial.offset_deg",
+                self.initial_offset_deg,
+                r.initial_offset_deg,
+            ),
+        ];
+        for (key, dist, range) in items {
+            dist.check(range)
+                .map_err(|m| DispersionError(format!("{key}: {m}")))?;
+        }
+        Ok(())
+    }
+
+    /// Whether a drawn value of each parameter lies in its physical range (for unbounded normals).
+    pub(crate) fn in_range(key: &str, v: f64) -> Result<f64, String> {
+        let r = &RANGES;
+        let range = match key {
+            "points.shift" => r.point_shift,
+            "pulleys.radius_offset_m" => r.pulley_radius_offset_m,
+            "cables.ea_scale" => r.cable_ea_scale,
+            "cables.damping_scale" => r.cable_damping_scale,
+            "payload.kg" => r.payload_kg,
+            "motors.lag_s" => r.motor_lag_s,
+            "motors.speed_error_fraction" => r.speed_error_fraction,
+            _ => r.initial_offset_deg,
+        };
+        if v.is_finite() && (range[0]..=range[1]).contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{key}: drawn value {v} leaves the physical range [{}, {}]",
+                range[0], range[1]
+            ))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_documented_example_parses_to_the_default() {
+        let text = r#"
+[points]
+shift = { uniform = [0.0, 0.005] }
+[pulleys]
+radius_offset_m = { uniform = [-0.0005, 0.0005] }
+[cables]
+ea_scale = { uniform = [0.9, 1.1] }
+damping_scale = { uniform = [0.7, 1.3] }
+[payload]
+kg = { uniform = [0.0, 35.0] }
+[motors]
+lag_s = { uniform = [0.010, 0.020] }
+speed_error_fraction = { uniform = [0.0, 1.0] }
+[initial]
+offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.2 } }
+"#;
+        assert_eq!(
+            Dispersions::from_toml(text).unwrap(),
+            Dispersions::default()
+        );
+        assert_eq!(Dispersions::from_toml("").unwrap(), Dispersions::default());
+    }
+
+    #[test]
+    fn bad_files_name_the_key() {
+        let bad = [
+            ("[points]\nshfit = { fixed = 0.0 }\n", "shfit"),
+            ("[payload]\nkg = { uniform = [10.0, 5.0] }\n", "payload.kg"),
+            ("[payload]\nkg = { uniform = [-5.0, 5.0] }\n", "payload.kg"),
+            ("[motors]\nlag_s = { normal = { mean = 0.01, std = -1.0 } }\n", "motors.lag_s"),
+            ("[cables]\nea_scale = { fixed = nan }\n", "cables.ea_scale"),
+            ("[cables]\nea_scale = { fixed = inf }\n", "cables.ea_scale"),
+            ("[wind]\nspeed = { fixed = 1.0 }\n", "wind"),
+            (
+                "[initial]\noffset_deg = { truncated_normal = { mean = 0.0, std = 0.01, min = 1.0, max = 2.0 } }\n",
+                "initial.offset_deg",
+            ),
+        ];
+        for (text, key) in bad {
+            let e = Dispersions::from_toml(text).unwrap_err().0;
+            assert!(e.contains(key), "{text:?}: {e}");
+            assert_eq!(e.lines().count(), 1, "{e}");
+        }
+    }
+
+    #[test]
+    fn draws_respect_their_support() {
+        let mut rng = SplitMix64::new(7);
+        let t = Distribution::TruncatedNormal {
+            mean: 0.0,
+            std: 1.0,
+            min: 0.5,
+            max: 0.7,
+        };
+        let u = Distribution::Uniform([2.0, 3.0]);
+        for _ in 0..10_000 {
+            let x = t.draw(&mut rng).unwrap();
+            assert!((0.5..=0.7).contains(&x));
+            let y = u.draw(&mut rng).unwrap();
+            assert!((2.0..=3.0).contains(&y));
+        }
+    }
+}

@@ -1,0 +1,590 @@
+//! A study and its runs: what is fixed for the whole study (the nominal crane, the controller's belief,
+//! the reference, the dispersions, the seed), and one run k flown on the hardware-profile twin of its
+//! dispersed crane, reduced to one row of figures.
+
+use crate::dispersion::Dispersions;
+use crate::draw::{dispersed_crane, draw, realized_epsilon, Draw, MOVED_POINTS};
+use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
+use lsms_control::trajectory::Trajectory;
+use lsms_control::{Controller, Gains, Joint, Pulley};
+use lsms_twin::feasibility::check_motor_limits;
+use lsms_twin::profile::{twin_options, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
+use lsms_twin::runner::{
+    error_stats, fly, switches, LoopOptions, Observer, Plant, Run, Tick, TwinPlant,
+};
+use lsms_twin::suite::{SuiteTest, PLANT_HZ};
+use lsms_twin::{CraneModel, MotorModel, SpeedError};
+use std::time::Instant;
+
+/// What a study flies: one of the paper's tests or a trajectory file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StudyReference {
+    /// A test of the suite (Section IV), time-compressed by `time_scale` (1 = the full test).
+    Test {
+        /// The test.
+        test: SuiteTest,
+        /// Time compression (1 = the paper's test).
+        time_scale: f64,
+    },
+    /// A trajectory read from a file (its name, for reports).
+    File(String),
+}
+
+impl StudyReference {
+    /// The reference's name in reports (`all`, `shoulder@0.5`, `file:NAME`).
+    pub fn key(&self) -> String {
+        match self {
+            StudyReference::Test { test, time_scale } if *time_scale == 1.0 => test.key().into(),
+            StudyReference::Test { test, time_scale } => format!("{}@{time_scale}", test.key()),
+            StudyReference::File(name) => format!("file:{name}"),
+        }
+    }
+}
+
+/// Most runs one study may have (a larger study is refused before it starts).
+pub const MAX_RUNS: u64 = 100_000_000;
+
+/// Everything fixed for a study: built once, shared by every run (and every thread).
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The nominal crane (the URDF): what the controller believes, and what each run disperses.
+    pub crane: CraneModel,
+    /// The paper's controller on the nominal model (point pulleys, Gains::PAPER).
+    pub controller: Controller,
+    /// The trajectory flown by every run.
+    pub trajectory: Trajectory,
+    /// Where the trajectory came from.
+    pub reference: StudyReference,
+    /// The dispersions.
+    pub dispersions: Dispersions,
+    /// The study's seed.
+    pub seed: u64,
+    /// Number of runs.
+    pub runs: u64,
+}
+
+/// Why a study could not be set up.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct StudyError(pub String);
+
+impl Study {
+    /// A study of `runs` runs of `trajectory` on dispersed copies of `crane`, the trajectory checked
+    /// against the nominal crane's motor limits (a trajectory the nominal motors cannot fly is refused
+    /// before any run).
+    pub fn new(
+        crane: CraneModel,
+        trajectory: Trajectory,
+        reference: StudyReference,
+        dispersions: Dispersions,
+        seed: u64,
+        runs: u64,
+    ) -> Result<Study, StudyError> {
+        if runs == 0 || runs > MAX_RUNS {
+            return Err(StudyError(format!(
+                "--runs {runs} must be in [1, {MAX_RUNS}]"
+            )));
+        }
+        dispersions.check().map_err(|e| StudyError(e.0))?;
+        let controller = Controller::new(crane.analytic(), Gains::PAPER);
+        check_motor_limits(&crane, &controller, &trajectory).map_err(|e| {
+            StudyError(format!(
+                "{}: the motors cannot fly this trajectory: {e}",
+                reference.key()
+            ))
+        })?;
+        Ok(Study {
+            crane,
+            controller,
+            trajectory,
+            reference,
+            dispersions,
+            seed,
+            runs,
+        })
+    }
+
+    /// The draw of run k.
+    pub fn draw(&self, k: u64) -> Result<Draw, String> {
+        draw(
+            &self.dispersions,
+            &self.crane,
+            HARDWARE_SPEED_ERROR,
+            self.seed,
+            k,
+        )
+    }
+
+    /// The dispersed crane of run k (what [`Study::fly`] flies), or why it has none.
+    pub fn crane_of(&self, k: u64) -> Result<CraneModel, String> {
+        dispersed_crane(&self.crane, &self.draw(k)?)
+    }
+
+    /// Fly run k with `observer` watching (a recorder, a progress line, or `()`), and return its row,
+    /// the dispersed crane and the run's log (None when the draw or the crane failed).
+    pub fn fly(&self, k: u64, observer: &mut dyn Observer) -> Flight {
+        let start = Instant::now();
+        let mut row = RunRow::failed(k, String::new());
+        let d = match self.draw(k) {
+            Ok(d) => d,
+            Err(e) => {
+                row.error = e;
+                return Flight::failed(row, start);
+            }
+        };
+        row.twin_seed = d.twin_seed;
+        row.set_draw(&d);
+        let crane = match dispersed_crane(&self.crane, &d) {
+            Ok(c) => c,
+            Err(e) => {
+                row.error = e;
+                return Flight::failed(row, start);
+            }
+        };
+        let eps = realized_epsilon(
+            &self.controller.model,
+            &crane.analytic(),
+            &self.crane.envelope,
+        );
+        row.values[col::EPSILON] = eps;
+        let t0 = self.trajectory.start_time();
+        let theta_d0 = self.trajectory.sample(t0).theta;
+        let theta0: [f64; 3] =
+            std::array::from_fn(|i| theta_d0[i] + d.initial_offset_deg[i].to_radians());
+        let opts = lsms_twin::TwinOptions {
+            physics_hz: PLANT_HZ,
+            payload_kg: d.payload_kg,
+            motors: MotorModel::FirstOrder {
+                tau: d.motor_lag_s,
+                speed_error: SpeedError {
+                    bound: d.delta_bar,
+                    period: 4.0,
+                },
+            },
+            seed: d.twin_seed,
+            ..twin_options(ProfileKind::Hardware, theta0)
+        };
+        let mut plant = match TwinPlant::new(&crane, opts) {
+            Ok(p) => p,
+            Err(e) => {
+                row.error = format!("the twin of the dispersed crane: {e}");
+                return Flight::failed(row, start);
+            }
+        };
+        let mut law = self.controller.clone();
+        let mut watch = CableWatch::default();
+        let run = {
+            let mut both = Both(&mut watch, observer);
+            fly(
+                &mut plant,
+                &mut law,
+                &self.trajectory,
+                &LoopOptions::default(),
+                &mut both,
+            )
+        };
+        self.fill(&mut row, &d, &run, &watch);
+        if let Some(e) = &run.error {
+            row.error = format!("the run stopped: {e}");
+        }
+        row.values[col::WALL_S] = start.elapsed().as_secs_f64();
+        Flight {
+            row,
+            crane: Some(crane),
+            run: Some(run),
+        }
+    }
+
+    /// The row of run k (its log dropped).
+    pub fn row(&self, k: u64) -> RunRow {
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.fly(k, &mut ()).row)) {
+            Ok(r) => r,
+            Err(p) => {
+                let msg = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "unknown panic".into());
+                RunRow::failed(k, format!("the run panicked: {msg}"))
+            }
+        }
+    }
+
+    /// The figures of a flown run: Table III statistics, hold errors, Theorem 1–2 bounds, cables.
+    fn fill(&self, row: &mut RunRow, d: &Draw, run: &Run, watch: &CableWatch) {
+        let t0 = self.trajectory.start_time();
+        let stats = error_stats(&run.ticks, t0);
+        let v = &mut row.values;
+        for j in 0..3 {
+            v[col::MAX_E + j] = stats.max_deg[j];
+            v[col::MEAN_E + j] = stats.mean_deg[j];
+            v[col::STD_E + j] = stats.std_deg[j];
+            v[col::HOLD_E + j] = run
+                .ticks
+                .iter()
+                .filter(|t| t.theta_d_dot.iter().all(|r| r.abs() < 1e-12))
+                .map(|t| t.e[j].abs().to_degrees())
+                .fold(0.0, f64::max);
+        }
+        let theta_d_bar = run
+            .ticks
+            .iter()
+            .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
+            .fold(0.0, f64::max);
+        // The initial error the plant actually started with (the drawn offset, plus the sag of the
+        // twin's static start): the first tick's.
+        let off = run.ticks.first().map(|t| t.e).unwrap_or([0.0; 3]);
+        let ctl = &self.controller;
+        let t1 = theorem1(
+            ctl.model.act.i0,
+            ctl.gains.kappa0,
+            d.delta_bar[0],
+            THEOREM_MU,
+            off[0],
+        );
+        let t2 = theorem2_for(
+            ctl,
+            &self.crane.envelope,
+            &Theorem2Inputs {
+                epsilon: v[col::EPSILON],
+                xi: THEOREM_MU,
+                mu: THEOREM_MU,
+                delta_bar: d.delta_bar[1].hypot(d.delta_bar[2]),
+                theta_d_bar,
+                e_initial: off[1].hypot(off[2]),
+            },
+        );
+        // Eq. (38), (41): the exponential phase starts at the initial error, the ultimate bound holds
+        // after it; over the whole run the error is bounded by the larger of the two.
+        let b0 = t1.ultimate_bound.max(off[0].abs());
+        let b12 = t2.ultimate_bound.max(off[1].hypot(off[2]));
+        let m0 = run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max);
+        let m12 = run
+            .ticks
+            .iter()
+            .map(|t| t.e[1].hypot(t.e[2]))
+            .fold(0.0, f64::max);
+        v[col::BOUND_E0] = b0.to_degrees();
+        v[col::MEASURED_E0] = m0.to_degrees();
+        v[col::BOUND_E12] = b12.to_degrees();
+        v[col::MEASURED_E12] = m12.to_degrees();
+        v[col::MIN_TENSION] = watch.min_tension;
+        v[col::SWITCH_LAG] = switch_lag_deg(&run.ticks);
+        row.slack_steps = watch.slack_steps;
+        row.theorem1_met = t1.conditions_met;
+        row.theorem2_met = t2.conditions_met && t2.gain_ratio_ok;
+        row.inside_bound = run.error.is_none() && m0 <= b0 && m12 <= b12;
+    }
+}
+
+/// A flown run: its row, and (unless the draw or crane failed) the crane and the log.
+pub struct Flight {
+    /// The run's row.
+    pub row: RunRow,
+    /// The dispersed crane flown.
+    pub crane: Option<CraneModel>,
+    /// The log of every control tick.
+    pub run: Option<Run>,
+}
+
+impl Flight {
+    fn failed(mut row: RunRow, start: Instant) -> Flight {
+        row.values[col::WALL_S] = start.elapsed().as_secs_f64();
+        Flight {
+            row,
+            crane: None,
+            run: None,
+        }
+    }
+}
+
+/// Two observers fed in turn (the cable watch and the caller's).
+struct Both<'a>(&'a mut CableWatch, &'a mut dyn Observer);
+
+impl Observer for Both<'_> {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        self.1.tick(tick, plant);
+    }
+    fn step(&mut self, plant: &dyn Plant) {
+        self.0.step(plant);
+        self.1.step(plant);
+    }
+}
+
+/// Watches every physics step: the smallest cable tension and the steps with a slack cable.
+struct CableWatch {
+    min_tension: f64,
+    slack_steps: u64,
+}
+
+impl Default for CableWatch {
+    fn default() -> Self {
+        CableWatch {
+            min_tension: f64::INFINITY,
+            slack_steps: 0,
+        }
+    }
+}
+
+impl Observer for CableWatch {
+    fn step(&mut self, plant: &dyn Plant) {
+        let o = plant.observe();
+        let t = o.tension[0].min(o.tension[1]);
+        self.min_tension = self.min_tension.min(t);
+        if t <= 0.0 {
+            self.slack_steps += 1;
+        }
+    }
+}
+
+/// The largest lag (deg) between a configuration change the controller believed and the plant's
+/// contact change of the same cable and kind nearest in time: |Δθ1| for cable A, |Δθ2| for B. 0 when
+/// nothing switched; NaN when a believed switch has no plant counterpart.
+pub fn switch_lag_deg(ticks: &[Tick]) -> f64 {
+    let sw = switches(ticks);
+    let mut lag = 0.0f64;
+    for b in sw.iter().filter(|s| s.believed) {
+        let j = match b.cable {
+            lsms_control::Cable::A => 0,
+            lsms_control::Cable::B => 1,
+        };
+        let nearest = sw
+            .iter()
+            .filter(|p| !p.believed && p.cable == b.cable && p.change == b.change)
+            .min_by(|x, y| (x.t - b.t).abs().total_cmp(&(y.t - b.t).abs()));
+        match nearest {
+            Some(p) => lag = lag.max((p.theta_deg[j] - b.theta_deg[j]).abs()),
+            None => return f64::NAN,
+        }
+    }
+    lag
+}
+
+/// Indices of the f64 columns of [`RunRow::values`].
+pub mod col {
+    /// First of the 16 point shifts (A x, A z, B x, B z, D x, D y, …, J y).
+    pub const SHIFT: usize = 0;
+    /// First of the radii of D, F, H, I.
+    pub const RADIUS: usize = 16;
+    /// EA of A, B.
+    pub const EA: usize = 20;
+    /// Damping of A, B.
+    pub const DAMPING: usize = 22;
+    /// Payload.
+    pub const PAYLOAD: usize = 24;
+    /// Motor lag.
+    pub const LAG: usize = 25;
+    /// δ̄ of the three motors.
+    pub const DELTA: usize = 26;
+    /// Initial offsets.
+    pub const OFFSET: usize = 29;
+    /// Number of drawn columns (every column before it is a drawn value).
+    pub const N_DRAWN: usize = 32;
+    /// Realized ε of Assumption 4.
+    pub const EPSILON: usize = 32;
+    /// max |e_i|.
+    pub const MAX_E: usize = 33;
+    /// mean |e_i|.
+    pub const MEAN_E: usize = 36;
+    /// std |e_i|.
+    pub const STD_E: usize = 39;
+    /// Position-hold max |e_i|.
+    pub const HOLD_E: usize = 42;
+    /// Theorem 1 bound.
+    pub const BOUND_E0: usize = 45;
+    /// Measured max |e0|.
+    pub const MEASURED_E0: usize = 46;
+    /// Theorem 2 bound.
+    pub const BOUND_E12: usize = 47;
+    /// Measured max ‖(e1, e2)‖.
+    pub const MEASURED_E12: usize = 48;
+    /// Smallest tension.
+    pub const MIN_TENSION: usize = 49;
+    /// Switch lag.
+    pub const SWITCH_LAG: usize = 50;
+    /// Wall time.
+    pub const WALL_S: usize = 51;
+    /// Number of f64 columns.
+    pub const N: usize = 52;
+}
+
+/// Name and meaning of each f64 column of [`RunRow::values`], in order.
+pub fn value_columns() -> Vec<(String, String)> {
+    let mut out = Vec::with_capacity(col::N);
+    for p in MOVED_POINTS {
+        let axes = match p {
+            lsms_control::Point::A | lsms_control::Point::B => ["x", "z"],
+            _ => ["x", "y"],
+        };
+        for a in axes {
+            out.push((
+                format!("shift_{}_{a}_m", p.letter().to_ascii_lowercase()),
+                format!("drawn: shift of point {p} along {a} of its carrier's frame (m)"),
+            ));
+        }
+    }
+    for p in Pulley::ALL {
+        out.push((
+            format!("radius_{}_m", p.point().letter().to_ascii_lowercase()),
+            format!("drawn: radius of pulley {p} (m)"),
+        ));
+    }
+    for c in ["a", "b"] {
+        out.push((
+            format!("ea_{c}_n"),
+            format!("drawn: EA of cable {} (N)", c.to_uppercase()),
+        ));
+    }
+    for c in ["a", "b"] {
+        out.push((
+            format!("damping_{c}_ns"),
+            format!("drawn: axial damping of cable {} (N s)", c.to_uppercase()),
+        ));
+    }
+    out.push(("payload_kg".into(), "drawn: payload at K (kg)".into()));
+    out.push((
+        "motor_lag_s".into(),
+        "drawn: motor lag τ of the three motors (s)".into(),
+    ));
+    for m in ["0", "a", "b"] {
+        out.push((
+            format!("delta_bar_{m}_rad_s"),
+            format!(
+                "drawn: speed-error amplitude δ̄ of motor {} (rad/s, Assumption 5)",
+                m.to_uppercase()
+            ),
+        ));
+    }
+    for j in Joint::ALL {
+        out.push((
+            format!("offset_{}_deg", j.index()),
+            format!("drawn: initial offset of θ{} from θ_d(t0) (deg)", j.index()),
+        ));
+    }
+    out.push((
+        "epsilon".into(),
+        "derived: tolerance ε of Assumption 4 (Eq. 28) of the nominal model against this crane"
+            .into(),
+    ));
+    for (prefix, what) in [
+        ("max_e", "max |e_i| (deg), Table III"),
+        ("mean_e", "mean |e_i| (deg), Table III"),
+        ("std_e", "std |e_i| (deg), Table III"),
+        (
+            "hold_e",
+            "max |e_i| while θ_d is at rest (deg), position hold",
+        ),
+    ] {
+        for j in 0..3 {
+            out.push((
+                format!("{prefix}{j}_deg"),
+                format!("result: {what}, joint {j}"),
+            ));
+        }
+    }
+    out.push((
+        "bound_e0_deg".into(),
+        "result: Theorem 1 bound max(|e0(t0)|, i0 δ̄0/(κ0 μ0)) (deg), Eq. (38)".into(),
+    ));
+    out.push(("measured_e0_deg".into(), "result: max |e0| (deg)".into()));
+    out.push((
+        "bound_e12_deg".into(),
+        "result: Theorem 2 bound max(‖e(t0)‖, ultimate bound) of ‖(e1, e2)‖ (deg), Eq. (41)".into(),
+    ));
+    out.push((
+        "measured_e12_deg".into(),
+        "result: max ‖(e1, e2)‖ (deg)".into(),
+    ));
+    out.push((
+        "min_tension_n".into(),
+        "result: smallest tension of A and B over every physics step (N)".into(),
+    ));
+    out.push((
+        "switch_lag_deg".into(),
+        "result: largest lag between a believed switch and the plant's contact change (deg)".into(),
+    ));
+    out.push((
+        "wall_s".into(),
+        "wall time of the run (s); not reproducible".into(),
+    ));
+    debug_assert_eq!(out.len(), col::N);
+    out
+}
+
+/// One run's row: its id, seed, error (empty when it flew), counts, flags and the f64 columns of
+/// [`value_columns`] (NaN where a failed run has no value).
+#[derive(Clone, Debug)]
+pub struct RunRow {
+    /// Run id k.
+    pub run: u64,
+    /// The twin's seed (sensor noise, speed-error phases).
+    pub twin_seed: u64,
+    /// Why the run failed; empty when it flew to the end.
+    pub error: String,
+    /// Physics steps with a slack cable.
+    pub slack_steps: u64,
+    /// Whether Theorem 1's conditions (Eq. 37) hold for this run.
+    pub theorem1_met: bool,
+    /// Whether Theorem 2's conditions (Eq. 39, 40) hold for this run.
+    pub theorem2_met: bool,
+    /// Whether the run flew and max |e0|, max ‖(e1, e2)‖ stayed within both bounds.
+    pub inside_bound: bool,
+    /// The f64 columns.
+    pub values: [f64; col::N],
+}
+
+impl PartialEq for RunRow {
+    /// Bit equality of every column but the wall time.
+    fn eq(&self, o: &RunRow) -> bool {
+        self.run == o.run
+            && self.twin_seed == o.twin_seed
+            && self.error == o.error
+            && self.slack_steps == o.slack_steps
+            && self.theorem1_met == o.theorem1_met
+            && self.theorem2_met == o.theorem2_met
+            && self.inside_bound == o.inside_bound
+            && self
+                .values
+                .iter()
+                .zip(o.values.iter())
+                .enumerate()
+                .all(|(i, (a, b))| i == col::WALL_S || a.to_bits() == b.to_bits())
+    }
+}
+
+impl RunRow {
+    /// A row of run k that failed for `error` (every value NaN).
+    pub fn failed(run: u64, error: String) -> RunRow {
+        RunRow {
+            run,
+            twin_seed: 0,
+            error,
+            slack_steps: 0,
+            theorem1_met: false,
+            theorem2_met: false,
+            inside_bound: false,
+            values: [f64::NAN; col::N],
+        }
+    }
+
+    /// Whether the run flew to the end.
+    pub fn ok(&self) -> bool {
+        self.error.is_empty()
+    }
+
+    /// Copy the drawn values into their columns.
+    fn set_draw(&mut self, d: &Draw) {
+        let v = &mut self.values;
+        for (k, s) in d.shift_m.iter().enumerate() {
+            v[col::SHIFT + 2 * k] = s[0];
+            v[col::SHIFT + 2 * k + 1] = s[1];
+        }
+        v[col::RADIUS..col::RADIUS + 4].copy_from_slice(&d.pulley_radius_m);
+        v[col::EA..col::EA + 2].copy_from_slice(&d.ea_n);
+        v[col::DAMPING..col::DAMPING + 2].copy_from_slice(&d.damping_ns);
+        v[col::PAYLOAD] = d.payload_kg;
+        v[col::LAG] = d.motor_lag_s;
+        v[col::DELTA..col::DELTA + 3].copy_from_slice(&d.delta_bar);
+        v[col::OFFSET..col::OFFSET + 3].copy_from_slice(&d.initial_offset_deg);
+    }
+}

@@ -1,0 +1,470 @@
+//! `lsms montecarlo`: Monte Carlo dispersion analysis of the closed loop on the hardware-profile twin
+//! (lsms_montecarlo), locally on all cores, as one shard of a cluster job array, or merged.
+
+use crate::fly::{finish, progress, read_trajectory, TestArg};
+use crate::Failure;
+use lsms_montecarlo::run::col;
+use lsms_montecarlo::table::{csv, write_parquet, StudyMeta, FORMAT};
+use lsms_montecarlo::{
+    merge, run_many, summarize, Dispersions, RunRow, Shard, Study, StudyReference,
+};
+use lsms_record::study_figures::{write_histograms, write_scatter, HistogramPanel};
+use lsms_record::{RecordOptions, Session};
+use lsms_twin::runner::{Observer, Plant, Tick};
+use lsms_twin::suite::SuiteTest;
+use lsms_twin::{default_urdf_path, CraneModel};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// `lsms montecarlo` arguments.
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct MonteCarloArgs {
+    #[command(subcommand)]
+    pub cmd: Option<MonteCarloCmd>,
+    #[command(flatten)]
+    pub study: StudyArgs,
+}
+
+/// `lsms montecarlo` subcommands.
+#[derive(clap::Subcommand)]
+pub enum MonteCarloCmd {
+    /// Merge the parts DIR/part-I.parquet of a sharded study into DIR/runs.parquet, runs.csv,
+    /// summary.json and the figures, exactly as one local study writes them.
+    Merge {
+        /// The study directory holding the parts.
+        dir: PathBuf,
+        /// Print the summary as JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The flags of a study (and of `--rerun`).
+#[derive(clap::Args)]
+pub struct StudyArgs {
+    /// Number of runs of the study (1 to 100,000,000).
+    #[arg(long, default_value_t = 1000)]
+    pub runs: u64,
+    /// The paper's test every run flies (default: all joints, 180 s).
+    #[arg(long, value_enum, conflicts_with = "trajectory")]
+    pub test: Option<TestArg>,
+    /// A trajectory file every run flies instead of a test (as `lsms run --trajectory`).
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: Option<PathBuf>,
+    /// Compress the test's time by this factor (1 = the paper's test; for short studies).
+    #[arg(long = "time-scale", default_value_t = 1.0)]
+    pub time_scale: f64,
+    /// Dispersions (TOML; default: the built-in ones of docs/montecarlo.md).
+    #[arg(long, value_name = "FILE.toml")]
+    pub dispersions: Option<PathBuf>,
+    /// Seed of the study: run k depends on (seed, k) only.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "montecarlo")]
+    pub out: PathBuf,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// Compute only shard I of N (a deterministic slice of the runs) into DIR/part-I.parquet.
+    #[arg(long, value_name = "I/N", conflicts_with = "rerun")]
+    pub shard: Option<String>,
+    /// Fly run K alone again (bit-identical to its row in the study), and print its row.
+    #[arg(long, value_name = "K")]
+    pub rerun: Option<u64>,
+    /// With --rerun: write a Rerun recording of the run to FILE (.rrd).
+    #[arg(long, value_name = "FILE", requires = "rerun")]
+    pub rrd: Option<PathBuf>,
+    /// With --rerun: write the run's figure (as `lsms suite --plots`) to DIR.
+    #[arg(long, value_name = "DIR", requires = "rerun")]
+    pub plots: Option<PathBuf>,
+    /// URDF of the nominal crane (default: the built-in assets/lsms.urdf).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Print the summary (or the rerun's row) as JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Most worker threads.
+const MAX_JOBS: usize = 1024;
+
+fn suite_test(t: TestArg) -> SuiteTest {
+    match t {
+        TestArg::Waist => SuiteTest::Waist,
+        TestArg::Shoulder => SuiteTest::Shoulder,
+        TestArg::Elbow => SuiteTest::Elbow,
+        TestArg::All => SuiteTest::All,
+    }
+}
+
+/// FNV-1a of bytes (the crane's identity in the study metadata).
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01B3)
+    })
+}
+
+/// The study the flags describe, every input checked, and its metadata.
+fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
+    if !(a.time_scale.is_finite() && a.time_scale > 0.0 && a.time_scale <= 1.0) {
+        return Err(Failure(format!(
+            "--time-scale {} must be in (0, 1]",
+            a.time_scale
+        )));
+    }
+    let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
+    let text = lsms_twin::files::read_input(&path)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    let crane = CraneModel::from_urdf_str(&text)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    let dispersions = match &a.dispersions {
+        Some(p) => {
+            let t = lsms_twin::files::read_input(p)
+                .map_err(|e| Failure(format!("{}: {e}", p.display())))?;
+            Dispersions::from_toml(&t).map_err(|e| Failure(format!("{}: {e}", p.display())))?
+        }
+        None => Dispersions::default(),
+    };
+    let (trajectory, reference) = match (&a.trajectory, a.test) {
+        (Some(p), _) => {
+            if a.time_scale != 1.0 {
+                return Err(Failure("--time-scale applies to --test only".into()));
+            }
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default();
+            (read_trajectory(p, &crane)?, StudyReference::File(name))
+        }
+        (None, t) => {
+            let test = suite_test(t.unwrap_or(TestArg::All));
+            let traj = test
+                .trajectory(a.time_scale, &crane.envelope, &crane.limits)
+                .map_err(|e| Failure(format!("{}: {e}", test.key())))?;
+            (
+                traj,
+                StudyReference::Test {
+                    test,
+                    time_scale: a.time_scale,
+                },
+            )
+        }
+    };
+    let meta = StudyMeta {
+        format: FORMAT.into(),
+        seed: a.seed,
+        runs: a.runs,
+        reference: reference.key(),
+        crane: format!("{} urdf-fnv1a:{:016x}", crane.name, fnv(text.as_bytes())),
+        dispersions: serde_json::to_value(dispersions)?,
+        shard: None,
+        shard_command: None,
+    };
+    let s = Study::new(crane, trajectory, reference, dispersions, a.seed, a.runs)?;
+    Ok((s, meta))
+}
+
+/// The command that computes shard `{I}` of `count` of this study (printed by merge for missing parts).
+fn shard_command(a: &StudyArgs, count: u64) -> String {
+    let q = |p: &Path| format!("'{}'", p.display().to_string().replace('\'', "'\\''"));
+    let mut c = format!("lsms montecarlo --runs {} --seed {}", a.runs, a.seed);
+    match (&a.trajectory, a.test) {
+        (Some(p), _) => c += &format!(" --trajectory {}", q(p)),
+        (None, t) => {
+            c += &format!(" --test {}", suite_test(t.unwrap_or(TestArg::All)).key());
+            if a.time_scale != 1.0 {
+                c += &format!(" --time-scale {}", a.time_scale);
+            }
+        }
+    }
+    if let Some(p) = &a.dispersions {
+        c += &format!(" --dispersions {}", q(p));
+    }
+    if let Some(p) = &a.urdf {
+        c += &format!(" --urdf {}", q(p));
+    }
+    c + &format!(" --out {} --shard {{I}}/{count}", q(&a.out))
+}
+
+/// Create the output directory (a clear error if it cannot be written).
+fn out_dir(dir: &Path) -> Result<(), Failure> {
+    std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
+    let probe = dir.join(format!(".lsms-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| Failure(format!("{}: cannot write there: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// A progress bar with rate and ETA on a terminal; nothing otherwise.
+fn bar(total: u64, label: &str) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(total);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{elapsed_precise}] {bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b.set_message(label.to_string());
+    b
+}
+
+/// `lsms montecarlo`.
+pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
+    if let Some(MonteCarloCmd::Merge { dir, json }) = &a.cmd {
+        let (meta, rows) = merge(dir)?;
+        return finish_study(dir, &meta, &rows, *json);
+    }
+    let a = &a.study;
+    let jobs = a.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    if jobs == 0 || jobs > MAX_JOBS {
+        return Err(Failure(format!("--jobs {jobs} must be in [1, {MAX_JOBS}]")));
+    }
+    let shard = a
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s, a.runs))
+        .transpose()?;
+    if let Some(k) = a.rerun {
+        if k >= a.runs {
+            return Err(Failure(format!(
+                "--rerun {k}: the study has runs 0 to {}",
+                a.runs - 1
+            )));
+        }
+    }
+    let (study, mut meta) = study(a)?;
+    if let Some(k) = a.rerun {
+        return rerun(a, &study, k);
+    }
+    out_dir(&a.out)?;
+    let ids = match shard {
+        Some(s) => s.runs(a.runs),
+        None => 0..a.runs,
+    };
+    let label = match shard {
+        Some(s) => format!("shard {}/{}", s.index, s.count),
+        None => "montecarlo".into(),
+    };
+    let pb = bar(ids.end - ids.start, &label);
+    let start = std::time::Instant::now();
+    let rows = run_many(&study, ids.clone(), jobs, &|done| pb.set_position(done))?;
+    pb.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let sim: f64 = rows.iter().filter(|r| r.ok()).count() as f64
+        * (study.trajectory.end_time() - study.trajectory.start_time());
+    eprintln!(
+        "{label}: {} runs in {wall:.1} s on {jobs} jobs ({:.1} runs/min, {:.1} simulated s per wall s)",
+        rows.len(),
+        rows.len() as f64 / wall * 60.0,
+        sim / wall
+    );
+    match shard {
+        Some(s) => {
+            meta.shard = Some([s.index, s.count]);
+            meta.shard_command = Some(shard_command(a, s.count));
+            let path = lsms_montecarlo::shard::part_path(&a.out, s.index);
+            write_parquet(&path, &rows, &meta)?;
+            out!("{}", path.display());
+            Ok(())
+        }
+        None => finish_study(&a.out, &meta, &rows, a.json),
+    }
+}
+
+/// Write the study's outputs (table, CSV, summary, figures) into `dir` and print the summary.
+fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Result<(), Failure> {
+    out_dir(dir)?;
+    let summary = summarize(rows);
+    write_parquet(&dir.join("runs.parquet"), rows, meta)?;
+    let file = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        lsms_twin::files::write_whole(&p, bytes)
+            .map_err(|e| Failure(format!("{}: {e}", p.display())))
+    };
+    file("runs.csv", csv(rows).as_bytes())?;
+    let doc = serde_json::json!({ "study": meta, "summary": summary });
+    file(
+        "summary.json",
+        serde_json::to_string_pretty(&doc)?.as_bytes(),
+    )?;
+    figures(dir, meta, rows, &summary)?;
+    if json {
+        out!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        out!(
+            "Monte Carlo study: {} runs of '{}' on the hardware twin, seed {}",
+            meta.runs,
+            meta.reference,
+            meta.seed
+        );
+        out!("{}", summary.text());
+        out!(
+            "wrote {0}/runs.parquet, {0}/runs.csv, {0}/summary.json, {0}/hist.png, {0}/scatter.png",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// hist.png (max |e_i| per joint with the bounds) and scatter.png (max ‖(e1, e2)‖ against the most
+/// influential dispersed parameter).
+fn figures(
+    dir: &Path,
+    meta: &StudyMeta,
+    rows: &[RunRow],
+    s: &lsms_montecarlo::Summary,
+) -> Result<(), Failure> {
+    let flown: Vec<&RunRow> = rows.iter().filter(|r| r.ok()).collect();
+    let column = |i: usize| -> Vec<f64> { flown.iter().map(|r| r.values[i]).collect() };
+    let e: Vec<Vec<f64>> = (0..3).map(|j| column(col::MAX_E + j)).collect();
+    let bounds = |sp: &lsms_montecarlo::summary::Spread, which: &str| {
+        vec![
+            (
+                sp.percentiles[0],
+                format!("{which}, median {:.3}°", sp.percentiles[0]),
+            ),
+            (
+                flown
+                    .iter()
+                    .map(|r| {
+                        r.values[if which == "Theorem 1" {
+                            col::BOUND_E0
+                        } else {
+                            col::BOUND_E12
+                        }]
+                    })
+                    .fold(f64::INFINITY, f64::min),
+                format!("{which}, smallest"),
+            ),
+        ]
+    };
+    let panels = [
+        HistogramPanel {
+            title: "max |e0| [deg]".into(),
+            values: &e[0],
+            bounds: bounds(&s.bound_e0_deg, "Theorem 1"),
+        },
+        HistogramPanel {
+            title: "max |e1| [deg]".into(),
+            values: &e[1],
+            bounds: bounds(&s.bound_e12_deg, "Theorem 2"),
+        },
+        HistogramPanel {
+            title: "max |e2| [deg]".into(),
+            values: &e[2],
+            bounds: bounds(&s.bound_e12_deg, "Theorem 2"),
+        },
+    ];
+    let title = format!(
+        "Monte Carlo: {} runs of '{}' (seed {}), {} flew",
+        meta.runs, meta.reference, meta.seed, s.flown
+    );
+    write_histograms(&dir.join("hist.png"), &title, &panels)?;
+    let names = lsms_montecarlo::run::value_columns();
+    let top = s
+        .influence
+        .first()
+        .and_then(|i| names.iter().position(|n| n.0 == i.parameter))
+        .unwrap_or(col::PAYLOAD);
+    let rho = s.influence.first().map(|i| i.rho_e12).unwrap_or(0.0);
+    write_scatter(
+        &dir.join("scatter.png"),
+        &format!(
+            "max ‖(e1, e2)‖ against {} (Spearman ρ = {rho:+.3})",
+            names[top].0
+        ),
+        &names[top].0,
+        "max ‖(e1, e2)‖ [deg]",
+        &column(top),
+        &column(col::MEASURED_E12),
+        Some(&column(col::BOUND_E12)),
+    )?;
+    Ok(())
+}
+
+/// The run's progress line and recording, fed the same ticks.
+struct RerunObserver {
+    progress: crate::fly::Progress,
+    recorder: Option<lsms_record::Recorder>,
+}
+
+impl Observer for RerunObserver {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        self.progress.tick(tick, plant);
+        if let Some(r) = self.recorder.as_mut() {
+            r.tick(tick, plant);
+        }
+    }
+}
+
+/// `--rerun K`: fly run k alone with its recording and figure, print its row.
+fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
+    let session = Session::open(&RecordOptions {
+        rrd: a.rrd.clone(),
+        ..RecordOptions::default()
+    })?;
+    let label = format!("run {k}");
+    let crane = study.crane_of(k);
+    let mut obs = RerunObserver {
+        progress: progress(&label, study.trajectory.end_time()),
+        recorder: None,
+    };
+    if let (Some(ses), Ok(c)) = (&session, &crane) {
+        obs.recorder = Some(ses.recorder(&label, c)?);
+    }
+    let flight = study.fly(k, &mut obs);
+    finish(&obs.progress);
+    if let Some(r) = obs.recorder.take() {
+        r.finish(flight.run.as_ref())?;
+    }
+    if let Some(ses) = session {
+        ses.close()?;
+    }
+    if let (Some(dir), Some(run)) = (&a.plots, &flight.run) {
+        match &study.reference {
+            StudyReference::Test { test, .. } => {
+                lsms_record::figures::write_suite_figure(dir, *test, &run.ticks)?;
+            }
+            StudyReference::File(_) => {
+                return Err(Failure("--plots draws the figure of a --test only".into()))
+            }
+        }
+    }
+    let row = &flight.row;
+    let names = lsms_montecarlo::table::columns();
+    let fixed = [
+        serde_json::json!(row.run),
+        serde_json::json!(row.twin_seed),
+        serde_json::json!(row.error),
+        serde_json::json!(row.slack_steps),
+        serde_json::json!(row.theorem1_met),
+        serde_json::json!(row.theorem2_met),
+        serde_json::json!(row.inside_bound),
+    ];
+    let values = fixed
+        .into_iter()
+        .chain(row.values.iter().map(|v| serde_json::json!(v)));
+    if a.json {
+        let m: serde_json::Map<String, serde_json::Value> =
+            names.iter().map(|n| n.0.clone()).zip(values).collect();
+        out!("{}", serde_json::to_string_pretty(&m)?);
+    } else {
+        for ((name, _), v) in names.iter().zip(values) {
+            out!("{name:<20} {v}");
+        }
+    }
+    if !row.error.is_empty() {
+        return Err(Failure(format!("run {k} failed: {}", row.error)));
+    }
+    Ok(())
+}
