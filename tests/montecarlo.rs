@@ -362,3 +362,16 @@ fn a_slurm_job_array_computes_the_local_table() {
         "{text}"
     );
 }
+
+#[test]
+fn the_docs_name_every_column() {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/montecarlo.md"))
+            .unwrap();
+    for (name, _) in lsms_montecarlo::table::columns() {
+        assert!(
+            doc.contains(&format!("`{name}`")),
+            "docs/montecarlo.md does not name `{name}`"
+        );
+    }
+}

@@ -302,6 +302,16 @@ mod tests {
         for p in Pulley::ALL {
             assert_eq!(r[p], x.pulley_radius_m[p.index()]);
         }
+        // A crane whose pulley D sits on the shoulder joint C has no transition θ1*: refused.
+        // Pulley D moved beyond E along the arm: A, D, E become colinear, but D never lies between
+        // A and E, so cable A has no transition θ1* (Eq. 4): the draw is refused with the reason.
+        let mut beyond = x;
+        beyond.shift_m[2] = [-2.0 - c.point(Point::D).x, -c.point(Point::D).y];
+        let e = dispersed_crane(&c, &beyond).unwrap_err();
+        assert!(
+            e.contains("impossible geometry") && e.contains("theta1*"),
+            "{e}"
+        );
         // Its ε against the nominal is of the order of the drawn shifts, and 0 against itself.
         let eps = realized_epsilon(&c.analytic(), &real.analytic(), &c.envelope);
         assert!(eps > 0.0 && eps < 0.05, "ε = {eps}");

@@ -41,8 +41,9 @@ impl StudyReference {
     }
 }
 
-/// Most runs one study may have (a larger study is refused before it starts).
-pub const MAX_RUNS: u64 = 100_000_000;
+/// Most runs one study may have (a larger study is refused before it starts): a row is about 600
+/// bytes in memory, and a local study or a merge holds every row, so 2·10⁶ runs take about 1.2 GB.
+pub const MAX_RUNS: u64 = 2_000_000;
 
 /// Everything fixed for a study: built once, shared by every run (and every thread).
 #[derive(Clone, Debug)]
