@@ -38,6 +38,14 @@ pub enum MonteCarloCmd {
         #[arg(long)]
         json: bool,
     },
+    /// Summarize DIR/runs.parquet again: print the summary, rewrite summary.json and the figures.
+    Summary {
+        /// The study directory holding runs.parquet.
+        dir: PathBuf,
+        /// Print the summary as JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// The flags of a study (and of `--rerun`).
@@ -218,6 +226,16 @@ fn bar(total: u64, label: &str) -> indicatif::ProgressBar {
 pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
     if let Some(MonteCarloCmd::Merge { dir, json }) = &a.cmd {
         let (meta, rows) = merge(dir)?;
+        return finish_study(dir, &meta, &rows, *json);
+    }
+    if let Some(MonteCarloCmd::Summary { dir, json }) = &a.cmd {
+        let (meta, rows) = lsms_montecarlo::table::read_parquet(&dir.join("runs.parquet"))?;
+        if meta.shard.is_some() {
+            return Err(Failure(format!(
+                "{}: runs.parquet is a shard's part; merge the parts first",
+                dir.display()
+            )));
+        }
         return finish_study(dir, &meta, &rows, *json);
     }
     let a = &a.study;

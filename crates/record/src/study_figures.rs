@@ -32,9 +32,9 @@ fn save(path: &Path, buf: &[u8], size: (u32, u32)) -> Result<(), RecordError> {
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }
 
-/// Number of bins of a histogram of n values (Sturges, at least 10, at most 60).
+/// Number of bins of a histogram of n values (√n, at least 10, at most 60).
 fn bins(n: usize) -> usize {
-    ((n.max(1) as f64).log2().ceil() as usize + 1).clamp(10, 60)
+    ((n as f64).sqrt().ceil() as usize).clamp(10, 60)
 }
 
 /// Write histograms of the panels side by side to `path` (PNG, whole or not at all).
