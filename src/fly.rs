@@ -248,6 +248,13 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         (PlantArg::Analytic, _) => PlantKind::Analytic,
         (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
         (PlantArg::Twin, crate::validate::CableArg::Wrap) => PlantKind::Twin(CableKind::Wrap),
+        (PlantArg::Twin, crate::validate::CableArg::Rope) => {
+            return Err(Failure(
+                "--cable rope: Rapier's rope chain runs only the kinematic validation \
+(lsms validate --cable rope); fly it with --cable wrap or beads"
+                    .into(),
+            ))
+        }
     };
     if plant == PlantKind::Twin(CableKind::Beads) {
         eprintln!(

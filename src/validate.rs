@@ -1,13 +1,17 @@
 //! `lsms validate`: drive shoulder and elbow slowly across Ω_s in the dynamic twin with the paper's
-//! controller and compare where spreader contact emerged with the analytic transitions (issue §6).
+//! controller and compare where spreader contact emerged with the analytic transitions (issue §6);
+//! with `--cable beads`, move the crane along the same sweep as prescribed motion and compare the
+//! bead chains' narrow-phase contact with the wrap model's (issue 15).
 
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::validate::{
-    run_validation, run_validation_beads, run_validation_believing, ValidateOptions, ValidateReport,
+    run_kinematic_validation, run_validation, run_validation_beads, run_validation_believing,
+    KinematicReport, ValidateOptions, ValidateReport, MAX_SPOOL_TENSION,
 };
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -46,6 +50,18 @@ pub struct ValidateArgs {
     /// Beads of the longer cable (bead model only; default lsms_twin::beads::DEFAULT_BEADS).
     #[arg(long)]
     pub beads: Option<usize>,
+    /// Spool tension (N) of both cables in the kinematic bead validation (default: each cable's
+    /// static tension of the wrap model at the start pose).
+    #[arg(long, allow_negative_numbers = true)]
+    pub tension: Option<f64>,
+    /// Bead model only: fly the paper's controller on the bead plant instead of the kinematic
+    /// cross-check (experimental: the controller does not hold the crane on it, docs/beads.md).
+    #[arg(long = "closed-loop")]
+    pub closed_loop: bool,
+    /// Kinematic chain validation only: linear damping (1/s) of the beads or rope particles
+    /// (default lsms_twin::beads::KINEMATIC_DAMPING).
+    #[arg(long = "bead-damping", allow_negative_numbers = true)]
+    pub bead_damping: Option<f64>,
 }
 
 /// The cable model of `--cable`.
@@ -55,6 +71,8 @@ pub enum CableArg {
     Wrap,
     /// Chains of rigid beads linked by Rapier rope joints over the pulley colliders.
     Beads,
+    /// Rapier's soft-body rope over the pulley colliders (kinematic validation only).
+    Rope,
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -120,6 +138,119 @@ fn print_table(r: &ValidateReport, radius: &str) {
     );
 }
 
+fn spreader_json(s: &lsms_twin::validate::SpreaderResult) -> serde_json::Value {
+    json!({
+        "analytic_deg": s.analytic_deg,
+        "emerged_down_deg": s.emerged_down_deg,
+        "emerged_up_deg": s.emerged_up_deg,
+        "changes_down": s.changes_down,
+        "changes_up": s.changes_up,
+    })
+}
+
+fn cable_name(c: CableArg) -> &'static str {
+    match c {
+        CableArg::Wrap => "wrap",
+        CableArg::Beads => "beads",
+        CableArg::Rope => "rope",
+    }
+}
+
+fn kinematic_json(r: &KinematicReport, cable: CableArg) -> serde_json::Value {
+    let mut sp = serde_json::Map::new();
+    for (w, c) in r.wrap.spreaders.iter().zip(&r.chain.spreaders) {
+        sp.insert(
+            w.spreader.to_string(),
+            json!({"wrap": spreader_json(w), "chain": spreader_json(c)}),
+        );
+    }
+    json!({
+        "cable": cable_name(cable),
+        "motion": "prescribed",
+        "tension_n": r.tension_n,
+        "beads": r.beads,
+        "spreaders": sp,
+        "max_length_err_m": r.stats.max_length_err,
+        "tension_range_n": r.stats.tension_range,
+        "tension_mean_n": r.stats.tension_mean,
+        "spool_span_range_m": r.stats.span_range,
+        "f_lift_steps": r.stats.f_lift_steps,
+        "max_tracking_error_deg": r.chain.max_tracking_error_deg,
+        "sim_time_s": r.chain.sim_time_s,
+        "steps": r.chain.steps,
+        "physics_hz": r.chain.physics_hz,
+        "wall_s": r.wall_s,
+    })
+}
+
+fn print_kinematic(r: &KinematicReport, cable: CableArg) {
+    let name = cable_name(cable);
+    out!(
+        "prescribed sweep: {:.1} s in {} steps at {} Hz; spool tension A {:.2} N, B {:.2} N; beads A {}, B {}",
+        r.chain.sim_time_s,
+        r.chain.steps,
+        r.chain.physics_hz,
+        r.tension_n[0],
+        r.tension_n[1],
+        r.beads[0],
+        r.beads[1]
+    );
+    out!(
+        "{:<10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12}",
+        "spreader",
+        "analytic",
+        "wrap down",
+        "wrap up",
+        format!("{name} down"),
+        format!("{name} up"),
+        "wrap chg",
+        format!("{name} chg")
+    );
+    let o = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:>+10.3}"));
+    for (w, c) in r.wrap.spreaders.iter().zip(&r.chain.spreaders) {
+        let name = match w.spreader {
+            Pulley::D => "D theta1*",
+            Pulley::I => "I theta2*",
+            _ => "H theta2**",
+        };
+        out!(
+            "{:<10} {:>+10.3} {:>10} {:>10} {:>10} {:>10} {:>12} {:>12}",
+            name,
+            w.analytic_deg,
+            o(w.emerged_down_deg),
+            o(w.emerged_up_deg),
+            o(c.emerged_down_deg),
+            o(c.emerged_up_deg),
+            format!("{}/{}", w.changes_down, w.changes_up),
+            format!("{}/{}", c.changes_down, c.changes_up)
+        );
+    }
+    let s = &r.stats;
+    out!(
+        "angles in deg; chain length - wrap path: max A {:.2} mm, B {:.2} mm; tension at the attachment: A {:.2}..{:.2} N (mean {:.2}), B {:.2}..{:.2} N (mean {:.2})",
+        1e3 * s.max_length_err[0],
+        1e3 * s.max_length_err[1],
+        s.tension_range[0][0],
+        s.tension_range[0][1],
+        s.tension_mean[0],
+        s.tension_range[1][0],
+        s.tension_range[1][1],
+        s.tension_mean[1]
+    );
+    out!(
+        "spool span A {:.3}..{:.3} m, B {:.3}..{:.3} m; steps with B taut and F clear: {}; max |theta - theta_d|: shoulder {:.2e} deg, elbow {:.2e} deg; wall: wrap {:.1} s, {name} {:.1} s",
+        s.span_range[0][0],
+        s.span_range[0][1],
+        s.span_range[1][0],
+        s.span_range[1][1],
+        s.f_lift_steps,
+        r.chain.max_tracking_error_deg[0],
+        r.chain.max_tracking_error_deg[1],
+        r.wall_s[0],
+        r.wall_s[1]
+    );
+}
+
 /// Run `lsms validate`.
 pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
@@ -154,6 +285,30 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             args.damping_scale
         ));
     }
+    if let Some(t) = args.tension {
+        if args.cable == CableArg::Wrap || args.closed_loop {
+            return Err(
+                "--tension applies to the kinematic chain validation (--cable beads|rope) only"
+                    .into(),
+            );
+        }
+        if !(t.is_finite() && t > 0.0 && t <= MAX_SPOOL_TENSION) {
+            return Err(format!(
+                "--tension {t} must be a force in (0, {MAX_SPOOL_TENSION}] N"
+            ));
+        }
+    }
+    if let Some(c) = args.bead_damping {
+        if args.cable == CableArg::Wrap || args.closed_loop {
+            return Err("--bead-damping applies to the kinematic chain validation (--cable beads|rope) only".into());
+        }
+        if !(c.is_finite() && (0.0..=1000.0).contains(&c)) {
+            return Err(format!("--bead-damping {c} must be in [0, 1000] 1/s"));
+        }
+    }
+    if args.closed_loop && args.cable != CableArg::Beads {
+        return Err("--closed-loop applies to --cable beads only (the wrap model's validation is closed-loop)".into());
+    }
     if let Some(r) = args.pulley_radius {
         if !(r.is_finite() && (0.0..=0.2).contains(&r)) {
             return Err(format!(
@@ -177,13 +332,61 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let start = Instant::now();
     let mut shown = false;
     let mut last = 0.0;
+    let terminal = std::io::stderr().is_terminal();
     let mut progress = |f: f64| {
-        if start.elapsed().as_secs_f64() > 2.0 && f - last >= 0.1 - 1e-9 {
-            eprint!("\rvalidate: {:3.0} %", 100.0 * f);
+        if terminal && start.elapsed().as_secs_f64() > 1.0 && f - last >= 0.01 - 1e-9 {
+            let bar = (40.0 * f).round() as usize;
+            let eta = start.elapsed().as_secs_f64() * (1.0 - f) / f.max(1e-9);
+            eprint!(
+                "\rvalidate [{}{}] {:3.0} %, {:.0} s left ",
+                "#".repeat(bar),
+                ".".repeat(40 - bar.min(40)),
+                100.0 * f,
+                eta
+            );
+            let _ = std::io::stderr().flush();
             last = f;
             shown = true;
         }
     };
+    if args.cable != CableArg::Wrap && !args.closed_loop {
+        let mut b = if args.cable == CableArg::Rope {
+            BeadOptions::rope()
+        } else {
+            BeadOptions::kinematic()
+        };
+        if let Some(n) = args.beads {
+            b.beads = n;
+        }
+        if let Some(c) = args.bead_damping {
+            b.linear_damping = c;
+        }
+        let r = run_kinematic_validation(
+            &model,
+            &opts,
+            b,
+            args.tension.map(|t| [t, t]),
+            &mut progress,
+        )
+        .map_err(|e| e.to_string())?;
+        if shown {
+            eprintln!(
+                "\rvalidate: done in {:.1} s{:50}",
+                start.elapsed().as_secs_f64(),
+                ""
+            );
+        }
+        if args.json {
+            out!(
+                "{}",
+                serde_json::to_string_pretty(&kinematic_json(&r, args.cable))
+                    .map_err(|e| e.to_string())?
+            );
+        } else {
+            print_kinematic(&r, args.cable);
+        }
+        return Ok(());
+    }
     let r = match args.cable {
         CableArg::Wrap => match &args.controller_urdf {
             Some(p) => {
@@ -193,7 +396,12 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             }
             None => run_validation(&model, &opts, &mut progress),
         },
-        CableArg::Beads => {
+        CableArg::Beads | CableArg::Rope => {
+            if args.cable == CableArg::Rope {
+                return Err(
+                    "--closed-loop: the rope chain runs the kinematic validation only".into(),
+                );
+            }
             let mut b = BeadOptions::default();
             if let Some(n) = args.beads {
                 b.beads = n;
@@ -238,13 +446,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             );
         }
         o.insert("pulley_radius_m".into(), json!(args.pulley_radius));
-        o.insert(
-            "cable".into(),
-            json!(match args.cable {
-                CableArg::Wrap => "wrap",
-                CableArg::Beads => "beads",
-            }),
-        );
+        o.insert("cable".into(), json!(cable_name(args.cable)));
         o.insert("max_length_diff_a_m".into(), json!(r.max_length_diff_m[0]));
         o.insert("max_length_diff_b_m".into(), json!(r.max_length_diff_m[1]));
         o.insert(

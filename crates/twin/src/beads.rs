@@ -31,6 +31,9 @@ use nalgebra::{Point3, Vector3};
 use rapier3d_f64::dynamics::{
     ImpulseJointHandle, RigidBodyBuilder, RigidBodyHandle, RopeJointBuilder, SphericalJointBuilder,
 };
+use rapier3d_f64::dynamics::{
+    SoftBodyBuilder, SoftBodyHandle, SoftBodyMaterial, SpringCoefficients,
+};
 use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle, Group, InteractionGroups};
 
 /// Default number of beads of the longer cable: the smallest N of the studies in docs/beads.md whose
@@ -63,6 +66,24 @@ pub struct BeadOptions {
     /// Enlarge the bead-side pulley colliders by s²/(24 r) (s the segment length) so that the bead
     /// polygon over a pulley is as long as the wrap model's arc.
     pub arc_correction: bool,
+    /// Rapier linear damping (1/s) of the beads: drag on their absolute velocity, which settles the
+    /// chain's undamped transverse modes (0 = none).
+    pub linear_damping: f64,
+    /// The chain: rigid beads on rope joints, or Rapier's soft-body rope.
+    pub chain: ChainKind,
+    /// Rope chain only: natural frequency (Hz) of the rope's structural edges (Rapier normalizes it
+    /// by the edge's effective mass; far above the substep rate it saturates, i.e. is stiff).
+    pub rope_hz: f64,
+}
+
+/// The chain a [`BeadTwin`] models each cable with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChainKind {
+    /// Rigid balls linked by Rapier rope joints; contact ball by ball.
+    Beads,
+    /// Rapier's soft-body rope: particles on tension-only edges, colliding along its segments
+    /// (a wire); prescribed motion only.
+    Rope,
 }
 
 impl Default for BeadOptions {
@@ -77,9 +98,42 @@ impl Default for BeadOptions {
             stretch_tau: 0.02,
             min_bead_inertia: 0.1,
             arc_correction: true,
+            linear_damping: 0.0,
+            chain: ChainKind::Beads,
+            rope_hz: 1.0e5,
         }
     }
 }
+
+impl BeadOptions {
+    /// The options of the kinematic validation: the defaults with [`KINEMATIC_DAMPING`] and
+    /// [`KINEMATIC_BEAD_INERTIA`].
+    pub fn kinematic() -> BeadOptions {
+        BeadOptions {
+            linear_damping: KINEMATIC_DAMPING,
+            min_bead_inertia: KINEMATIC_BEAD_INERTIA,
+            ..BeadOptions::default()
+        }
+    }
+
+    /// The options of the kinematic validation with Rapier's rope ([`ChainKind::Rope`]).
+    pub fn rope() -> BeadOptions {
+        BeadOptions {
+            chain: ChainKind::Rope,
+            solver_iterations: 4,
+            ..BeadOptions::kinematic()
+        }
+    }
+}
+
+/// Linear damping (1/s) of the beads in the kinematic validation ([`BeadOptions::kinematic`]).
+pub const KINEMATIC_DAMPING: f64 = 5.0;
+
+/// Smallest bead inertia (kg) in the kinematic validation ([`BeadOptions::kinematic`]): no payload
+/// hangs on the chain there, so the beads need far less mass scaling than in the closed loop
+/// (0.1 kg), and the damping's drag on them (which shifts the tension the chain carries) is ten
+/// times smaller; 1 g beads (their anchors too) do not converge against the kinematic links.
+pub const KINEMATIC_BEAD_INERTIA: f64 = 0.01;
 
 /// Contact state of one pulley (D, F, H or I) of the bead twin, from Rapier's narrow phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -122,6 +176,56 @@ pub struct BeadState {
     pub wrap_contact: [bool; 4],
 }
 
+/// Time (s) a prescribed-motion twin holds its start pose at construction, its spools ramping up
+/// to their tension ([`SPOOL_RAMP_S`]), so that the chain lies settled on the pulleys when the
+/// motion starts; its clock is then reset to 0 and [`ChainStats`] counts from there.
+pub const SETTLE_S: f64 = 0.25;
+
+/// Time (s) over which the spools of a prescribed-motion twin ramp their tension up from zero
+/// while it settles ([`SETTLE_S`]), so that the chain is not struck at the start.
+pub const SPOOL_RAMP_S: f64 = 0.1;
+
+/// Figures of a prescribed-motion run of a chain twin ([`BeadTwin::prescribed`]), kept step by
+/// step from the end of the settling ([`SETTLE_S`]) on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChainStats {
+    /// Largest |chain length − wrap path at the same pose| of A, B (m).
+    pub max_length_err: [f64; 2],
+    /// Smallest and largest tension (N) of A, B at the attachment end of the chain.
+    pub tension_range: [[f64; 2]; 2],
+    /// Time-mean tension (N) of A, B at the attachment end of the chain.
+    pub tension_mean: [f64; 2],
+    /// Smallest and largest spool span (m) of A, B: the free straight cable from the spool point
+    /// to the chain's first bead.
+    pub span_range: [[f64; 2]; 2],
+    /// Steps at whose end cable B was taut but no bead touched F.
+    pub f_lift_steps: u64,
+    /// Steps counted.
+    pub steps: u64,
+}
+
+impl ChainStats {
+    fn new() -> ChainStats {
+        ChainStats {
+            max_length_err: [0.0; 2],
+            tension_range: [[f64::INFINITY, f64::NEG_INFINITY]; 2],
+            tension_mean: [0.0; 2],
+            span_range: [[f64::INFINITY, f64::NEG_INFINITY]; 2],
+            f_lift_steps: 0,
+            steps: 0,
+        }
+    }
+}
+
+/// Prescribed motion ([`BeadTwin::prescribed`]): the spool tensions and the run's figures.
+#[derive(Clone, Copy, Debug)]
+struct PrescribedMode {
+    /// Whether the twin is still settling at its start pose (spool ramp on, no stats).
+    settling: bool,
+    tension: [f64; 2],
+    stats: ChainStats,
+}
+
 /// One bead chain.
 struct Chain {
     n: usize,
@@ -129,6 +233,8 @@ struct Chain {
     anchors: [RigidBodyHandle; 2],
     beads: Vec<RigidBodyHandle>,
     segs: Vec<ImpulseJointHandle>,
+    /// The rope ([`ChainKind::Rope`]): n + 1 particles on n edges, the last attached to anchor 1.
+    soft: Option<SoftBodyHandle>,
     spool_local: Point3<f64>,
     end_body: usize,
     end_local: Point3<f64>,
@@ -147,6 +253,14 @@ pub struct BeadTwin {
     bead_radius: f64,
     k_local: Vector3<f64>,
     state: BeadState,
+    prescribed: Option<PrescribedMode>,
+}
+
+/// Beads (rope: edges) of cables A, B for `beads` on the longer cable, in proportion to the rest
+/// lengths `rest` (same spacing), at least 1 each.
+pub fn chain_counts(beads: usize, rest: [f64; 2]) -> [usize; 2] {
+    let l_max = rest[0].max(rest[1]);
+    rest.map(|l| ((beads as f64 * l / l_max).round() as usize).max(1))
 }
 
 /// Points of the wrap path of `path` densified with arcs over the wrapped pulleys (centres `c`).
@@ -204,6 +318,54 @@ impl BeadTwin {
         opts: TwinOptions,
         bopts: BeadOptions,
     ) -> Result<BeadTwin, TwinError> {
+        BeadTwin::build(model, opts, bopts, None)
+    }
+
+    /// The bead twin of `model` for prescribed motion ([`BeadTwin::drive`]): the crane's joints
+    /// kinematic at `opts.initial_theta`, and each chain laid along the wrap path from
+    /// `spool_span[c]` (m) past the spool point to the attachment, its spool-end bead free and
+    /// pulled toward the spool point by the spool's tension (no rope joint to the spool: the span
+    /// is a straight free cable whose length changes as the crane moves, so the chain needs no
+    /// reeling while the span stays clear of the first pulley). It settles at the start pose for
+    /// [`SETTLE_S`] with the spools ramping up to `tension` (N), and starts at t = 0.
+    pub fn prescribed(
+        model: &CraneModel,
+        opts: TwinOptions,
+        bopts: BeadOptions,
+        spool_span: [f64; 2],
+        tension: [f64; 2],
+    ) -> Result<BeadTwin, TwinError> {
+        for (c, v) in spool_span.iter().enumerate() {
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(TwinError::BadOption {
+                    name: ["spool_span[0]", "spool_span[1]"][c],
+                    value: *v,
+                    reason: "must be a finite length >= 0",
+                });
+            }
+        }
+        let mut bt = BeadTwin::build(model, opts, bopts, Some(spool_span))?;
+        // Settle at the start pose, then restart the clock at 0.
+        let theta = bt.state.theta;
+        let steps = (SETTLE_S / bt.dt()).ceil() as usize;
+        for _ in 0..steps {
+            bt.drive(&theta, &tension)?;
+        }
+        let (_, d) = bt.twin.split_mut();
+        d.state.t = 0.0;
+        bt.state.t = 0.0;
+        if let Some(p) = &mut bt.prescribed {
+            p.settling = false;
+        }
+        Ok(bt)
+    }
+
+    fn build(
+        model: &CraneModel,
+        opts: TwinOptions,
+        bopts: BeadOptions,
+        lay: Option<[f64; 2]>,
+    ) -> Result<BeadTwin, TwinError> {
         if bopts.beads == 0 || bopts.beads > 10_000 {
             return Err(TwinError::BadOption {
                 name: "beads",
@@ -218,6 +380,27 @@ impl BeadTwin {
                 reason: "must be >= 0",
             });
         }
+        if bopts.chain == ChainKind::Rope && lay.is_none() {
+            return Err(TwinError::BadOption {
+                name: "chain",
+                value: 1.0,
+                reason: "the rope chain runs prescribed motion only (BeadTwin::prescribed)",
+            });
+        }
+        if !(bopts.rope_hz > 0.0 && bopts.rope_hz.is_finite()) {
+            return Err(TwinError::BadOption {
+                name: "rope_hz",
+                value: bopts.rope_hz,
+                reason: "must be > 0",
+            });
+        }
+        if !(bopts.linear_damping >= 0.0 && bopts.linear_damping.is_finite()) {
+            return Err(TwinError::BadOption {
+                name: "linear_damping",
+                value: bopts.linear_damping,
+                reason: "must be >= 0",
+            });
+        }
         if !(bopts.stretch_tau >= 0.0 && bopts.stretch_tau.is_finite()) {
             return Err(TwinError::BadOption {
                 name: "stretch_tau",
@@ -228,9 +411,8 @@ impl BeadTwin {
         let mut twin = Twin::new(model, opts)?;
         let bodies = twin.model().body_handles();
         let s0 = *twin.state();
-        let l_max = s0.rest_length[0].max(s0.rest_length[1]);
-        let n_of =
-            |c: usize| ((bopts.beads as f64 * s0.rest_length[c] / l_max).round() as usize).max(1);
+        let counts = chain_counts(bopts.beads, s0.rest_length);
+        let n_of = |c: usize| counts[c];
         let seg_max = (0..2)
             .map(|c| s0.rest_length[c] / (n_of(c) + 1) as f64)
             .fold(0.0, f64::max);
@@ -246,6 +428,9 @@ impl BeadTwin {
             .fold(f64::INFINITY, f64::min);
         let rb = if bopts.bead_radius > 0.0 {
             bopts.bead_radius
+        } else if bopts.chain == ChainKind::Rope {
+            // The wire's thickness: it touches nothing but the pulleys, so thin.
+            (0.25 * r_min).min(0.5 * seg_max).max(1e-4)
         } else {
             (0.6 * seg_max).min(0.9 * r_min).max(1e-4)
         };
@@ -257,6 +442,13 @@ impl BeadTwin {
             ip.num_internal_pgs_iterations = bopts.pgs_iterations.max(1);
             ip.num_internal_stabilization_iterations = 1;
             ip.contact_softness.natural_frequency = bopts.contact_hz;
+            // Rapier 0.36 keeps a pair's old contact points while it moved less than the recycle
+            // distance (5 cm by default): over 2 cm pulleys that leaves stale normals, which pull
+            // on the chain tangentially (measured: a 5 N drop of B's 51 N tension across one bead
+            // at F) and stale contact flags. Every pair is recomputed every step.
+            ip.contact_recycling = false;
+            // Fixed substeps, so that an edge impulse over the substep is the rope's tension.
+            ip.soft_bodies.max_extra_substeps = 0;
             ip.static_contact_softness.natural_frequency = 2.0 * bopts.contact_hz;
         }
         for cable in Cable::ALL {
@@ -295,11 +487,18 @@ impl BeadTwin {
                 pulley_bits |= bit;
                 // Axially extended (≥ 3 r_bead) so that a bead meets the cylindrical face with an
                 // in-plane normal instead of sliding off the rim out of the cable plane.
-                let seg_c = s0.rest_length[c] / (n + 1) as f64;
-                let arc = if bopts.arc_correction && r > 0.0 {
-                    seg_c * seg_c / (24.0 * r)
-                } else {
-                    0.0
+                let seg_c = match lay {
+                    Some(d0) => (s0.paths[c].length - d0[c]) / n as f64,
+                    None => s0.rest_length[c] / (n + 1) as f64,
+                };
+                // Beads' centres are the vertices of a polygon inscribed in their circle
+                // (its length s per angle s/R matches the arc r·δ at R = r + s²/(24 r)); a rope's
+                // segments touch the pulley, so its polygon circumscribes the inner circle
+                // (ρ = r − s²/(12 r)).
+                let arc = match (bopts.arc_correction && r > 0.0, bopts.chain) {
+                    (false, _) => 0.0,
+                    (true, ChainKind::Beads) => seg_c * seg_c / (24.0 * r),
+                    (true, ChainKind::Rope) => -seg_c * seg_c / (12.0 * r),
                 };
                 let col = ColliderBuilder::cylinder(half.max(3.0 * rb), (r - rb + arc).max(1e-4))
                     .position(local)
@@ -321,14 +520,31 @@ impl BeadTwin {
             let path = &s0.paths[c];
             let dense = dense_path(path, &centres, &normal);
             let total: f64 = dense.windows(2).map(|q| (q[1] - q[0]).norm()).sum();
+            // Prescribed motion: the chain covers the path from d0 on, bead 1 at d0.
+            let d0 = lay.map(|d| d[c]);
+            if let Some(d0) = d0 {
+                if d0 >= total {
+                    return Err(TwinError::BadOption {
+                        name: "spool_span",
+                        value: d0,
+                        reason: "is longer than the cable's path",
+                    });
+                }
+            }
+            let rest = d0.map_or(rest, |d0| total - d0);
             let bead_mass = spec.mass_per_length * rest / n as f64;
+            let rope = bopts.chain == ChainKind::Rope;
             let mut beads = Vec::with_capacity(n);
-            for i in 0..n {
-                let x = at_length(&dense, total * (i + 1) as f64 / (n + 1) as f64);
+            for i in 0..if rope { 0 } else { n } {
+                let x = match d0 {
+                    Some(d0) => at_length(&dense, d0 + rest * i as f64 / n as f64),
+                    None => at_length(&dense, total * (i + 1) as f64 / (n + 1) as f64),
+                };
                 let inertia = bead_mass.max(bopts.min_bead_inertia).max(1e-9);
                 let body = RigidBodyBuilder::dynamic()
                     .translation(to_rapier_vec(&x))
                     .gravity_scale(bead_mass / inertia)
+                    .linear_damping(bopts.linear_damping)
                     .lock_rotations()
                     .can_sleep(false)
                     .build();
@@ -346,7 +562,11 @@ impl BeadTwin {
                 w.colliders.insert_with_parent(col, h, &mut w.bodies);
                 beads.push(h);
             }
-            let seg = rest / (n + 1) as f64;
+            let seg = if d0.is_some() {
+                rest / n as f64
+            } else {
+                rest / (n + 1) as f64
+            };
             // Rapier 0.36 solves a rope joint's coupled distance limit only between rigid bodies
             // (its multibody path treats the limit as uncoupled), so each chain end is a massless-
             // ish anchor body held on the link by a spherical joint, and all ropes join rigid bodies.
@@ -383,17 +603,83 @@ impl BeadTwin {
                 .build();
             w.impulse_joints.insert(bodies[end_body], a1, pin1, true);
             let mut segs = Vec::with_capacity(n + 1);
-            let mut prev = a0;
-            for &b in beads.iter().chain(std::iter::once(&a1)) {
-                let j = RopeJointBuilder::new(seg).contacts_enabled(false).build();
-                segs.push(w.impulse_joints.insert(prev, b, j, true));
-                prev = b;
+            let mut soft = None;
+            if rope {
+                // n + 1 particles from d0 to the attachment, n tension-only edges, colliding as a
+                // frictionless wire of radius rb with this cable's pulleys only; the last particle
+                // attached to the attachment anchor.
+                let d0 = d0.unwrap_or(0.0);
+                // Particles on the wrap path, those on a wrapped pulley's arc pushed out to the
+                // circumradius ρ/cos(δ/2) of the polygon whose segments touch the inner circle ρ
+                // (collider + wire), so that the rope starts clear of the pulleys.
+                let seg = rest / n as f64;
+                let pts: Vec<_> = (0..=n)
+                    .map(|i| {
+                        let mut x = at_length(&dense, d0 + rest * i as f64 / n as f64);
+                        for (k, (_, _, r)) in pulleys.iter().enumerate() {
+                            if !path.pulleys()[k].in_contact {
+                                continue;
+                            }
+                            let d = x - centres[k];
+                            let d = d - normal * d.dot(&normal);
+                            let rho = r - seg * seg / (12.0 * r);
+                            if d.norm() < r + 1e-6 && rho > 0.0 {
+                                let big = rho / (0.5 * seg / rho).min(1.2).cos();
+                                x += d.normalize() * (big - d.norm());
+                            }
+                        }
+                        to_rapier_vec(&x)
+                    })
+                    .collect();
+                let edges: Vec<[u32; 2]> = (0..n as u32).map(|i| [i, i + 1]).collect();
+                let material = SoftBodyMaterial {
+                    edge_softness: SpringCoefficients {
+                        natural_frequency: bopts.rope_hz,
+                        damping_ratio: 1.0,
+                    },
+                    ..SoftBodyMaterial::default()
+                };
+                let pm = spec.mass_per_length * rest / (n + 1) as f64;
+                let inertia = pm.max(bopts.min_bead_inertia).max(1e-9);
+                let wire = ColliderBuilder::ball(rb)
+                    .density(0.0)
+                    .friction(0.0)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        bead_group,
+                        Group::from_bits_truncate(pulley_bits),
+                        Default::default(),
+                    ));
+                let builder = SoftBodyBuilder::new(pts)
+                    .edges(edges.clone())
+                    .wire(edges)
+                    .tension_only()
+                    .material(material)
+                    .particle_radius(rb)
+                    .particle_mass(inertia)
+                    .gravity_scale(pm / inertia)
+                    .linear_damping(bopts.linear_damping)
+                    .can_sleep(false)
+                    .surface_collider(wire);
+                let h = w.insert_soft_body(builder);
+                if let Some(sb) = w.soft_bodies.get_mut(h) {
+                    sb.attach_particle(n, a1, &w.bodies);
+                }
+                soft = Some(h);
+            } else {
+                let mut prev = a0;
+                for &b in beads.iter().chain(std::iter::once(&a1)) {
+                    let j = RopeJointBuilder::new(seg).contacts_enabled(false).build();
+                    segs.push(w.impulse_joints.insert(prev, b, j, true));
+                    prev = b;
+                }
             }
             chains.push(Chain {
                 n,
                 anchors: [a0, a1],
                 beads,
                 segs,
+                soft,
                 spool_local,
                 end_body,
                 end_local,
@@ -418,6 +704,11 @@ impl BeadTwin {
             bopts,
             bead_radius: rb,
             k_local: model.point(Point::K),
+            prescribed: lay.map(|_| PrescribedMode {
+                settling: true,
+                tension: s0.tension,
+                stats: ChainStats::new(),
+            }),
             state: BeadState {
                 t: 0.0,
                 theta: s0.theta,
@@ -432,6 +723,11 @@ impl BeadTwin {
                 wrap_contact: [false; 4],
             },
         };
+        if lay.is_some() {
+            let (m, d) = bt.twin.split_mut();
+            stages::set_kinematic(m, d, true)?;
+            bt.state.rest_length = [bt.chains[0].rest, bt.chains[1].rest];
+        }
         bt.set_lengths();
         bt.measure();
         Ok(bt)
@@ -476,24 +772,46 @@ impl BeadTwin {
         }
     }
 
-    /// Bead centre positions of cable `c` in {G}.
+    /// Bead centre (rope: particle) positions of cable `c` in {G}, spool end first, without the
+    /// rope's last particle (attached at the attachment point).
     pub fn bead_positions(&self, c: usize) -> Vec<Vector3<f64>> {
+        (1..=self.chains[c].n).map(|i| self.node(c, i)).collect()
+    }
+
+    /// Point `i` of cable `c`'s chain in {G}: 0 the spool point, 1..=n the beads (rope:
+    /// particles), n + 1 the attachment point.
+    fn node(&self, c: usize, i: usize) -> Vector3<f64> {
+        let ch = &self.chains[c];
+        if i == 0 {
+            return (self.twin.body_pose(0) * ch.spool_local).coords;
+        }
+        if i > ch.n {
+            return (self.twin.body_pose(ch.end_body) * ch.end_local).coords;
+        }
         let w = self.twin.world();
-        self.chains[c]
-            .beads
-            .iter()
-            .map(|h| from_rapier_vec(w.bodies[*h].translation()))
-            .collect()
+        match ch.soft {
+            Some(h) => w.soft_bodies.get(h).map_or(Vector3::zeros(), |sb| {
+                from_rapier_vec(sb.particle_position(i - 1))
+            }),
+            None => from_rapier_vec(w.bodies[ch.beads[i - 1]].translation()),
+        }
     }
 
     /// Bead speeds' maximum (m/s) over both cables.
     pub fn max_bead_speed(&self) -> f64 {
         let w = self.twin.world();
-        self.chains
-            .iter()
-            .flat_map(|ch| ch.beads.iter())
-            .map(|h| from_rapier_vec(w.bodies[*h].linvel()).norm())
-            .fold(0.0, f64::max)
+        let mut v = 0.0f64;
+        for ch in &self.chains {
+            for h in &ch.beads {
+                v = v.max(from_rapier_vec(w.bodies[*h].linvel()).norm());
+            }
+            if let Some(sb) = ch.soft.and_then(|h| w.soft_bodies.get(h)) {
+                for p in sb.particle_velocities() {
+                    v = v.max(from_rapier_vec(p).norm());
+                }
+            }
+        }
+        v
     }
 
     /// Rapier's substep (s): joint and contact impulses are per substep.
@@ -510,13 +828,28 @@ impl BeadTwin {
         })
     }
 
+    /// Force (N) of segment `k` of cable `c`: the rope joint's (beads: k = 0 the spool segment,
+    /// n the attachment segment) or the rope edge's (rope: k = 0 from the spool-end particle, n − 1
+    /// the last) impulse per substep.
+    fn seg_force(&self, c: usize, k: usize) -> f64 {
+        let ch = &self.chains[c];
+        match ch.soft {
+            Some(h) => self.twin.world().soft_bodies.get(h).map_or(0.0, |sb| {
+                sb.edges().get(k).map_or(0.0, |e| e.impulse().max(0.0)) / self.substep_dt()
+            }),
+            None => ch.segs.get(k).map_or(0.0, |h| self.segment_force(*h)),
+        }
+    }
+
     /// Force (N) of every segment of cable `c`, spool to attachment.
     pub fn segment_tensions(&self, c: usize) -> Vec<f64> {
-        self.chains[c]
-            .segs
-            .iter()
-            .map(|h| self.segment_force(*h))
-            .collect()
+        let ch = &self.chains[c];
+        let n = if ch.soft.is_some() {
+            ch.n
+        } else {
+            ch.segs.len()
+        };
+        (0..n).map(|k| self.seg_force(c, k)).collect()
     }
 
     /// Distances (m) of cable `c`'s anchor bodies from the spool point and from the attachment
@@ -533,18 +866,26 @@ impl BeadTwin {
     }
 
     fn set_lengths(&mut self) {
-        let elastic = self.bopts.elastic;
+        let elastic = self.bopts.elastic && self.prescribed.is_none();
+        let free_spool = self.prescribed.is_some();
         let w = self.twin.world_mut();
         for ch in &self.chains {
             let mut l = ch.rest;
             if elastic && ch.ea > 0.0 {
                 l *= 1.0 + ch.tension_filtered.max(0.0) / ch.ea;
             }
-            let seg = (l / (ch.n + 1) as f64).max(1e-6);
-            for h in &ch.segs {
+            // Prescribed motion: the spool segment is a free span (its rope never taut), the
+            // chain's n segments share its length.
+            let seg = if free_spool {
+                (l / ch.n as f64).max(1e-6)
+            } else {
+                (l / (ch.n + 1) as f64).max(1e-6)
+            };
+            for (k, h) in ch.segs.iter().enumerate() {
+                let max = if free_spool && k == 0 { 1.0e3 } else { seg };
                 if let Some(j) = w.impulse_joints.get_mut(*h, false) {
                     j.data
-                        .set_limits(rapier3d_f64::dynamics::JointAxis::LinX, [0.0, seg]);
+                        .set_limits(rapier3d_f64::dynamics::JointAxis::LinX, [0.0, max]);
                 }
             }
         }
@@ -552,12 +893,7 @@ impl BeadTwin {
 
     /// Spool anchor, beads, attachment of cable `c` in {G}.
     fn chain_points(&self, c: usize) -> Vec<Vector3<f64>> {
-        let ch = &self.chains[c];
-        let mut p = Vec::with_capacity(ch.beads.len() + 2);
-        p.push((self.twin.body_pose(0) * ch.spool_local).coords);
-        p.extend(self.bead_positions(c));
-        p.push((self.twin.body_pose(ch.end_body) * ch.end_local).coords);
-        p
+        (0..self.chains[c].n + 2).map(|i| self.node(c, i)).collect()
     }
 
     /// Tensions, chain lengths, narrow-phase contacts, gaps, wrap cross-check.
@@ -565,20 +901,34 @@ impl BeadTwin {
         let ts = *self.twin.state();
         let dt = self.twin.dt();
         for c in 0..2 {
-            let pts = self.chain_points(c);
-            self.state.path_length[c] = pts.windows(2).map(|q| (q[1] - q[0]).norm()).sum();
+            let n_nodes = self.chains[c].n + 2;
+            let mut length = 0.0;
+            let mut prev = self.node(c, 0);
+            for i in 1..n_nodes {
+                let x = self.node(c, i);
+                length += (x - prev).norm();
+                prev = x;
+            }
+            self.state.path_length[c] = length;
             self.state.wrap_length[c] = ts.paths[c].length;
             let w = self.twin.world();
             let ch = &self.chains[c];
-            let t = self.segment_force(ch.segs[0]);
-            let dt_sub = self.substep_dt();
+            // Prescribed motion: the tension that reaches the attachment, past every pulley.
+            let t = match (self.prescribed.is_some(), ch.soft.is_some()) {
+                (true, true) => self.seg_force(c, ch.n - 1),
+                (true, false) => self.seg_force(c, ch.n),
+                (false, _) => self.seg_force(c, 0),
+            };
             for (k, (p, col, r)) in ch.pulleys.iter().enumerate() {
                 let mut f = 0.0;
                 let mut touching = false;
                 for pair in w.narrow_phase.contact_pairs_with(*col) {
                     if pair.has_any_active_contact() {
+                        // A pair's impulse is summed over the step's substeps (measured on a
+                        // rope over one pulley: Σ impulse / dt = 2 T sin(φ/2) at 4 and at 16
+                        // substeps).
                         let i = pair.total_impulse_magnitude();
-                        f += i / dt_sub;
+                        f += i / dt;
                         if i > 0.0 {
                             touching = true;
                         }
@@ -587,13 +937,11 @@ impl BeadTwin {
                 let cp = w.colliders[*col].position();
                 let centre = from_rapier_vec(cp.translation);
                 let axis = crate::convert::from_rapier_pose(cp).rotation * Vector3::y();
-                let gap = pts[1..pts.len() - 1]
-                    .iter()
-                    .map(|x| {
-                        let d = x - centre;
-                        (d - axis * d.dot(&axis)).norm() - r
-                    })
-                    .fold(f64::INFINITY, f64::min);
+                let mut gap = f64::INFINITY;
+                for i in 1..n_nodes - 1 {
+                    let d = self.node(c, i) - centre;
+                    gap = gap.min((d - axis * d.dot(&axis)).norm() - r);
+                }
                 let slot = p.pulley.index();
                 let s = &mut self.state.pulleys[slot];
                 s.in_contact = touching;
@@ -615,6 +963,89 @@ impl BeadTwin {
         self.state.t = ts.t;
         let o = self.twin.options();
         self.state.theta_sensed = o.sensors.sense(&ts.theta, o.seed, ts.t);
+        if self.prescribed.is_some_and(|p| !p.settling) {
+            let spool = self.twin.body_pose(0);
+            let span = [0, 1]
+                .map(|c| ((spool * self.chains[c].spool_local).coords - self.node(c, 1)).norm());
+            let s = self.state;
+            if let Some(p) = &mut self.prescribed {
+                let st = &mut p.stats;
+                for c in 0..2 {
+                    st.max_length_err[c] =
+                        st.max_length_err[c].max((s.path_length[c] - s.wrap_length[c]).abs());
+                    let k = st.steps as f64;
+                    st.tension_mean[c] = (st.tension_mean[c] * k + s.tension[c]) / (k + 1.0);
+                    let tr = &mut st.tension_range[c];
+                    tr[0] = tr[0].min(s.tension[c]);
+                    tr[1] = tr[1].max(s.tension[c]);
+                    let sr = &mut st.span_range[c];
+                    sr[0] = sr[0].min(span[c]);
+                    sr[1] = sr[1].max(span[c]);
+                }
+                if s.tension[1] > 0.0 && !s.pulleys[Pulley::F.index()].in_contact {
+                    st.f_lift_steps += 1;
+                }
+                st.steps += 1;
+            }
+        }
+    }
+
+    /// The figures of a prescribed-motion run so far (`None` for a closed-loop bead twin).
+    pub fn chain_stats(&self) -> Option<ChainStats> {
+        self.prescribed.map(|p| p.stats)
+    }
+
+    /// One step of prescribed motion (a twin built by [`BeadTwin::prescribed`]): the kinematic
+    /// joints move to θ in this step, each chain's spool-end bead is pulled toward its spool
+    /// point by `tension` (N), Rapier steps the chains over the pulleys, and the wrap model is
+    /// evaluated at the new pose for the cross-check. No allocation.
+    pub fn drive(&mut self, theta: &[f64; 3], tension: &[f64; 2]) -> Result<(), TwinError> {
+        const Q: [&str; 5] = ["theta[0]", "theta[1]", "theta[2]", "tension A", "tension B"];
+        for (k, v) in theta.iter().chain(tension.iter()).enumerate() {
+            if !v.is_finite() {
+                return Err(TwinError::NonFinite {
+                    quantity: Q[k],
+                    value: *v,
+                    t: self.state.t,
+                });
+            }
+        }
+        let Some(p) = &mut self.prescribed else {
+            return Err(TwinError::Model(
+                "drive needs a bead twin built for prescribed motion".into(),
+            ));
+        };
+        p.tension = *tension;
+        let ramp = if p.settling {
+            (self.state.t / SPOOL_RAMP_S).min(1.0)
+        } else {
+            1.0
+        };
+        let tension = &[tension[0] * ramp, tension[1] * ramp];
+        let dt = self.twin.dt();
+        let spool = self.twin.body_pose(0);
+        let (m, d) = self.twin.split_mut();
+        stages::prescribe_joints(m, d, theta)?;
+        let w = self.twin.world_mut();
+        for (c, ch) in self.chains.iter().enumerate() {
+            let s = (spool * ch.spool_local).coords;
+            let pull =
+                |x1: Vector3<f64>| (s - x1) / (s - x1).norm().max(1e-9) * tension[c].max(0.0);
+            if let Some(sb) = ch.soft.and_then(|h| w.soft_bodies.get_mut(h)) {
+                let f = pull(from_rapier_vec(sb.particle_position(0)));
+                sb.reset_forces(false);
+                sb.add_particle_force(0, to_rapier_vec(&f), true);
+            } else if let Some(rb) = ch.beads.first().and_then(|h| w.bodies.get_mut(*h)) {
+                let f = pull(from_rapier_vec(rb.translation()));
+                rb.reset_forces(false);
+                rb.add_force(to_rapier_vec(&f), true);
+            }
+        }
+        w.step();
+        let (m, d) = self.twin.split_mut();
+        stages::sync_kinematics(m, d, dt)?;
+        self.measure();
+        self.check_finite()
     }
 
     /// One physics step with motor commands ω_c (rad/s).
@@ -666,6 +1097,17 @@ impl BeadTwin {
             }
         }
         Ok(())
+    }
+}
+
+impl crate::runner::Driven for BeadTwin {
+    fn drive(
+        &mut self,
+        theta: &[f64; 3],
+        _theta_dot: &[f64; 3],
+        tension: &[f64; 2],
+    ) -> Result<(), PlantError> {
+        Ok(BeadTwin::drive(self, theta, tension)?)
     }
 }
 

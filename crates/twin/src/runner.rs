@@ -92,6 +92,48 @@ pub trait Plant {
     fn scene(&self) -> Scene;
 }
 
+/// A plant that can also be moved along a prescribed motion: its joints follow θ(t) exactly while
+/// each spool holds its cable at a set tension (the kinematic validation, [`Prescribed`]).
+pub trait Driven: Plant {
+    /// Advance one step to the joint angles θ with rates θ̇ (rad, rad/s), each cable held at
+    /// `tension` (N) by its spool.
+    fn drive(
+        &mut self,
+        theta: &[f64; 3],
+        theta_dot: &[f64; 3],
+        tension: &[f64; 2],
+    ) -> Result<(), PlantError>;
+}
+
+/// A [`Driven`] plant as a [`Plant`] whose joints follow `reference` (sampled at the end of each
+/// step) whatever the motor commands: [`fly`] then runs prescribed motion through the same loop and
+/// observers as a closed loop (the commands are logged, not applied).
+pub struct Prescribed<'r, P> {
+    /// The plant.
+    pub plant: P,
+    /// The motion it follows.
+    pub reference: &'r dyn Reference,
+    /// Tension (N) each spool holds on cables A, B.
+    pub tension: [f64; 2],
+}
+
+impl<P: Driven> Plant for Prescribed<'_, P> {
+    fn dt(&self) -> f64 {
+        self.plant.dt()
+    }
+    fn step(&mut self, _omega_c: &[f64; 3]) -> Result<(), PlantError> {
+        let t = self.plant.observe().t + self.plant.dt();
+        let s = self.reference.sample(t);
+        self.plant.drive(&s.theta, &s.theta_dot, &self.tension)
+    }
+    fn observe(&self) -> Observation {
+        self.plant.observe()
+    }
+    fn scene(&self) -> Scene {
+        self.plant.scene()
+    }
+}
+
 /// A desired trajectory θ_d(t) as the runner samples it: a [`Trajectory`] or any other reference
 /// (the validation's sweep).
 pub trait Reference {
@@ -574,6 +616,17 @@ impl TwinPlant {
             twin: Twin::from_model(model),
             k_local: crane.point(Point::K),
         }
+    }
+}
+
+impl Driven for TwinPlant {
+    fn drive(
+        &mut self,
+        theta: &[f64; 3],
+        theta_dot: &[f64; 3],
+        tension: &[f64; 2],
+    ) -> Result<(), PlantError> {
+        Ok(self.twin.prescribed_step(theta, theta_dot, tension)?)
     }
 }
 

@@ -3,11 +3,11 @@
 //! spreaders D, I, H emerged are compared with the analytic transitions θ1*, θ2*, θ2** (Eq. 4–12), and
 //! the twin's cable path lengths with the analytic ℓ_A, ℓ_B (Tables I–II) at the twin's actual θ.
 
-use crate::beads::{BeadOptions, BeadTwin};
+use crate::beads::{BeadOptions, BeadTwin, ChainStats};
 use crate::profile::CableGeometry;
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Reference, RunError, Tick,
-    TwinPlant,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, Reference, RunError,
+    Tick, TwinPlant,
 };
 use crate::twin::{TwinError, TwinOptions};
 use crate::urdf::CraneModel;
@@ -207,7 +207,159 @@ fn twin_options(opts: &ValidateOptions, theta: [f64; 3], default_hz: f64) -> Twi
     }
 }
 
-/// [`run_validation`] with the bead-chain cables of [`crate::beads`] instead of the wrap model.
+/// Largest spool tension (N) a kinematic validation accepts: far above any static tension of the
+/// crane (hundreds of N), low enough that Rapier's contacts stay meaningful.
+pub const MAX_SPOOL_TENSION: f64 = 1.0e5;
+
+/// Physics rate (Hz) of the kinematic validation, for the wrap model and the chains alike (same
+/// motion, same steps): the bead twin's 2 kHz.
+pub const KINEMATIC_HZ: f64 = 2000.0;
+
+/// The result of a kinematic validation ([`run_kinematic_validation`]): the wrap model and a chain
+/// model moved along the same prescribed sweep, each cable held at the same spool tension.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KinematicReport {
+    /// Spool tension (N) of A, B.
+    pub tension_n: [f64; 2],
+    /// The wrap model's run (contact purely geometric).
+    pub wrap: ValidateReport,
+    /// The chain's run (contact from Rapier's narrow phase).
+    pub chain: ValidateReport,
+    /// The chain's own figures (length against the wrap path, tension, spool span, lift-off from F).
+    pub stats: ChainStats,
+    /// Spool span (m) of A, B at the start: the free cable between spool point and chain.
+    pub spool_span_m: [f64; 2],
+    /// Beads per cable (A, B).
+    pub beads: [usize; 2],
+    /// Wall time (s) of the wrap run and of the chain run.
+    pub wall_s: [f64; 2],
+}
+
+/// Kinematic validation (issue 15): shoulder and elbow follow the [`Sweep`] exactly (prescribed
+/// motion, [`Prescribed`]) while each spool holds its cable at `tension` (N, of A and B; `None` =
+/// the wrap model's static tension of each cable at the start pose), once with the wrap model and
+/// once with the bead chains of [`BeadTwin::prescribed`], at [`KINEMATIC_HZ`] unless `opts` sets
+/// the rate. The chain's spool-end bead starts far enough from the spool point that its free span
+/// stays between two segment lengths and the first pulley along the whole sweep. `progress`
+/// receives the completed fraction (0–1).
+pub fn run_kinematic_validation(
+    model: &CraneModel,
+    opts: &ValidateOptions,
+    beads: BeadOptions,
+    tension: Option<[f64; 2]>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<KinematicReport, TwinError> {
+    check(opts)?;
+    let sweep = Sweep::new(model, opts);
+    run_kinematic_sweep(model, opts, beads, tension, &sweep, progress)
+}
+
+/// [`run_kinematic_validation`] along any `sweep` (a short one across one transition, or one
+/// inside a configuration); `opts.rate_deg_s` and `opts.margin_deg` are not used.
+pub fn run_kinematic_sweep(
+    model: &CraneModel,
+    opts: &ValidateOptions,
+    beads: BeadOptions,
+    tension: Option<[f64; 2]>,
+    sweep: &Sweep,
+    progress: &mut dyn FnMut(f64),
+) -> Result<KinematicReport, TwinError> {
+    check(opts)?;
+    if !(sweep.period.is_finite() && sweep.period > 0.0)
+        || !sweep.hi.iter().chain(&sweep.lo).all(|x| x.is_finite())
+    {
+        return Err(TwinError::BadOption {
+            name: "sweep",
+            value: sweep.period,
+            reason: "needs finite ends and a finite period > 0",
+        });
+    }
+    for t in tension.iter().flatten() {
+        if !(t.is_finite() && *t > 0.0 && *t <= MAX_SPOOL_TENSION) {
+            return Err(TwinError::BadOption {
+                name: "tension",
+                value: *t,
+                reason: "must be in (0, 1e5] N",
+            });
+        }
+    }
+    let topts = twin_options(opts, sweep.start(), KINEMATIC_HZ);
+    let wrap_plant = TwinPlant::new(model, topts)?;
+    let t_set = tension.unwrap_or(wrap_plant.twin.state().tension);
+    // The chain's fixed length leaves the spool span d(t) = d0 + ℓ(t) − ℓ(0): sample the sweep's
+    // path lengths and free first spans (spool point to the first tangent point) with the wrap model.
+    let mut probe = wrap_plant.twin.clone();
+    let l_start = [0, 1].map(|c| probe.state().paths[c].length);
+    let samples = 400;
+    let mut l_min = l_start;
+    let mut dl = Vec::with_capacity(samples + 1);
+    for i in 0..=samples {
+        let t = sweep.end_time() * i as f64 / samples as f64;
+        probe.set_pose(sweep.sample(t).theta)?;
+        let s = probe.state();
+        let mut row = [(0.0, 0.0); 2];
+        for c in 0..2 {
+            let pts = s.paths[c].points();
+            let free = (pts[1] - pts[0]).norm();
+            row[c] = (s.paths[c].length - l_start[c], free);
+            l_min[c] = l_min[c].min(s.paths[c].length);
+        }
+        dl.push(row);
+    }
+    let n = crate::beads::chain_counts(beads.beads, wrap_plant.twin.state().rest_length);
+    let mut span = [0.0; 2];
+    for c in 0..2 {
+        let seg = l_start[c] / n[c] as f64;
+        span[c] = l_start[c] - l_min[c] + 2.0 * seg;
+        let worst = dl
+            .iter()
+            .map(|r| span[c] + r[c].0 - r[c].1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if worst > -seg {
+            return Err(TwinError::Model(format!(
+                "cable {}: the sweep changes its length by more than its first free span can take \
+                 ({:.3} m over); the spool span cannot stay clear of the first pulley",
+                ["A", "B"][c],
+                worst + seg
+            )));
+        }
+    }
+    let clock = std::time::Instant::now();
+    let mut wrap = Prescribed {
+        plant: wrap_plant,
+        reference: sweep,
+        tension: t_set,
+    };
+    let wrap_report = validate_on(&mut wrap, model, opts, sweep, &mut |f| progress(0.03 * f))?;
+    let wall_wrap = clock.elapsed().as_secs_f64();
+    let clock = std::time::Instant::now();
+    let mut chain = Prescribed {
+        plant: BeadTwin::prescribed(model, topts, beads, span, t_set)?,
+        reference: sweep,
+        tension: t_set,
+    };
+    let chain_report = validate_on(&mut chain, model, opts, sweep, &mut |f| {
+        progress(0.03 + 0.97 * f)
+    })?;
+    let wall_chain = clock.elapsed().as_secs_f64();
+    let stats = chain
+        .plant
+        .chain_stats()
+        .ok_or_else(|| TwinError::Model("the chain twin lost its prescribed mode".into()))?;
+    Ok(KinematicReport {
+        tension_n: t_set,
+        wrap: wrap_report,
+        chain: chain_report,
+        stats,
+        spool_span_m: span,
+        beads: n,
+        wall_s: [wall_wrap, wall_chain],
+    })
+}
+
+/// [`run_validation`] with the bead-chain cables of [`crate::beads`] instead of the wrap model:
+/// the closed loop on the bead plant (experimental: the controller does not hold the crane on it,
+/// docs/beads.md).
 pub fn run_validation_beads(
     model: &CraneModel,
     opts: &ValidateOptions,

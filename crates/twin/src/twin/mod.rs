@@ -342,6 +342,17 @@ impl Twin {
         stages::set_velocity(&self.model, &mut self.data, theta_dot)
     }
 
+    /// One step of prescribed motion to θ, θ̇ with both cables held at `tension` (N),
+    /// [`stages::prescribed`].
+    pub fn prescribed_step(
+        &mut self,
+        theta: &[f64; 3],
+        theta_dot: &[f64; 3],
+        tension: &[f64; 2],
+    ) -> Result<(), TwinError> {
+        stages::prescribed(&self.model, &mut self.data, theta, theta_dot, tension)
+    }
+
     /// Tensions (N) that balance gravity at the current pose, [`forces::static_tensions`].
     pub fn static_tensions(&self) -> [f64; 2] {
         forces::static_tensions(&self.model, &self.data)

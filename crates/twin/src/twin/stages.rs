@@ -196,6 +196,94 @@ pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Res
     sensors(m, d, false)
 }
 
+/// Make the multibody's three joints kinematic (`on`) or dynamic again: a kinematic joint moves
+/// only at the velocity it is given, and neither gravity, cable forces nor contacts act on it
+/// (prescribed motion, see [`prescribe_joints`]).
+pub(crate) fn set_kinematic(m: &TwinModel, d: &mut TwinData, on: bool) -> Result<(), TwinError> {
+    let (mb, _) = d
+        .world_mut()
+        .multibody_joints
+        .get_mut(m.joints[0])
+        .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
+    for k in 0..3 {
+        if let Some(link) = mb.link_mut(m.link_ids[k]) {
+            link.joint.kinematic = on;
+            if on {
+                // Rapier builds no limit or motor constraint a kinematic joint can take (its
+                // limit solve panics on the reduced mass matrix): the prescribed motion stays
+                // inside the limits by construction.
+                link.joint.data.limit_axes = JointAxesMask::empty();
+                link.joint.data.motor_axes = JointAxesMask::empty();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Prescribed motion of kinematic joints ([`set_kinematic`]) for the next Rapier step: the joint
+/// velocities that bring θ from its current value to `theta` in one step.
+pub(crate) fn prescribe_joints(
+    m: &TwinModel,
+    d: &mut TwinData,
+    theta: &[f64; 3],
+) -> Result<(), TwinError> {
+    let now = d.state.theta;
+    let dt = m.dt;
+    let (mb, _) = d
+        .world_mut()
+        .multibody_joints
+        .get_mut(m.joints[0])
+        .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
+    let mut v = mb.generalized_velocity_mut();
+    for k in 0..3 {
+        v[m.assembly[k]] = (theta[k] - now[k]) / dt;
+    }
+    Ok(())
+}
+
+/// One step of prescribed motion of the wrap model: the crane placed at θ with rates θ̇ (no
+/// dynamics), the clock advanced by dt, new cable paths over the pulleys (contact from the
+/// geometry alone), and the spools paying out so that each cable holds `tension` (N): rest length
+/// ℓ0 = ℓ EA/(EA + T), spool speed ω = −ℓ̇/(i r) (no damper force). No allocation.
+pub fn prescribed(
+    m: &TwinModel,
+    d: &mut TwinData,
+    theta: &[f64; 3],
+    theta_dot: &[f64; 3],
+    tension: &[f64; 2],
+) -> Result<(), TwinError> {
+    d.events.clear();
+    place(m, d, *theta)?;
+    {
+        let (mb, _) = d
+            .world_mut()
+            .multibody_joints
+            .get_mut(m.joints[0])
+            .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
+        let mut v = mb.generalized_velocity_mut();
+        for k in 0..3 {
+            v[m.assembly[k]] = theta_dot[k];
+        }
+    }
+    read_joints(m, d);
+    d.state.t += m.dt;
+    for c in Cable::ALL {
+        eval_cable(m, d, c)?;
+    }
+    let mut omega = [theta_dot[0] / m.i0, 0.0, 0.0];
+    for c in 0..2 {
+        let rig = &m.cables[c];
+        let g = &d.cables[c].grad;
+        let rate = g[0] * theta_dot[0] + g[1] * theta_dot[1] + g[2] * theta_dot[2];
+        omega[1 + c] = -rate / rig.ir;
+        let t = tension[c].max(0.0);
+        d.state.rest_length[c] = d.state.paths[c].length * rig.ea / (rig.ea + t);
+    }
+    d.state.omega = omega;
+    tensions(m, d, true);
+    sensors(m, d, true)
+}
+
 /// Put the multibody kinematically at θ with zero velocity (no cable update).
 pub(crate) fn place(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<(), TwinError> {
     let w = d.world_mut();
