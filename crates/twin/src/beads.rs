@@ -21,6 +21,14 @@
 //!
 //! The wrap model is evaluated at the bead twin's pose every step as a cross-check
 //! ([`BeadState::wrap_length`], [`BeadState::wrap_contact`]); it never drives the beads.
+//!
+//! # Prescribed motion (the kinematic validation, issue 15)
+//! [`BeadTwin::prescribed`] makes the crane's joints kinematic: [`BeadTwin::drive`] moves them to
+//! θ(t) exactly, each chain's spool-end bead is pulled toward its spool point by the spool's
+//! tension (the spool span is a free straight cable, the chain's length fixed), and the tension
+//! reported is the one that reaches the attachment. The chain settles at the start pose first
+//! ([`SETTLE_S`]). [`ChainKind::Rope`] builds the chain on Rapier's soft-body rope instead
+//! (prescribed motion only). Figures and the studies behind the choices: docs/beads.md.
 
 use crate::convert::{from_rapier_vec, to_rapier_vec};
 use crate::runner::{Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};

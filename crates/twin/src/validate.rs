@@ -2,6 +2,9 @@
 //! and elbow slowly across Ω_s in the dynamic twin, and the joint angles where contact with the
 //! spreaders D, I, H emerged are compared with the analytic transitions θ1*, θ2*, θ2** (Eq. 4–12), and
 //! the twin's cable path lengths with the analytic ℓ_A, ℓ_B (Tables I–II) at the twin's actual θ.
+//! The kinematic validation ([`run_kinematic_validation`], issue 15) moves the crane along the same
+//! sweep as prescribed motion instead, once with the wrap model and once with a bead chain whose
+//! contact comes from Rapier's narrow phase, and compares the two.
 
 use crate::beads::{BeadOptions, BeadTwin, ChainStats};
 use crate::profile::CableGeometry;
@@ -274,6 +277,13 @@ pub fn run_kinematic_sweep(
             reason: "needs finite ends and a finite period > 0",
         });
     }
+    if !(1..=10_000).contains(&beads.beads) {
+        return Err(TwinError::BadOption {
+            name: "beads",
+            value: beads.beads as f64,
+            reason: "must be 1..=10000",
+        });
+    }
     for t in tension.iter().flatten() {
         if !(t.is_finite() && *t > 0.0 && *t <= MAX_SPOOL_TENSION) {
             return Err(TwinError::BadOption {
@@ -316,12 +326,14 @@ pub fn run_kinematic_sweep(
             .map(|r| span[c] + r[c].0 - r[c].1)
             .fold(f64::NEG_INFINITY, f64::max);
         if worst > -seg {
-            return Err(TwinError::Model(format!(
-                "cable {}: the sweep changes its length by more than its first free span can take \
-                 ({:.3} m over); the spool span cannot stay clear of the first pulley",
-                ["A", "B"][c],
-                worst + seg
-            )));
+            // The span is two segments at the sweep's shortest path: a coarse chain (long
+            // segments) or a sweep that changes the path by more than its first straight span.
+            return Err(TwinError::BadOption {
+                name: "beads",
+                value: beads.beads as f64,
+                reason: "leave a spool span that would reach the first pulley along this sweep \
+                         (too few beads, or the sweep changes the cable's length too much)",
+            });
         }
     }
     let clock = std::time::Instant::now();

@@ -8,7 +8,7 @@ use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::twin::twin_cable_lengths_at;
 use lsms_twin::validate::{run_kinematic_sweep, KinematicReport, Sweep, ValidateOptions};
-use lsms_twin::CraneModel;
+use lsms_twin::{CraneModel, Twin, TwinOptions};
 
 fn model() -> CraneModel {
     CraneModel::from_file(lsms_twin::default_urdf_path()).expect("built-in model loads")
@@ -142,8 +142,14 @@ fn three_times_the_nominal_tension_stays_finite() {
         lo: [0.0, (-20f64).to_radians()],
         period: 1.0,
     };
-    let nominal = run(&m, &sweep, None);
-    let t = nominal.tension_n.map(|x| 3.0 * x);
+    // Nominal: the wrap model's static tension at the start pose (the kinematic default).
+    let start = TwinOptions {
+        ea_scale: ValidateOptions::default().ea_scale,
+        initial_theta: sweep.start(),
+        ..TwinOptions::default()
+    };
+    let nominal = Twin::new(&m, start).unwrap().state().tension;
+    let t = nominal.map(|x| 3.0 * x);
     let r = run(&m, &sweep, Some(t));
     assert_eq!(r.tension_n, t);
     let s = &r.stats;
@@ -155,5 +161,4 @@ fn three_times_the_nominal_tension_stays_finite() {
     }
     assert!(r.chain.min_tension_n.iter().all(|x| x.is_finite()));
     assert!(r.chain.max_length_diff_m.iter().all(|x| x.is_finite()));
-    eprintln!("3x nominal: {s:?}");
 }
