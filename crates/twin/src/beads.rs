@@ -143,6 +143,12 @@ pub const KINEMATIC_DAMPING: f64 = 5.0;
 /// times smaller; 1 g beads (their anchors too) do not converge against the kinematic links.
 pub const KINEMATIC_BEAD_INERTIA: f64 = 0.01;
 
+/// Largest acceleration (m/s²) a spool's force may give a bead in prescribed motion: where the
+/// tension asks for more, [`BeadTwin::prescribed`] raises the beads' inertia to T/this. Measured on
+/// the kinematic test sweep at 3× the nominal tension (cable A at 1.22 kN): with 0.01 kg beads
+/// (1.2·10⁵ m/s²) the chain left its path by 0.47 m, with 0.03 kg (4·10⁴ m/s²) it held it to 10⁻⁹ m.
+pub const MAX_SPOOL_ACCEL: f64 = 4.0e4;
+
 /// Contact state of one pulley (D, F, H or I) of the bead twin, from Rapier's narrow phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeadPulley {
@@ -352,6 +358,21 @@ impl BeadTwin {
                 });
             }
         }
+        for (c, v) in tension.iter().enumerate() {
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(TwinError::BadOption {
+                    name: ["tension[0]", "tension[1]"][c],
+                    value: *v,
+                    reason: "must be a finite force >= 0",
+                });
+            }
+        }
+        let bopts = BeadOptions {
+            min_bead_inertia: bopts
+                .min_bead_inertia
+                .max(tension[0].max(tension[1]) / MAX_SPOOL_ACCEL),
+            ..bopts
+        };
         let mut bt = BeadTwin::build(model, opts, bopts, Some(spool_span))?;
         // Settle at the start pose, then restart the clock at 0.
         let theta = bt.state.theta;

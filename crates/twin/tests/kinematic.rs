@@ -135,7 +135,7 @@ fn a_sweep_inside_one_configuration_changes_no_contact_and_holds_the_tension() {
 }
 
 #[test]
-fn three_times_the_nominal_tension_stays_finite() {
+fn three_times_the_nominal_tension_stays_finite_and_on_the_path() {
     let m = model();
     let sweep = Sweep {
         hi: [10f64.to_radians(), (-10f64).to_radians()],
@@ -156,6 +156,8 @@ fn three_times_the_nominal_tension_stays_finite() {
     assert!(s.steps > 0);
     for c in 0..2 {
         assert!(s.max_length_err[c].is_finite(), "{s:?}");
+        // And the chains still lie on the wrap path.
+        assert!(s.max_length_err[c] <= 2e-3, "cable {c}: {s:?}");
         assert!(s.tension_range[c].iter().all(|x| x.is_finite()), "{s:?}");
         assert!(s.tension_mean[c].is_finite(), "{s:?}");
     }
