@@ -25,6 +25,7 @@ fn study(runs: u64) -> Study {
         Dispersions::default(),
         1,
         runs,
+        lsms_twin::profile::CableGeometry::Point,
     )
     .expect("study")
 }

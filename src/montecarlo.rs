@@ -60,6 +60,10 @@ pub struct StudyArgs {
     /// A trajectory file every run flies instead of a test (as `lsms run --trajectory`).
     #[arg(long, value_name = "FILE")]
     pub trajectory: Option<PathBuf>,
+    /// The cable geometry of the controller's belief: point pulleys (the paper's model) or sheaves
+    /// of the nominal URDF's radii.
+    #[arg(long, value_enum, default_value = "point")]
+    pub model: crate::fly::ModelArg,
     /// Compress the test's time by this factor (1 = the paper's test; for short studies).
     #[arg(long = "time-scale", default_value_t = 1.0)]
     pub time_scale: f64,
@@ -165,19 +169,35 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
         seed: a.seed,
         runs: a.runs,
         reference: reference.key(),
+        model: lsms_twin::profile::CableGeometry::from(a.model)
+            .key()
+            .into(),
         crane: format!("{} urdf-fnv1a:{:016x}", crane.name, fnv(text.as_bytes())),
         dispersions: serde_json::to_value(dispersions)?,
         shard: None,
         shard_command: None,
     };
-    let s = Study::new(crane, trajectory, reference, dispersions, a.seed, a.runs)?;
+    let s = Study::new(
+        crane,
+        trajectory,
+        reference,
+        dispersions,
+        a.seed,
+        a.runs,
+        a.model.into(),
+    )?;
     Ok((s, meta))
 }
 
 /// The command that computes shard `{I}` of `count` of this study (printed by merge for missing parts).
 fn shard_command(a: &StudyArgs, count: u64) -> String {
     let q = |p: &Path| format!("'{}'", p.display().to_string().replace('\'', "'\\''"));
-    let mut c = format!("lsms montecarlo --runs {} --seed {}", a.runs, a.seed);
+    let mut c = format!(
+        "lsms montecarlo --runs {} --seed {} --model {}",
+        a.runs,
+        a.seed,
+        lsms_twin::profile::CableGeometry::from(a.model).key()
+    );
     match (&a.trajectory, a.test) {
         (Some(p), _) => c += &format!(" --trajectory {}", q(p)),
         (None, t) => {
@@ -320,10 +340,11 @@ fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Re
         out!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
         out!(
-            "Monte Carlo study: {} runs of '{}' on the hardware twin, seed {}",
+            "Monte Carlo study: {} runs of '{}' on the hardware twin, seed {}, {} belief",
             meta.runs,
             meta.reference,
-            meta.seed
+            meta.seed,
+            meta.model
         );
         out!("{}", summary.text());
         out!(

@@ -375,3 +375,23 @@ fn the_docs_name_every_column() {
         );
     }
 }
+
+/// With the sheave belief the controller's switches follow the twin's contact (20 mm pulleys) far
+/// more closely than with the paper's point pulleys (about 4.5° late at D), run for run.
+#[test]
+fn a_sheave_belief_switches_with_the_twin() {
+    let d = dir("model");
+    let lag = |model: &str| -> Vec<f64> {
+        let out = d.join(model);
+        let (c, _, err) = study(&d, &out, 3, &["--model", model]);
+        assert_eq!(c, 0, "{err}");
+        rows(&out.join("runs.parquet"))
+            .iter()
+            .map(|r| r.values[lsms_montecarlo::run::col::SWITCH_LAG])
+            .collect()
+    };
+    let (point, sheave) = (lag("point"), lag("sheave"));
+    for (p, s) in point.iter().zip(&sheave) {
+        assert!(*p > 3.0 && *s < 1.0, "switch lag point {p}°, sheave {s}°");
+    }
+}

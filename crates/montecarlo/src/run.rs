@@ -8,7 +8,9 @@ use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
 use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains, Joint, Pulley};
 use lsms_twin::feasibility::check_motor_limits;
-use lsms_twin::profile::{twin_options, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
+use lsms_twin::profile::{
+    nominal_controller, twin_options, CableGeometry, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU,
+};
 use lsms_twin::runner::{
     error_stats, fly, switches, LoopOptions, Observer, Plant, Run, Tick, TwinPlant,
 };
@@ -50,8 +52,11 @@ pub const MAX_RUNS: u64 = 2_000_000;
 pub struct Study {
     /// The nominal crane (the URDF): what the controller believes, and what each run disperses.
     pub crane: CraneModel,
-    /// The paper's controller on the nominal model (point pulleys, Gains::PAPER).
+    /// The paper's controller on the nominal model (Gains::PAPER), with point pulleys or the
+    /// nominal sheaves ([`CableGeometry`]).
     pub controller: Controller,
+    /// The cable geometry the controller believes in.
+    pub cables: CableGeometry,
     /// The trajectory flown by every run.
     pub trajectory: Trajectory,
     /// Where the trajectory came from.
@@ -70,7 +75,8 @@ pub struct Study {
 pub struct StudyError(pub String);
 
 impl Study {
-    /// A study of `runs` runs of `trajectory` on dispersed copies of `crane`, the trajectory checked
+    /// A study of `runs` runs of `trajectory` on dispersed copies of `crane`, flown by the paper's law
+    /// believing the nominal crane with `cables` (point pulleys or its sheaves), the trajectory checked
     /// against the nominal crane's motor limits (a trajectory the nominal motors cannot fly is refused
     /// before any run).
     pub fn new(
@@ -80,6 +86,7 @@ impl Study {
         dispersions: Dispersions,
         seed: u64,
         runs: u64,
+        cables: CableGeometry,
     ) -> Result<Study, StudyError> {
         if runs == 0 || runs > MAX_RUNS {
             return Err(StudyError(format!(
@@ -87,7 +94,8 @@ impl Study {
             )));
         }
         dispersions.check().map_err(|e| StudyError(e.0))?;
-        let controller = Controller::new(crane.analytic(), Gains::PAPER);
+        let controller = nominal_controller(&crane, 0.0, cables, Gains::PAPER)
+            .map_err(|e| StudyError(format!("the controller's model: {e}")))?;
         check_motor_limits(&crane, &controller, &trajectory).map_err(|e| {
             StudyError(format!(
                 "{}: the motors cannot fly this trajectory: {e}",
@@ -97,6 +105,7 @@ impl Study {
         Ok(Study {
             crane,
             controller,
+            cables,
             trajectory,
             reference,
             dispersions,

@@ -31,6 +31,8 @@ pub struct StudyMeta {
     pub runs: u64,
     /// What every run flies (`all`, `shoulder@0.5`, `file:NAME`).
     pub reference: String,
+    /// The cable geometry the controller believes in (`point`, `sheave`).
+    pub model: String,
     /// The crane's name and a hash of its URDF model.
     pub crane: String,
     /// The dispersions, as JSON.
