@@ -40,7 +40,10 @@ fn prescribed_step(c: &mut Criterion) {
         initial_theta: pose,
         ..TwinOptions::default()
     };
-    let tension = lsms_twin::Twin::new(&model, opts).expect("twin").state().tension;
+    let tension = lsms_twin::Twin::new(&model, opts)
+        .expect("twin")
+        .state()
+        .tension;
     let mut bt = BeadTwin::prescribed(&model, opts, BeadOptions::kinematic(), [0.3, 0.3], tension)
         .expect("bead twin");
     let mut k = 0u64;
