@@ -1,18 +1,8 @@
 //! The `lsms` command line: outputs a machine can parse, and bad input that gives a one-line error
 //! naming the element or value, with exit code 2.
+mod common;
+use common::{assert_bad, lsms};
 use std::process::Command;
-
-fn lsms(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn reference_text() -> String {
     std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap()
@@ -24,17 +14,6 @@ fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn assert_bad(args: &[&str], needle: &str) {
-    let (code, _, err) = lsms(args);
-    assert_eq!(code, 2, "{args:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: '{err}' should name '{needle}'"
-    );
-    assert!(!err.contains("panicked"));
 }
 
 #[test]

@@ -2,22 +2,12 @@
 //! shards, or whether a run is flown alone again; merge refuses missing, truncated and foreign parts;
 //! bad input is one line and exit 2. With `LSMS_SLURM_TEST=1` (set by `.ci/run`, which starts a
 //! one-node Slurm cluster) a real `sbatch --array` job computes the same table.
+mod common;
+use common::{assert_bad, lsms};
 use lsms_montecarlo::table::read_parquet;
 use lsms_montecarlo::RunRow;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn lsms(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_lsms"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// A fresh directory for one test.
 fn dir(name: &str) -> PathBuf {
@@ -58,17 +48,6 @@ fn study(d: &Path, out: &Path, runs: u64, extra: &[&str]) -> (i32, String, Strin
 
 fn rows(path: &Path) -> Vec<RunRow> {
     read_parquet(path).unwrap().1
-}
-
-fn assert_bad(args: &[&str], needle: &str) {
-    let (code, _, err) = lsms(args);
-    assert_eq!(code, 2, "{args:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(
-        err.contains(needle),
-        "{args:?}: '{err}' should name '{needle}'"
-    );
-    assert!(!err.contains("panicked"));
 }
 
 #[test]
