@@ -1,4 +1,6 @@
-//! Benchmarks of the physics twin: one 2 kHz step with both cables (target ≤ 5 µs median) and a 20 s
+//! Benchmarks of the physics twin: one step with both cables taut over D, F, H, I and no joint limit
+//! within reach, at 2 kHz (target ≤ 5 µs median) and at 400 Hz on the direct multibody path (target
+//! ≤ 1.4 µs) and on Rapier's whole pipeline (the reference of the ratio), and a 20 s
 //! quasi-static sweep of shoulder and elbow under the paper's controller (target ≥ 200× real time,
 //! i.e. ≤ 100 ms per run) at the validation sweep's rate `QUASI_STATIC_HZ` (1 kHz), and, for
 //! comparison, at the twin's default 2 kHz.
@@ -7,28 +9,46 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_twin::twin::{Twin, TwinModel, TwinOptions};
 use lsms_twin::validate::QUASI_STATIC_HZ;
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_twin::{default_urdf_path, CraneModel, Stepper};
 use std::hint::black_box;
 
-fn step(c: &mut Criterion) {
+/// A twin at rest with D, F, H, I all carrying a cable, stepped with alternating small spool
+/// commands so that the pose stays put over millions of steps.
+fn bench_step(c: &mut Criterion, name: &str, opts: TwinOptions) {
     let model = CraneModel::from_file(default_urdf_path()).expect("URDF");
     let mut twin = Twin::new(
         &model,
         TwinOptions {
-            initial_theta: [0.0, -0.5, -0.6], // D, F, H, I all carry a cable
-            ..TwinOptions::default()
+            initial_theta: [0.0, -0.5, -0.6],
+            ..opts
         },
     )
     .expect("twin");
     let mut k = 0u64;
-    c.bench_function("twin_step_both_cables", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             k += 1;
-            // Alternate small spool commands so that the pose stays put over millions of steps.
             let w = if k & 1024 == 0 { 0.5 } else { -0.5 };
             twin.step(black_box(&[0.0, w, w])).expect("step");
         })
     });
+}
+
+fn step(c: &mut Criterion) {
+    bench_step(c, "twin_step_both_cables", TwinOptions::default());
+    let at_400 = TwinOptions {
+        physics_hz: 400.0,
+        ..TwinOptions::default()
+    };
+    bench_step(c, "twin_step_400hz_direct", at_400);
+    bench_step(
+        c,
+        "twin_step_400hz_rapier_pipeline",
+        TwinOptions {
+            stepper: Stepper::RapierPipeline,
+            ..at_400
+        },
+    );
 }
 
 /// 20 s of the paper's controller sweeping shoulder and elbow by 69° each at `hz` physics rate.

@@ -17,6 +17,6 @@ pub mod validate;
 pub use motor::{MotorModel, SpeedError};
 pub use sensor::SensorModel;
 pub use twin::{
-    step, twin_cable_lengths_at, CableSummary, PulleyState, Twin, TwinData, TwinError, TwinEvent,
-    TwinModel, TwinOptions, TwinState, WaistFriction,
+    step, twin_cable_lengths_at, CableSummary, PulleyState, Stepper, Twin, TwinData, TwinError,
+    TwinEvent, TwinModel, TwinOptions, TwinState, WaistFriction,
 };

@@ -1,5 +1,6 @@
 //! [`TwinData`]: everything one step of the twin changes, cloneable for snapshots.
 
+use super::direct::JointSpace;
 use super::events::EventBuffer;
 use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
@@ -60,6 +61,10 @@ pub struct TwinData {
     pub(crate) forces: [[AppliedForce; MAX_NODES]; 2],
     pub(crate) n_forces: [usize; 2],
     pub(crate) at_limit: [bool; 3],
+    /// M(θ) and Q_g of the pose at the start of the current step (stage 2).
+    pub(crate) joint_space: JointSpace,
+    /// Whether the current step's multibody stage takes the direct path (stage 2 decides).
+    pub(crate) direct: bool,
     pub(crate) events: EventBuffer,
 }
 

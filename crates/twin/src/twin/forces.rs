@@ -1,6 +1,7 @@
 //! Joint-space quantities of the twin at the current pose: generalized gravity, the mass matrix, the
 //! static tensions, and the linearly implicit cable tensions of the coming step.
 
+use super::direct::JointSpace;
 use super::{TwinData, TwinModel};
 use nalgebra::{Matrix3, Vector3};
 
@@ -53,9 +54,17 @@ pub fn static_tensions(m: &TwinModel, d: &TwinData) -> [f64; 2] {
 }
 
 /// Cable tensions for the coming step, linearly implicit in the end-of-step joint velocity v⁺:
-/// T_c = EA/ℓ0 (s_c + dt (∇ℓ_c·v⁺ + ω i r)) + c/ℓ0 (∇ℓ_c·v⁺ + ω i r) with v⁺ = v + dt M⁻¹(Q_g − Σ T_e ∇ℓ_e),
-/// a 2×2 solve over the taut cables (Coriolis and waist-servo terms are left explicit).
-pub(crate) fn implicit_tensions(m: &TwinModel, d: &TwinData, omega: &[f64; 3]) -> [f64; 2] {
+/// T_c = EA/ℓ0 (s_c + α dt ṡ_c⁺) + c/ℓ0 ṡ_c⁺, ṡ_c⁺ = ∇ℓ_c·v⁺ + ω i r, with
+/// v⁺ = v + dt M⁻¹(Q_g − Σ T_e ∇ℓ_e), a 2×2 solve over the taut cables (Coriolis and waist-servo terms
+/// are left explicit). The damper is always implicit; the spring is explicit (α = 0, the
+/// semi-implicit Euler step of the rest of the dynamics) whenever that is stable, which an implicit
+/// damper makes it for dt ≤ 2c/EA, and implicit in part beyond ([`CableSpec::spring_implicitness`]).
+pub(crate) fn implicit_tensions(
+    m: &TwinModel,
+    d: &TwinData,
+    js: &JointSpace,
+    omega: &[f64; 3],
+) -> [f64; 2] {
     let dt = m.dt;
     let v = Vector3::from(d.state.theta_dot);
     let g = [0, 1].map(|c| Vector3::from(d.cables[c].grad));
@@ -70,20 +79,22 @@ pub(crate) fn implicit_tensions(m: &TwinModel, d: &TwinData, omega: &[f64; 3]) -
         let l0 = d.state.rest_length[c];
         let k = rig.ea / l0;
         let dm = rig.damping / l0;
-        // Stretch at the end of the step if v⁺ = v: s + dt (∇ℓ·v + ω i r) (Eq. 13 pays out ω i r).
+        // The spring's stretch at s + α dt ṡ⁺ (α of `CableSpec::spring_implicitness`), predicted
+        // here with v⁺ = v: s + α dt (∇ℓ·v + ω i r) (Eq. 13 pays out ω i r).
         let rate = g[c].dot(&v);
-        let s_pred = d.state.paths[c].length - l0 + dt * (rate + omega[1 + c] * rig.ir);
+        let alpha = rig.spring_implicitness;
+        let s_pred = d.state.paths[c].length - l0 + alpha * dt * (rate + omega[1 + c] * rig.ir);
         if s_pred > 0.0 {
             active[c] = true;
             // The damper acts on the strain rate (ℓ̇ − ℓ̇0)/ℓ0, ℓ̇0 = −ω i r (Eq. 13).
             t0[c] = k * s_pred + dm * (rate + omega[1 + c] * rig.ir);
-            beta[c] = k * dt + dm;
+            beta[c] = alpha * k * dt + dm;
         }
     }
-    let Some(minv) = mass_matrix(m, d).try_inverse() else {
+    let Some(minv) = js.mass.try_inverse() else {
         return [t0[0].max(0.0), t0[1].max(0.0)];
     };
-    let q = Vector3::from(gravity_torques(m, d));
+    let q = js.gravity;
     let mg = [minv * g[0], minv * g[1]];
     let a = [g[0].dot(&(minv * q)), g[1].dot(&(minv * q))];
     let w = [

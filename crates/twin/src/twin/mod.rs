@@ -14,8 +14,10 @@
 //! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]); waist servo target θ̇0 = i0 ω0;
 //! 2. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
 //!    the pulley tangent points and the attachment points (linearly implicit, see below);
-//! 3. [`stages::multibody`]: Rapier advances the multibody (semi-implicit Euler, gravity along +z
-//!    of {G}, joint limits, Rapier's implicit waist motor torque saturating at the URDF waist effort);
+//! 3. [`stages::multibody`]: the multibody advances by semi-implicit Euler (gravity along +z of {G},
+//!    Rapier's implicit waist motor torque saturating at the URDF waist effort, the waist bearing's
+//!    friction): by the [`direct`] joint-space step while no joint limit is within reach, else by
+//!    Rapier's pipeline with the limits that can act;
 //! 4. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);
 //! 5. [`stages::cable_paths`]: new paths over the pulleys (contact emerges from the geometry),
 //!    ℓ̇ = ∇ℓ·θ̇, tension T = max(0, EA/ℓ0 (ℓ − ℓ0) + c/ℓ0 (ℓ̇ − ℓ̇0)) while ℓ > ℓ0, else 0;
@@ -24,11 +26,16 @@
 //! # Stability
 //! Explicit cable forces are unstable already at the URDF's EA = 5e5 N at 2 kHz (measured: the
 //! arm/forearm mode grows ×1.3 per step). The twin therefore applies tensions that are linearly
-//! implicit in the end-of-step joint velocity v⁺ (backward Euler on the cable spring-damper, a 2×2
-//! solve over the taut cables with the joint-space mass matrix, whose prediction of v⁺ matches
-//! Rapier's to 1e-8 relative): stable for EA × 100 at 2 kHz (`stiff_cables_are_stable`). The taut set
-//! solves the two-cable complementarity problem by enumeration. The damper acts on the strain rate
-//! (ℓ̇ − ℓ̇0)/ℓ0, so a cable paid out at a constant rate is not damped against its own spool.
+//! implicit in the end-of-step joint velocity v⁺ (a 2×2 solve over the taut cables with the
+//! joint-space mass matrix, whose prediction of v⁺ matches Rapier's to 1e-8 relative). The damper is
+//! implicit; the spring acts at the stretch s + α dt ṡ⁺, with α = 0 (an explicit spring, as in the
+//! semi-implicit Euler step of the rest) whenever the implicit damper makes that stable for every
+//! mode (dt ≤ 2 c/EA, 30 ms for the URDF's cables) and α = 1 − 2c/(EA dt) beyond
+//! (`stiff_cables_are_stable`: EA × 100 at 2 kHz). A fully implicit spring (α = 1) would add the
+//! numerical damping EA dt/ℓ0, 17 % of the URDF's cable damping at 400 Hz and 5× the rest of the
+//! step error (`examples/step_error.rs`). The taut set solves the two-cable complementarity problem
+//! by enumeration. The damper acts on the strain rate (ℓ̇ − ℓ̇0)/ℓ0, so a cable paid out at a
+//! constant rate is not damped against its own spool.
 //!
 //! `ea_scale` does not scale the damping: at EA × 100 the URDF's damping leaves the cable modes with
 //! ζ ≈ 0.003, and a motor-speed step (ideal motors) rings the stiff cable slack. `damping_scale = 100`
@@ -38,6 +45,7 @@
 //! (viscous) on the waist coordinate.
 
 mod data;
+pub mod direct;
 mod events;
 pub mod forces;
 mod model;
@@ -80,6 +88,17 @@ pub struct WaistFriction {
     pub viscous: f64,
 }
 
+/// How the multibody stage advances the crane ([`stages::multibody`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Stepper {
+    /// The [`direct`] joint-space step whenever no joint limit is within reach, Rapier's pipeline
+    /// otherwise (the default).
+    #[default]
+    Direct,
+    /// Rapier's whole pipeline at every step (the reference the direct step is tested against).
+    RapierPipeline,
+}
+
 /// Options of a [`TwinModel`]; `Default` is 2 kHz, lunar gravity, 35 kg payload, the URDF's pulley
 /// radii and cable EA/damping, ideal motors, no friction, exact sensors, at rest at θ = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,6 +125,8 @@ pub struct TwinOptions {
     pub initial_theta: [f64; 3],
     /// Seed of the sensor noise and the speed-error phases.
     pub seed: u64,
+    /// How the multibody stage advances the crane.
+    pub stepper: Stepper,
 }
 
 impl Default for TwinOptions {
@@ -122,6 +143,7 @@ impl Default for TwinOptions {
             sensors: SensorModel::EXACT,
             initial_theta: [0.0; 3],
             seed: 0,
+            stepper: Stepper::Direct,
         }
     }
 }
@@ -361,6 +383,12 @@ impl Twin {
     /// Generalized gravity forces Q_j (N m), [`forces::gravity_torques`].
     pub fn gravity_torques(&self) -> [f64; 3] {
         forces::gravity_torques(&self.model, &self.data)
+    }
+
+    /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m) of the current state,
+    /// [`direct::bias_forces`].
+    pub fn bias_forces(&self) -> Vector3<f64> {
+        direct::bias_forces(&self.model, &self.data)
     }
 
     /// Joint-space mass matrix M(θ) (kg m²), [`forces::mass_matrix`].

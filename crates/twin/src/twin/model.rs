@@ -1,6 +1,7 @@
 //! [`TwinModel`]: what is fixed for one crane and one set of options, built once from the URDF.
 
 use super::data::{CableData, TwinData, World};
+use super::direct::JointSpace;
 use super::events::EventBuffer;
 use super::{stages, AppliedForce, PulleyState, TwinError, TwinOptions, TwinState, MAX_NODES};
 use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
@@ -37,6 +38,13 @@ pub(crate) struct CableSpec {
     pub damping: f64,
     /// i r of Eq. (13) (m per motor rad).
     pub ir: f64,
+    /// α of the implicit tensions ([`super::forces`]): the spring acts at the stretch s + α dt ṡ⁺.
+    /// Semi-implicit Euler with an implicit damper c and an explicit spring k is stable for every
+    /// mode when dt ≤ 2τ, τ = c/EA (a mode of frequency ω needs ω² dt (dt − 2τ') < 4, τ' = τ + α dt);
+    /// α = clamp(1 − 2τ/dt, 0, 1) is 0 there and keeps τ' ≥ dt/2 beyond. An implicit spring adds
+    /// the numerical damping α EA dt / ℓ0, the twin's largest step error at the URDF's cable (5× the
+    /// rest at 400 Hz, measured with `examples/step_error.rs`).
+    pub spring_implicitness: f64,
 }
 
 impl CableSpec {
@@ -62,6 +70,11 @@ pub struct TwinModel {
     pub(crate) link_ids: [usize; 3],
     pub(crate) assembly: [usize; 3],
     pub(crate) limits: [[f64; 2]; 3],
+    /// The waist servo's torque limit (N m): the URDF waist effort, unbounded if the URDF gives 0.
+    pub(crate) waist_effort: f64,
+    /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
+    /// softness), used by the direct step.
+    pub(crate) friction_cfm: f64,
     pub(crate) mass: [f64; 3],
     pub(crate) com_local: [Point3<f64>; 3],
     pub(crate) inertia_local: [Matrix3<f64>; 3],
@@ -82,8 +95,13 @@ impl TwinModel {
         let dt = 1.0 / opts.physics_hz;
         let mut world = new_world(&opts, dt);
         let (base, bodies, mass, com_local, inertia_local) = build_bodies(&mut world, crane, &opts);
-        let (joints, limits, link_ids, assembly) =
+        let (joints, limits, link_ids, assembly, waist_effort) =
             build_joints(&mut world, crane, base, &bodies, &opts)?;
+        let friction_cfm = world
+            .multibody_joints
+            .get(joints[0])
+            .and_then(|(mb, id)| mb.link(id))
+            .map_or(0.0, |link| link.joint.data.softness.cfm_coeff(dt));
         let (cables, routes) = build_cables(&mut world, crane, &bodies, &opts)?;
         let motors = Motors::new(opts.motors, max_speeds(crane), max_accels(crane), opts.seed);
         let template = TwinData {
@@ -101,6 +119,11 @@ impl TwinModel {
             forces: [[AppliedForce::ZERO; MAX_NODES]; 2],
             n_forces: [0; 2],
             at_limit: [false; 3],
+            joint_space: JointSpace {
+                mass: Matrix3::identity(),
+                gravity: Vector3::zeros(),
+            },
+            direct: false,
             events: EventBuffer::default(),
         };
         let mut model = TwinModel {
@@ -112,6 +135,8 @@ impl TwinModel {
             link_ids,
             assembly,
             limits,
+            waist_effort,
+            friction_cfm,
             mass,
             com_local,
             inertia_local,
@@ -325,12 +350,14 @@ fn build_bodies(world: &mut PhysicsWorld, crane: &CraneModel, opts: &TwinOptions
     (base, handles, mass, com_local, inertia_local)
 }
 
-/// Joint handles, limits, multibody link ids and assembly ids of waist, shoulder, elbow.
+/// Joint handles, limits, multibody link ids and assembly ids of waist, shoulder, elbow, and the
+/// waist servo's torque limit.
 type JointProps = (
     [MultibodyJointHandle; 3],
     [[f64; 2]; 3],
     [usize; 3],
     [usize; 3],
+    f64,
 );
 
 /// Joints: waist, shoulder, elbow as multibody revolute joints (reduced coordinates), the waist with
@@ -345,6 +372,7 @@ fn build_joints(
     let robot = &crane.robot;
     let mut joints = [MultibodyJointHandle::invalid(); 3];
     let mut limits = [[0.0; 2]; 3];
+    let mut waist_effort = f64::MAX;
     let parents = [base, handles[0], handles[1]];
     for joint in Joint::ALL {
         let (k, name) = (joint.index(), joint.name());
@@ -370,16 +398,14 @@ fn build_joints(
             .local_frame2(to_rapier_pose(&f2))
             .limits(JointAxis::AngX, lim);
         if joint == Joint::Waist {
+            waist_effort = if effort > 0.0 { effort } else { f64::MAX };
             jb = jb
                 .motor_model(
                     JointAxis::AngX,
                     rapier3d_f64::dynamics::MotorModel::ForceBased,
                 )
                 .motor_velocity(JointAxis::AngX, 0.0, WAIST_SERVO_GAIN)
-                .motor_max_force(
-                    JointAxis::AngX,
-                    if effort > 0.0 { effort } else { f64::MAX },
-                );
+                .motor_max_force(JointAxis::AngX, waist_effort);
         }
         joints[k] = world
             .multibody_joints
@@ -421,7 +447,7 @@ fn build_joints(
             mb.frictions_mut()[assembly[0]] = f.coulomb;
         }
     }
-    Ok((joints, limits, link_ids, assembly))
+    Ok((joints, limits, link_ids, assembly, waist_effort))
 }
 
 /// The cable rigs of the URDF's `<lsms>` routing, with the pulley shapes as colliders that collide
@@ -456,7 +482,10 @@ fn build_cables(
             ea: spec.ea * opts.ea_scale,
             damping: spec.damping * opts.damping_scale,
             ir: spec.gear_ratio * spec.spool_radius,
+            spring_implicitness: 0.0,
         };
+        let tau = rig.damping / rig.ea;
+        rig.spring_implicitness = (1.0 - 2.0 * tau * opts.physics_hz).clamp(0.0, 1.0);
         let mut pulleys = [RoutePulley::new(Vector3::zeros(), 0.0, 1.0, true); MAX_PULLEYS];
         for (k, p) in spec.pulleys.iter().enumerate() {
             let (b, iso, half, radius) = pulley_collider(robot, p.point)?;

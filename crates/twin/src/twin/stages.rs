@@ -1,9 +1,10 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
+use super::direct::{end_velocity, joint_space};
 use super::forces::{implicit_tensions, static_tensions};
 use super::model::WAIST_SERVO_GAIN;
-use super::{AppliedForce, TwinData, TwinError, TwinEvent, TwinModel};
+use super::{AppliedForce, Stepper, TwinData, TwinError, TwinEvent, TwinModel};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{compose_poses, from_rapier_pose, to_rapier_vec};
 use lsms_control::{Cable, Joint};
@@ -32,7 +33,7 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
     }
     let omega = motors(m, d, omega_c);
     cable_forces(m, d, &omega);
-    multibody(m, d);
+    multibody(m, d, &omega);
     spools(m, d, &omega);
     cable_paths(m, d, true)?;
     sensors(m, d, true)
@@ -46,11 +47,21 @@ pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> [f64; 3] {
     omega
 }
 
-/// Stage 2: the cable tensions of the coming step (linearly implicit in the end velocity,
-/// [`super::forces`]) applied at spools, pulley tangent points and attachments, summed per body as a
-/// force and a torque about the body's centre of mass (Rapier's own world centre of mass is stale
-/// until its first step, so torques are not left to `add_force_at_point`).
+/// Stage 2: the joint-space quantities of the pose ([`super::direct::JointSpace`]), the path of the
+/// coming multibody step (direct, or Rapier's pipeline when a joint limit is within reach or the
+/// options ask for it), and the cable tensions of the coming step (linearly implicit in the end
+/// velocity, [`super::forces`]). For Rapier's pipeline they are applied at spools, pulley tangent
+/// points and attachments, summed per body as a force and a torque about the body's centre of mass
+/// (Rapier's own world centre of mass is stale until its first step, so torques are not left to
+/// `add_force_at_point`); the direct step takes them as −Σ T_c ∇ℓ_c in joint space.
 pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+    d.joint_space = joint_space(m, d);
+    d.direct = m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true);
+    let tension = implicit_tensions(m, d, &d.joint_space, omega);
+    d.state.applied_tension = tension;
+    if d.direct {
+        return;
+    }
     let w = d.world_mut();
     for h in m.bodies {
         if let Some(rb) = w.bodies.get_mut(h) {
@@ -58,8 +69,6 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
             rb.reset_torques(false);
         }
     }
-    let tension = implicit_tensions(m, d, omega);
-    d.state.applied_tension = tension;
     let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
     let coms = [0, 1, 2].map(|b| (d.poses[b] * m.com_local[b]).coords);
     for c in 0..2 {
@@ -83,11 +92,38 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     }
 }
 
-/// Stage 3: Rapier advances the multibody by dt, with the joint-limit constraints that can act in
-/// this step.
-pub fn multibody(m: &TwinModel, d: &mut TwinData) {
-    arm_limits(m, d);
-    d.world_mut().step();
+/// Stage 3: the multibody advances by dt: by the direct step ([`super::direct`]) when stage 2 chose
+/// it, else by Rapier's pipeline with the joint-limit constraints that can act in this step.
+pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+    if d.direct {
+        let vp = end_velocity(
+            m,
+            d,
+            &d.joint_space,
+            &d.state.applied_tension,
+            m.i0 * omega[0],
+        );
+        let dt = m.dt;
+        let w = d.world_mut();
+        let (mb, _) = w
+            .multibody_joints
+            .get_mut(m.joints[0])
+            .expect("multibody checked at build");
+        let mut disp = [0.0; 3];
+        {
+            let mut v = mb.generalized_velocity_mut();
+            for k in 0..3 {
+                v[m.assembly[k]] = vp[k];
+                disp[m.assembly[k]] = vp[k] * dt;
+            }
+        }
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&w.bodies, false);
+        mb.update_rigid_bodies(&mut w.bodies, true);
+    } else {
+        arm_limits(m, d);
+        d.world_mut().step();
+    }
 }
 
 /// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13); the clock and the motor speeds advance.
@@ -579,16 +615,13 @@ fn check_finite(d: &TwinData) -> Result<(), TwinError> {
 /// its limits, so a withdrawn constraint is one that could not act: the dynamics are unchanged, and
 /// a step without them skips three constraint builds (about 4 % of a step, measured).
 fn arm_limits(m: &TwinModel, d: &mut TwinData) {
-    let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
+    let near_limit = limits_near(m, d);
     let Some((mb, _)) = d.world_mut().multibody_joints.get_mut(m.joints[0]) else {
         return;
     };
     for k in 0..3 {
-        let (th, rate) = (theta[k], theta_dot[k]);
-        // Reach in one step at the current rate, doubled, plus a margin for the rate's change.
-        let reach = 2.0 * rate.abs() * m.dt + LIMIT_ARM_MARGIN;
         let [lo, hi] = m.limits[k];
-        let near = th - reach <= lo || th + reach >= hi;
+        let near = near_limit[k];
         if let Some(link) = mb.link_mut(m.link_ids[k]) {
             let data = &mut link.joint.data;
             if near != data.limit_axes.contains(JointAxesMask::ANG_X) {
@@ -600,4 +633,15 @@ fn arm_limits(m: &TwinModel, d: &mut TwinData) {
             }
         }
     }
+}
+
+/// Whether each joint can reach its limit in the coming step: the reach in one step at the current
+/// rate, doubled, plus [`LIMIT_ARM_MARGIN`] for the rate's change.
+fn limits_near(m: &TwinModel, d: &TwinData) -> [bool; 3] {
+    let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
+    [0, 1, 2].map(|k| {
+        let reach = 2.0 * theta_dot[k].abs() * m.dt + LIMIT_ARM_MARGIN;
+        let [lo, hi] = m.limits[k];
+        theta[k] - reach <= lo || theta[k] + reach >= hi
+    })
 }

@@ -1,0 +1,139 @@
+//! The direct multibody step: the crane's three revolute joints advanced in joint space by the
+//! semi-implicit Euler step of Rapier's multibody solver, without Rapier's pipeline (islands, broad
+//! and narrow phase, solver set-up, constraint assembly), for the steps in which nothing but the
+//! joint dynamics, the cables, the waist servo and the waist bearing can act (no joint limit within
+//! reach: [`super::stages::multibody`] hands those steps to Rapier).
+//!
+//! The step, as Rapier's multibody solver takes it:
+//! 1. A = M(θ) + dt·diag(b) (b the joints' viscous damping, implicit), and the free velocity
+//!    v_f = v + dt A⁻¹ (Q_g − Σ_c T_c ∇ℓ_c − h(θ, θ̇) − b∘v), h the Coriolis, centrifugal and
+//!    gyroscopic forces (Rapier treats h semi-implicitly; here it is explicit, a difference of
+//!    O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, `direct_and_rapier_pipelines_agree_step_by_step`);
+//! 2. the waist servo, Rapier's force-based velocity motor: the impulse λ = (v_f0 − θ̇0*) /
+//!    (w0 + 1/(dt G)), w = A⁻¹ e0, clamped to the effort limit ±τ_max dt; v ← v_f − λ w;
+//! 3. the waist bearing's Coulomb friction, Rapier's soft friction constraint: λ = v0 / (w0 (1 + cfm)),
+//!    clamped to ±τ_c dt; v ← v − λ w (one sweep, in Rapier's order);
+//! 4. θ⁺ = θ + dt v⁺ (Rapier's `apply_displacements`), forward kinematics and the bodies' poses.
+//!
+//! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
+
+use super::model::WAIST_SERVO_GAIN;
+use super::{TwinData, TwinModel};
+use nalgebra::{Matrix3, Vector3};
+
+/// The joint-space quantities of the current pose, computed once per step ([`joint_space`]) and
+/// used by the implicit cable tensions and by the direct multibody step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSpace {
+    /// Joint-space mass matrix M(θ) (kg m²), payload included.
+    pub mass: Matrix3<f64>,
+    /// Generalized gravity forces Q_g (N m).
+    pub gravity: Vector3<f64>,
+}
+
+/// M(θ) and Q_g at the current pose ([`super::forces::mass_matrix`], [`super::forces::gravity_torques`]).
+pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
+    JointSpace {
+        mass: super::forces::mass_matrix(m, d),
+        gravity: Vector3::from(super::forces::gravity_torques(m, d)),
+    }
+}
+
+/// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m): the generalized forces
+/// the links' inertia needs at θ̈ = 0 (recursive Newton–Euler on the three revolute links).
+pub fn bias_forces(m: &TwinModel, d: &TwinData) -> Vector3<f64> {
+    let v = d.state.theta_dot;
+    let axes = [0, 1, 2].map(|j| d.poses[j].rotation * Vector3::z());
+    let origins = [0, 1, 2].map(|j| d.poses[j].translation.vector);
+    let coms = [0, 1, 2].map(|b| (d.poses[b] * m.com_local[b]).coords);
+    // Angular velocities ω_b = Σ_{j≤b} a_j θ̇_j, and the axes' rates ȧ_j = ω_{j−1} × a_j.
+    let mut omega = [Vector3::zeros(); 3];
+    let mut axis_rate = [Vector3::zeros(); 3];
+    let mut w = Vector3::zeros();
+    for j in 0..3 {
+        axis_rate[j] = w.cross(&axes[j]);
+        w += axes[j] * v[j];
+        omega[j] = w;
+    }
+    // Velocity of a point p of body b: Σ_{j≤b} θ̇_j a_j × (p − o_j).
+    let point_velocity = |b: usize, p: &Vector3<f64>| {
+        let mut u = Vector3::zeros();
+        for j in 0..=b {
+            u += axes[j].cross(&(p - origins[j])) * v[j];
+        }
+        u
+    };
+    // The joint origins' velocities: o_j moves with body j − 1.
+    let origin_velocity = [
+        Vector3::zeros(),
+        point_velocity(0, &origins[1]),
+        point_velocity(1, &origins[2]),
+    ];
+    let mut h = Vector3::zeros();
+    for b in 0..3 {
+        let cdot = point_velocity(b, &coms[b]);
+        // Bias accelerations at θ̈ = 0: angular Σ θ̇_j ȧ_j, linear d/dt of Σ θ̇_j a_j × (c_b − o_j).
+        let mut alpha = Vector3::zeros();
+        let mut acc = Vector3::zeros();
+        for j in 0..=b {
+            alpha += axis_rate[j] * v[j];
+            acc += (axis_rate[j].cross(&(coms[b] - origins[j]))
+                + axes[j].cross(&(cdot - origin_velocity[j])))
+                * v[j];
+        }
+        let r = d.poses[b].rotation.to_rotation_matrix();
+        let inertia = r.matrix() * m.inertia_local[b] * r.matrix().transpose();
+        let force = acc * m.mass[b];
+        let torque = inertia * alpha + omega[b].cross(&(inertia * omega[b]));
+        for j in 0..=b {
+            h[j] += axes[j].cross(&(coms[b] - origins[j])).dot(&force) + axes[j].dot(&torque);
+        }
+    }
+    h
+}
+
+/// The end-of-step joint velocities v⁺ of the direct step (items 1–3 of the module docs), with the
+/// cables pulling at `tension` (N) and the waist servo's target rate `waist_rate` (rad/s).
+pub fn end_velocity(
+    m: &TwinModel,
+    d: &TwinData,
+    js: &JointSpace,
+    tension: &[f64; 2],
+    waist_rate: f64,
+) -> Vector3<f64> {
+    let dt = m.dt;
+    let v = Vector3::from(d.state.theta_dot);
+    let (coulomb, viscous) = m
+        .opts
+        .waist_friction
+        .map_or((0.0, 0.0), |f| (f.coulomb, f.viscous));
+    let damping = Vector3::new(viscous, 0.0, 0.0);
+    let mut a = js.mass;
+    a[(0, 0)] += dt * damping[0];
+    let mut force = js.gravity - bias_forces(m, d) - damping.component_mul(&v);
+    for (c, t) in tension.iter().enumerate() {
+        if *t > 0.0 {
+            force -= Vector3::from(d.cables[c].grad) * *t;
+        }
+    }
+    let Some(chol) = a.cholesky() else {
+        // A non-positive-definite mass matrix cannot come from a checked model; keep the state
+        // finite-checkable by the sensors stage instead of dividing by zero here.
+        return Vector3::repeat(f64::NAN);
+    };
+    let mut vp = v + chol.solve(&force) * dt;
+    let w = chol.solve(&Vector3::x());
+    let lhs = w[0];
+    // Waist servo: Rapier's force-based motor, cfm = 1/(dt G), impulse bounded by the effort limit.
+    let cfm = 1.0 / (dt * WAIST_SERVO_GAIN);
+    let bound = m.waist_effort * dt;
+    let lambda = ((vp[0] - waist_rate) / (lhs + cfm)).clamp(-bound, bound);
+    vp -= w * lambda;
+    // Waist bearing: Rapier's soft Coulomb friction constraint on θ̇0.
+    if coulomb > 0.0 {
+        let bound = coulomb * dt;
+        let lambda = (vp[0] / (lhs * (1.0 + m.friction_cfm))).clamp(-bound, bound);
+        vp -= w * lambda;
+    }
+    vp
+}

@@ -1,0 +1,197 @@
+//! The direct multibody step against Rapier's pipeline and against the mass matrix: one step from
+//! the same state agrees with Rapier's, a whole closed-loop run agrees, the Coriolis forces are the
+//! Christoffel symbols of M(θ), and a direct step allocates nothing.
+use lsms_control::{Controller, Gains};
+use lsms_twin::profile::{nominal_model, twin_options, ProfileKind};
+use lsms_twin::suite::SuiteTest;
+use lsms_twin::twin::TwinModel;
+use lsms_twin::{step, CraneModel, Stepper, Twin, TwinOptions};
+use nalgebra::{Matrix3, Vector3};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+fn crane() -> CraneModel {
+    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+}
+
+/// The hardware profile (lagged motors with speed errors, waist bearing friction, sensor noise) at
+/// `hz`, with the given stepper.
+fn hardware(theta0: [f64; 3], hz: f64, stepper: Stepper) -> TwinOptions {
+    TwinOptions {
+        physics_hz: hz,
+        stepper,
+        ..twin_options(ProfileKind::Hardware, theta0)
+    }
+}
+
+/// From the same state, one direct step and one step of Rapier's pipeline give the same joint
+/// velocities and angles, at every step of 12 s of the all-joints test under the paper's controller
+/// (the controller closed on the pipeline's run), at 400 Hz and 2 kHz. The two differ only in
+/// Rapier's semi-implicit Coriolis term, O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step.
+#[test]
+fn direct_and_rapier_pipelines_agree_step_by_step() {
+    let c = crane();
+    let traj = SuiteTest::All
+        .trajectory(1.0, &c.envelope, &c.limits)
+        .unwrap();
+    let theta0 = traj.sample(0.0).theta;
+    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    for hz in [400.0, 2000.0] {
+        let direct = TwinModel::new(&c, hardware(theta0, hz, Stepper::Direct)).unwrap();
+        let rapier = TwinModel::new(&c, hardware(theta0, hz, Stepper::RapierPipeline)).unwrap();
+        let mut d = rapier.make_data();
+        let dt = rapier.dt();
+        let sub = (hz / 400.0).round() as usize;
+        let n = (12.0 / dt).round() as usize;
+        let mut omega_c = [0.0; 3];
+        let (mut worst_v, mut worst_q) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            if k % sub == 0 {
+                let s = traj.sample(k as f64 * dt);
+                omega_c = ctl
+                    .command(&d.state().theta_sensed, &s.theta, &s.theta_dot)
+                    .omega_c;
+            }
+            let mut probe = d.clone();
+            step(&direct, &mut probe, &omega_c).unwrap();
+            step(&rapier, &mut d, &omega_c).unwrap();
+            let (a, b) = (probe.state(), d.state());
+            for j in 0..3 {
+                let dv = (a.theta_dot[j] - b.theta_dot[j]).abs();
+                worst_v = worst_v.max(dv);
+                worst_q = worst_q.max((a.theta[j] - b.theta[j]).abs());
+            }
+        }
+        eprintln!(
+            "{hz} Hz: {n} steps, max |dtheta_dot| {worst_v:.3e} rad/s, max |dtheta| {worst_q:.3e} rad"
+        );
+        // Rapier solves the whole free acceleration with M + dt ∂h/∂θ̇ instead of M, a relative
+        // difference of about 2 dt |θ̇| (5e-4 at 400 Hz and 0.1 rad/s) on each step's velocity
+        // change; measured: 1.8e-8 rad/s and 4.6e-11 rad at 400 Hz.
+        assert!(worst_v < 1e-7, "{hz} Hz: velocities differ by {worst_v}");
+        assert!(worst_q < 1e-9, "{hz} Hz: angles differ by {worst_q}");
+    }
+}
+
+/// The whole all-joints test flown by the paper's controller on the direct twin and on Rapier's
+/// pipeline: the tracking errors agree to 1e-5° at every control tick.
+#[test]
+fn a_closed_loop_run_is_the_same_on_both_steppers() {
+    let c = crane();
+    let traj = SuiteTest::All
+        .trajectory(1.0, &c.envelope, &c.limits)
+        .unwrap();
+    let theta0 = traj.sample(0.0).theta;
+    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    let fly = |stepper| {
+        let mut twin = Twin::new(&c, hardware(theta0, 2000.0, stepper)).unwrap();
+        let mut err = Vec::new();
+        let n = (traj.duration() / twin.dt()).round() as usize;
+        let mut omega_c = [0.0; 3];
+        for k in 0..n {
+            if k % 5 == 0 {
+                let s = traj.sample(k as f64 * twin.dt());
+                omega_c = ctl
+                    .command(&twin.state().theta_sensed, &s.theta, &s.theta_dot)
+                    .omega_c;
+                err.push([0, 1, 2].map(|j| twin.state().theta[j] - s.theta[j]));
+            }
+            twin.step(&omega_c).unwrap();
+        }
+        err
+    };
+    let (a, b) = (fly(Stepper::Direct), fly(Stepper::RapierPipeline));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .flat_map(|(x, y)| (0..3).map(move |j| (x[j] - y[j]).abs()))
+        .fold(0.0f64, f64::max);
+    eprintln!(
+        "{} ticks: tracking errors differ by at most {:.3e} deg",
+        a.len(),
+        worst.to_degrees()
+    );
+    assert!(worst.to_degrees() < 1e-5, "{}", worst.to_degrees());
+}
+
+/// h(θ, θ̇) = C(θ, θ̇) θ̇ with the Christoffel symbols of the mass matrix,
+/// h_i = Σ_jk (∂M_ij/∂θ_k − ½ ∂M_jk/∂θ_i) θ̇_j θ̇_k, ∂M by central differences, at random poses and
+/// rates.
+#[test]
+fn coriolis_forces_are_the_christoffel_symbols_of_the_mass_matrix() {
+    let c = crane();
+    let mut twin = Twin::new(&c, TwinOptions::default()).unwrap();
+    let mut seed = 0x5EED_0012_u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let h = 1e-6;
+    for _ in 0..20 {
+        let theta = [uniform(-1.5, 1.5), uniform(-0.4, 0.6), uniform(-0.6, 0.4)];
+        let rate = [uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5)];
+        let mut dm = [Matrix3::zeros(); 3];
+        for k in 0..3 {
+            let (mut p, mut q) = (theta, theta);
+            p[k] += h;
+            q[k] -= h;
+            twin.set_pose(p).unwrap();
+            let mp = twin.mass_matrix();
+            twin.set_pose(q).unwrap();
+            dm[k] = (mp - twin.mass_matrix()) / (2.0 * h);
+        }
+        let mut expect = Vector3::<f64>::zeros();
+        for i in 0..3 {
+            for j in 0..3 {
+                for k in 0..3 {
+                    expect[i] += (dm[k][(i, j)] - 0.5 * dm[i][(j, k)]) * rate[j] * rate[k];
+                }
+            }
+        }
+        twin.set_pose(theta).unwrap();
+        twin.set_velocity(rate).unwrap();
+        let got = twin.bias_forces();
+        let scale = expect.norm().max(1e-3);
+        assert!(
+            (got - expect).norm() < 1e-5 * scale,
+            "theta {theta:?} rate {rate:?}: h = {got} vs {expect}"
+        );
+    }
+}
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The system allocator, counting this thread's allocations.
+struct Counting;
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The twin step on the direct path (no joint limit within reach) performs no heap allocation.
+#[test]
+fn a_direct_step_does_not_allocate() {
+    let c = crane();
+    let mut twin = Twin::new(&c, hardware([0.0, -0.5, -0.6], 400.0, Stepper::Direct)).unwrap();
+    twin.step(&[0.0, 0.5, 0.5]).unwrap();
+    let before = ALLOCATIONS.with(Cell::get);
+    for k in 0..400 {
+        let w = if k % 2 == 0 { 0.5 } else { -0.5 };
+        twin.step(&[0.1, w, w]).unwrap();
+    }
+    let n = ALLOCATIONS.with(Cell::get) - before;
+    assert_eq!(n, 0, "400 direct steps allocated {n} times");
+}
