@@ -5,7 +5,7 @@
 //! step, for the direct multibody step and for Rapier's whole pipeline.
 //!
 //! ```text
-//! cargo run --release --example step_error
+//! cargo run --release --example step_error [direct|rapier]
 //! ```
 
 use lsms_control::{Controller, Gains};
@@ -62,7 +62,13 @@ fn sweep(
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
     let ctl = Controller::new(crane.analytic(), Gains::PAPER);
-    for stepper in [Stepper::Direct, Stepper::RapierPipeline] {
+    let steppers = match std::env::args().nth(1).as_deref() {
+        None => vec![Stepper::Direct, Stepper::RapierPipeline],
+        Some("direct") => vec![Stepper::Direct],
+        Some("rapier") => vec![Stepper::RapierPipeline],
+        Some(other) => return Err(format!("unknown stepper '{other}' (direct or rapier)").into()),
+    };
+    for stepper in steppers {
         let (reference, _) = sweep(&crane, &ctl, 32000.0, stepper)?;
         println!("\n{stepper:?}: error against the same run at 32 kHz");
         println!("| physics rate | max |θ − θ_32kHz| (deg) | at t (s) | µs per step |");

@@ -195,3 +195,25 @@ fn a_direct_step_does_not_allocate() {
     let n = ALLOCATIONS.with(Cell::get) - before;
     assert_eq!(n, 0, "400 direct steps allocated {n} times");
 }
+
+/// The link poses the direct step computes from θ are Rapier's forward kinematics of the same θ
+/// (a twin placed there by Rapier), to 1e-12, after 2 s of direct steps with all joints moving.
+#[test]
+fn direct_link_poses_are_rapiers_forward_kinematics() {
+    let c = crane();
+    let opts = hardware([0.0, -0.3, -0.4], 400.0, Stepper::Direct);
+    let mut twin = Twin::new(&c, opts).unwrap();
+    for _ in 0..800 {
+        twin.step(&[2.0, 3.0, -2.0]).unwrap();
+    }
+    let theta = twin.state().theta;
+    assert!((theta[0] - 0.0).abs() > 0.01, "the waist moved: {theta:?}");
+    let mut placed = Twin::new(&c, opts).unwrap();
+    placed.set_pose(theta).unwrap();
+    for b in 0..3 {
+        let (p, q) = (twin.body_pose(b), placed.body_pose(b));
+        let dp = (p.translation.vector - q.translation.vector).norm();
+        let dr = p.rotation.angle_to(&q.rotation);
+        assert!(dp < 1e-12 && dr < 1e-12, "body {b}: {dp} m, {dr} rad");
+    }
+}

@@ -65,6 +65,9 @@ pub struct TwinData {
     pub(crate) joint_space: JointSpace,
     /// Whether the current step's multibody stage takes the direct path (stage 2 decides).
     pub(crate) direct: bool,
+    /// Whether Rapier's multibody links and bodies lag its joint coordinates (the direct step keeps
+    /// the poses itself; [`super::stages::sync_bodies`] brings Rapier's up to date when needed).
+    pub(crate) bodies_stale: bool,
     pub(crate) events: EventBuffer,
 }
 

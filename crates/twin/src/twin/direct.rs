@@ -13,13 +13,15 @@
 //!    (w0 + 1/(dt G)), w = A⁻¹ e0, clamped to the effort limit ±τ_max dt; v ← v_f − λ w;
 //! 3. the waist bearing's Coulomb friction, Rapier's soft friction constraint: λ = v0 / (w0 (1 + cfm)),
 //!    clamped to ±τ_c dt; v ← v − λ w (one sweep, in Rapier's order);
-//! 4. θ⁺ = θ + dt v⁺ (Rapier's `apply_displacements`), forward kinematics and the bodies' poses.
+//! 4. θ⁺ = θ + dt v⁺ (Rapier's `apply_displacements`) and the links' poses from θ⁺ ([`link_poses`],
+//!    Rapier's revolute-joint kinematics); Rapier's own links and bodies are brought up to date only
+//!    when something needs them ([`super::stages::sync_bodies`]).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 
 use super::model::WAIST_SERVO_GAIN;
 use super::{TwinData, TwinModel};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
 /// The joint-space quantities of the current pose, computed once per step ([`joint_space`]) and
 /// used by the implicit cable tensions and by the direct multibody step.
@@ -136,4 +138,18 @@ pub fn end_velocity(
         vp -= w * lambda;
     }
     vp
+}
+
+/// Poses in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
+/// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them.
+pub fn link_poses(m: &TwinModel, theta: &[f64; 3]) -> [Isometry3<f64>; 3] {
+    let mut parent = Isometry3::identity();
+    let mut poses = [Isometry3::identity(); 3];
+    for k in 0..3 {
+        let (f1, f2_inv) = &m.joint_frames[k];
+        let joint = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), theta[k]);
+        parent = parent * f1 * joint * f2_inv;
+        poses[k] = parent;
+    }
+    poses
 }

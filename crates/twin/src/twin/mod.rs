@@ -449,13 +449,20 @@ pub(crate) struct RigPulley {
 /// Crate-internal access for the bead-chain twin ([`crate::beads`]), which drives this multibody with
 /// its own cables and keeps the wrap model's kinematics as a cross-check.
 impl Twin {
-    /// The Rapier world (multibody crane and the wrap model's pulley colliders).
+    /// The Rapier world (multibody crane and the wrap model's pulley colliders), its bodies brought
+    /// up to date after direct steps.
     pub(crate) fn world_mut(&mut self) -> &mut rapier3d_f64::pipeline::PhysicsWorld {
+        stages::sync_bodies(&self.model, &mut self.data);
         self.data.world_mut()
     }
 
-    /// The Rapier world, read-only.
+    /// The Rapier world, read-only (its bodies are current: the bead chains, its only readers,
+    /// step it with Rapier's pipeline).
     pub(crate) fn world(&self) -> &rapier3d_f64::pipeline::PhysicsWorld {
+        debug_assert!(
+            !self.data.bodies_stale,
+            "Rapier bodies read after direct steps"
+        );
         self.data.world()
     }
 

@@ -34,6 +34,10 @@ pub(crate) struct CableSpec {
     pub pulley: [Pulley; MAX_PULLEYS],
     pub pulley_body: [usize; MAX_PULLEYS],
     pub pulley_collider: [ColliderHandle; MAX_PULLEYS],
+    /// Each pulley's pose on its carrier body (parry's cylinder axis, local y, is the pulley axis).
+    pub pulley_local: [Isometry3<f64>; MAX_PULLEYS],
+    /// Each pulley's radius (m), as its collider has it.
+    pub pulley_radius: [f64; MAX_PULLEYS],
     pub ea: f64,
     pub damping: f64,
     /// i r of Eq. (13) (m per motor rad).
@@ -70,6 +74,10 @@ pub struct TwinModel {
     pub(crate) link_ids: [usize; 3],
     pub(crate) assembly: [usize; 3],
     pub(crate) limits: [[f64; 2]; 3],
+    /// Each joint's frames as Rapier's revolute joint has them: the joint frame in the parent body
+    /// (f1) and the inverse of the joint frame in the child body (f2⁻¹); the child body's pose is
+    /// parent · f1 · R_x(θ) · f2⁻¹, the parent of the waist being the fixed base at the origin.
+    pub(crate) joint_frames: [(Isometry3<f64>, Isometry3<f64>); 3],
     /// The waist servo's torque limit (N m): the URDF waist effort, unbounded if the URDF gives 0.
     pub(crate) waist_effort: f64,
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
@@ -95,7 +103,7 @@ impl TwinModel {
         let dt = 1.0 / opts.physics_hz;
         let mut world = new_world(&opts, dt);
         let (base, bodies, mass, com_local, inertia_local) = build_bodies(&mut world, crane, &opts);
-        let (joints, limits, link_ids, assembly, waist_effort) =
+        let (joints, limits, link_ids, assembly, waist_effort, joint_frames) =
             build_joints(&mut world, crane, base, &bodies, &opts)?;
         let friction_cfm = world
             .multibody_joints
@@ -124,6 +132,7 @@ impl TwinModel {
                 gravity: Vector3::zeros(),
             },
             direct: false,
+            bodies_stale: false,
             events: EventBuffer::default(),
         };
         let mut model = TwinModel {
@@ -135,6 +144,7 @@ impl TwinModel {
             link_ids,
             assembly,
             limits,
+            joint_frames,
             waist_effort,
             friction_cfm,
             mass,
@@ -350,14 +360,15 @@ fn build_bodies(world: &mut PhysicsWorld, crane: &CraneModel, opts: &TwinOptions
     (base, handles, mass, com_local, inertia_local)
 }
 
-/// Joint handles, limits, multibody link ids and assembly ids of waist, shoulder, elbow, and the
-/// waist servo's torque limit.
+/// Joint handles, limits, multibody link ids and assembly ids of waist, shoulder, elbow, the waist
+/// servo's torque limit, and the joints' frames (f1, f2⁻¹).
 type JointProps = (
     [MultibodyJointHandle; 3],
     [[f64; 2]; 3],
     [usize; 3],
     [usize; 3],
     f64,
+    [(Isometry3<f64>, Isometry3<f64>); 3],
 );
 
 /// Joints: waist, shoulder, elbow as multibody revolute joints (reduced coordinates), the waist with
@@ -373,6 +384,7 @@ fn build_joints(
     let mut joints = [MultibodyJointHandle::invalid(); 3];
     let mut limits = [[0.0; 2]; 3];
     let mut waist_effort = f64::MAX;
+    let mut joint_frames = [(Isometry3::identity(), Isometry3::identity()); 3];
     let parents = [base, handles[0], handles[1]];
     for joint in Joint::ALL {
         let (k, name) = (joint.index(), joint.name());
@@ -393,6 +405,7 @@ fn build_joints(
         });
         let f1 = frame * Isometry3::from_parts(Translation3::identity(), align);
         let f2 = Isometry3::from_parts(Translation3::identity(), align);
+        joint_frames[k] = (f1, f2.inverse());
         let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(to_rapier_pose(&f1))
             .local_frame2(to_rapier_pose(&f2))
@@ -447,7 +460,14 @@ fn build_joints(
             mb.frictions_mut()[assembly[0]] = f.coulomb;
         }
     }
-    Ok((joints, limits, link_ids, assembly, waist_effort))
+    Ok((
+        joints,
+        limits,
+        link_ids,
+        assembly,
+        waist_effort,
+        joint_frames,
+    ))
 }
 
 /// The cable rigs of the URDF's `<lsms>` routing, with the pulley shapes as colliders that collide
@@ -479,6 +499,8 @@ fn build_cables(
             pulley: [Pulley::D; MAX_PULLEYS],
             pulley_body: [0; MAX_PULLEYS],
             pulley_collider: [ColliderHandle::invalid(); MAX_PULLEYS],
+            pulley_local: [Isometry3::identity(); MAX_PULLEYS],
+            pulley_radius: [0.0; MAX_PULLEYS],
             ea: spec.ea * opts.ea_scale,
             damping: spec.damping * opts.damping_scale,
             ir: spec.gear_ratio * spec.spool_radius,
@@ -504,6 +526,8 @@ fn build_cables(
                     .colliders
                     .insert_with_parent(col, handles[b], &mut world.bodies);
             rig.pulley_body[k] = b;
+            rig.pulley_local[k] = iso;
+            rig.pulley_radius[k] = r;
             rig.pulley[k] = p.point;
             seen += 1;
             pulleys[k] =

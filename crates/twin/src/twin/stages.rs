@@ -1,12 +1,12 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
-use super::direct::{end_velocity, joint_space};
+use super::direct::{end_velocity, joint_space, link_poses};
 use super::forces::{implicit_tensions, static_tensions};
 use super::model::WAIST_SERVO_GAIN;
 use super::{AppliedForce, Stepper, TwinData, TwinError, TwinEvent, TwinModel};
 use crate::cable::MAX_PULLEYS;
-use crate::convert::{compose_poses, from_rapier_pose, to_rapier_vec};
+use crate::convert::{from_rapier_pose, to_rapier_vec};
 use lsms_control::{Cable, Joint};
 use nalgebra::Vector3;
 use rapier3d_f64::dynamics::{JointAxesMask, JointAxis};
@@ -118,12 +118,26 @@ pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
             }
         }
         mb.apply_displacements(&disp);
-        mb.forward_kinematics(&w.bodies, false);
-        mb.update_rigid_bodies(&mut w.bodies, true);
+        d.bodies_stale = true;
     } else {
+        sync_bodies(m, d);
         arm_limits(m, d);
         d.world_mut().step();
     }
+}
+
+/// Bring Rapier's multibody links and bodies up to date with its joint coordinates after direct
+/// steps (forward kinematics, body poses and world mass properties); nothing if they are current.
+pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
+    if !d.bodies_stale {
+        return;
+    }
+    let w = d.world_mut();
+    if let Some((mb, _)) = w.multibody_joints.get_mut(m.joints[0]) {
+        mb.forward_kinematics(&w.bodies, false);
+        mb.update_rigid_bodies(&mut w.bodies, true);
+    }
+    d.bodies_stale = false;
 }
 
 /// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13); the clock and the motor speeds advance.
@@ -336,6 +350,8 @@ pub(crate) fn place(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<
     mb.generalized_velocity_mut().fill(0.0);
     mb.forward_kinematics(&w.bodies, false);
     mb.update_rigid_bodies(&mut w.bodies, true);
+    d.bodies_stale = false;
+    let w = d.world_mut();
     for h in m.bodies {
         if let Some(rb) = w.bodies.get_mut(h) {
             rb.set_linvel(to_rapier_vec(&Vector3::zeros()), false);
@@ -405,7 +421,8 @@ pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Resul
     Ok(())
 }
 
-/// θ, θ̇ from the multibody's coordinates and the link poses from its bodies.
+/// θ, θ̇ from the multibody's coordinates, and the link poses: from its bodies, or from θ
+/// ([`super::direct::link_poses`]) while the bodies lag after direct steps.
 fn read_joints(m: &TwinModel, d: &mut TwinData) {
     let w = &d.world.0;
     let (mb, _) = w.multibody_joints.get(m.joints[0]).expect("multibody");
@@ -414,29 +431,26 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
         d.state.theta[k] = link.joint().coords()[3];
         d.state.theta_dot[k] = mb.joint_velocity(link)[0];
     }
-    for b in 0..3 {
-        d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
+    if d.bodies_stale {
+        d.poses = link_poses(m, &d.state.theta);
+    } else {
+        for b in 0..3 {
+            d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
+        }
     }
 }
 
-/// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius).
+/// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius):
+/// each carrier body's pose times the pulley's pose on it.
 fn locate_pulleys(m: &TwinModel, d: &mut TwinData, cable: Cable) {
     let rig = &m.cables[cable.index()];
-    let w = &d.world.0;
     let route = &mut d.cables[cable.index()].route;
     let mut normal = Vector3::zeros();
     for k in 0..rig.n {
-        let col = &w.colliders[rig.pulley_collider[k]];
-        let body = &w.bodies[m.bodies[rig.pulley_body[k]]];
-        // The collider's pose in {G}: its body's pose times its pose on the body.
-        let pose = match col.position_wrt_parent() {
-            Some(local) => compose_poses(body.position(), local),
-            None => from_rapier_pose(col.position()),
-        };
-        let radius = col.shape().as_cylinder().map_or(0.0, |cy| cy.radius);
+        let pose = d.poses[rig.pulley_body[k]] * rig.pulley_local[k];
         let p = &mut route.pulleys_mut()[k];
         p.centre = pose.translation.vector;
-        p.radius = radius;
+        p.radius = rig.pulley_radius[k];
         if k == 0 {
             // parry's cylinder axis (local y) is the pulley axis: the cable plane's normal.
             normal = pose.rotation * Vector3::y();
