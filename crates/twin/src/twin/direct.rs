@@ -23,31 +23,26 @@ use super::model::WAIST_SERVO_GAIN;
 use super::{TwinData, TwinModel};
 use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
-/// The joint-space quantities of the current pose, computed once per step ([`joint_space`]) and
+/// The joint-space quantities of the current state, computed once per step ([`joint_space`]) and
 /// used by the implicit cable tensions and by the direct multibody step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointSpace {
-    /// Joint-space mass matrix M(θ) (kg m²), payload included.
+    /// Joint-space mass matrix M(θ) = Σ_b m_b J_vᵀ J_v + J_ωᵀ I_b J_ω (kg m²), payload included.
     pub mass: Matrix3<f64>,
-    /// Generalized gravity forces Q_g (N m).
+    /// Generalized gravity forces Q_g,j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m).
     pub gravity: Vector3<f64>,
+    /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m): what the links'
+    /// inertia needs at θ̈ = 0 (recursive Newton–Euler on the three revolute links).
+    pub bias: Vector3<f64>,
 }
 
-/// M(θ) and Q_g at the current pose ([`super::forces::mass_matrix`], [`super::forces::gravity_torques`]).
+/// M(θ), Q_g and h(θ, θ̇) of the current state in one pass over kingpost, arm and forearm: joint
+/// axes a_j and origins o_j, centres of mass c_b and world inertias I_b shared by the three.
 pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
-    JointSpace {
-        mass: super::forces::mass_matrix(m, d),
-        gravity: Vector3::from(super::forces::gravity_torques(m, d)),
-    }
-}
-
-/// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m): the generalized forces
-/// the links' inertia needs at θ̈ = 0 (recursive Newton–Euler on the three revolute links).
-pub fn bias_forces(m: &TwinModel, d: &TwinData) -> Vector3<f64> {
     let v = d.state.theta_dot;
+    let g = Vector3::new(0.0, 0.0, m.opts.gravity);
     let axes = [0, 1, 2].map(|j| d.poses[j].rotation * Vector3::z());
     let origins = [0, 1, 2].map(|j| d.poses[j].translation.vector);
-    let coms = [0, 1, 2].map(|b| (d.poses[b] * m.com_local[b]).coords);
     // Angular velocities ω_b = Σ_{j≤b} a_j θ̇_j, and the axes' rates ȧ_j = ω_{j−1} × a_j.
     let mut omega = [Vector3::zeros(); 3];
     let mut axis_rate = [Vector3::zeros(); 3];
@@ -57,41 +52,56 @@ pub fn bias_forces(m: &TwinModel, d: &TwinData) -> Vector3<f64> {
         w += axes[j] * v[j];
         omega[j] = w;
     }
-    // Velocity of a point p of body b: Σ_{j≤b} θ̇_j a_j × (p − o_j).
-    let point_velocity = |b: usize, p: &Vector3<f64>| {
-        let mut u = Vector3::zeros();
-        for j in 0..=b {
-            u += axes[j].cross(&(p - origins[j])) * v[j];
+    // The joint origins' velocities: o_j moves with body j − 1 (o_0 is fixed).
+    let mut origin_velocity = [Vector3::zeros(); 3];
+    for j in 1..3 {
+        for k in 0..j {
+            origin_velocity[j] += axes[k].cross(&(origins[j] - origins[k])) * v[k];
         }
-        u
+    }
+    let mut js = JointSpace {
+        mass: Matrix3::zeros(),
+        gravity: Vector3::zeros(),
+        bias: Vector3::zeros(),
     };
-    // The joint origins' velocities: o_j moves with body j − 1.
-    let origin_velocity = [
-        Vector3::zeros(),
-        point_velocity(0, &origins[1]),
-        point_velocity(1, &origins[2]),
-    ];
-    let mut h = Vector3::zeros();
     for b in 0..3 {
-        let cdot = point_velocity(b, &coms[b]);
+        let c = (d.poses[b] * m.com_local[b]).coords;
+        let r = d.poses[b].rotation.to_rotation_matrix();
+        let inertia = r.matrix() * m.inertia_local[b] * r.matrix().transpose();
+        // Linear Jacobian columns a_j × (c_b − o_j), and I_b a_j, for the joints that move body b.
+        let mut jv = [Vector3::zeros(); 3];
+        let mut ia = [Vector3::zeros(); 3];
+        let mut cdot = Vector3::zeros();
+        for j in 0..=b {
+            jv[j] = axes[j].cross(&(c - origins[j]));
+            ia[j] = inertia * axes[j];
+            cdot += jv[j] * v[j];
+        }
         // Bias accelerations at θ̈ = 0: angular Σ θ̇_j ȧ_j, linear d/dt of Σ θ̇_j a_j × (c_b − o_j).
         let mut alpha = Vector3::zeros();
         let mut acc = Vector3::zeros();
         for j in 0..=b {
             alpha += axis_rate[j] * v[j];
-            acc += (axis_rate[j].cross(&(coms[b] - origins[j]))
+            acc += (axis_rate[j].cross(&(c - origins[j]))
                 + axes[j].cross(&(cdot - origin_velocity[j])))
                 * v[j];
         }
-        let r = d.poses[b].rotation.to_rotation_matrix();
-        let inertia = r.matrix() * m.inertia_local[b] * r.matrix().transpose();
         let force = acc * m.mass[b];
         let torque = inertia * alpha + omega[b].cross(&(inertia * omega[b]));
-        for j in 0..=b {
-            h[j] += axes[j].cross(&(coms[b] - origins[j])).dot(&force) + axes[j].dot(&torque);
+        let weight = g * m.mass[b];
+        for i in 0..=b {
+            js.gravity[i] += jv[i].dot(&weight);
+            js.bias[i] += jv[i].dot(&force) + axes[i].dot(&torque);
+            for j in 0..=i {
+                let mij = m.mass[b] * jv[i].dot(&jv[j]) + axes[i].dot(&ia[j]);
+                js.mass[(i, j)] += mij;
+                if i != j {
+                    js.mass[(j, i)] += mij;
+                }
+            }
         }
     }
-    h
+    js
 }
 
 /// The end-of-step joint velocities v⁺ of the direct step (items 1–3 of the module docs), with the
@@ -112,7 +122,7 @@ pub fn end_velocity(
     let damping = Vector3::new(viscous, 0.0, 0.0);
     let mut a = js.mass;
     a[(0, 0)] += dt * damping[0];
-    let mut force = js.gravity - bias_forces(m, d) - damping.component_mul(&v);
+    let mut force = js.gravity - js.bias - damping.component_mul(&v);
     for (c, t) in tension.iter().enumerate() {
         if *t > 0.0 {
             force -= Vector3::from(d.cables[c].grad) * *t;

@@ -1,44 +1,19 @@
 //! Joint-space quantities of the twin at the current pose: generalized gravity, the mass matrix, the
 //! static tensions, and the linearly implicit cable tensions of the coming step.
 
-use super::direct::JointSpace;
+use super::direct::{joint_space, JointSpace};
 use super::{TwinData, TwinModel};
 use nalgebra::{Matrix3, Vector3};
 
-/// Generalized gravity forces Q_j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m).
+/// Generalized gravity forces Q_j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m), [`joint_space`].
 pub fn gravity_torques(m: &TwinModel, d: &TwinData) -> [f64; 3] {
-    let g = Vector3::new(0.0, 0.0, m.opts.gravity);
-    let mut q = [0.0; 3];
-    for (j, qj) in q.iter_mut().enumerate() {
-        let a = d.poses[j].rotation * Vector3::z();
-        let o = d.poses[j].translation.vector;
-        for b in j..3 {
-            let c = (d.poses[b] * m.com_local[b]).coords;
-            *qj += a.cross(&(c - o)).dot(&(g * m.mass[b]));
-        }
-    }
-    q
+    joint_space(m, d).gravity.into()
 }
 
 /// Joint-space mass matrix M(θ) = Σ_b m_b J_vᵀ J_v + J_ωᵀ I_b J_ω of kingpost, arm and forearm
-/// (payload included) at the current pose (kg m²).
+/// (payload included) at the current pose (kg m²), [`joint_space`].
 pub fn mass_matrix(m: &TwinModel, d: &TwinData) -> Matrix3<f64> {
-    let mut mm = Matrix3::zeros();
-    let axes = [0, 1, 2].map(|j| d.poses[j].rotation * Vector3::z());
-    let origins = [0, 1, 2].map(|j| d.poses[j].translation.vector);
-    for b in 0..3 {
-        let c = (d.poses[b] * m.com_local[b]).coords;
-        let r = d.poses[b].rotation.to_rotation_matrix();
-        let iw = r.matrix() * m.inertia_local[b] * r.matrix().transpose();
-        let mut jv = Matrix3::zeros();
-        let mut jw = Matrix3::zeros();
-        for j in 0..=b {
-            jv.set_column(j, &axes[j].cross(&(c - origins[j])));
-            jw.set_column(j, &axes[j]);
-        }
-        mm += jv.transpose() * jv * m.mass[b] + jw.transpose() * iw * jw;
-    }
-    mm
+    joint_space(m, d).mass
 }
 
 /// Tensions (N) that balance gravity at the current pose with the current cable paths:

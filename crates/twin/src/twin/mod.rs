@@ -386,9 +386,9 @@ impl Twin {
     }
 
     /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m) of the current state,
-    /// [`direct::bias_forces`].
+    /// [`direct::joint_space`].
     pub fn bias_forces(&self) -> Vector3<f64> {
-        direct::bias_forces(&self.model, &self.data)
+        direct::joint_space(&self.model, &self.data).bias
     }
 
     /// Joint-space mass matrix M(θ) (kg m²), [`forces::mass_matrix`].

@@ -130,6 +130,7 @@ impl TwinModel {
             joint_space: JointSpace {
                 mass: Matrix3::identity(),
                 gravity: Vector3::zeros(),
+                bias: Vector3::zeros(),
             },
             direct: false,
             bodies_stale: false,
