@@ -489,12 +489,20 @@ pub fn solve_path(
     let optional = problem.optional_mask();
     let warm_bits = warm.map_or(0, |w| w.bits()) & optional;
 
-    let mut cands = [Candidate::EMPTY; 2];
+    let mut warm_cand = Candidate::EMPTY;
+    problem.evaluate(warm_bits | always, &mut warm_cand);
+    if warm_cand.is_valid() {
+        // The common case in a running twin: the previous contact set still holds.
+        problem.write_output(&warm_cand, out);
+        out.n_pulleys = n;
+        out.candidates_evaluated = 1;
+        return Ok(());
+    }
+    let mut cands = [warm_cand, Candidate::EMPTY];
     let mut best = 0usize; // index of the best candidate so far in `cands`
-    problem.evaluate(warm_bits | always, &mut cands[0]);
     let mut evaluated: u8 = 1;
 
-    if !cands[0].is_valid() {
+    {
         let k = optional.count_ones();
         'search: for distance in 1..=k {
             for sub in 0..=optional {

@@ -65,8 +65,9 @@ pub struct TwinData {
     pub(crate) joint_space: JointSpace,
     /// Whether the current step's multibody stage takes the direct path (stage 2 decides).
     pub(crate) direct: bool,
-    /// Whether Rapier's multibody links and bodies lag its joint coordinates (the direct step keeps
-    /// the poses itself; [`super::stages::sync_bodies`] brings Rapier's up to date when needed).
+    /// Whether Rapier's multibody (joint coordinates and velocities, links, bodies) lags the state's
+    /// θ and θ̇: the direct step keeps those and the poses itself, and
+    /// [`super::stages::sync_bodies`] brings Rapier's up to date when something needs it.
     pub(crate) bodies_stale: bool,
     pub(crate) events: EventBuffer,
 }

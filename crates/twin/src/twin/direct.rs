@@ -13,9 +13,9 @@
 //!    (w0 + 1/(dt G)), w = A⁻¹ e0, clamped to the effort limit ±τ_max dt; v ← v_f − λ w;
 //! 3. the waist bearing's Coulomb friction, Rapier's soft friction constraint: λ = v0 / (w0 (1 + cfm)),
 //!    clamped to ±τ_c dt; v ← v − λ w (one sweep, in Rapier's order);
-//! 4. θ⁺ = θ + dt v⁺ (Rapier's `apply_displacements`) and the links' poses from θ⁺ ([`link_poses`],
-//!    Rapier's revolute-joint kinematics); Rapier's own links and bodies are brought up to date only
-//!    when something needs them ([`super::stages::sync_bodies`]).
+//! 4. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate) and the links' poses from θ⁺
+//!    ([`link_poses`], Rapier's revolute-joint kinematics); Rapier's own multibody is brought up to
+//!    date only when something needs it ([`super::stages::sync_bodies`]).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 

@@ -103,21 +103,10 @@ pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
             &d.state.applied_tension,
             m.i0 * omega[0],
         );
-        let dt = m.dt;
-        let w = d.world_mut();
-        let (mb, _) = w
-            .multibody_joints
-            .get_mut(m.joints[0])
-            .expect("multibody checked at build");
-        let mut disp = [0.0; 3];
-        {
-            let mut v = mb.generalized_velocity_mut();
-            for k in 0..3 {
-                v[m.assembly[k]] = vp[k];
-                disp[m.assembly[k]] = vp[k] * dt;
-            }
+        for k in 0..3 {
+            d.state.theta[k] += vp[k] * m.dt;
+            d.state.theta_dot[k] = vp[k];
         }
-        mb.apply_displacements(&disp);
         d.bodies_stale = true;
     } else {
         sync_bodies(m, d);
@@ -126,14 +115,26 @@ pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     }
 }
 
-/// Bring Rapier's multibody links and bodies up to date with its joint coordinates after direct
-/// steps (forward kinematics, body poses and world mass properties); nothing if they are current.
+/// Bring Rapier's multibody up to date with the twin's θ and θ̇ after direct steps (joint
+/// coordinates and velocities, forward kinematics, body poses and world mass properties); nothing
+/// if it is current.
 pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
     if !d.bodies_stale {
         return;
     }
+    let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
     let w = d.world_mut();
     if let Some((mb, _)) = w.multibody_joints.get_mut(m.joints[0]) {
+        let mut disp = [0.0; 3];
+        for k in 0..3 {
+            let link = mb.link(m.link_ids[k]).expect("link ids checked");
+            disp[m.assembly[k]] = theta[k] - link.joint().coords()[3];
+        }
+        mb.apply_displacements(&disp);
+        let mut v = mb.generalized_velocity_mut();
+        for k in 0..3 {
+            v[m.assembly[k]] = theta_dot[k];
+        }
         mb.forward_kinematics(&w.bodies, false);
         mb.update_rigid_bodies(&mut w.bodies, true);
     }
@@ -222,6 +223,7 @@ pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Res
         }
     }
     d.events.clear();
+    sync_bodies(m, d);
     {
         let (mb, _) = d
             .world_mut()
@@ -421,9 +423,14 @@ pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Resul
     Ok(())
 }
 
-/// θ, θ̇ from the multibody's coordinates, and the link poses: from its bodies, or from θ
-/// ([`super::direct::link_poses`]) while the bodies lag after direct steps.
+/// θ, θ̇ from the multibody's coordinates and the link poses from its bodies; after direct steps,
+/// which keep θ and θ̇ in the state while Rapier's multibody lags, the poses from θ
+/// ([`super::direct::link_poses`]).
 fn read_joints(m: &TwinModel, d: &mut TwinData) {
+    if d.bodies_stale {
+        d.poses = link_poses(m, &d.state.theta);
+        return;
+    }
     let w = &d.world.0;
     let (mb, _) = w.multibody_joints.get(m.joints[0]).expect("multibody");
     for k in 0..3 {
@@ -431,12 +438,8 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
         d.state.theta[k] = link.joint().coords()[3];
         d.state.theta_dot[k] = mb.joint_velocity(link)[0];
     }
-    if d.bodies_stale {
-        d.poses = link_poses(m, &d.state.theta);
-    } else {
-        for b in 0..3 {
-            d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
-        }
+    for b in 0..3 {
+        d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
     }
 }
 
