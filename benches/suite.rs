@@ -1,9 +1,10 @@
-//! The whole paper suite (four tests, hardware profile, physics twin) in release, through the
-//! library's `run_suite`: target ≤ 10 s wall.
+//! The whole paper suite (four tests, 600 simulated seconds, hardware profile, physics twin) in
+//! release, through the library's `run_suite`, at the default physics rate (`PLANT_HZ`) and at
+//! 400 Hz: target ≤ 0.75 s wall (≥ 800× real time).
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_twin::profile::{nominal_model, HARDWARE_EPSILON};
-use lsms_twin::suite::{run_suite, NoHooks, SuiteOptions};
+use lsms_twin::suite::{run_suite, NoHooks, Scenario, SuiteOptions};
 use lsms_twin::CraneModel;
 use std::hint::black_box;
 
@@ -20,6 +21,19 @@ fn whole_suite(c: &mut Criterion) {
     g.bench_function("hardware_all_four_tests", |b| {
         b.iter(|| {
             let r = run_suite(&model, &opts, &mut ctl, &mut NoHooks::default()).unwrap();
+            black_box(r.tests.len());
+        })
+    });
+    let at_400 = SuiteOptions {
+        scenario: Scenario {
+            physics_hz: Some(400.0),
+            ..Scenario::default()
+        },
+        ..SuiteOptions::default()
+    };
+    g.bench_function("hardware_all_four_tests_400hz", |b| {
+        b.iter(|| {
+            let r = run_suite(&model, &at_400, &mut ctl, &mut NoHooks::default()).unwrap();
             black_box(r.tests.len());
         })
     });

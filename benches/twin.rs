@@ -51,14 +51,16 @@ fn step(c: &mut Criterion) {
     );
 }
 
-/// 20 s of the paper's controller sweeping shoulder and elbow by 69° each at `hz` physics rate.
+/// 20 s of the paper's controller sweeping shoulder 0° → −35° and elbow −10° → −40° (across θ1*
+/// and the elbow's H transition, both cables taut) at `hz` physics rate.
 fn sweep_run(model: &CraneModel, ctrl: &Controller, hz: f64) -> [f64; 3] {
-    let (lo, hi) = (-0.6, 0.6);
+    let from = [0.0, 0.0f64.to_radians(), (-10.0f64).to_radians()];
+    let to = [0.0, (-35.0f64).to_radians(), (-40.0f64).to_radians()];
     let mut twin = Twin::new(
         model,
         TwinOptions {
             physics_hz: hz,
-            initial_theta: [0.0, hi, hi],
+            initial_theta: from,
             ..TwinOptions::default()
         },
     )
@@ -70,16 +72,9 @@ fn sweep_run(model: &CraneModel, ctrl: &Controller, hz: f64) -> [f64; 3] {
     for i in 0..n {
         let t = i as f64 * dt;
         if i % sub == 0 {
-            let s = t / 20.0;
-            let th = hi + (lo - hi) * s;
-            let rate = (lo - hi) / 20.0;
-            w = ctrl
-                .command(
-                    &twin.state().theta_sensed,
-                    &[0.0, th, th],
-                    &[0.0, rate, rate],
-                )
-                .omega_c;
+            let rate = [0, 1, 2].map(|j| (to[j] - from[j]) / 20.0);
+            let th = [0, 1, 2].map(|j| from[j] + rate[j] * t);
+            w = ctrl.command(&twin.state().theta_sensed, &th, &rate).omega_c;
         }
         twin.step(&w).expect("step");
     }

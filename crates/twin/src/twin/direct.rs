@@ -136,16 +136,25 @@ pub fn end_velocity(
     let mut vp = v + chol.solve(&force) * dt;
     let w = chol.solve(&Vector3::x());
     let lhs = w[0];
-    // Waist servo: Rapier's force-based motor, cfm = 1/(dt G), impulse bounded by the effort limit.
-    let cfm = 1.0 / (dt * WAIST_SERVO_GAIN);
-    let bound = m.waist_effort * dt;
-    let lambda = ((vp[0] - waist_rate) / (lhs + cfm)).clamp(-bound, bound);
-    vp -= w * lambda;
-    // Waist bearing: Rapier's soft Coulomb friction constraint on θ̇0.
-    if coulomb > 0.0 {
-        let bound = coulomb * dt;
-        let lambda = (vp[0] / (lhs * (1.0 + m.friction_cfm))).clamp(-bound, bound);
-        vp -= w * lambda;
+    // Waist servo (Rapier's force-based motor: cfm = 1/(dt G), impulse bounded by the effort limit)
+    // and waist bearing (Rapier's soft Coulomb friction on θ̇0), projected Gauss–Seidel on the
+    // accumulated impulses as Rapier's solver sweeps them, for `WAIST_SWEEPS` sweeps.
+    let motor_cfm = 1.0 / (dt * WAIST_SERVO_GAIN);
+    let motor_bound = m.waist_effort * dt;
+    let friction_cfm = lhs * m.friction_cfm;
+    let friction_bound = coulomb * dt;
+    let (mut lm, mut lf) = (0.0, 0.0);
+    for _ in 0..m.waist_sweeps {
+        let total = (lm + (vp[0] - waist_rate - motor_cfm * lm) / (lhs + motor_cfm))
+            .clamp(-motor_bound, motor_bound);
+        vp -= w * (total - lm);
+        lm = total;
+        if coulomb > 0.0 {
+            let total = (lf + (vp[0] - friction_cfm * lf) / (lhs + friction_cfm))
+                .clamp(-friction_bound, friction_bound);
+            vp -= w * (total - lf);
+            lf = total;
+        }
     }
     vp
 }

@@ -83,6 +83,9 @@ pub struct TwinModel {
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
     /// softness), used by the direct step.
     pub(crate) friction_cfm: f64,
+    /// Sweeps of the waist servo and bearing constraints in the direct step (Rapier's solver
+    /// iterations in its pipeline).
+    pub(crate) waist_sweeps: usize,
     pub(crate) mass: [f64; 3],
     pub(crate) com_local: [Point3<f64>; 3],
     pub(crate) inertia_local: [Matrix3<f64>; 3],
@@ -105,6 +108,7 @@ impl TwinModel {
         let (base, bodies, mass, com_local, inertia_local) = build_bodies(&mut world, crane, &opts);
         let (joints, limits, link_ids, assembly, waist_effort, joint_frames) =
             build_joints(&mut world, crane, base, &bodies, &opts)?;
+        let waist_sweeps = world.integration_parameters.num_solver_iterations;
         let friction_cfm = world
             .multibody_joints
             .get(joints[0])
@@ -148,6 +152,7 @@ impl TwinModel {
             joint_frames,
             waist_effort,
             friction_cfm,
+            waist_sweeps,
             mass,
             com_local,
             inertia_local,
