@@ -1,6 +1,7 @@
 //! The direct multibody step against Rapier's pipeline and against the mass matrix: one step from
 //! the same state agrees with Rapier's, a whole closed-loop run agrees, the Coriolis forces are the
 //! Christoffel symbols of M(θ), and a direct step allocates nothing.
+use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains};
 use lsms_twin::profile::{nominal_model, twin_options, ProfileKind};
 use lsms_twin::suite::SuiteTest;
@@ -24,6 +25,16 @@ fn hardware(theta0: [f64; 3], hz: f64, stepper: Stepper) -> TwinOptions {
     }
 }
 
+/// The all-joints test, its start pose and the paper's controller with the exact nominal model.
+fn all_joints(c: &CraneModel) -> (Trajectory, [f64; 3], Controller) {
+    let traj = SuiteTest::All
+        .trajectory(1.0, &c.envelope, &c.limits)
+        .unwrap();
+    let theta0 = traj.sample(0.0).theta;
+    let ctl = Controller::new(nominal_model(c, 0.0).unwrap(), Gains::PAPER);
+    (traj, theta0, ctl)
+}
+
 /// From the same state, one direct step and one step of Rapier's pipeline give the same joint
 /// velocities and angles, at every step of 12 s of the all-joints test under the paper's controller
 /// (the controller closed on the pipeline's run), at 400 Hz and 2 kHz. The two differ only in
@@ -31,11 +42,7 @@ fn hardware(theta0: [f64; 3], hz: f64, stepper: Stepper) -> TwinOptions {
 #[test]
 fn direct_and_rapier_pipelines_agree_step_by_step() {
     let c = crane();
-    let traj = SuiteTest::All
-        .trajectory(1.0, &c.envelope, &c.limits)
-        .unwrap();
-    let theta0 = traj.sample(0.0).theta;
-    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    let (traj, theta0, ctl) = all_joints(&c);
     for hz in [400.0, 2000.0] {
         let direct = TwinModel::new(&c, hardware(theta0, hz, Stepper::Direct)).unwrap();
         let rapier = TwinModel::new(&c, hardware(theta0, hz, Stepper::RapierPipeline)).unwrap();
@@ -78,11 +85,7 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
 #[test]
 fn a_closed_loop_run_is_the_same_on_both_steppers() {
     let c = crane();
-    let traj = SuiteTest::All
-        .trajectory(1.0, &c.envelope, &c.limits)
-        .unwrap();
-    let theta0 = traj.sample(0.0).theta;
-    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    let (traj, theta0, ctl) = all_joints(&c);
     let fly = |stepper| {
         let mut twin = Twin::new(&c, hardware(theta0, 2000.0, stepper)).unwrap();
         let mut err = Vec::new();
