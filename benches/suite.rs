@@ -1,6 +1,7 @@
 //! The whole paper suite (four tests, 600 simulated seconds, hardware profile, physics twin) in
-//! release, through the library's `run_suite`, at the default physics rate (`PLANT_HZ`) and at
-//! 400 Hz: target ≤ 0.75 s wall (≥ 800× real time).
+//! release, through the library's `run_suite`, at the default physics rate (`PLANT_HZ`, 400 Hz)
+//! and at 1200 Hz (the default before the waist and motor treatments of docs/physics_rate.md):
+//! target ≤ 0.75 s wall (≥ 800× real time).
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_twin::profile::{nominal_model, HARDWARE_EPSILON};
@@ -24,16 +25,16 @@ fn whole_suite(c: &mut Criterion) {
             black_box(r.tests.len());
         })
     });
-    let at_400 = SuiteOptions {
+    let at_1200 = SuiteOptions {
         scenario: Scenario {
-            physics_hz: Some(400.0),
+            physics_hz: Some(1200.0),
             ..Scenario::default()
         },
         ..SuiteOptions::default()
     };
-    g.bench_function("hardware_all_four_tests_400hz", |b| {
+    g.bench_function("hardware_all_four_tests_1200hz", |b| {
         b.iter(|| {
-            let r = run_suite(&model, &at_400, &mut ctl, &mut NoHooks::default()).unwrap();
+            let r = run_suite(&model, &at_1200, &mut ctl, &mut NoHooks::default()).unwrap();
             black_box(r.tests.len());
         })
     });

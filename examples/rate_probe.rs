@@ -1,10 +1,11 @@
-//! Which part of the hardware profile sets the twin's step error: the all-joints test under the
-//! paper's controller on the hardware profile and on it with one feature removed (bearing friction,
+//! Which part of the hardware profile sets the twin's step error: one suite test (default the
+//! all-joints test; `waist`, `shoulder`, `elbow`, `all` as the first argument) under the paper's
+//! controller on the hardware profile and on it with one feature removed (bearing friction,
 //! sensor noise and quantization, motor speed error, motor lag), each at 400 and 800 Hz, against
 //! the same run at 16 kHz: the largest difference of each joint's max |e| (deg).
 //!
 //! ```text
-//! cargo run --release --example rate_probe
+//! cargo run --release --example rate_probe [TEST]
 //! ```
 
 use lsms_control::Gains;
@@ -17,7 +18,11 @@ use lsms_twin::{CraneModel, MotorModel, SensorModel, SpeedError, TwinOptions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
-    let traj = SuiteTest::All.trajectory(1.0, &crane.envelope, &crane.limits)?;
+    let test = match std::env::args().nth(1) {
+        Some(key) => SuiteTest::from_key(&key).ok_or(format!("unknown test '{key}'"))?,
+        None => SuiteTest::All,
+    };
+    let traj = test.trajectory(1.0, &crane.envelope, &crane.limits)?;
     let hardware = twin_options(ProfileKind::Hardware, traj.sample(0.0).theta);
     let lag_only = MotorModel::FirstOrder {
         tau: 0.015,

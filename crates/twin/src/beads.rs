@@ -1090,15 +1090,15 @@ impl BeadTwin {
         }
         let dt = self.twin.dt();
         let (m, d) = self.twin.split_mut();
-        let omega = stages::motors(m, d, omega_c);
+        let speeds = stages::motors(m, d, omega_c);
         for c in 0..2 {
             let ch = &mut self.chains[c];
-            ch.rest -= omega[1 + c] * ch.ir * dt;
+            ch.rest -= speeds.mean[1 + c] * ch.ir * dt;
             self.state.rest_length[c] = ch.rest;
         }
         self.set_lengths();
         self.twin.world_mut().step();
-        self.state.omega = omega;
+        self.state.omega = speeds.omega;
         let (m, d) = self.twin.split_mut();
         stages::sync_kinematics(m, d, dt)?;
         self.measure();

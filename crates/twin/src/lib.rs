@@ -14,7 +14,7 @@ pub mod sensor;
 pub mod suite;
 pub mod twin;
 pub mod validate;
-pub use motor::{MotorModel, SpeedError};
+pub use motor::{MotorModel, MotorStep, SpeedError};
 pub use sensor::SensorModel;
 pub use twin::{
     step, twin_cable_lengths_at, CableSummary, PulleyState, Stepper, Twin, TwinData, TwinError,

@@ -41,6 +41,17 @@ const WEIGHTS: [f64; 3] = [0.5, 0.3, 0.2];
 /// Frequencies of the three sines relative to 1/period.
 const FREQS: [f64; 3] = [1.0, 2.3, 3.7];
 
+/// The motors' speeds over one step (rad/s): ω at its end and the mean (1/dt) ∫ ω dt over it.
+/// The waist servo turns the waist, and the spools pay out (Eq. 13), at the mean: integrating the
+/// end speed instead puts each step's lag transient a step early, a first-order error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorStep {
+    /// ω at the end of the step (ω_0, ω_A, ω_B).
+    pub omega: [f64; 3],
+    /// (1/dt) ∫ ω dt over the step.
+    pub mean: [f64; 3],
+}
+
 /// State of the three motors (speeds after lag and limits) and the speed-error phases.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motors {
@@ -89,20 +100,37 @@ impl Motors {
         }
     }
 
-    /// Advance by `dt` toward the commands `omega_c` and return the actual speeds at `t + dt`.
-    pub fn advance(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> [f64; 3] {
+    /// Advance by `dt` toward the commands `omega_c` (held over the step): the speeds at `t + dt` and
+    /// their means over the step, which are what the waist and the spools turn through.
+    pub fn advance(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
         match self.model {
-            MotorModel::Ideal => *omega_c,
+            MotorModel::Ideal => MotorStep {
+                omega: *omega_c,
+                mean: *omega_c,
+            },
             MotorModel::FirstOrder { tau, .. } => {
                 let a = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
-                let mut out = [0.0; 3];
+                let mut out = MotorStep {
+                    omega: [0.0; 3],
+                    mean: [0.0; 3],
+                };
                 for i in 0..3 {
                     let target = omega_c[i].clamp(-self.max_speed[i], self.max_speed[i]);
                     let lagged = target + (self.lag[i] - target) * a;
                     let dmax = self.max_accel[i] * dt;
-                    let next = self.lag[i] + (lagged - self.lag[i]).clamp(-dmax, dmax);
+                    let change = lagged - self.lag[i];
+                    let next = self.lag[i] + change.clamp(-dmax, dmax);
+                    // The lag's exact mean, target + (ω − target) τ (1 − e^(−dt/τ))/dt, or the
+                    // midpoint of a ramp at the acceleration limit.
+                    let mean = if tau > 0.0 && change.abs() <= dmax {
+                        target + (self.lag[i] - target) * tau * (1.0 - a) / dt
+                    } else {
+                        0.5 * (self.lag[i] + next)
+                    };
                     self.lag[i] = next;
-                    out[i] = next + self.speed_error(i, t + dt);
+                    out.omega[i] = next + self.speed_error(i, t + dt);
+                    // δ(t) is smooth: its mean over the step is its mid-step value to O(dt²).
+                    out.mean[i] = mean + self.speed_error(i, t + 0.5 * dt);
                 }
                 out
             }
@@ -112,5 +140,69 @@ impl Motors {
     /// Set the lagged speeds (e.g. when the twin is put at rest).
     pub fn reset(&mut self, omega: [f64; 3]) {
         self.lag = omega;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lag model stepped in `n` equal parts from the state of `motors`: the mean of its speeds
+    /// over the parts (each part's end speed), and the end speeds.
+    fn fine(
+        motors: &Motors,
+        omega_c: &[f64; 3],
+        t: f64,
+        dt: f64,
+        n: usize,
+    ) -> ([f64; 3], [f64; 3]) {
+        let mut m = *motors;
+        let mut sum = [0.0; 3];
+        let mut end = [0.0; 3];
+        for k in 0..n {
+            let s = m.advance(omega_c, t + dt * k as f64 / n as f64, dt / n as f64);
+            for i in 0..3 {
+                sum[i] += s.omega[i] / n as f64;
+            }
+            end = s.omega;
+        }
+        (sum, end)
+    }
+
+    #[test]
+    fn the_step_mean_is_the_integral_of_the_lagged_speed() {
+        let model = MotorModel::FirstOrder {
+            tau: 0.015,
+            speed_error: SpeedError {
+                bound: [0.02, 0.5, 0.5],
+                period: 0.5,
+            },
+        };
+        // Motor 1 is far from its command and hits the acceleration limit; 0 and 2 follow the lag.
+        let mut motors = Motors::new(model, [1.0, 300.0, 300.0], [10.0, 100.0, 1e6], 7);
+        motors.reset([0.2, 0.0, -40.0]);
+        let omega_c = [-0.3, 250.0, 30.0];
+        let (t, dt) = (0.3, 1.0 / 400.0);
+        let (mean, end) = fine(&motors, &omega_c, t, dt, 20_000);
+        let step = motors.advance(&omega_c, t, dt);
+        // Motor 2's lag moves it by about 11 rad/s in the step: its mean is far from its end speed.
+        assert!((step.mean[2] - step.omega[2]).abs() > 3.0);
+        for i in 0..3 {
+            let scale = omega_c[i].abs().max(1.0);
+            assert!(
+                (step.mean[i] - mean[i]).abs() < 1e-4 * scale,
+                "motor {i}: mean {} vs the fine integral {}",
+                step.mean[i],
+                mean[i]
+            );
+            assert!(
+                (step.omega[i] - end[i]).abs() < 1e-3 * scale,
+                "motor {i}: end speed"
+            );
+        }
+        // Ideal motors turn at the command throughout.
+        let mut ideal = Motors::new(MotorModel::Ideal, [1.0; 3], [1.0; 3], 1);
+        let s = ideal.advance(&omega_c, t, dt);
+        assert_eq!((s.omega, s.mean), (omega_c, omega_c));
     }
 }

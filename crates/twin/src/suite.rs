@@ -207,9 +207,9 @@ impl PlantKind {
 
 /// Default physics rate (Hz) of the plants the suite and `lsms run` fly: the lowest rate of the
 /// study in docs/physics_rate.md (400, 800, 1200, 2000 Hz against a 16 kHz run) that keeps every
-/// Table III figure of both profiles within 0.001° of the converged run (1200 Hz: 6.8·10⁻⁴° on the
-/// hardware profile, 3.5·10⁻⁵° on the ideal one).
-pub const PLANT_HZ: f64 = 1200.0;
+/// Table III figure of both profiles within 0.001° of the converged run: the control rate itself
+/// (400 Hz: 4.9·10⁻⁵° on the hardware profile, 3.5·10⁻⁵° on the ideal one).
+pub const PLANT_HZ: f64 = 400.0;
 
 /// The plant of a profile and scenario, at rest at θ0, stepping at `scenario.physics_hz` (or the
 /// plant's default).

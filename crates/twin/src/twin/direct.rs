@@ -9,10 +9,13 @@
 //!    v_f = v + dt A⁻¹ (Q_g − Σ_c T_c ∇ℓ_c − h(θ, θ̇) − b∘v), h the Coriolis, centrifugal and
 //!    gyroscopic forces (Rapier treats h semi-implicitly; here it is explicit, a difference of
 //!    O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, `direct_and_rapier_pipelines_agree_step_by_step`);
-//! 2. the waist servo, Rapier's force-based velocity motor: the impulse λ = (v_f0 − θ̇0*) /
-//!    (w0 + 1/(dt G)), w = A⁻¹ e0, clamped to the effort limit ±τ_max dt; v ← v_f − λ w;
-//! 3. the waist bearing's Coulomb friction, Rapier's soft friction constraint: λ = v0 / (w0 (1 + cfm)),
-//!    clamped to ±τ_c dt; v ← v − λ w (one sweep, in Rapier's order);
+//! 2. the waist servo (Rapier's force-based velocity motor: λ_m = clamp((θ̇0 − θ̇0*) dt G, ±τ_max dt))
+//!    and the waist bearing's Coulomb friction (Rapier's soft friction constraint: λ_f =
+//!    clamp(θ̇0 / cfm_f, ±τ_c dt)) solved together exactly ([`solve_waist_rows`]): v⁺ = v_f − (λ_m +
+//!    λ_f) w, w = A⁻¹ e0 — the solution Rapier's projected Gauss–Seidel converges to with enough
+//!    sweeps. The stiff servo carries the bearing's friction, as a real velocity servo would, up to
+//!    its effort limit. A single sweep (friction after servo) instead leaves θ̇0 short by τ_c dt w0
+//!    every step, a rate error proportional to dt (docs/physics_rate.md);
 //! 4. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate) and the links' poses from θ⁺
 //!    ([`link_poses`], Rapier's revolute-joint kinematics); Rapier's own multibody is brought up to
 //!    date only when something needs it ([`super::stages::sync_bodies`]).
@@ -133,30 +136,79 @@ pub fn end_velocity(
         // finite-checkable by the sensors stage instead of dividing by zero here.
         return Vector3::repeat(f64::NAN);
     };
-    let mut vp = v + chol.solve(&force) * dt;
+    let vp = v + chol.solve(&force) * dt;
     let w = chol.solve(&Vector3::x());
-    let lhs = w[0];
     // Waist servo (Rapier's force-based motor: cfm = 1/(dt G), impulse bounded by the effort limit)
-    // and waist bearing (Rapier's soft Coulomb friction on θ̇0), projected Gauss–Seidel on the
-    // accumulated impulses as Rapier's solver sweeps them, for `WAIST_SWEEPS` sweeps.
-    let motor_cfm = 1.0 / (dt * WAIST_SERVO_GAIN);
-    let motor_bound = m.waist_effort * dt;
-    let friction_cfm = lhs * m.friction_cfm;
-    let friction_bound = coulomb * dt;
-    let (mut lm, mut lf) = (0.0, 0.0);
-    for _ in 0..m.waist_sweeps {
-        let total = (lm + (vp[0] - waist_rate - motor_cfm * lm) / (lhs + motor_cfm))
-            .clamp(-motor_bound, motor_bound);
-        vp -= w * (total - lm);
-        lm = total;
-        if coulomb > 0.0 {
-            let total = (lf + (vp[0] - friction_cfm * lf) / (lhs + friction_cfm))
-                .clamp(-friction_bound, friction_bound);
-            vp -= w * (total - lf);
-            lf = total;
+    // and waist bearing (Rapier's soft Coulomb friction on θ̇0), solved together exactly.
+    let servo = SoftRow {
+        target: waist_rate,
+        cfm: 1.0 / (dt * WAIST_SERVO_GAIN),
+        bound: m.waist_effort * dt,
+    };
+    let bearing = SoftRow {
+        target: 0.0,
+        cfm: w[0] * m.friction_cfm,
+        bound: coulomb * dt,
+    };
+    let v0 = if coulomb > 0.0 {
+        solve_waist_rows(vp[0], w[0], &[servo, bearing])
+    } else {
+        solve_waist_rows(vp[0], w[0], &[servo])
+    };
+    // Both rows act along e0: the joint impulse is λ e0, and v⁺ = v_f − λ A⁻¹ e0 with λ w0 = v_f0 − v0.
+    vp - w * ((vp[0] - v0) / w[0])
+}
+
+/// One soft, impulse-bounded velocity constraint on the waist rate θ̇0, as Rapier writes a motor or
+/// a joint friction: its impulse is λ = clamp((θ̇0 − target)/cfm, ±bound).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SoftRow {
+    /// The rate the row drives θ̇0 to (rad/s).
+    target: f64,
+    /// Its compliance (rad/s per N m s), > 0.
+    cfm: f64,
+    /// Its impulse bound (N m s), ≥ 0.
+    bound: f64,
+}
+
+/// The end-of-step waist rate θ̇0⁺ at which the soft rows `rows` hold together: the root of
+/// g(v) = v − v_f0 + w0 Σ_r λ_r(v), w0 = (A⁻¹)00, the limit to which Rapier's projected Gauss–Seidel
+/// sweeps of the same rows converge. g is piecewise linear and strictly increasing (slope ≥ 1), with
+/// kinks where a row's impulse reaches its bound (v = target ± bound cfm): the root lies between the
+/// last kink with g ≤ 0 and the first with g > 0, where g is one linear function.
+fn solve_waist_rows(free_rate: f64, w0: f64, rows: &[SoftRow]) -> f64 {
+    let impulse = |r: &SoftRow, v: f64| ((v - r.target) / r.cfm).clamp(-r.bound, r.bound);
+    let g = |v: f64| v - free_rate + w0 * rows.iter().map(|r| impulse(r, v)).sum::<f64>();
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for r in rows {
+        for kink in [r.target - r.bound * r.cfm, r.target + r.bound * r.cfm] {
+            if g(kink) <= 0.0 {
+                lo = lo.max(kink);
+            } else {
+                hi = hi.min(kink);
+            }
         }
     }
-    vp
+    // A point strictly inside (lo, hi) tells which rows are at a bound there.
+    let probe = match (lo.is_finite(), hi.is_finite()) {
+        (true, true) => 0.5 * (lo + hi),
+        (true, false) => lo + 1.0,
+        (false, true) => hi - 1.0,
+        (false, false) => free_rate,
+    };
+    // On (lo, hi): g(v) = slope v − offset, λ_r = (v − target)/cfm inside a row's band, else ±bound.
+    let (mut slope, mut offset) = (1.0, free_rate);
+    for r in rows {
+        let lambda = impulse(r, probe);
+        if lambda.abs() < r.bound {
+            slope += w0 / r.cfm;
+            offset += w0 * r.target / r.cfm;
+        } else {
+            offset -= w0 * lambda;
+        }
+    }
+    // max/min rather than clamp: rounding must not turn a near-empty interval into a panic.
+    (offset / slope).max(lo).min(hi)
 }
 
 /// Poses in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
@@ -171,4 +223,81 @@ pub fn link_poses(m: &TwinModel, theta: &[f64; 3]) -> [Isometry3<f64>; 3] {
         poses[k] = parent;
     }
     poses
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Projected Gauss–Seidel on the same rows, swept `sweeps` times in order (Rapier's solver).
+    fn pgs(free_rate: f64, w0: f64, rows: &[SoftRow], sweeps: usize) -> f64 {
+        let mut lambda = [0.0; 2];
+        let mut v = free_rate;
+        for _ in 0..sweeps {
+            for (k, r) in rows.iter().enumerate() {
+                let total = (lambda[k] + (v - r.target - r.cfm * lambda[k]) / (w0 + r.cfm))
+                    .clamp(-r.bound, r.bound);
+                v -= w0 * (total - lambda[k]);
+                lambda[k] = total;
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn the_waist_rows_are_solved_as_gauss_seidel_converges() {
+        // A stiff servo and a softer friction row (the twin's case) and servo saturation, bearing
+        // slip and stick: free rates and targets around the kinks.
+        let w0 = 1.0 / 150.0;
+        let mut checked = 0;
+        for &servo_cfm in &[4e-5, 3e-3] {
+            for &effort in &[0.5, 1e-3] {
+                for &free in &[-0.4, -0.02, -1e-4, 0.0, 3e-5, 0.01, 0.3] {
+                    for &target in &[-0.2, -1e-3, 0.0, 2e-4, 0.05] {
+                        let servo = SoftRow {
+                            target,
+                            cfm: servo_cfm,
+                            bound: effort,
+                        };
+                        let bearing = SoftRow {
+                            target: 0.0,
+                            cfm: 0.5 * servo_cfm,
+                            bound: 7.5e-3,
+                        };
+                        for rows in [&[servo][..], &[servo, bearing][..]] {
+                            let exact = solve_waist_rows(free, w0, rows);
+                            let converged = pgs(free, w0, rows, 200_000);
+                            assert!(
+                                (exact - converged).abs() < 1e-9,
+                                "free {free}, target {target}, cfm {servo_cfm}, bound {effort}, {} rows: \
+                                 {exact} vs {converged}",
+                                rows.len()
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 280);
+        // One sweep is not converged when the rows pull against each other (the servo's target
+        // away from rest, the bearing slipping): it leaves the rate short by the friction impulse.
+        let servo = SoftRow {
+            target: 0.05,
+            cfm: 4e-5,
+            bound: 50.0,
+        };
+        let bearing = SoftRow {
+            target: 0.0,
+            cfm: 2e-5,
+            bound: 7.5e-3,
+        };
+        let one = pgs(0.0, w0, &[servo, bearing], 1);
+        let exact = solve_waist_rows(0.0, w0, &[servo, bearing]);
+        let short = w0 * bearing.bound;
+        assert!(
+            (exact - one - short).abs() < 0.02 * short,
+            "{exact} vs one sweep {one}"
+        );
+    }
 }

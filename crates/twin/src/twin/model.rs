@@ -21,6 +21,12 @@ use rapier3d_f64::pipeline::PhysicsWorld;
 /// the URDF waist joint's effort limit.
 pub(crate) const WAIST_SERVO_GAIN: f64 = 1.0e7;
 
+/// Projected Gauss–Seidel sweeps per step of Rapier's pipeline (its `num_internal_pgs_iterations`,
+/// one substep): enough for the waist servo and bearing friction, which pull θ̇0 against each other,
+/// to converge to the exact joint solution that the direct step computes
+/// (`direct_and_rapier_pipelines_agree_step_by_step`).
+pub(crate) const PIPELINE_PGS_SWEEPS: usize = 128;
+
 /// The fixed part of one cable's rig: anchors, routing pulleys, material, spool.
 #[derive(Clone, Debug)]
 pub(crate) struct CableSpec {
@@ -83,9 +89,6 @@ pub struct TwinModel {
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
     /// softness), used by the direct step.
     pub(crate) friction_cfm: f64,
-    /// Sweeps of the waist servo and bearing constraints in the direct step (Rapier's solver
-    /// iterations in its pipeline).
-    pub(crate) waist_sweeps: usize,
     pub(crate) mass: [f64; 3],
     pub(crate) com_local: [Point3<f64>; 3],
     pub(crate) inertia_local: [Matrix3<f64>; 3],
@@ -108,7 +111,6 @@ impl TwinModel {
         let (base, bodies, mass, com_local, inertia_local) = build_bodies(&mut world, crane, &opts);
         let (joints, limits, link_ids, assembly, waist_effort, joint_frames) =
             build_joints(&mut world, crane, base, &bodies, &opts)?;
-        let waist_sweeps = world.integration_parameters.num_solver_iterations;
         let friction_cfm = world
             .multibody_joints
             .get(joints[0])
@@ -152,7 +154,6 @@ impl TwinModel {
             joint_frames,
             waist_effort,
             friction_cfm,
-            waist_sweeps,
             mass,
             com_local,
             inertia_local,
@@ -314,6 +315,7 @@ fn new_world(opts: &TwinOptions, dt: f64) -> PhysicsWorld {
     world.gravity = to_rapier_vec(&Vector3::new(0.0, 0.0, opts.gravity));
     world.integration_parameters.dt = dt;
     world.integration_parameters.num_solver_iterations = 1;
+    world.integration_parameters.num_internal_pgs_iterations = PIPELINE_PGS_SWEEPS;
     world.integration_parameters.max_ccd_substeps = 0;
     world
         .integration_parameters

@@ -7,6 +7,7 @@ use super::model::WAIST_SERVO_GAIN;
 use super::{AppliedForce, Stepper, TwinData, TwinError, TwinEvent, TwinModel};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{from_rapier_pose, to_rapier_vec};
+use crate::motor::MotorStep;
 use lsms_control::{Cable, Joint};
 use nalgebra::Vector3;
 use rapier3d_f64::dynamics::{JointAxesMask, JointAxis};
@@ -31,20 +32,20 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
             });
         }
     }
-    let omega = motors(m, d, omega_c);
-    cable_forces(m, d, &omega);
-    multibody(m, d, &omega);
-    spools(m, d, &omega);
+    let speeds = motors(m, d, omega_c);
+    cable_forces(m, d, &speeds.mean);
+    multibody(m, d, &speeds.mean);
+    spools(m, d, &speeds);
     cable_paths(m, d, true)?;
     sensors(m, d, true)
 }
 
-/// Stage 1: the motors' speeds ω after this step from the commands ω_c ([`crate::motor`]), and the
-/// waist servo's target θ̇0 = i0 ω0 (Eq. 18) for Rapier's implicit motor.
-pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> [f64; 3] {
-    let omega = d.motors.advance(omega_c, d.state.t, m.dt);
-    set_waist_rate(m, d, m.i0 * omega[0]);
-    omega
+/// Stage 1: the motors' speeds over this step from the commands ω_c ([`crate::motor`]), and the
+/// waist servo's target θ̇0 = i0 ω̄0 (Eq. 18, ω̄ the step's mean speed) for Rapier's implicit motor.
+pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep {
+    let speeds = d.motors.advance(omega_c, d.state.t, m.dt);
+    set_waist_rate(m, d, m.i0 * speeds.mean[0]);
+    speeds
 }
 
 /// Stage 2: the joint-space quantities of the pose ([`super::direct::JointSpace`]), the path of the
@@ -141,12 +142,13 @@ pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
     d.bodies_stale = false;
 }
 
-/// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13); the clock and the motor speeds advance.
-pub fn spools(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+/// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13) at the step's mean speeds; the clock and the
+/// motor speeds advance.
+pub fn spools(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     for c in 0..2 {
-        d.state.rest_length[c] -= omega[1 + c] * m.cables[c].ir * m.dt;
+        d.state.rest_length[c] -= speeds.mean[1 + c] * m.cables[c].ir * m.dt;
     }
-    d.state.omega = *omega;
+    d.state.omega = speeds.omega;
     d.state.t += m.dt;
 }
 
