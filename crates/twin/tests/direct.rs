@@ -37,8 +37,9 @@ fn all_joints(c: &CraneModel) -> (Trajectory, [f64; 3], Controller) {
 
 /// From the same state, one direct step and one step of Rapier's pipeline give the same joint
 /// velocities and angles, at every step of 12 s of the all-joints test under the paper's controller
-/// (the controller closed on the pipeline's run), at 400 Hz and 2 kHz. The two differ only in
-/// Rapier's semi-implicit Coriolis term, O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step.
+/// (the controller closed on the pipeline's run), at 400 Hz and 2 kHz. The two differ in Rapier's
+/// semi-implicit Coriolis term, O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, and in what Rapier's Gauss–Seidel
+/// sweeps of the waist servo and bearing leave of the exact solution the direct step takes.
 #[test]
 fn direct_and_rapier_pipelines_agree_step_by_step() {
     let c = crane();

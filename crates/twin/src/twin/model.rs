@@ -309,7 +309,8 @@ fn check(name: &'static str, value: f64, ok: bool, reason: &'static str) -> Resu
     }
 }
 
-/// An empty Rapier world with the twin's integration parameters (one solver iteration, no CCD).
+/// An empty Rapier world with the twin's integration parameters (one substep of [`PIPELINE_PGS_SWEEPS`]
+/// Gauss–Seidel sweeps, no stabilization iterations, no CCD).
 fn new_world(opts: &TwinOptions, dt: f64) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     world.gravity = to_rapier_vec(&Vector3::new(0.0, 0.0, opts.gravity));
