@@ -1,8 +1,8 @@
 //! The twin's step error and cost against its physics rate: a 25 s sweep of shoulder and elbow
 //! (0.6 → −0.6 rad each, crossing θ1*) under the paper's controller at 400 Hz with zero-order hold,
 //! point pulleys, ideal motors, no friction, the URDF's cable EA and damping; each rate's largest
-//! joint-angle difference from the same run at 32 kHz, at the control ticks, and its wall time per
-//! step, for the direct multibody step and for Rapier's whole pipeline.
+//! joint-angle difference from the same run at 32 kHz, at the control ticks (over the run and after
+//! its first second), and its wall time per step, for the direct multibody step and for Rapier's whole pipeline.
 //!
 //! ```text
 //! cargo run --release --example step_error [direct|rapier]
@@ -71,8 +71,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for stepper in steppers {
         let (reference, _) = sweep(&crane, &ctl, 32000.0, stepper)?;
         println!("\n{stepper:?}: error against the same run at 32 kHz");
-        println!("| physics rate | max |θ − θ_32kHz| (deg) | at t (s) | µs per step |");
-        println!("|---|---|---|---|");
+        println!(
+            "| physics rate | max |θ − θ_32kHz| (deg) | at t (s) | the same after t = 1 s (deg) | µs per step |"
+        );
+        println!("|---|---|---|---|---|");
         for hz in [400.0, 800.0, 1600.0, 3200.0, 6400.0] {
             let (ticks, per_step) = sweep(&crane, &ctl, hz, stepper)?;
             // The largest difference and the time of the tick where it occurs.
@@ -84,9 +86,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     (0..3).map(move |j| ((a[j] - b[j]).abs(), i as f64 / CONTROL_HZ))
                 })
                 .fold((0.0f64, 0.0), |x, y| if y.0 > x.0 { y } else { x });
+            // Past the start, where the sweep's step in θ̇_d from rest rings the cables.
+            let settled = ticks
+                .iter()
+                .zip(&reference)
+                .skip(CONTROL_HZ as usize)
+                .flat_map(|(a, b)| (0..3).map(move |j| (a[j] - b[j]).abs()))
+                .fold(0.0f64, f64::max);
             println!(
-                "| {hz} Hz | {:.3e} | {at:.3} | {:.2} |",
+                "| {hz} Hz | {:.3e} | {at:.3} | {:.3e} | {:.2} |",
                 err.to_degrees(),
+                settled.to_degrees(),
                 per_step * 1e6
             );
         }
