@@ -11,6 +11,7 @@ pub mod motor;
 pub mod profile;
 pub mod runner;
 pub mod sensor;
+pub mod step_study;
 pub mod suite;
 pub mod twin;
 pub mod validate;

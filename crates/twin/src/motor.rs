@@ -50,6 +50,10 @@ pub struct MotorStep {
     pub omega: [f64; 3],
     /// (1/dt) ∫ ω dt over the step.
     pub mean: [f64; 3],
+    /// The mean over the step before (the speeds a reset put the motors at, after a reset): the
+    /// spools' rate over the half step before this step's start, which the cable damper averages
+    /// with this step's ([`crate::twin`]'s implicit tensions).
+    pub previous_mean: [f64; 3],
 }
 
 /// State of the three motors (speeds after lag and limits) and the speed-error phases.
@@ -59,6 +63,7 @@ pub struct Motors {
     max_speed: [f64; 3],
     max_accel: [f64; 3],
     lag: [f64; 3],
+    last_mean: [f64; 3],
     phase: [[f64; 3]; 3],
 }
 
@@ -77,6 +82,7 @@ impl Motors {
             max_speed,
             max_accel,
             lag: [0.0; 3],
+            last_mean: [0.0; 3],
             phase,
         }
     }
@@ -103,43 +109,40 @@ impl Motors {
     /// Advance by `dt` toward the commands `omega_c` (held over the step): the speeds at `t + dt` and
     /// their means over the step, which are what the waist and the spools turn through.
     pub fn advance(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
-        match self.model {
-            MotorModel::Ideal => MotorStep {
-                omega: *omega_c,
-                mean: *omega_c,
-            },
-            MotorModel::FirstOrder { tau, .. } => {
-                let a = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
-                let mut out = MotorStep {
-                    omega: [0.0; 3],
-                    mean: [0.0; 3],
+        let mut out = MotorStep {
+            omega: *omega_c,
+            mean: *omega_c,
+            previous_mean: self.last_mean,
+        };
+        if let MotorModel::FirstOrder { tau, .. } = self.model {
+            let a = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+            for i in 0..3 {
+                let target = omega_c[i].clamp(-self.max_speed[i], self.max_speed[i]);
+                let lagged = target + (self.lag[i] - target) * a;
+                let dmax = self.max_accel[i] * dt;
+                let change = lagged - self.lag[i];
+                let next = self.lag[i] + change.clamp(-dmax, dmax);
+                // The lag's exact mean, target + (ω − target) τ (1 − e^(−dt/τ))/dt, or the
+                // midpoint of a ramp at the acceleration limit.
+                let mean = if tau > 0.0 && change.abs() <= dmax {
+                    target + (self.lag[i] - target) * tau * (1.0 - a) / dt
+                } else {
+                    0.5 * (self.lag[i] + next)
                 };
-                for i in 0..3 {
-                    let target = omega_c[i].clamp(-self.max_speed[i], self.max_speed[i]);
-                    let lagged = target + (self.lag[i] - target) * a;
-                    let dmax = self.max_accel[i] * dt;
-                    let change = lagged - self.lag[i];
-                    let next = self.lag[i] + change.clamp(-dmax, dmax);
-                    // The lag's exact mean, target + (ω − target) τ (1 − e^(−dt/τ))/dt, or the
-                    // midpoint of a ramp at the acceleration limit.
-                    let mean = if tau > 0.0 && change.abs() <= dmax {
-                        target + (self.lag[i] - target) * tau * (1.0 - a) / dt
-                    } else {
-                        0.5 * (self.lag[i] + next)
-                    };
-                    self.lag[i] = next;
-                    out.omega[i] = next + self.speed_error(i, t + dt);
-                    // δ(t) is smooth: its mean over the step is its mid-step value to O(dt²).
-                    out.mean[i] = mean + self.speed_error(i, t + 0.5 * dt);
-                }
-                out
+                self.lag[i] = next;
+                out.omega[i] = next + self.speed_error(i, t + dt);
+                // δ(t) is smooth: its mean over the step is its mid-step value to O(dt²).
+                out.mean[i] = mean + self.speed_error(i, t + 0.5 * dt);
             }
         }
+        self.last_mean = out.mean;
+        out
     }
 
     /// Set the lagged speeds (e.g. when the twin is put at rest).
     pub fn reset(&mut self, omega: [f64; 3]) {
         self.lag = omega;
+        self.last_mean = omega;
     }
 }
 

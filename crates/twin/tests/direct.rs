@@ -82,13 +82,19 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
 }
 
 /// The whole all-joints test flown by the paper's controller on the direct twin and on Rapier's
-/// pipeline: the tracking errors agree to 1e-5° at every control tick.
+/// pipeline: the tracking errors agree to 1e-5° at every control tick. The encoders are not
+/// quantized here: the two steppers differ by about 1e-8 rad/s per step, and where that difference
+/// moves a reading across a quantization level (2π/65536 rad) the controller's command differs by a
+/// level's worth from then on (measured: 2.3e-4° later in the run), which compares quantization, not
+/// steppers.
 #[test]
 fn a_closed_loop_run_is_the_same_on_both_steppers() {
     let c = crane();
     let (traj, theta0, ctl) = all_joints(&c);
     let fly = |stepper| {
-        let mut twin = Twin::new(&c, hardware(theta0, 2000.0, stepper)).unwrap();
+        let mut opts = hardware(theta0, 2000.0, stepper);
+        opts.sensors.quantization = [0.0; 3];
+        let mut twin = Twin::new(&c, opts).unwrap();
         let mut err = Vec::new();
         let n = (traj.duration() / twin.dt()).round() as usize;
         let mut omega_c = [0.0; 3];

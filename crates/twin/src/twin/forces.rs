@@ -3,6 +3,7 @@
 
 use super::direct::{joint_space, JointSpace};
 use super::{TwinData, TwinModel};
+use crate::motor::MotorStep;
 use nalgebra::{Matrix3, Vector3};
 
 /// Generalized gravity forces Q_j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m), [`joint_space`].
@@ -28,46 +29,58 @@ pub fn static_tensions(m: &TwinModel, d: &TwinData) -> [f64; 2] {
     [t_a, t_b]
 }
 
+/// Safety factor of the damper weight of [`implicit_tensions`]: the stiffest cable mode is kept at
+/// half its stability limit.
+const DAMPER_MARGIN: f64 = 0.5;
+
 /// Cable tensions for the coming step, linearly implicit in the end-of-step joint velocity v⁺:
-/// T_c = EA/ℓ0 (s_c + α dt ṡ_c⁺) + c/ℓ0 ṡ_c⁺, ṡ_c⁺ = ∇ℓ_c·v⁺ + ω i r, with
-/// v⁺ = v + dt M⁻¹(Q_g − Σ T_e ∇ℓ_e), a 2×2 solve over the taut cables (Coriolis and waist-servo terms
-/// are left explicit). The damper is always implicit; the spring is explicit (α = 0, the
-/// semi-implicit Euler step of the rest of the dynamics) whenever that is stable, which an implicit
-/// damper makes it for dt ≤ 2c/EA, and implicit in part beyond ([`CableSpec::spring_implicitness`]).
+/// T_c = EA/ℓ0 (s_c + α dt ṡ_c⁺) + c/ℓ0 (w ṡ_c⁺ + (1 − w) ṡ_c⁻), with the stretch rates of this step,
+/// ṡ_c⁺ = ∇ℓ_c·v⁺ + ω̄ i r, and of the step before, ṡ_c⁻ = ∇ℓ_c·v + ω̄⁻ i r (Eq. 13 pays out ω i r;
+/// ω̄, ω̄⁻ the steps' mean motor speeds), and v⁺ = v + dt M⁻¹(Q_g − Σ T_e ∇ℓ_e), a 2×2 solve over the
+/// taut cables (Coriolis and waist-servo terms are left explicit).
+///
+/// The joint velocities of a semi-implicit Euler step are those of the half steps (leapfrog), so the
+/// damper at the step's start is the mean of the two half steps' rates, w = ½: second order. The
+/// weight w rises toward 1 (the implicit damper, first order) only where the stiffest cable mode,
+/// λ the largest eigenvalue of K^½ G M⁻¹ Gᵀ K^½ (K = diag EA/ℓ0), needs it to stay within
+/// [`DAMPER_MARGIN`] of its stability limit dt² λ < 4 + 2 (2w − 1) (c/EA) dt λ; a light, stiff mode
+/// gets w = 1, which is stable for dt ≤ 2c/EA. The spring is explicit (α = 0) there and implicit in
+/// part beyond, with w = 1 ([`CableSpec::spring_implicitness`]).
 pub(crate) fn implicit_tensions(
     m: &TwinModel,
     d: &TwinData,
     js: &JointSpace,
-    omega: &[f64; 3],
+    speeds: &MotorStep,
 ) -> [f64; 2] {
     let dt = m.dt;
     let v = Vector3::from(d.state.theta_dot);
     let g = [0, 1].map(|c| Vector3::from(d.cables[c].grad));
-    let mut t0 = [0.0; 2];
-    let mut beta = [0.0; 2];
+    let mut k = [0.0; 2];
+    let mut dm = [0.0; 2];
+    let mut s_pred = [0.0; 2];
     let mut active = [false; 2];
+    let mut implicit_spring = false;
     for c in 0..2 {
         let rig = &m.cables[c];
         if d.cables[c].cut {
             continue;
         }
         let l0 = d.state.rest_length[c];
-        let k = rig.ea / l0;
-        let dm = rig.damping / l0;
+        k[c] = rig.ea / l0;
+        dm[c] = rig.damping / l0;
         // The spring's stretch at s + α dt ṡ⁺ (α of `CableSpec::spring_implicitness`), predicted
-        // here with v⁺ = v: s + α dt (∇ℓ·v + ω i r) (Eq. 13 pays out ω i r).
-        let rate = g[c].dot(&v);
+        // here with v⁺ = v.
         let alpha = rig.spring_implicitness;
-        let s_pred = d.state.paths[c].length - l0 + alpha * dt * (rate + omega[1 + c] * rig.ir);
-        if s_pred > 0.0 {
+        s_pred[c] = d.state.paths[c].length - l0
+            + alpha * dt * (g[c].dot(&v) + speeds.mean[1 + c] * rig.ir);
+        if s_pred[c] > 0.0 {
             active[c] = true;
-            // The damper acts on the strain rate (ℓ̇ − ℓ̇0)/ℓ0, ℓ̇0 = −ω i r (Eq. 13).
-            t0[c] = k * s_pred + dm * (rate + omega[1 + c] * rig.ir);
-            beta[c] = alpha * k * dt + dm;
+            implicit_spring |= alpha > 0.0;
         }
     }
     let Some(minv) = js.mass.try_inverse() else {
-        return [t0[0].max(0.0), t0[1].max(0.0)];
+        let t = [0, 1].map(|c| if active[c] { (k[c] * s_pred[c]).max(0.0) } else { 0.0 });
+        return t;
     };
     let q = js.gravity;
     let mg = [minv * g[0], minv * g[1]];
@@ -76,6 +89,22 @@ pub(crate) fn implicit_tensions(
         [g[0].dot(&mg[0]), g[0].dot(&mg[1])],
         [g[1].dot(&mg[0]), g[1].dot(&mg[1])],
     ];
+    let weight = if implicit_spring {
+        1.0
+    } else {
+        let (lambda, tau) = stiffest_mode(m, &k, &w, &active);
+        damper_weight(dt, lambda, tau)
+    };
+    let mut t0 = [0.0; 2];
+    let mut beta = [0.0; 2];
+    for c in 0..2 {
+        if active[c] {
+            let rig = &m.cables[c];
+            let spool = weight * speeds.mean[1 + c] + (1.0 - weight) * speeds.previous_mean[1 + c];
+            t0[c] = k[c] * s_pred[c] + dm[c] * (g[c].dot(&v) + spool * rig.ir);
+            beta[c] = rig.spring_implicitness * k[c] * dt + weight * dm[c];
+        }
+    }
     // Unilateral: T_c ≥ 0, and a cable left out must not pull (its implicit tension with T_c = 0
     // is ≤ 0). Two cables: try the taut sets {A, B}, {A}, {B}, {} and take the first consistent one.
     let row = |c: usize| {
@@ -108,4 +137,93 @@ pub(crate) fn implicit_tensions(
         }
     }
     [0.0, 0.0]
+}
+
+/// λ, the largest eigenvalue of K^½ G M⁻¹ Gᵀ K^½ over the taut cables (`w` = G M⁻¹ Gᵀ, K = diag
+/// `k`), and τ = c/EA, the smallest of theirs: the stiffest cable mode of [`damper_weight`].
+fn stiffest_mode(m: &TwinModel, k: &[f64; 2], w: &[[f64; 2]; 2], active: &[bool; 2]) -> (f64, f64) {
+    let s = |i: usize, j: usize| {
+        if active[i] && active[j] {
+            (k[i] * k[j]).sqrt() * w[i][j]
+        } else {
+            0.0
+        }
+    };
+    let (s00, s01, s11) = (s(0, 0), s(0, 1), s(1, 1));
+    let lambda = 0.5 * (s00 + s11) + (0.25 * (s00 - s11).powi(2) + s01 * s01).sqrt();
+    let tau = (0..2)
+        .filter(|&c| active[c])
+        .map(|c| m.cables[c].damping / m.cables[c].ea)
+        .fold(f64::INFINITY, f64::min);
+    (lambda, tau)
+}
+
+/// The damper weight w of [`implicit_tensions`] for a cable mode of stiffness per unit mass λ (s⁻²)
+/// and damping-to-stiffness ratio τ (s): ½, unless the mode needs more to stay within
+/// [`DAMPER_MARGIN`] of its stability limit dt² λ < 4 + 2 (2w − 1) τ dt λ; at most 1 (stable for
+/// every λ when dt ≤ 2τ).
+fn damper_weight(dt: f64, lambda: f64, tau: f64) -> f64 {
+    if !(lambda > 0.0) || !(tau > 0.0) || !tau.is_finite() {
+        return 1.0;
+    }
+    let need = 0.5 + (dt * dt * lambda / DAMPER_MARGIN - 4.0) / (4.0 * tau * dt * lambda);
+    if need.is_finite() {
+        need.clamp(0.5, 1.0)
+    } else {
+        1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Spectral radius of one step of x'' = −λ (x + τ x') by semi-implicit Euler, the damper
+    /// weighted w on the end velocity and 1 − w on the start velocity: the recurrence of one cable
+    /// mode in [`implicit_tensions`] (α = 0), in the variables (x, dt·v).
+    fn spectral_radius(dt: f64, lambda: f64, tau: f64, w: f64) -> f64 {
+        let (a, b) = (tau * dt * lambda, dt * dt * lambda);
+        let (num, den) = (1.0 - (1.0 - w) * a, 1.0 + w * a);
+        // u⁺ = (num u − b x)/den, x⁺ = x + u⁺.
+        let m = [[1.0 - b / den, num / den], [-b / den, num / den]];
+        let tr = m[0][0] + m[1][1];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let disc = tr * tr / 4.0 - det;
+        if disc >= 0.0 {
+            let r = disc.sqrt();
+            (tr / 2.0 + r).abs().max((tr / 2.0 - r).abs())
+        } else {
+            det.sqrt()
+        }
+    }
+
+    /// Over modes from heavy (the payload on a long cable) to light and stiff (a bare link on a
+    /// short one) and rates from 200 Hz to 20 kHz with dt ≤ 2τ: the chosen weight is ½ where that is
+    /// well inside the limit, and every mode is stable with it; the weight ½ alone would not be.
+    #[test]
+    fn the_damper_weight_keeps_every_cable_mode_stable() {
+        let tau = 0.015;
+        let (mut at_half, mut raised, mut half_unstable) = (0, 0, 0);
+        for hz in [200.0, 400.0, 2000.0, 20000.0] {
+            let dt: f64 = 1.0 / hz;
+            assert!(dt <= 2.0 * tau);
+            for e in 0..40 {
+                let lambda = 10f64.powf(e as f64 * 0.25);
+                let w = damper_weight(dt, lambda, tau);
+                assert!((0.5..=1.0).contains(&w), "{w}");
+                let r = spectral_radius(dt, lambda, tau, w);
+                assert!(r < 1.0, "{hz} Hz, λ = {lambda:.3e}: w = {w}, radius {r}");
+                if dt * dt * lambda <= 2.0 {
+                    assert_eq!(w, 0.5);
+                    at_half += 1;
+                } else {
+                    raised += 1;
+                    if spectral_radius(dt, lambda, tau, 0.5) >= 1.0 {
+                        half_unstable += 1;
+                    }
+                }
+            }
+        }
+        assert!(at_half > 0 && raised > 0 && half_unstable > 0, "{at_half} {raised} {half_unstable}");
+    }
 }

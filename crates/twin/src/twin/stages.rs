@@ -33,7 +33,7 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
         }
     }
     let speeds = motors(m, d, omega_c);
-    cable_forces(m, d, &speeds.mean);
+    cable_forces(m, d, &speeds);
     multibody(m, d, &speeds.mean);
     spools(m, d, &speeds);
     cable_paths(m, d, true)?;
@@ -51,14 +51,15 @@ pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep 
 /// Stage 2: the joint-space quantities of the pose ([`super::direct::JointSpace`]), the path of the
 /// coming multibody step (direct, or Rapier's pipeline when a joint limit is within reach or the
 /// options ask for it), and the cable tensions of the coming step (linearly implicit in the end
-/// velocity, [`super::forces`]). For Rapier's pipeline they are applied at spools, pulley tangent
+/// velocity, the damper averaged over the half steps either side of the step's start,
+/// [`super::forces::implicit_tensions`]). For Rapier's pipeline they are applied at spools, pulley tangent
 /// points and attachments, summed per body as a force and a torque about the body's centre of mass
 /// (Rapier's own world centre of mass is stale until its first step, so torques are not left to
 /// `add_force_at_point`); the direct step takes them as −Σ T_c ∇ℓ_c in joint space.
-pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.joint_space = joint_space(m, d);
     d.direct = m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true);
-    let tension = implicit_tensions(m, d, &d.joint_space, omega);
+    let tension = implicit_tensions(m, d, &d.joint_space, speeds);
     d.state.applied_tension = tension;
     if d.direct {
         return;
