@@ -5,6 +5,7 @@ pub mod urdf;
 pub use urdf::{default_urdf_path, CraneModel, ModelError};
 pub mod beads;
 pub mod convert;
+pub mod family;
 pub mod feasibility;
 pub mod files;
 pub mod motor;

@@ -1,0 +1,63 @@
+//! A larger member of the LSMS family ([`lsms_twin::family`]): the L35 scaled 3× in every length,
+//! with its spools and cables scaled too, flies the paper's shoulder test on the hardware twin as the
+//! L35 does; the same lengths with the L35's spools are refused before the run, naming the motor:
+//! its cables would need three times the motor speed.
+use lsms_control::Gains;
+use lsms_twin::family::scale_urdf_text;
+use lsms_twin::profile::{nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON};
+use lsms_twin::suite::{run_suite, NoHooks, SuiteError, SuiteOptions, SuiteTest};
+use lsms_twin::CraneModel;
+
+/// The shoulder test (at a time scale of 0.25, 40 simulated seconds) on the hardware twin of
+/// `crane`: Table III's max |e| per joint (deg), or the suite's error.
+fn shoulder(crane: &CraneModel) -> Result<[f64; 3], SuiteError> {
+    let mut law =
+        nominal_controller(crane, HARDWARE_EPSILON, CableGeometry::Point, Gains::PAPER).unwrap();
+    let opts = SuiteOptions {
+        profile: ProfileKind::Hardware,
+        tests: vec![SuiteTest::Shoulder],
+        time_scale: 0.25,
+        ..SuiteOptions::default()
+    };
+    let report = run_suite(crane, &opts, &mut law, &mut NoHooks::default())?;
+    Ok(report.tests[0].stats.max_deg)
+}
+
+#[test]
+fn a_crane_three_times_the_size_flies_the_shoulder_test_with_its_spools_scaled() {
+    let text = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();
+    let l35 = CraneModel::from_urdf_str(&text).unwrap();
+    let scaled = scale_urdf_text(&text, 3.0).unwrap();
+    let big = CraneModel::from_urdf_str(&scaled).unwrap();
+    let small = shoulder(&l35).unwrap();
+    let large = shoulder(&big).unwrap();
+    println!("max |e| (deg): L35 {small:.4?}, 3x {large:.4?}");
+    // The same angles, motor speeds and cable mode in joint space: the L35's tracking, to within
+    // the hardware profile's noise and the finite pulleys (their radii scale too).
+    for j in 0..3 {
+        assert!(large[j].is_finite(), "joint {j}: {large:?}");
+        assert!(
+            (large[j] - small[j]).abs() < 0.1 * small[j],
+            "joint {j}: {large:?} vs {small:?}"
+        );
+    }
+    // Lengths alone: the L35's spools and cables on the 3× crane.
+    let mut lengths_only = scaled.clone();
+    for (from, to) in [
+        ("spool_radius=\"0.07500000000000001\"", "spool_radius=\"0.025\""),
+        ("ea=\"6000000\"", "ea=\"2.0e6\""),
+        ("damping=\"90000\"", "damping=\"3.0e4\""),
+    ] {
+        assert!(lengths_only.contains(from), "{from}");
+        lengths_only = lengths_only.replace(from, to);
+    }
+    let lengths_only = CraneModel::from_urdf_str(&lengths_only).unwrap();
+    match shoulder(&lengths_only) {
+        Err(SuiteError::MotorLimits { source, .. }) => {
+            println!("lengths only: {source}");
+            assert!(source.motor == "A" || source.motor == "B", "{source}");
+            assert!(source.required > source.limit, "{source}");
+        }
+        other => panic!("expected a motor-limit refusal, got {other:?}"),
+    }
+}
