@@ -14,7 +14,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         [f, o] | [f, o, _] => (f.parse::<f64>()?, std::path::PathBuf::from(o)),
         _ => return Err("usage: scale_family FACTOR OUT.urdf [IN.urdf]".into()),
     };
-    let input = args.get(2).map(std::path::PathBuf::from).unwrap_or_else(lsms_twin::default_urdf_path);
+    let input = args
+        .get(2)
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(lsms_twin::default_urdf_path);
     let text = read_input(&input)?;
     let scaled = scale_urdf_text(&text, factor)?;
     lsms_twin::CraneModel::from_urdf_str(&scaled)?;

@@ -41,7 +41,11 @@ pub fn scale_urdf_text(text: &str, s: f64) -> Result<String, ModelError> {
             "sphere" => (&["radius"], 1),
             "box" => (&["size"], 1),
             "inertia" => (&["ixx", "ixy", "ixz", "iyy", "iyz", "izz"], 2),
-            "cable" if node.parent_element().is_some_and(|p| p.has_tag_name("lsms")) => {
+            "cable"
+                if node
+                    .parent_element()
+                    .is_some_and(|p| p.has_tag_name("lsms")) =>
+            {
                 (&["spool_radius", "ea", "damping"], 1)
             }
             _ => continue,
@@ -50,7 +54,11 @@ pub fn scale_urdf_text(text: &str, s: f64) -> Result<String, ModelError> {
         for a in node.attributes().filter(|a| names.contains(&a.name())) {
             let scaled = scale_numbers(a.value(), factor).ok_or_else(|| ModelError::Invalid {
                 element: format!("<{}>", node.tag_name().name()),
-                message: format!("attribute {}='{}' is not a list of numbers", a.name(), a.value()),
+                message: format!(
+                    "attribute {}='{}' is not a list of numbers",
+                    a.name(),
+                    a.value()
+                ),
             })?;
             edits.push((a.range_value(), scaled));
         }

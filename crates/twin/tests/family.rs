@@ -44,7 +44,10 @@ fn a_crane_three_times_the_size_flies_the_shoulder_test_with_its_spools_scaled()
     // Lengths alone: the L35's spools and cables on the 3× crane.
     let mut lengths_only = scaled.clone();
     for (from, to) in [
-        ("spool_radius=\"0.07500000000000001\"", "spool_radius=\"0.025\""),
+        (
+            "spool_radius=\"0.07500000000000001\"",
+            "spool_radius=\"0.025\"",
+        ),
         ("ea=\"6000000\"", "ea=\"2.0e6\""),
         ("damping=\"90000\"", "damping=\"3.0e4\""),
     ] {

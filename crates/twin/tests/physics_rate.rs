@@ -11,8 +11,8 @@ use lsms_twin::profile::{
     nominal_controller, twin_options, CableGeometry, ProfileKind, HARDWARE_EPSILON,
 };
 use lsms_twin::runner::{fly, LoopOptions, TwinPlant};
-use lsms_twin::suite::SuiteTest;
 use lsms_twin::step_study::{largest_difference, sweep, CONTROL_HZ};
+use lsms_twin::suite::SuiteTest;
 use lsms_twin::{CraneModel, Stepper, TwinOptions};
 
 /// |e_j| (deg) at every control tick of the first `seconds` of `test` on the hardware twin at `hz`.

@@ -79,7 +79,13 @@ pub(crate) fn implicit_tensions(
         }
     }
     let Some(minv) = js.mass.try_inverse() else {
-        let t = [0, 1].map(|c| if active[c] { (k[c] * s_pred[c]).max(0.0) } else { 0.0 });
+        let t = [0, 1].map(|c| {
+            if active[c] {
+                (k[c] * s_pred[c]).max(0.0)
+            } else {
+                0.0
+            }
+        });
         return t;
     };
     let q = js.gravity;
@@ -224,6 +230,9 @@ mod tests {
                 }
             }
         }
-        assert!(at_half > 0 && raised > 0 && half_unstable > 0, "{at_half} {raised} {half_unstable}");
+        assert!(
+            at_half > 0 && raised > 0 && half_unstable > 0,
+            "{at_half} {raised} {half_unstable}"
+        );
     }
 }
