@@ -60,6 +60,8 @@ pub struct Motors {
     max_accel: [f64; 3],
     lag: [f64; 3],
     phase: [[f64; 3]; 3],
+    /// Motors stopped by a fault ([`Motors::stall`]): speed 0 from then on.
+    stalled: [bool; 3],
 }
 
 impl Motors {
@@ -78,6 +80,7 @@ impl Motors {
             max_accel,
             lag: [0.0; 3],
             phase,
+            stalled: [false; 3],
         }
     }
 
@@ -103,6 +106,31 @@ impl Motors {
     /// Advance by `dt` toward the commands `omega_c` (held over the step): the speeds at `t + dt` and
     /// their means over the step, which are what the waist and the spools turn through.
     pub fn advance(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
+        let mut step = self.advance_healthy(omega_c, t, dt);
+        for i in 0..3 {
+            if self.stalled[i] {
+                self.lag[i] = 0.0;
+                step.omega[i] = 0.0;
+                step.mean[i] = 0.0;
+            }
+        }
+        step
+    }
+
+    /// Stall motor `motor` (0 waist, 1 spool A, 2 spool B; fault injection): it stops at once and
+    /// turns at speed 0 whatever it is commanded from now on.
+    pub fn stall(&mut self, motor: usize) {
+        self.stalled[motor] = true;
+        self.lag[motor] = 0.0;
+    }
+
+    /// Whether motor `motor` is stalled.
+    pub fn is_stalled(&self, motor: usize) -> bool {
+        self.stalled[motor]
+    }
+
+    /// [`Motors::advance`] of motors without faults.
+    fn advance_healthy(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
         match self.model {
             MotorModel::Ideal => MotorStep {
                 omega: *omega_c,

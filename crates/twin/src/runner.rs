@@ -1,6 +1,8 @@
 //! The closed loop: sensed θ → control law (Eq. 23, 24, 27) at the control rate with zero-order hold →
 //! motor commands ω_c → the plant at its own rate. Every control tick is logged.
 
+use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
+use crate::supervisor::{Detection, Supervise};
 use crate::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
 use crate::CraneModel;
 use lsms_control::geometry::forward_kinematics;
@@ -77,6 +79,9 @@ pub enum PlantError {
     /// The analytic plant's state became non-finite.
     #[error("analytic plant: non-finite joint angle {0:?}")]
     NonFinite([f64; 3]),
+    /// The plant cannot take this fault (faults are injected in the twin with wrap cables).
+    #[error("fault {0}: this plant cannot take it (faults are injected in the twin with wrap cables)")]
+    FaultUnsupported(Fault),
 }
 
 /// A plant the controller can fly: the analytic joint-rate model, or the physics twin with either
@@ -90,6 +95,10 @@ pub trait Plant {
     fn observe(&self) -> Observation;
     /// The current scene for viewers.
     fn scene(&self) -> Scene;
+    /// Inject `fault` now (between steps); plants without fault injection refuse.
+    fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
+        Err(PlantError::FaultUnsupported(*fault))
+    }
 }
 
 /// A plant that can also be moved along a prescribed motion: its joints follow θ(t) exactly while
@@ -351,13 +360,71 @@ pub enum RunError {
     },
 }
 
-/// A finished (or stopped) run: the log, and the error that stopped it, if any.
+/// Something that happened in a run besides its ticks: a fault struck, or the supervisor detected one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LoopEvent {
+    /// A scheduled fault was injected into the plant at the control tick at `t` (s).
+    FaultInjected {
+        /// Time of the tick (s).
+        t: f64,
+        /// The fault.
+        fault: Fault,
+    },
+    /// The supervisor detected a fault at the control tick at `t` (s) and holds the crane from then on.
+    Detected {
+        /// Time of the tick (s).
+        t: f64,
+        /// What it detected.
+        detection: Detection,
+    },
+}
+
+impl LoopEvent {
+    /// Time of the event (s).
+    pub fn t(&self) -> f64 {
+        match self {
+            LoopEvent::FaultInjected { t, .. } | LoopEvent::Detected { t, .. } => *t,
+        }
+    }
+}
+
+impl std::fmt::Display for LoopEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LoopEvent::FaultInjected { t, fault } => {
+                write!(f, "t = {t:.4} s: fault injected: {fault}")
+            }
+            LoopEvent::Detected { t, detection } => write!(
+                f,
+                "t = {t:.4} s: supervisor detected {}: {detection}; holding the crane (motors stopped)",
+                detection.key()
+            ),
+        }
+    }
+}
+
+/// Most supervisor detections in one run (it holds the crane after the first).
+const MAX_DETECTIONS: usize = 1;
+
+/// A finished (or stopped) run: the log, the error that stopped it, if any, and its events.
 #[derive(Debug)]
 pub struct Run {
     /// One entry per control tick.
     pub ticks: Vec<Tick>,
     /// Why the run stopped early.
     pub error: Option<RunError>,
+    /// Faults injected and the supervisor's detections, in time order.
+    pub events: Vec<LoopEvent>,
+}
+
+impl Run {
+    /// The supervisor's first detection and its time (s), if any.
+    pub fn detection(&self) -> Option<(f64, Detection)> {
+        self.events.iter().find_map(|e| match e {
+            LoopEvent::Detected { t, detection } => Some((*t, *detection)),
+            _ => None,
+        })
+    }
 }
 
 /// Something that watches the loop (progress bars, recorders, statistics, validation).
@@ -366,6 +433,9 @@ pub trait Observer {
     fn tick(&mut self, _tick: &Tick, _plant: &dyn Plant) {}
     /// Called after every physics step of the plant (between control ticks).
     fn step(&mut self, _plant: &dyn Plant) {}
+    /// Called when a fault is injected or the supervisor detects one, before the tick it happens at
+    /// is shown to [`Observer::tick`].
+    fn event(&mut self, _event: &LoopEvent, _plant: &dyn Plant) {}
 }
 
 impl Observer for () {}
@@ -382,6 +452,11 @@ impl Observer for FanOut<'_> {
     fn step(&mut self, plant: &dyn Plant) {
         for o in self.0.iter_mut() {
             o.step(plant);
+        }
+    }
+    fn event(&mut self, event: &LoopEvent, plant: &dyn Plant) {
+        for o in self.0.iter_mut() {
+            o.event(event, plant);
         }
     }
 }
@@ -404,6 +479,32 @@ pub fn fly(
     opts: &LoopOptions,
     observer: &mut dyn Observer,
 ) -> Run {
+    fly_guarded(
+        plant,
+        law,
+        reference,
+        opts,
+        observer,
+        &mut FaultSchedule::none(),
+        None,
+    )
+}
+
+/// [`fly`] with faults and a supervisor: at every control tick the faults of `faults` that are due
+/// are injected into the plant first (each once, reported as [`LoopEvent::FaultInjected`]); then the
+/// law's commands pass through `supervisor`, which may hold the crane ([`LoopEvent::Detected`]).
+/// The events are kept in [`Run::events`] and shown to the observer. A plant that refuses a fault
+/// stops the run with its error. With no faults and a supervisor that does not act, the run is
+/// bit-identical to [`fly`]'s. The loop does not allocate (the event log is sized up front).
+pub fn fly_guarded(
+    plant: &mut dyn Plant,
+    law: &mut dyn ControlLaw,
+    reference: &dyn Reference,
+    opts: &LoopOptions,
+    observer: &mut dyn Observer,
+    faults: &mut FaultSchedule,
+    mut supervisor: Option<&mut dyn Supervise>,
+) -> Run {
     let t0 = reference.start_time();
     let t_end = opts.t_end.unwrap_or(reference.end_time());
     let dt = plant.dt();
@@ -417,16 +518,43 @@ pub fn fly(
                 duration_s: t_end - t0,
                 ticks: n_ticks,
             }),
+            events: Vec::new(),
         };
     }
     let n_steps = steps as usize;
     let mut ticks = Vec::with_capacity(n_steps / sub + 1);
+    let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS);
     let mut omega_c = [0.0; 3];
     let mut tick_t = t0;
     for k in 0..=n_steps {
         if k % sub == 0 {
             tick_t = t0 + k as f64 * dt;
-            omega_c = control_tick(plant, law, reference, tick_t, &mut ticks, observer);
+            while let Some(f) = faults.next_due(tick_t) {
+                if let Err(source) = plant.inject(&f.fault) {
+                    return Run {
+                        ticks,
+                        error: Some(RunError::Plant { t: tick_t, source }),
+                        events,
+                    };
+                }
+                let e = LoopEvent::FaultInjected {
+                    t: tick_t,
+                    fault: f.fault,
+                };
+                push_event(&mut events, e);
+                observer.event(&e, &*plant);
+            }
+            let guard = supervisor.as_mut().map(|s| &mut **s as &mut dyn Supervise);
+            omega_c = control_tick(
+                plant,
+                law,
+                reference,
+                tick_t,
+                &mut ticks,
+                observer,
+                guard,
+                &mut events,
+            );
         }
         if k == n_steps {
             break;
@@ -435,15 +563,29 @@ pub fn fly(
             return Run {
                 ticks,
                 error: Some(RunError::Plant { t: tick_t, source }),
+                events,
             };
         }
         observer.step(&*plant);
     }
-    Run { ticks, error: None }
+    Run {
+        ticks,
+        error: None,
+        events,
+    }
 }
 
-/// One control tick: observe the plant, sample the reference at `t`, evaluate the law, log the
-/// tick and show it to the observer; returns the commands to hold until the next tick.
+/// Keep `e` in the run's event log if its capacity (sized before the loop) allows: no allocation.
+fn push_event(events: &mut Vec<LoopEvent>, e: LoopEvent) {
+    if events.len() < events.capacity() {
+        events.push(e);
+    }
+}
+
+/// One control tick: observe the plant, sample the reference at `t`, evaluate the law, let the
+/// supervisor review its commands, log the tick and show it to the observer; returns the commands
+/// to hold until the next tick.
+#[allow(clippy::too_many_arguments)]
 fn control_tick(
     plant: &mut dyn Plant,
     law: &mut dyn ControlLaw,
@@ -451,10 +593,19 @@ fn control_tick(
     t: f64,
     ticks: &mut Vec<Tick>,
     observer: &mut dyn Observer,
+    supervisor: Option<&mut dyn Supervise>,
+    events: &mut Vec<LoopEvent>,
 ) -> [f64; 3] {
     let obs = plant.observe();
     let d = reference.sample(t);
-    let out = law.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
+    let mut out = law.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
+    if let Some(s) = supervisor {
+        if let Some(detection) = s.review(t, &obs, &d, &mut out.omega_c) {
+            let e = LoopEvent::Detected { t, detection };
+            push_event(events, e);
+            observer.event(&e, &*plant);
+        }
+    }
     let tick = Tick {
         t,
         theta: obs.theta,
@@ -651,6 +802,16 @@ impl Plant for TwinPlant {
                 measure: contact_measure(s, p),
             }),
         }
+    }
+    fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
+        match *fault {
+            Fault::Cut(c) => self.twin.cut_cable(c),
+            Fault::Stall(m) => self.twin.stall_motor(m.index()),
+            Fault::EncoderStuck(j) => self.twin.freeze_encoder(j),
+            Fault::EncoderSpike(j) => self.twin.spike_encoder(j, ENCODER_SPIKE_DEG.to_radians()),
+            Fault::PayloadDrop => self.twin.drop_payload(),
+        }
+        Ok(())
     }
     fn scene(&self) -> Scene {
         let s = self.twin.state();

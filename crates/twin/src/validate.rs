@@ -579,6 +579,10 @@ fn validate_on(
                 t,
             })
         }
+        Some(RunError::Plant {
+            source: PlantError::FaultUnsupported(f),
+            ..
+        }) => return Err(TwinError::Model(format!("fault {f} in a validation sweep"))),
         Some(RunError::TooLong { duration_s, .. }) => {
             return Err(TwinError::BadOption {
                 name: "rate_deg_s",

@@ -6,7 +6,7 @@ use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
 use lsms_control::{Cable, Pulley};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Matrix3, Point3};
 use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
 
 /// The Rapier world of one run. Rapier's sets (bodies, colliders, joints, islands, broad and narrow
@@ -70,6 +70,17 @@ pub struct TwinData {
     /// [`super::stages::sync_bodies`] brings Rapier's up to date when something needs it.
     pub(crate) bodies_stale: bool,
     pub(crate) events: EventBuffer,
+    /// Mass (kg) of kingpost, arm and forearm, the payload at K included in the forearm's: data,
+    /// not model, because a fault can drop the payload ([`super::inject::drop_payload`]).
+    pub(crate) mass: [f64; 3],
+    /// Centres of mass of the three bodies in their own frames (payload included).
+    pub(crate) com_local: [Point3<f64>; 3],
+    /// Inertias about the centres of mass in the bodies' frames (payload included) (kg m²).
+    pub(crate) inertia_local: [Matrix3<f64>; 3],
+    /// The payload hanging at K now (kg).
+    pub(crate) payload_kg: f64,
+    /// Encoder readings frozen by a fault ([`super::inject::freeze_encoder`]), per joint.
+    pub(crate) encoder_stuck: [Option<f64>; 3],
 }
 
 impl TwinData {
@@ -106,6 +117,11 @@ impl TwinData {
             length: s.path_length,
             contact: Pulley::SPREADERS.map(|p| s.pulley(p).in_contact),
         }
+    }
+
+    /// The payload hanging at K now (kg): the model's, until a fault drops it.
+    pub fn payload_kg(&self) -> f64 {
+        self.payload_kg
     }
 
     /// The Rapier world (multibody crane and the wrap model's pulley colliders), read-only.

@@ -68,9 +68,9 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
         bias: Vector3::zeros(),
     };
     for b in 0..3 {
-        let c = (d.poses[b] * m.com_local[b]).coords;
+        let c = (d.poses[b] * d.com_local[b]).coords;
         let r = d.poses[b].rotation.to_rotation_matrix();
-        let inertia = r.matrix() * m.inertia_local[b] * r.matrix().transpose();
+        let inertia = r.matrix() * d.inertia_local[b] * r.matrix().transpose();
         // Linear Jacobian columns a_j × (c_b − o_j), and I_b a_j, for the joints that move body b.
         let mut jv = [Vector3::zeros(); 3];
         let mut ia = [Vector3::zeros(); 3];
@@ -89,14 +89,14 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
                 + axes[j].cross(&(cdot - origin_velocity[j])))
                 * v[j];
         }
-        let force = acc * m.mass[b];
+        let force = acc * d.mass[b];
         let torque = inertia * alpha + omega[b].cross(&(inertia * omega[b]));
-        let weight = g * m.mass[b];
+        let weight = g * d.mass[b];
         for i in 0..=b {
             js.gravity[i] += jv[i].dot(&weight);
             js.bias[i] += jv[i].dot(&force) + axes[i].dot(&torque);
             for j in 0..=i {
-                let mij = m.mass[b] * jv[i].dot(&jv[j]) + axes[i].dot(&ia[j]);
+                let mij = d.mass[b] * jv[i].dot(&jv[j]) + axes[i].dot(&ia[j]);
                 js.mass[(i, j)] += mij;
                 if i != j {
                     js.mass[(j, i)] += mij;

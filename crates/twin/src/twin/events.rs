@@ -1,4 +1,5 @@
-//! Events of the twin: cables going slack or taut, contact gained or lost, cuts, joint limits.
+//! Events of the twin: cables going slack or taut, contact gained or lost, injected faults (cuts,
+//! stalls, encoder faults, a dropped payload), joint limits.
 
 use super::MAX_EVENTS;
 use lsms_control::{Cable, Joint, Pulley};
@@ -32,6 +33,28 @@ pub enum TwinEvent {
     CableCut {
         /// The cable.
         cable: Cable,
+    },
+    /// A motor was stalled by [`super::inject::stall_motor`] (fault injection).
+    MotorStalled {
+        /// The motor: 0 waist, 1 spool A, 2 spool B.
+        motor: usize,
+    },
+    /// A joint's encoder reading froze ([`super::inject::freeze_encoder`], fault injection).
+    EncoderStuck {
+        /// The joint.
+        joint: Joint,
+    },
+    /// A joint's encoder reported one reading off by `offset` rad ([`super::inject::spike_encoder`]).
+    EncoderSpike {
+        /// The joint.
+        joint: Joint,
+        /// The reading's offset (rad).
+        offset: f64,
+    },
+    /// The payload at K fell off ([`super::inject::drop_payload`], fault injection).
+    PayloadDropped {
+        /// The mass that fell (kg).
+        kg: f64,
     },
     /// A joint reached one of its URDF limits.
     JointLimit {

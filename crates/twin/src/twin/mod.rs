@@ -21,7 +21,10 @@
 //! 4. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);
 //! 5. [`stages::cable_paths`]: new paths over the pulleys (contact emerges from the geometry),
 //!    ℓ̇ = ∇ℓ·θ̇, tension T = max(0, EA/ℓ0 (ℓ − ℓ0) + c/ℓ0 (ℓ̇ − ℓ̇0)) while ℓ > ℓ0, else 0;
-//! 6. [`stages::sensors`]: events, sensed angles, finiteness checks.
+//! 6. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
+//!
+//! Faults are injected between steps: [`stages::cut_cable`] and the operations of [`inject`]
+//! (a stalled motor, a frozen or spiking encoder, a payload that falls off K).
 //!
 //! # Stability
 //! Explicit cable forces are unstable already at the URDF's EA = 5e5 N at 2 kHz (measured: the
@@ -48,6 +51,7 @@ mod data;
 pub mod direct;
 mod events;
 pub mod forces;
+pub mod inject;
 mod model;
 pub mod stages;
 
@@ -352,6 +356,31 @@ impl Twin {
     /// Cut `cable`: its tension is zero from now on (fault injection), [`stages::cut_cable`].
     pub fn cut_cable(&mut self, cable: Cable) {
         stages::cut_cable(&self.model, &mut self.data, cable)
+    }
+
+    /// Stall motor `motor` (0 waist, 1 spool A, 2 spool B): speed 0 from now on, [`inject::stall_motor`].
+    pub fn stall_motor(&mut self, motor: usize) {
+        inject::stall_motor(&self.model, &mut self.data, motor)
+    }
+
+    /// Freeze `joint`'s encoder at its current reading, [`inject::freeze_encoder`].
+    pub fn freeze_encoder(&mut self, joint: lsms_control::Joint) {
+        inject::freeze_encoder(&self.model, &mut self.data, joint)
+    }
+
+    /// Offset `joint`'s current reading by `offset` rad for one sample, [`inject::spike_encoder`].
+    pub fn spike_encoder(&mut self, joint: lsms_control::Joint, offset: f64) {
+        inject::spike_encoder(&self.model, &mut self.data, joint, offset)
+    }
+
+    /// Drop the payload at K (its mass goes to zero), [`inject::drop_payload`].
+    pub fn drop_payload(&mut self) {
+        inject::drop_payload(&self.model, &mut self.data)
+    }
+
+    /// The payload hanging at K now (kg).
+    pub fn payload_kg(&self) -> f64 {
+        self.data.payload_kg()
     }
 
     /// Put the twin at rest at θ at static tension, [`stages::set_pose`].

@@ -89,9 +89,10 @@ pub struct TwinModel {
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
     /// softness), used by the direct step.
     pub(crate) friction_cfm: f64,
-    pub(crate) mass: [f64; 3],
-    pub(crate) com_local: [Point3<f64>; 3],
-    pub(crate) inertia_local: [Matrix3<f64>; 3],
+    /// The forearm's own mass (kg), centre of mass and inertia (its link frame), without payload.
+    pub(crate) forearm_bare: (f64, Point3<f64>, Matrix3<f64>),
+    /// K in the forearm frame {2}, where the payload hangs.
+    pub(crate) payload_local: Point3<f64>,
     pub(crate) cables: [CableSpec; 2],
     template: TwinData,
 }
@@ -109,6 +110,12 @@ impl TwinModel {
         let dt = 1.0 / opts.physics_hz;
         let mut world = new_world(&opts, dt);
         let (base, bodies, mass, com_local, inertia_local) = build_bodies(&mut world, crane, &opts);
+        let forearm = &crane.links[2];
+        let forearm_bare = (
+            forearm.mass,
+            Point3::from(forearm.com),
+            inertia_matrix(forearm),
+        );
         let (joints, limits, link_ids, assembly, waist_effort, joint_frames) =
             build_joints(&mut world, crane, base, &bodies, &opts)?;
         let friction_cfm = world
@@ -141,6 +148,11 @@ impl TwinModel {
             direct: false,
             bodies_stale: false,
             events: EventBuffer::default(),
+            mass,
+            com_local,
+            inertia_local,
+            payload_kg: opts.payload_kg,
+            encoder_stuck: [None; 3],
         };
         let mut model = TwinModel {
             opts,
@@ -154,9 +166,8 @@ impl TwinModel {
             joint_frames,
             waist_effort,
             friction_cfm,
-            mass,
-            com_local,
-            inertia_local,
+            forearm_bare,
+            payload_local: Point3::from(crane.point(Point::K)),
             cables,
             template,
         };
@@ -202,7 +213,7 @@ impl TwinModel {
     /// Mass (kg) and world centre of mass of body `b` (0 kingpost, 1 arm, 2 forearm with payload) in
     /// the state of `data`.
     pub fn body_mass(&self, data: &TwinData, b: usize) -> (f64, Vector3<f64>) {
-        (self.mass[b], (data.poses[b] * self.com_local[b]).coords)
+        (data.mass[b], (data.poses[b] * data.com_local[b]).coords)
     }
 
     /// Rigid-body handles of kingpost, arm, forearm in every data's world.
@@ -347,12 +358,7 @@ fn build_bodies(world: &mut PhysicsWorld, crane: &CraneModel, opts: &TwinOptions
         let mut com = li.com;
         let mut inertia = inertia_matrix(li);
         if b == 2 && opts.payload_kg > 0.0 {
-            let k = crane.point(Point::K);
-            let mp = opts.payload_kg;
-            let c = (com * m + k * mp) / (m + mp);
-            inertia = inertia + shift(m, &(li.com - c)) + shift(mp, &(k - c));
-            m += mp;
-            com = c;
+            (m, com, inertia) = with_payload(m, &com, &inertia, &crane.point(Point::K), opts.payload_kg);
         }
         mass[b] = m;
         com_local[b] = Point3::from(com);
@@ -710,6 +716,20 @@ fn inertia_matrix(i: &LinkInertia) -> Matrix3<f64> {
     let m = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
     let r = UnitQuaternion::from_euler_angles(i.rpy[0], i.rpy[1], i.rpy[2]).to_rotation_matrix();
     r.matrix() * m * r.matrix().transpose()
+}
+
+/// A body of mass `m`, centre of mass `com` and inertia `inertia` (about `com`) with a point mass
+/// `mp` at `k` added: the combined mass, centre of mass and inertia about it (parallel axes).
+pub(crate) fn with_payload(
+    m: f64,
+    com: &Vector3<f64>,
+    inertia: &Matrix3<f64>,
+    k: &Vector3<f64>,
+    mp: f64,
+) -> (f64, Vector3<f64>, Matrix3<f64>) {
+    let c = (com * m + k * mp) / (m + mp);
+    let i = inertia + shift(m, &(com - c)) + shift(mp, &(k - c));
+    (m + mp, c, i)
 }
 
 /// Parallel-axis term m (|d|² 1 − d dᵀ).

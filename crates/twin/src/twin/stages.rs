@@ -71,7 +71,7 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
         }
     }
     let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
-    let coms = [0, 1, 2].map(|b| (d.poses[b] * m.com_local[b]).coords);
+    let coms = [0, 1, 2].map(|b| (d.poses[b] * d.com_local[b]).coords);
     for c in 0..2 {
         if tension[c] <= 0.0 {
             continue;
@@ -177,6 +177,7 @@ pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinEr
         }
     }
     d.state.theta_sensed = m.opts.sensors.sense(&d.state.theta, m.opts.seed, d.state.t);
+    super::inject::frozen_encoders(d);
     check_finite(d)
 }
 

@@ -1,0 +1,525 @@
+//! A fault supervisor above the paper's law: it watches what a real controller can see (the joint
+//! encoders, the motor speed readings next to its own commands, the cable tension readings of load
+//! cells at the spools), detects a fault from them, reports it once, and then holds the crane: every
+//! motor commanded to speed 0, so the spools hold their cables and the waist stands, except that a
+//! spool whose cable reads slack (below [`TAUT_N`]) reels it in at [`REEL_IN_M_S`] until it is taut
+//! again (at most [`REEL_IN_MAX_M`] in all): an arm or forearm left swinging on a slack cable after
+//! a cut of the other (the joints have no friction) is caught by its cable and damped by it. While
+//! nothing is detected it passes the law's commands through untouched (the tracking is bit-identical to a run
+//! without it).
+//!
+//! Detectors, in the order they are checked each control tick:
+//! - **implausible encoder jump**: the reading moved by more than [`JUMP_LIMIT_DEG`] beyond the
+//!   motion the measured motor speeds explain through Eq. (18)–(20) in one tick;
+//! - **frozen encoder**: the reading has not changed by a single bit while the measured motor speeds
+//!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
+//!   [`FROZEN_NOISY_S`];
+//! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`]
+//!   (a cut cable, or a slack one: the paper's law has no authority over a joint then; a cut takes
+//!   the other cable's tension down a tick later, so the first cable to go is the one reported);
+//! - **motor stall**: the measured speed away from the speed the motor's known lag and limits make
+//!   of the commands by more than a band around its speed error δ̄ (Assumption 5), for
+//!   [`STALL_S`];
+//! - **payload lost**: the payload the tension of cable B holds up (the static moment balance at the
+//!   sensed pose, [`lsms_control::statics`]) below half the payload the run was told it carries and
+//!   at least [`PAYLOAD_MIN_KG`] below it (on the paper's four tests with 35 kg it reads 30.5–36.3 kg);
+//! - **tracking lost**: a sensed joint error beyond [`TRACKING_LOST_DEG`].
+//!
+//! One tick's review does not allocate.
+
+use crate::faults::Motor;
+use crate::profile::{perturb_points, ProfileKind, HARDWARE_EPSILON, HARDWARE_SPEED_ERROR};
+use crate::runner::Observation;
+use crate::CraneModel;
+use lsms_control::statics::{static_tensions, LinkMass};
+use lsms_control::trajectory::Sample;
+use lsms_control::{AnalyticModel, Cable, CranePoints, Joint};
+use std::fmt;
+
+/// A reading that moves by more than this (deg) beyond the motion the motors explain in one tick is
+/// implausible (normal innovations are about the encoder noise, 0.01°).
+pub const JUMP_LIMIT_DEG: f64 = 0.5;
+/// A reading that stays bit-identical while the motors move the joint by more than this (deg, about
+/// 9 encoder quanta) is frozen.
+pub const FROZEN_MOTION_DEG: f64 = 0.05;
+/// A noisy encoder whose reading stays bit-identical for this long (s) is frozen (with 0.005° of
+/// noise on a 0.0055° quantum a live reading repeats with probability ≈ 0.3 per sample).
+pub const FROZEN_NOISY_S: f64 = 0.5;
+/// A tension reading below this (N) is a lost cable (the static tensions over Ω_s are tens of N or more).
+pub const TENSION_LOST_N: f64 = 2.0;
+/// How long (s) a tension reading must stay below [`TENSION_LOST_N`]: one tick at 400 Hz (on the
+/// paper's four tests the readings stay above 77 N).
+pub const TENSION_LOST_S: f64 = 0.0025;
+/// How long (s) a motor must stay outside its speed band to be stalled.
+pub const STALL_S: f64 = 0.0025;
+/// Below this payload (kg) a drop is not looked for, and a drop must be at least this large.
+pub const PAYLOAD_MIN_KG: f64 = 10.0;
+/// A sensed joint error beyond this (deg) ends tracking (Table III's worst is about 1°).
+pub const TRACKING_LOST_DEG: f64 = 5.0;
+/// While holding, a cable whose tension has read below this (N) for [`SLACK_REEL_S`] is reeled in.
+pub const TAUT_N: f64 = 2.0;
+/// How long (s) a cable must read slack before a holding spool reels it in (a payload that falls
+/// off leaves both cables slack for about 60 ms while the crane springs back).
+pub const SLACK_REEL_S: f64 = 0.1;
+/// Rate (m/s of cable) at which a holding spool reels in its slack cable.
+pub const REEL_IN_M_S: f64 = 0.025;
+/// Most cable (m) a holding spool reels in over a run (a cut cable has no end to catch).
+pub const REEL_IN_MAX_M: f64 = 0.2;
+
+/// What the supervisor knows of its motors: the velocity loops' lag and limits, and the speed error
+/// bound δ̄ of Assumption 5.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorKnowledge {
+    /// First-order lag τ (s) of the velocity loops; 0 = they follow the command at once.
+    pub tau: f64,
+    /// Speed limits (rad/s) of ω0, ω_A, ω_B.
+    pub max_speed: [f64; 3],
+    /// Acceleration limits (rad/s²).
+    pub max_accel: [f64; 3],
+    /// Speed error bounds δ̄ (rad/s), Assumption 5.
+    pub delta_bar: [f64; 3],
+}
+
+/// Everything the supervisor is told before a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupervisorConfig {
+    /// The analytic model it believes (the law's), for Eq. (18)–(20).
+    pub model: AnalyticModel,
+    /// The crane's points it believes, for the static tensions.
+    pub points: CranePoints,
+    /// Arm mass and centre of mass (frame {1}).
+    pub arm: LinkMass,
+    /// Forearm mass and centre of mass (frame {2}).
+    pub forearm: LinkMass,
+    /// The payload the crane was told it carries (kg).
+    pub payload_kg: f64,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+    /// The motors.
+    pub motors: MotorKnowledge,
+    /// Whether the encoders carry noise (then a reading that never changes is dead).
+    pub encoder_noise: bool,
+    /// Control rate (Hz) at which [`Supervisor::review`] is called.
+    pub control_hz: f64,
+}
+
+impl SupervisorConfig {
+    /// The supervisor of a profile: the controller's belief `model`, the crane's masses, the
+    /// profile's ε-perturbed points, motors (15 ms lag, the URDF's limits, δ̄ of the hardware
+    /// profile; ideal motors on the ideal profile) and encoders.
+    pub fn for_profile(
+        crane: &CraneModel,
+        model: AnalyticModel,
+        profile: ProfileKind,
+        payload_kg: f64,
+        gravity: f64,
+        control_hz: f64,
+    ) -> Self {
+        let max_speed = [
+            crane.waist.motor_max_speed,
+            crane.cables[0].motor_max_speed,
+            crane.cables[1].motor_max_speed,
+        ];
+        let max_accel = [
+            crane.waist.motor_max_accel,
+            crane.cables[0].motor_max_accel,
+            crane.cables[1].motor_max_accel,
+        ];
+        let (eps, motors, noise) = match profile {
+            ProfileKind::Ideal => (
+                0.0,
+                MotorKnowledge {
+                    tau: 0.0,
+                    max_speed: [f64::INFINITY; 3],
+                    max_accel: [f64::INFINITY; 3],
+                    delta_bar: [0.0; 3],
+                },
+                false,
+            ),
+            ProfileKind::Hardware => (
+                HARDWARE_EPSILON,
+                MotorKnowledge {
+                    tau: 0.015,
+                    max_speed,
+                    max_accel,
+                    delta_bar: HARDWARE_SPEED_ERROR,
+                },
+                true,
+            ),
+        };
+        let link = |b: usize| LinkMass {
+            mass: crane.links[b].mass,
+            com: crane.links[b].com,
+        };
+        SupervisorConfig {
+            model,
+            points: perturb_points(&crane.geometry.points, eps),
+            arm: link(1),
+            forearm: link(2),
+            payload_kg,
+            gravity,
+            motors,
+            encoder_noise: noise,
+            control_hz,
+        }
+    }
+}
+
+/// A fault the supervisor detected, with the figures that gave it away.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Detection {
+    /// A reading moved implausibly far in one tick.
+    EncoderJump {
+        /// The joint.
+        joint: Joint,
+        /// The unexplained part of the move (deg).
+        jump_deg: f64,
+    },
+    /// A reading froze while the joint moved.
+    EncoderFrozen {
+        /// The joint.
+        joint: Joint,
+        /// How far the motors moved the joint meanwhile (deg).
+        moved_deg: f64,
+        /// How long the reading has not changed (s).
+        for_s: f64,
+    },
+    /// A cable's tension reading vanished (cut or slack).
+    TensionLost {
+        /// The cable.
+        cable: Cable,
+        /// Its reading (N).
+        tension: f64,
+    },
+    /// A motor does not turn as commanded.
+    MotorStall {
+        /// The motor.
+        motor: Motor,
+        /// The speed its lag and limits make of the commands (rad/s).
+        expected: f64,
+        /// Its measured speed (rad/s).
+        measured: f64,
+    },
+    /// The tensions no longer hold the payload up.
+    PayloadLost {
+        /// The payload the tension of cable B holds (kg).
+        estimate_kg: f64,
+        /// The payload the run carries (kg).
+        told_kg: f64,
+    },
+    /// A sensed joint error grew beyond [`TRACKING_LOST_DEG`].
+    TrackingLost {
+        /// The joint.
+        joint: Joint,
+        /// Its sensed error (deg).
+        error_deg: f64,
+    },
+}
+
+impl Detection {
+    /// A short name of the detection (`encoder-jump`, `tension-lost`, …) for reports.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Detection::EncoderJump { .. } => "encoder-jump",
+            Detection::EncoderFrozen { .. } => "encoder-frozen",
+            Detection::TensionLost { .. } => "tension-lost",
+            Detection::MotorStall { .. } => "motor-stall",
+            Detection::PayloadLost { .. } => "payload-lost",
+            Detection::TrackingLost { .. } => "tracking-lost",
+        }
+    }
+}
+
+impl fmt::Display for Detection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Detection::EncoderJump { joint, jump_deg } => write!(
+                f,
+                "{} encoder jumped {jump_deg:.3} deg in one tick beyond what the motors explain",
+                joint.name()
+            ),
+            Detection::EncoderFrozen {
+                joint,
+                moved_deg,
+                for_s,
+            } => write!(
+                f,
+                "{} encoder frozen for {for_s:.3} s while the motors moved the joint {moved_deg:.3} deg",
+                joint.name()
+            ),
+            Detection::TensionLost { cable, tension } => {
+                write!(f, "cable {cable} lost its tension ({tension:.2} N): cut or slack")
+            }
+            Detection::MotorStall {
+                motor,
+                expected,
+                measured,
+            } => write!(
+                f,
+                "motor {motor} stalled: measured {measured:.3} rad/s, expected {expected:.3} rad/s"
+            ),
+            Detection::PayloadLost {
+                estimate_kg,
+                told_kg,
+            } => write!(
+                f,
+                "payload lost: cable B holds {estimate_kg:.1} kg of the {told_kg:.1} kg payload"
+            ),
+            Detection::TrackingLost { joint, error_deg } => {
+                write!(f, "{} tracking lost: sensed error {error_deg:.2} deg", joint.name())
+            }
+        }
+    }
+}
+
+/// A supervisor above a control law: it reviews the law's commands once per control tick.
+pub trait Supervise {
+    /// Review the law's commands `omega_c` at tick time `t` (s) with the plant's observation `obs`
+    /// and the desired state `desired`; it may replace them (to hold the crane), and returns a
+    /// detection when it newly detects a fault. Only sensed quantities of `obs` may be used
+    /// (θ_sensed, ω, the tension readings), never the true θ.
+    fn review(
+        &mut self,
+        t: f64,
+        obs: &Observation,
+        desired: &Sample,
+        omega_c: &mut [f64; 3],
+    ) -> Option<Detection>;
+
+    /// Whether the supervisor has taken over (the law's commands no longer reach the motors).
+    fn holding(&self) -> bool;
+}
+
+/// The fault supervisor of the module docs.
+#[derive(Clone, Debug)]
+pub struct Supervisor {
+    cfg: SupervisorConfig,
+    h: f64,
+    /// The last tick's sensed angles and measured motor speeds.
+    prev: Option<([f64; 3], [f64; 3])>,
+    /// The commands sent at the last tick (held over the period since).
+    sent: [f64; 3],
+    /// The motors' expected speeds (the known lag and limits applied to the commands).
+    expected: [f64; 3],
+    stall_ticks: [u32; 3],
+    frozen_ticks: [u32; 3],
+    frozen_motion: [f64; 3],
+    tension_ticks: [u32; 2],
+    payload_now: Option<f64>,
+    holding: bool,
+    detection: Option<(f64, Detection)>,
+    /// Cable reeled in while holding (m), per cable.
+    reeled: [f64; 2],
+    /// Ticks each cable has read slack while holding.
+    slack_ticks: [u32; 2],
+}
+
+impl Supervisor {
+    /// A supervisor told `cfg`, with nothing seen yet.
+    pub fn new(cfg: SupervisorConfig) -> Self {
+        Supervisor {
+            h: 1.0 / cfg.control_hz,
+            cfg,
+            prev: None,
+            sent: [0.0; 3],
+            expected: [0.0; 3],
+            stall_ticks: [0; 3],
+            frozen_ticks: [0; 3],
+            frozen_motion: [0.0; 3],
+            tension_ticks: [0; 2],
+            payload_now: None,
+            holding: false,
+            detection: None,
+            reeled: [0.0; 2],
+            slack_ticks: [0; 2],
+        }
+    }
+
+    /// The detection that made it hold the crane, with its time (s).
+    pub fn detection(&self) -> Option<(f64, Detection)> {
+        self.detection
+    }
+
+    /// The payload (kg) the last tick's tension of cable B held up at the sensed pose (unfiltered).
+    pub fn payload_estimate(&self) -> Option<f64> {
+        self.payload_now
+    }
+
+    /// Ticks a condition lasting `s` seconds takes (at least 1).
+    fn ticks(&self, s: f64) -> u32 {
+        (s / self.h).round().max(1.0) as u32
+    }
+
+    /// Advance the motors' expected speeds over the last period under the commands sent then.
+    fn predict_motors(&mut self) {
+        let m = &self.cfg.motors;
+        let a = if m.tau > 0.0 {
+            (-self.h / m.tau).exp()
+        } else {
+            0.0
+        };
+        for i in 0..3 {
+            let target = self.sent[i].clamp(-m.max_speed[i], m.max_speed[i]);
+            let lagged = target + (self.expected[i] - target) * a;
+            let dmax = m.max_accel[i] * self.h;
+            self.expected[i] += (lagged - self.expected[i]).clamp(-dmax, dmax);
+        }
+    }
+
+    /// The payload (kg) the tension of cable B holds at the sensed pose (static moment balance,
+    /// affine in the payload); `None` where the balance cannot tell.
+    fn payload_held(&self, theta: &[f64; 3], t_b: f64) -> Option<f64> {
+        let c = &self.cfg;
+        let at = |kg: f64| {
+            static_tensions(
+                &c.points, &c.model, &c.arm, &c.forearm, kg, c.gravity, theta[1], theta[2],
+            )
+            .t_b
+        };
+        let (t0, t1) = (at(0.0), at(1.0));
+        let per_kg = t1 - t0;
+        if !(per_kg.abs() > 1e-9 && t_b.is_finite()) {
+            return None;
+        }
+        Some((t_b - t0) / per_kg)
+    }
+
+    /// Every detector on this tick, in the order of the module docs.
+    fn detect(&mut self, obs: &Observation, desired: &Sample) -> Option<Detection> {
+        let th = obs.theta_sensed;
+        let omega = obs.omega;
+        self.predict_motors();
+        let prev = self.prev.replace((th, omega));
+        if let Some((pth, pomega)) = prev {
+            let mean = [0, 1, 2].map(|i| 0.5 * (pomega[i] + omega[i]));
+            let rate = self.cfg.model.joint_rates(&pth, &mean);
+            for j in Joint::ALL {
+                let k = j.index();
+                let unexplained = (th[k] - pth[k]) - rate[k] * self.h;
+                if unexplained.abs() > JUMP_LIMIT_DEG.to_radians() {
+                    return Some(Detection::EncoderJump {
+                        joint: j,
+                        jump_deg: unexplained.to_degrees(),
+                    });
+                }
+            }
+            let noisy_ticks = self.ticks(FROZEN_NOISY_S);
+            for j in Joint::ALL {
+                let k = j.index();
+                if th[k].to_bits() == pth[k].to_bits() {
+                    self.frozen_ticks[k] += 1;
+                    self.frozen_motion[k] += rate[k] * self.h;
+                } else {
+                    self.frozen_ticks[k] = 0;
+                    self.frozen_motion[k] = 0.0;
+                }
+                let moved = self.frozen_motion[k].abs() > FROZEN_MOTION_DEG.to_radians();
+                let dead = self.cfg.encoder_noise && self.frozen_ticks[k] >= noisy_ticks;
+                if self.frozen_ticks[k] > 0 && (moved || dead) {
+                    return Some(Detection::EncoderFrozen {
+                        joint: j,
+                        moved_deg: self.frozen_motion[k].to_degrees(),
+                        for_s: self.frozen_ticks[k] as f64 * self.h,
+                    });
+                }
+            }
+        }
+        let lost_ticks = self.ticks(TENSION_LOST_S);
+        for cable in Cable::ALL {
+            let c = cable.index();
+            let tn = obs.tension[c];
+            if tn.is_finite() && tn < TENSION_LOST_N {
+                self.tension_ticks[c] += 1;
+                if self.tension_ticks[c] >= lost_ticks {
+                    return Some(Detection::TensionLost {
+                        cable,
+                        tension: tn,
+                    });
+                }
+            } else {
+                self.tension_ticks[c] = 0;
+            }
+        }
+        let stall_ticks = self.ticks(STALL_S);
+        for motor in Motor::ALL {
+            let i = motor.index();
+            let m = &self.cfg.motors;
+            let band = 2.0 * m.delta_bar[i] + 0.2 * self.expected[i].abs() + 0.05;
+            if (omega[i] - self.expected[i]).abs() > band {
+                self.stall_ticks[i] += 1;
+                if self.stall_ticks[i] >= stall_ticks {
+                    return Some(Detection::MotorStall {
+                        motor,
+                        expected: self.expected[i],
+                        measured: omega[i],
+                    });
+                }
+            } else {
+                self.stall_ticks[i] = 0;
+            }
+        }
+        let told = self.cfg.payload_kg;
+        if told >= PAYLOAD_MIN_KG {
+            self.payload_now = self.payload_held(&th, obs.tension[1]);
+            if let Some(est) = self.payload_now {
+                if est < 0.5 * told && est < told - PAYLOAD_MIN_KG {
+                    return Some(Detection::PayloadLost {
+                        estimate_kg: est,
+                        told_kg: told,
+                    });
+                }
+            }
+        }
+        for j in Joint::ALL {
+            let e = th[j.index()] - desired.theta[j.index()];
+            if e.abs() > TRACKING_LOST_DEG.to_radians() {
+                return Some(Detection::TrackingLost {
+                    joint: j,
+                    error_deg: e.to_degrees(),
+                });
+            }
+        }
+        None
+    }
+}
+
+impl Supervise for Supervisor {
+    fn review(
+        &mut self,
+        t: f64,
+        obs: &Observation,
+        desired: &Sample,
+        omega_c: &mut [f64; 3],
+    ) -> Option<Detection> {
+        let found = if self.holding {
+            None
+        } else {
+            self.detect(obs, desired)
+        };
+        if let Some(d) = found {
+            self.holding = true;
+            self.detection = Some((t, d));
+        }
+        if self.holding {
+            *omega_c = [0.0; 3];
+            let act = &self.cfg.model.act;
+            let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
+            let wait = self.ticks(SLACK_REEL_S);
+            for c in 0..2 {
+                let slack = obs.tension[c].is_finite() && obs.tension[c] < TAUT_N;
+                self.slack_ticks[c] = if slack { self.slack_ticks[c] + 1 } else { 0 };
+                if self.slack_ticks[c] >= wait && self.reeled[c] < REEL_IN_MAX_M {
+                    // ω > 0 shortens the paid-out cable (Eq. 13: ℓ̇0 = −ω i r).
+                    omega_c[1 + c] = REEL_IN_M_S / ir[c];
+                    self.reeled[c] += REEL_IN_M_S * self.h;
+                }
+            }
+        }
+        self.sent = *omega_c;
+        found
+    }
+
+    fn holding(&self) -> bool {
+        self.holding
+    }
+}

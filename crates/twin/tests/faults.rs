@@ -1,0 +1,281 @@
+//! Faults the crane survives (issue 11, §5): each fault injected into the hardware-profile twin in
+//! the middle of a move is detected by the supervisor within a bound, reported as an event, and
+//! the crane ends held at rest, finite and inside its joint limits. And the supervisor never acts
+//! on the paper's tests: with it on, their tracking is bit-identical to a run without it.
+
+use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
+use lsms_control::{Cable, Controller, Gains, Joint};
+use lsms_twin::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
+use lsms_twin::profile::{nominal_model, twin_options, ProfileKind, HARDWARE_EPSILON};
+use lsms_twin::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
+use lsms_twin::suite::{Scenario, SuiteTest, PLANT_HZ};
+use lsms_twin::supervisor::{Detection, Supervisor, SupervisorConfig};
+use lsms_twin::{CraneModel, TwinOptions};
+
+fn crane() -> CraneModel {
+    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+}
+
+/// The hardware profile's controller (the ε-perturbed belief, the paper's gains).
+fn controller(c: &CraneModel) -> Controller {
+    Controller::new(nominal_model(c, HARDWARE_EPSILON).unwrap(), Gains::PAPER)
+}
+
+/// The hardware-profile twin at rest at `theta0`, at the suite's physics rate, with `payload_kg`.
+fn plant(c: &CraneModel, theta0: [f64; 3], payload_kg: f64) -> TwinPlant {
+    let opts = TwinOptions {
+        physics_hz: PLANT_HZ,
+        payload_kg,
+        ..twin_options(ProfileKind::Hardware, theta0)
+    };
+    TwinPlant::new(c, opts).unwrap()
+}
+
+/// The hardware profile's supervisor for `payload_kg` in lunar gravity at 400 Hz.
+fn supervisor(c: &CraneModel, payload_kg: f64) -> Supervisor {
+    let s = Scenario::default();
+    Supervisor::new(SupervisorConfig::for_profile(
+        c,
+        nominal_model(c, HARDWARE_EPSILON).unwrap(),
+        ProfileKind::Hardware,
+        payload_kg,
+        s.gravity,
+        400.0,
+    ))
+}
+
+/// A move of every joint from rest, rest to rest over 8 s after 0.5 s of hold, checked against Ω_s,
+/// the joint limits and the motors.
+fn moving(c: &CraneModel) -> Trajectory {
+    let deg = |d: [f64; 3]| d.map(f64::to_radians);
+    let w = [
+        Waypoint {
+            t: 0.0,
+            theta: deg([0.0, 0.0, 0.0]),
+        },
+        Waypoint {
+            t: 0.5,
+            theta: deg([0.0, 0.0, 0.0]),
+        },
+        Waypoint {
+            t: 8.5,
+            theta: deg([12.0, 10.0, 14.0]),
+        },
+    ];
+    let traj = Trajectory::through_waypoints(&w, Blend::Stop).unwrap();
+    traj.check(&c.envelope, &c.limits).unwrap();
+    lsms_twin::feasibility::check_motor_limits(c, &controller(c), &traj).unwrap();
+    traj
+}
+
+/// Time of the fault in the move (s): mid-move, every joint turning.
+const T_FAULT: f64 = 3.0;
+/// How long the run goes on after the fault (s).
+const AFTER: f64 = 10.0;
+
+/// Fly the move with `fault` at [`T_FAULT`] and the supervisor, to [`T_FAULT`] + [`AFTER`].
+fn fly_fault(c: &CraneModel, fault: Fault) -> (Run, TwinPlant) {
+    let traj = moving(c);
+    let mut p = plant(c, traj.sample(0.0).theta, 35.0);
+    let mut ctl = controller(c);
+    let mut sup = supervisor(c, 35.0);
+    let mut faults = FaultSchedule::new(vec![ScheduledFault { fault, t: T_FAULT }]);
+    let run = fly_guarded(
+        &mut p,
+        &mut ctl,
+        &traj,
+        &LoopOptions {
+            control_hz: 400.0,
+            t_end: Some(T_FAULT + AFTER),
+        },
+        &mut (),
+        &mut faults,
+        Some(&mut sup),
+    );
+    (run, p)
+}
+
+/// What a fault run must end as: no error, the fault injected then detected within `bound` s of
+/// `T_FAULT` as `expect`, every tick finite, the joints inside their URDF limits, and the crane held
+/// at rest over the last second (every motor commanded 0, joint rates small).
+fn check_fault_run(
+    c: &CraneModel,
+    fault: Fault,
+    bound: f64,
+    expect: fn(&Detection) -> bool,
+) -> (f64, f64) {
+    let (run, p) = fly_fault(c, fault);
+    assert!(run.error.is_none(), "{fault}: {:?}", run.error);
+    assert!(
+        matches!(run.events.first(), Some(LoopEvent::FaultInjected { fault: f, t }) if *f == fault && (*t - T_FAULT).abs() < 1e-9),
+        "{fault}: {:?}",
+        run.events
+    );
+    let (t_det, det) = run.detection().unwrap_or_else(|| panic!("{fault}: not detected"));
+    let delay = t_det - T_FAULT;
+    assert!(
+        (0.0..=bound).contains(&delay),
+        "{fault}: detected {delay} s after the fault (bound {bound} s)"
+    );
+    assert!(expect(&det), "{fault}: detected as {det}");
+    let limits = [Joint::Waist, Joint::Shoulder, Joint::Elbow].map(|j| p.twin.model().joint_limits(j));
+    for t in &run.ticks {
+        assert!(
+            t.theta.iter().chain(&t.omega).chain(&t.omega_c).all(|x| x.is_finite()),
+            "{fault}: non-finite tick at {}",
+            t.t
+        );
+        for j in 0..3 {
+            assert!(
+                t.theta[j] >= limits[j][0] - LIMIT_TOL && t.theta[j] <= limits[j][1] + LIMIT_TOL,
+                "{fault}: joint {j} at {} rad at t = {}",
+                t.theta[j],
+                t.t
+            );
+        }
+        if t.t > t_det {
+            assert_eq!(t.omega_c[0], 0.0, "{fault}: the supervisor holds the waist at {}", t.t);
+        }
+    }
+    let end = run.ticks.last().unwrap().t;
+    let last: Vec<_> = run.ticks.iter().filter(|t| t.t >= end - 1.0).collect();
+    let h = 1.0 / 400.0;
+    let s = p.twin.state();
+    let rest = rest_rates(c, &s.theta);
+    let mut rate = [0.0f64; 3];
+    for w in last.windows(2) {
+        for j in 0..3 {
+            rate[j] = rate[j].max(((w[1].theta[j] - w[0].theta[j]) / h).abs());
+        }
+    }
+    eprintln!(
+        "{fault}: detected after {:.4} s as {det}; final θ = {:?} deg, max |θ̇| over the last second {:.5?} rad/s (rest bound {:.5?}), at the end {:.2e} rad/s",
+        delay,
+        s.theta.map(f64::to_degrees),
+        rate,
+        rest,
+        s.theta_dot.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    );
+    for j in 0..3 {
+        assert!(
+            rate[j] <= rest[j],
+            "{fault}: joint {j} still moving at {} rad/s in the last second (rest: {} rad/s)",
+            rate[j],
+            rest[j]
+        );
+    }
+    (delay, rate.iter().fold(0.0, |a: f64, b| a.max(*b)))
+}
+
+/// How far (rad) a joint may press into its URDF limit when it falls onto it (Rapier's limit
+/// constraint is soft).
+const LIMIT_TOL: f64 = 0.01;
+
+/// Joint rates (rad/s) of a crane held at rest at `theta`: motors commanded 0 still turn at their
+/// speed error |δ| ≤ δ̄ (Assumption 5), which moves the joints at most at Eq. (18)–(20) of ±δ̄
+/// (the worst sign pattern), taken with a factor 1.5 for the cables' elastic ringing.
+fn rest_rates(c: &CraneModel, theta: &[f64; 3]) -> [f64; 3] {
+    let m = c.analytic();
+    let d = lsms_twin::profile::HARDWARE_SPEED_ERROR;
+    let mut out = [0.0f64; 3];
+    for signs in 0..8 {
+        let w = [0, 1, 2].map(|i| if signs >> i & 1 == 1 { d[i] } else { -d[i] });
+        let r = m.joint_rates(theta, &w);
+        for j in 0..3 {
+            out[j] = out[j].max(1.5 * r[j].abs());
+        }
+    }
+    out
+}
+
+#[test]
+fn a_cut_cable_is_detected_and_the_crane_held() {
+    let c = crane();
+    for cable in Cable::ALL {
+        check_fault_run(&c, Fault::Cut(cable), 0.05, |d| {
+            matches!(d, Detection::TensionLost { .. })
+        });
+    }
+}
+
+#[test]
+fn a_stalled_motor_is_detected_and_the_crane_held() {
+    let c = crane();
+    for m in Motor::ALL {
+        check_fault_run(&c, Fault::Stall(m), 0.1, move |d| {
+            matches!(d, Detection::MotorStall { .. })
+        });
+    }
+}
+
+#[test]
+fn a_frozen_encoder_is_detected_and_the_crane_held() {
+    let c = crane();
+    for j in Joint::ALL {
+        check_fault_run(&c, Fault::EncoderStuck(j), 0.25, |d| {
+            matches!(d, Detection::EncoderFrozen { .. })
+        });
+    }
+}
+
+#[test]
+fn an_encoder_spike_is_detected_at_once_and_the_crane_held() {
+    let c = crane();
+    for j in Joint::ALL {
+        check_fault_run(&c, Fault::EncoderSpike(j), 0.0025 + 1e-9, |d| {
+            matches!(d, Detection::EncoderJump { .. })
+        });
+    }
+}
+
+#[test]
+fn a_dropped_payload_is_detected_and_the_crane_held() {
+    let c = crane();
+    check_fault_run(&c, Fault::PayloadDrop, 0.25, |d| {
+        matches!(d, Detection::PayloadLost { .. })
+    });
+}
+
+/// Length (s) of the section of each of the paper's tests flown with and without the supervisor.
+const SECTION_S: f64 = 40.0;
+
+/// The supervisor never acts on the paper's four tests (hardware profile, 35 kg, the first
+/// [`SECTION_S`] of each, moves included): no detection, and every tick bit-identical to the run
+/// without a supervisor.
+#[test]
+fn the_supervisor_never_acts_on_the_papers_tests() {
+    let c = crane();
+    for test in SuiteTest::ALL {
+        let traj = test.trajectory(1.0, &c.envelope, &c.limits).unwrap();
+        let opts = LoopOptions {
+            control_hz: 400.0,
+            t_end: Some(SECTION_S),
+        };
+        let theta0 = traj.sample(0.0).theta;
+        let mut p = plant(&c, theta0, 35.0);
+        let bare = fly(&mut p, &mut controller(&c), &traj, &opts, &mut ());
+        let mut p = plant(&c, theta0, 35.0);
+        let mut sup = supervisor(&c, 35.0);
+        let guarded = fly_guarded(
+            &mut p,
+            &mut controller(&c),
+            &traj,
+            &opts,
+            &mut (),
+            &mut FaultSchedule::none(),
+            Some(&mut sup),
+        );
+        assert!(bare.error.is_none() && guarded.error.is_none());
+        assert!(
+            guarded.events.is_empty(),
+            "{}: the supervisor acted: {:?}",
+            test.key(),
+            guarded.events
+        );
+        assert_eq!(bare.ticks.len(), guarded.ticks.len());
+        for (a, b) in bare.ticks.iter().zip(&guarded.ticks) {
+            assert_eq!(a, b, "{}: tick at {} differs", test.key(), a.t);
+        }
+    }
+}
+
