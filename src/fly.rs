@@ -7,7 +7,11 @@ use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_twin::profile::{
     nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
 };
-use lsms_twin::runner::{error_stats, fly, ErrorStats, LoopOptions, Observer, Plant, Run, Tick};
+use lsms_twin::faults::{FaultSchedule, ScheduledFault};
+use lsms_twin::runner::{
+    error_stats, fly_guarded, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
+};
+use lsms_twin::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_twin::suite::{
     make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
     SuiteReport, SuiteTest,
@@ -115,6 +119,15 @@ pub struct FlyArgs {
     /// Stream the run(s) to a running Rerun viewer at ADDR (host:port or rerun+http://host:port/proxy).
     #[arg(long, value_name = "ADDR")]
     pub connect: Option<String>,
+    /// Inject a fault into the twin (repeatable): cut:A|B@T, stall:0|A|B@T,
+    /// encoder-stuck:waist|shoulder|elbow@T, encoder-spike:waist|shoulder|elbow@T, payload-drop@T
+    /// (T in s of the run; on `suite`, of every test).
+    #[arg(long = "fault", value_name = "KIND[:TARGET]@T")]
+    pub fault: Vec<String>,
+    /// Fly the paper's law without the fault supervisor above it (which otherwise watches every run
+    /// on the twin, detects faults and holds the crane; it never acts on the paper's tests).
+    #[arg(long = "no-supervisor")]
+    pub no_supervisor: bool,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
 }
@@ -225,10 +238,43 @@ struct Setup {
     kind: ProfileKind,
     plant: PlantKind,
     scenario: Scenario,
+    /// The faults to inject (`--fault`), checked.
+    faults: Vec<ScheduledFault>,
+    /// Whether the supervisor watches (the wrap-cable twin, unless `--no-supervisor`).
+    supervise: bool,
+}
+
+/// The `--fault` flags parsed (one line naming the flag and value on a bad one).
+fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
+    a.fault
+        .iter()
+        .map(|v| {
+            v.parse::<ScheduledFault>()
+                .map_err(|e| Failure(format!("--fault {v}: {e}")))
+        })
+        .collect()
+}
+
+/// Every fault's time inside the run [t0, t_end] (s) of `what`.
+fn check_fault_times(
+    faults: &[ScheduledFault],
+    t0: f64,
+    t_end: f64,
+    what: &str,
+) -> Result<(), Failure> {
+    FaultSchedule::new(faults.to_vec())
+        .check_within(t0, t_end)
+        .map_err(|f| {
+            Failure(format!(
+                "--fault {f}: t = {} s is outside {what} [{t0}, {t_end}] s",
+                f.t
+            ))
+        })
 }
 
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
+    let faults = parse_faults(a)?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
     let model =
         CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
@@ -262,6 +308,12 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
 crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         );
     }
+    let wrap = plant == PlantKind::Twin(CableKind::Wrap);
+    if let (Some(f), false) = (a.fault.first(), wrap) {
+        return Err(Failure(format!(
+            "--fault {f}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
+        )));
+    }
     Ok(Setup {
         controller,
         cables: a.model.into(),
@@ -269,6 +321,8 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         kind,
         plant,
         scenario,
+        faults,
+        supervise: wrap && !a.no_supervisor,
     })
 }
 
@@ -417,6 +471,33 @@ impl Observer for CliHooks<'_> {
             r.tick(tick, plant);
         }
     }
+    fn event(&mut self, event: &LoopEvent, plant: &dyn Plant) {
+        if let Some(r) = self.recorder.as_mut() {
+            Observer::event(r, event, plant);
+        }
+    }
+}
+
+/// A run's events (faults injected, the supervisor's detections) as JSON.
+fn events_json(events: &[LoopEvent]) -> serde_json::Value {
+    json!(events
+        .iter()
+        .map(|e| match e {
+            LoopEvent::FaultInjected { t, fault } => {
+                json!({"t": t, "kind": "fault", "fault": fault.to_string()})
+            }
+            LoopEvent::Detected { t, detection } => json!({"t": t, "kind": "detected",
+                "detection": detection.key(), "message": detection.to_string(),
+                "action": "hold: motors stopped, slack cables reeled in"}),
+        })
+        .collect::<Vec<_>>())
+}
+
+/// A run's events as lines of the table output.
+fn print_events(label: &str, events: &[LoopEvent]) {
+    for e in events {
+        out!("  {label:<14} {e}");
+    }
 }
 
 /// Fly one trajectory with progress and, when asked, a recording.
@@ -444,12 +525,23 @@ fn fly_one(
     if let Some(ses) = session {
         hooks.recorder = Some(ses.recorder(label, &s.model)?);
     }
-    let run = fly(
+    let control = LoopOptions::default();
+    let mut supervisor = s.supervise.then(|| {
+        Supervisor::new(SupervisorConfig::for_profile(
+            &s.model,
+            s.controller.model,
+            s.kind,
+            control.control_hz,
+        ))
+    });
+    let run = fly_guarded(
         plant.as_mut(),
         &mut s.controller,
         traj,
-        &LoopOptions::default(),
+        &control,
         &mut hooks,
+        &mut FaultSchedule::new(s.faults.clone()),
+        supervisor.as_mut().map(|x| x as &mut dyn Supervise),
     );
     finish(&hooks.progress);
     if let Some(r) = hooks.recorder.take() {
@@ -480,6 +572,12 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     if let Some(dir) = &a.csv {
         std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
     }
+    for &test in &tests {
+        if let Ok(traj) = test.trajectory(a.time_scale, &s.model.envelope, &s.model.limits) {
+            let what = format!("test {}'s run", test.key());
+            check_fault_times(&s.faults, traj.start_time(), traj.end_time(), &what)?;
+        }
+    }
     let opts = SuiteOptions {
         profile: s.kind,
         plant: s.plant,
@@ -487,6 +585,8 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         tests,
         time_scale: a.time_scale,
         control: LoopOptions::default(),
+        faults: s.faults.clone(),
+        supervise: s.supervise,
     };
     let mut hooks = CliHooks {
         model: &s.model,
@@ -532,6 +632,7 @@ fn suite_json(r: &SuiteReport) -> serde_json::Value {
             .iter()
             .map(|(j, v)| (j.name().to_string(), json!(v)))
             .collect::<serde_json::Map<_, _>>());
+        o["events"] = events_json(&t.run.events);
         if let Some(th) = &t.theorems {
             o["theorems"] = json!({
                 "waist_bound_deg": th.waist_bound.to_degrees(),
@@ -616,6 +717,12 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
             );
         }
     }
+    if r.tests.iter().any(|t| !t.run.events.is_empty()) {
+        out!("\nFaults and the supervisor:");
+        for t in &r.tests {
+            print_events(t.test.title(), &t.run.events);
+        }
+    }
     out!("\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant");
     for t in &r.tests {
         out!("  {}:", t.test.title());
@@ -675,6 +782,7 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
             return Err(Failure(msg));
         }
     }
+    check_fault_times(&s.faults, traj.start_time(), traj.end_time(), "the run")?;
     let run = fly_one(&mut s, &traj, "run", session.as_ref())?;
     if let Some(ses) = session {
         ses.close()?;
@@ -687,10 +795,16 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
     }
     let st = error_stats(&run.ticks, traj.start_time());
     if a.fly.json {
-        out!("{}", serde_json::to_string_pretty(&stats_json(&st))?);
+        let mut j = stats_json(&st);
+        j["events"] = events_json(&run.events);
+        out!("{}", serde_json::to_string_pretty(&j)?);
     } else {
         out!("{TABLE_HEADER}");
         out!("{}", stats_row("run", &st));
+        if !run.events.is_empty() {
+            out!("\nFaults and the supervisor:");
+            print_events("run", &run.events);
+        }
     }
     Ok(())
 }

@@ -518,3 +518,61 @@ fn a_trajectory_the_motors_cannot_fly_is_refused_before_the_run() {
     ]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// `--fault`: a bad kind, target or time, a time outside the run, or a plant that cannot take faults
+/// gives one line naming the flag and the value, exit 2.
+#[test]
+fn bad_faults_are_refused_naming_the_flag_and_value() {
+    let p = write_tmp(
+        "fault.csv",
+        "t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n0.5,0,0,0\n8.5,12,10,14\n",
+    );
+    let traj = p.to_str().unwrap();
+    for (value, says) in [
+        ("cut:C@3", "cable"),
+        ("stall:Q@3", "motor"),
+        ("encoder-stuck:knee@3", "joint"),
+        ("melt@3", "unknown fault"),
+        ("cut:A", "@T"),
+        ("cut:A@x", "not a number"),
+        ("cut:A@inf", "finite"),
+        ("cut:A@9", "outside the run"),
+    ] {
+        assert_bad(&["run", "--trajectory", traj, "--fault", value], value);
+        assert_bad(&["run", "--trajectory", traj, "--fault", value], says);
+    }
+    assert_bad(
+        &["run", "--trajectory", traj, "--plant", "analytic", "--fault", "cut:A@3"],
+        "wrap cables",
+    );
+    assert_bad(
+        &["suite", "--test", "waist", "--fault", "payload-drop@95"],
+        "test waist",
+    );
+}
+
+/// `lsms run --fault stall:A@3 --json`: the fault and the supervisor's detection are in the
+/// output's events, in time order, and the run ends normally (exit 0).
+#[test]
+fn a_fault_and_its_detection_are_reported_in_the_json_events() {
+    let p = write_tmp(
+        "fault_run.csv",
+        "t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n0.5,0,0,0\n8.5,12,10,14\n",
+    );
+    let (code, out, err) = lsms(&[
+        "run",
+        "--json",
+        "--trajectory",
+        p.to_str().unwrap(),
+        "--fault",
+        "stall:A@3",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ev = v["events"].as_array().unwrap();
+    assert_eq!(ev.len(), 2, "{ev:?}");
+    assert_eq!(ev[0]["fault"], "stall:A");
+    assert_eq!(ev[1]["detection"], "motor-stall");
+    let (t0, t1) = (ev[0]["t"].as_f64().unwrap(), ev[1]["t"].as_f64().unwrap());
+    assert!(t0 == 3.0 && (t0..t0 + 0.05).contains(&t1), "{t0} {t1}");
+}

@@ -166,6 +166,19 @@ impl Observer for Recorder {
             self.error = Some(e);
         }
     }
+    fn event(&mut self, event: &lsms_twin::runner::LoopEvent, _plant: &dyn Plant) {
+        if self.error.is_some() {
+            return;
+        }
+        let level = match event {
+            lsms_twin::runner::LoopEvent::FaultInjected { .. } => "WARN",
+            lsms_twin::runner::LoopEvent::Detected { .. } => "ERROR",
+        };
+        let entry = rerun::TextLog::new(event.to_string()).with_level(level);
+        if let Err(e) = Recorder::event(self, event.t(), entry) {
+            self.error = Some(e);
+        }
+    }
 }
 
 impl Drop for Recorder {

@@ -5,8 +5,10 @@
 use crate::beads::{BeadOptions, BeadTwin};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
+use crate::faults::{FaultSchedule, ScheduledFault};
+use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use crate::runner::{
-    error_stats, fly, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions, Observer,
+    error_stats, fly_guarded, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions, Observer,
     Plant, Run, RunError, Switch, TwinPlant,
 };
 use crate::twin::{TwinError, TwinOptions};
@@ -266,6 +268,11 @@ pub struct SuiteOptions {
     pub time_scale: f64,
     /// Control rate and stop time of the loop.
     pub control: LoopOptions,
+    /// Faults injected into every test (each at its time in that test's run).
+    pub faults: Vec<ScheduledFault>,
+    /// Whether the fault supervisor ([`crate::supervisor`]) watches above the law (it never acts on
+    /// the paper's tests, which then fly bit-identically).
+    pub supervise: bool,
 }
 
 impl Default for SuiteOptions {
@@ -279,6 +286,8 @@ impl Default for SuiteOptions {
             tests: SuiteTest::ALL.to_vec(),
             time_scale: 1.0,
             control: LoopOptions::default(),
+            faults: Vec::new(),
+            supervise: false,
         }
     }
 }
@@ -446,7 +455,24 @@ pub fn run_suite(
         hooks
             .begin(test, traj.end_time())
             .map_err(SuiteError::Hook)?;
-        let run = fly(plant.as_mut(), law, &traj, &opts.control, hooks.observer());
+        let mut faults = FaultSchedule::new(opts.faults.clone());
+        let mut supervisor = opts.supervise.then(|| {
+            Supervisor::new(SupervisorConfig::for_profile(
+                crane,
+                *law.model(),
+                opts.profile,
+                control_hz,
+            ))
+        });
+        let run = fly_guarded(
+            plant.as_mut(),
+            law,
+            &traj,
+            &opts.control,
+            hooks.observer(),
+            &mut faults,
+            supervisor.as_mut().map(|s| s as &mut dyn Supervise),
+        );
         hooks.end(test, &run).map_err(SuiteError::Hook)?;
         let mut report = test_report(crane, opts.profile, law, test, &traj, run);
         if let Some(source) = report.run.error.take() {

@@ -20,20 +20,22 @@
 //! - **motor stall**: the measured speed away from the speed the motor's known lag and limits make
 //!   of the commands by more than a band around its speed error δ̄ (Assumption 5), for
 //!   [`STALL_S`];
-//! - **payload lost**: the payload the tension of cable B holds up (the static moment balance at the
-//!   sensed pose, [`lsms_control::statics`]) below half the payload the run was told it carries and
-//!   at least [`PAYLOAD_MIN_KG`] below it (on the paper's four tests with 35 kg it reads 30.5–36.3 kg);
+//! - **payload lost**: both tension readings fall by more than [`SUDDEN_FALL`] of their value in one
+//!   tick (neither to zero, which is a cut): the crane unloaded at once. (On 200 random feasible
+//!   trajectories both fell together by at most 7 % in a tick; 35 kg falling off K takes 38 % and 47 %.
+//!   The payload the static moment balance of [`lsms_control::statics`] reads from cable B's tension
+//!   is no detector: with point pulleys and the believed transitions it is off by half the payload at
+//!   some poses of Ω_s.)
 //! - **tracking lost**: a sensed joint error beyond [`TRACKING_LOST_DEG`].
 //!
 //! One tick's review does not allocate.
 
 use crate::faults::Motor;
-use crate::profile::{perturb_points, ProfileKind, HARDWARE_EPSILON, HARDWARE_SPEED_ERROR};
+use crate::profile::{ProfileKind, HARDWARE_SPEED_ERROR};
 use crate::runner::Observation;
 use crate::CraneModel;
-use lsms_control::statics::{static_tensions, LinkMass};
 use lsms_control::trajectory::Sample;
-use lsms_control::{AnalyticModel, Cable, CranePoints, Joint};
+use lsms_control::{AnalyticModel, Cable, Joint};
 use std::fmt;
 
 /// A reading that moves by more than this (deg) beyond the motion the motors explain in one tick is
@@ -52,8 +54,8 @@ pub const TENSION_LOST_N: f64 = 2.0;
 pub const TENSION_LOST_S: f64 = 0.0025;
 /// How long (s) a motor must stay outside its speed band to be stalled.
 pub const STALL_S: f64 = 0.0025;
-/// Below this payload (kg) a drop is not looked for, and a drop must be at least this large.
-pub const PAYLOAD_MIN_KG: f64 = 10.0;
+/// Fraction of both tension readings that must vanish in one tick for the payload to count as lost.
+pub const SUDDEN_FALL: f64 = 0.2;
 /// A sensed joint error beyond this (deg) ends tracking (Table III's worst is about 1°).
 pub const TRACKING_LOST_DEG: f64 = 5.0;
 /// While holding, a cable whose tension has read below this (N) for [`SLACK_REEL_S`] is reeled in.
@@ -85,16 +87,6 @@ pub struct MotorKnowledge {
 pub struct SupervisorConfig {
     /// The analytic model it believes (the law's), for Eq. (18)–(20).
     pub model: AnalyticModel,
-    /// The crane's points it believes, for the static tensions.
-    pub points: CranePoints,
-    /// Arm mass and centre of mass (frame {1}).
-    pub arm: LinkMass,
-    /// Forearm mass and centre of mass (frame {2}).
-    pub forearm: LinkMass,
-    /// The payload the crane was told it carries (kg).
-    pub payload_kg: f64,
-    /// Gravity (m/s²).
-    pub gravity: f64,
     /// The motors.
     pub motors: MotorKnowledge,
     /// Whether the encoders carry noise (then a reading that never changes is dead).
@@ -104,15 +96,13 @@ pub struct SupervisorConfig {
 }
 
 impl SupervisorConfig {
-    /// The supervisor of a profile: the controller's belief `model`, the crane's masses, the
-    /// profile's ε-perturbed points, motors (15 ms lag, the URDF's limits, δ̄ of the hardware
-    /// profile; ideal motors on the ideal profile) and encoders.
+    /// The supervisor of a profile at `control_hz`: the controller's belief `model`, the profile's
+    /// motors (15 ms lag, the URDF's limits, δ̄ of the hardware profile; ideal motors on the ideal
+    /// profile) and encoders (noisy on the hardware profile).
     pub fn for_profile(
         crane: &CraneModel,
         model: AnalyticModel,
         profile: ProfileKind,
-        payload_kg: f64,
-        gravity: f64,
         control_hz: f64,
     ) -> Self {
         let max_speed = [
@@ -125,9 +115,8 @@ impl SupervisorConfig {
             crane.cables[0].motor_max_accel,
             crane.cables[1].motor_max_accel,
         ];
-        let (eps, motors, noise) = match profile {
+        let (motors, noise) = match profile {
             ProfileKind::Ideal => (
-                0.0,
                 MotorKnowledge {
                     tau: 0.0,
                     max_speed: [f64::INFINITY; 3],
@@ -137,7 +126,6 @@ impl SupervisorConfig {
                 false,
             ),
             ProfileKind::Hardware => (
-                HARDWARE_EPSILON,
                 MotorKnowledge {
                     tau: 0.015,
                     max_speed,
@@ -147,17 +135,8 @@ impl SupervisorConfig {
                 true,
             ),
         };
-        let link = |b: usize| LinkMass {
-            mass: crane.links[b].mass,
-            com: crane.links[b].com,
-        };
         SupervisorConfig {
             model,
-            points: perturb_points(&crane.geometry.points, eps),
-            arm: link(1),
-            forearm: link(2),
-            payload_kg,
-            gravity,
             motors,
             encoder_noise: noise,
             control_hz,
@@ -200,12 +179,10 @@ pub enum Detection {
         /// Its measured speed (rad/s).
         measured: f64,
     },
-    /// The tensions no longer hold the payload up.
+    /// Both tensions fell at once: the payload came off.
     PayloadLost {
-        /// The payload the tension of cable B holds (kg).
-        estimate_kg: f64,
-        /// The payload the run carries (kg).
-        told_kg: f64,
+        /// The fractions of the tensions of A and B that vanished in one tick.
+        fall: [f64; 2],
     },
     /// A sensed joint error grew beyond [`TRACKING_LOST_DEG`].
     TrackingLost {
@@ -258,12 +235,11 @@ impl fmt::Display for Detection {
                 f,
                 "motor {motor} stalled: measured {measured:.3} rad/s, expected {expected:.3} rad/s"
             ),
-            Detection::PayloadLost {
-                estimate_kg,
-                told_kg,
-            } => write!(
+            Detection::PayloadLost { fall } => write!(
                 f,
-                "payload lost: cable B holds {estimate_kg:.1} kg of the {told_kg:.1} kg payload"
+                "payload lost: the tensions of A and B fell by {:.0} % and {:.0} % in one tick",
+                100.0 * fall[0],
+                100.0 * fall[1]
             ),
             Detection::TrackingLost { joint, error_deg } => {
                 write!(f, "{} tracking lost: sensed error {error_deg:.2} deg", joint.name())
@@ -295,8 +271,8 @@ pub trait Supervise {
 pub struct Supervisor {
     cfg: SupervisorConfig,
     h: f64,
-    /// The last tick's sensed angles and measured motor speeds.
-    prev: Option<([f64; 3], [f64; 3])>,
+    /// The last tick's sensed angles, measured motor speeds and tension readings.
+    prev: Option<([f64; 3], [f64; 3], [f64; 2])>,
     /// The commands sent at the last tick (held over the period since).
     sent: [f64; 3],
     /// The motors' expected speeds (the known lag and limits applied to the commands).
@@ -305,7 +281,6 @@ pub struct Supervisor {
     frozen_ticks: [u32; 3],
     frozen_motion: [f64; 3],
     tension_ticks: [u32; 2],
-    payload_now: Option<f64>,
     holding: bool,
     detection: Option<(f64, Detection)>,
     /// Cable reeled in while holding (m), per cable.
@@ -327,7 +302,6 @@ impl Supervisor {
             frozen_ticks: [0; 3],
             frozen_motion: [0.0; 3],
             tension_ticks: [0; 2],
-            payload_now: None,
             holding: false,
             detection: None,
             reeled: [0.0; 2],
@@ -338,11 +312,6 @@ impl Supervisor {
     /// The detection that made it hold the crane, with its time (s).
     pub fn detection(&self) -> Option<(f64, Detection)> {
         self.detection
-    }
-
-    /// The payload (kg) the last tick's tension of cable B held up at the sensed pose (unfiltered).
-    pub fn payload_estimate(&self) -> Option<f64> {
-        self.payload_now
     }
 
     /// Ticks a condition lasting `s` seconds takes (at least 1).
@@ -366,31 +335,13 @@ impl Supervisor {
         }
     }
 
-    /// The payload (kg) the tension of cable B holds at the sensed pose (static moment balance,
-    /// affine in the payload); `None` where the balance cannot tell.
-    fn payload_held(&self, theta: &[f64; 3], t_b: f64) -> Option<f64> {
-        let c = &self.cfg;
-        let at = |kg: f64| {
-            static_tensions(
-                &c.points, &c.model, &c.arm, &c.forearm, kg, c.gravity, theta[1], theta[2],
-            )
-            .t_b
-        };
-        let (t0, t1) = (at(0.0), at(1.0));
-        let per_kg = t1 - t0;
-        if !(per_kg.abs() > 1e-9 && t_b.is_finite()) {
-            return None;
-        }
-        Some((t_b - t0) / per_kg)
-    }
-
     /// Every detector on this tick, in the order of the module docs.
     fn detect(&mut self, obs: &Observation, desired: &Sample) -> Option<Detection> {
         let th = obs.theta_sensed;
         let omega = obs.omega;
         self.predict_motors();
-        let prev = self.prev.replace((th, omega));
-        if let Some((pth, pomega)) = prev {
+        let prev = self.prev.replace((th, omega, obs.tension));
+        if let Some((pth, pomega, _)) = prev {
             let mean = [0, 1, 2].map(|i| 0.5 * (pomega[i] + omega[i]));
             let rate = self.cfg.model.joint_rates(&pth, &mean);
             for j in Joint::ALL {
@@ -458,16 +409,10 @@ impl Supervisor {
                 self.stall_ticks[i] = 0;
             }
         }
-        let told = self.cfg.payload_kg;
-        if told >= PAYLOAD_MIN_KG {
-            self.payload_now = self.payload_held(&th, obs.tension[1]);
-            if let Some(est) = self.payload_now {
-                if est < 0.5 * told && est < told - PAYLOAD_MIN_KG {
-                    return Some(Detection::PayloadLost {
-                        estimate_kg: est,
-                        told_kg: told,
-                    });
-                }
+        if let Some((_, _, pt)) = prev {
+            let fall = [0, 1].map(|c| (pt[c] - obs.tension[c]) / pt[c]);
+            if fall[0] > SUDDEN_FALL && fall[1] > SUDDEN_FALL {
+                return Some(Detection::PayloadLost { fall });
             }
         }
         for j in Joint::ALL {

@@ -8,7 +8,7 @@ use lsms_control::{Cable, Controller, Gains, Joint};
 use lsms_twin::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
 use lsms_twin::profile::{nominal_model, twin_options, ProfileKind, HARDWARE_EPSILON};
 use lsms_twin::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
-use lsms_twin::suite::{Scenario, SuiteTest, PLANT_HZ};
+use lsms_twin::suite::{SuiteTest, PLANT_HZ};
 use lsms_twin::supervisor::{Detection, Supervisor, SupervisorConfig};
 use lsms_twin::{CraneModel, TwinOptions};
 
@@ -31,15 +31,12 @@ fn plant(c: &CraneModel, theta0: [f64; 3], payload_kg: f64) -> TwinPlant {
     TwinPlant::new(c, opts).unwrap()
 }
 
-/// The hardware profile's supervisor for `payload_kg` in lunar gravity at 400 Hz.
-fn supervisor(c: &CraneModel, payload_kg: f64) -> Supervisor {
-    let s = Scenario::default();
+/// The hardware profile's supervisor at 400 Hz.
+fn supervisor(c: &CraneModel) -> Supervisor {
     Supervisor::new(SupervisorConfig::for_profile(
         c,
         nominal_model(c, HARDWARE_EPSILON).unwrap(),
         ProfileKind::Hardware,
-        payload_kg,
-        s.gravity,
         400.0,
     ))
 }
@@ -73,12 +70,13 @@ const T_FAULT: f64 = 3.0;
 /// How long the run goes on after the fault (s).
 const AFTER: f64 = 10.0;
 
-/// Fly the move with `fault` at [`T_FAULT`] and the supervisor, to [`T_FAULT`] + [`AFTER`].
-fn fly_fault(c: &CraneModel, fault: Fault) -> (Run, TwinPlant) {
+/// Fly the move with `payload_kg` at K, `fault` at [`T_FAULT`] and the supervisor, to
+/// [`T_FAULT`] + [`AFTER`].
+fn fly_fault(c: &CraneModel, fault: Fault, payload_kg: f64) -> (Run, TwinPlant) {
     let traj = moving(c);
-    let mut p = plant(c, traj.sample(0.0).theta, 35.0);
+    let mut p = plant(c, traj.sample(0.0).theta, payload_kg);
     let mut ctl = controller(c);
-    let mut sup = supervisor(c, 35.0);
+    let mut sup = supervisor(c);
     let mut faults = FaultSchedule::new(vec![ScheduledFault { fault, t: T_FAULT }]);
     let run = fly_guarded(
         &mut p,
@@ -104,7 +102,18 @@ fn check_fault_run(
     bound: f64,
     expect: fn(&Detection) -> bool,
 ) -> (f64, f64) {
-    let (run, p) = fly_fault(c, fault);
+    check_fault_run_with(c, fault, 35.0, bound, expect)
+}
+
+/// [`check_fault_run`] with `payload_kg` at K.
+fn check_fault_run_with(
+    c: &CraneModel,
+    fault: Fault,
+    payload_kg: f64,
+    bound: f64,
+    expect: fn(&Detection) -> bool,
+) -> (f64, f64) {
+    let (run, p) = fly_fault(c, fault, payload_kg);
     assert!(run.error.is_none(), "{fault}: {:?}", run.error);
     assert!(
         matches!(run.events.first(), Some(LoopEvent::FaultInjected { fault: f, t }) if *f == fault && (*t - T_FAULT).abs() < 1e-9),
@@ -231,9 +240,11 @@ fn an_encoder_spike_is_detected_at_once_and_the_crane_held() {
 #[test]
 fn a_dropped_payload_is_detected_and_the_crane_held() {
     let c = crane();
-    check_fault_run(&c, Fault::PayloadDrop, 0.25, |d| {
-        matches!(d, Detection::PayloadLost { .. })
-    });
+    for kg in [35.0, 10.0] {
+        check_fault_run_with(&c, Fault::PayloadDrop, kg, 0.025, |d| {
+            matches!(d, Detection::PayloadLost { .. })
+        });
+    }
 }
 
 /// Length (s) of the section of each of the paper's tests flown with and without the supervisor.
@@ -255,7 +266,7 @@ fn the_supervisor_never_acts_on_the_papers_tests() {
         let mut p = plant(&c, theta0, 35.0);
         let bare = fly(&mut p, &mut controller(&c), &traj, &opts, &mut ());
         let mut p = plant(&c, theta0, 35.0);
-        let mut sup = supervisor(&c, 35.0);
+        let mut sup = supervisor(&c);
         let guarded = fly_guarded(
             &mut p,
             &mut controller(&c),
