@@ -370,7 +370,8 @@ pub enum LoopEvent {
         /// The fault.
         fault: Fault,
     },
-    /// The supervisor detected a fault at the control tick at `t` (s) and holds the crane from then on.
+    /// The supervisor detected a fault at the control tick at `t` (s) and holds the crane (or, for
+    /// [`Detection::Resumed`], resumes tracking after a recovery).
     Detected {
         /// Time of the tick (s).
         t: f64,
@@ -394,6 +395,10 @@ impl std::fmt::Display for LoopEvent {
             LoopEvent::FaultInjected { t, fault } => {
                 write!(f, "t = {t:.4} s: fault injected: {fault}")
             }
+            LoopEvent::Detected {
+                t,
+                detection: d @ Detection::Resumed { .. },
+            } => write!(f, "t = {t:.4} s: supervisor: {d}"),
             LoopEvent::Detected { t, detection } => write!(
                 f,
                 "t = {t:.4} s: supervisor detected {}: {detection}; holding the crane (motors stopped)",
@@ -403,8 +408,9 @@ impl std::fmt::Display for LoopEvent {
     }
 }
 
-/// Most supervisor detections in one run (it holds the crane after the first).
-const MAX_DETECTIONS: usize = 1;
+/// Most supervisor events kept in one run: a detection and a resumption per recovery from a lost
+/// tension ([`crate::supervisor::MAX_RECOVERIES`]), and the detection that holds the crane for good.
+const MAX_DETECTIONS: usize = 2 * crate::supervisor::MAX_RECOVERIES as usize + 2;
 
 /// A finished (or stopped) run: the log, the error that stopped it, if any, and its events.
 #[derive(Debug)]
@@ -492,7 +498,8 @@ pub fn fly(
 
 /// [`fly`] with faults and a supervisor: at every control tick the faults of `faults` that are due
 /// are injected into the plant first (each once, reported as [`LoopEvent::FaultInjected`]); then the
-/// law's commands pass through `supervisor`, which may hold the crane ([`LoopEvent::Detected`]).
+/// law's commands pass through `supervisor`, which may hold the crane ([`LoopEvent::Detected`]) and
+/// may hand the law a re-planned reference ([`Supervise::desired`]).
 /// The events are kept in [`Run::events`] and shown to the observer. A plant that refuses a fault
 /// stops the run with its error. With no faults and a supervisor that does not act, the run is
 /// bit-identical to [`fly`]'s. The loop does not allocate (the event log is sized up front).
@@ -598,7 +605,14 @@ fn control_tick(
 ) -> [f64; 3] {
     let obs = plant.observe();
     let d = reference.sample(t);
-    let mut out = law.command(&obs.theta_sensed, &d.theta, &d.theta_dot);
+    let mut supervisor = supervisor;
+    // The law tracks the supervisor's re-planned reference while it blends back after a recovery;
+    // the tick logs the reference's own θ_d and the error from it.
+    let target = match supervisor.as_deref_mut() {
+        Some(s) => s.desired(t, d),
+        None => d,
+    };
+    let mut out = law.command(&obs.theta_sensed, &target.theta, &target.theta_dot);
     if let Some(s) = supervisor {
         if let Some(detection) = s.review(t, &obs, &d, &mut out.omega_c) {
             let e = LoopEvent::Detected { t, detection };

@@ -4,7 +4,11 @@
 //! motor commanded to speed 0, so the spools hold their cables and the waist stands, except that a
 //! spool whose cable reads slack (below [`TAUT_N`]) reels it in at [`REEL_IN_M_S`] until it is taut
 //! again (at most [`REEL_IN_MAX_M`] in all): an arm or forearm left swinging on a slack cable after
-//! a cut of the other (the joints have no friction) is caught by its cable and damped by it. While
+//! a cut of the other (the joints have no friction) is caught by its cable and damped by it.
+//! A lost tension is first taken for a slack cable: once both cables read above [`RESUME_N`] for
+//! [`RESUME_S`] the supervisor resumes tracking along a [`RecoveryBlend`] from the held pose back
+//! onto the trajectory (at most [`MAX_RECOVERIES`] times); a cable still slack after
+//! [`REEL_IN_MAX_M`] of reeling is cut, and the crane stays held. While
 //! nothing is detected it passes the law's commands through untouched (the tracking is bit-identical to a run
 //! without it).
 //!
@@ -21,7 +25,9 @@
 //!   of the commands by more than a band around its speed error δ̄ (Assumption 5), for
 //!   [`STALL_S`];
 //! - **payload lost**: both tension readings fall by more than [`SUDDEN_FALL`] of their value in one
-//!   tick (neither to zero, which is a cut): the crane unloaded at once. (On 200 random feasible
+//!   tick (neither to zero, which is a cut), unless the supervisor's own commands stepped within
+//!   [`STEP_EXPLAINS_S`] before (a trajectory starting with a velocity step rings the cables as
+//!   hard): the crane unloaded at once. (On 200 random feasible
 //!   trajectories both fell together by at most 7 % in a tick; 35 kg falling off K takes 38 % and 47 %.
 //!   The payload the static moment balance of [`lsms_control::statics`] reads from cable B's tension
 //!   is no detector: with point pulleys and the believed transitions it is off by half the payload at
@@ -56,6 +62,12 @@ pub const TENSION_LOST_S: f64 = 0.0025;
 pub const STALL_S: f64 = 0.0025;
 /// Fraction of both tension readings that must vanish in one tick for the payload to count as lost.
 pub const SUDDEN_FALL: f64 = 0.2;
+/// A command that changes by more than this fraction of the motor's URDF top speed in one tick is a
+/// commanded step (a trajectory starting with a velocity step): a sudden fall of the tensions within
+/// [`STEP_EXPLAINS_S`] after it is the crane answering it, not a payload falling off.
+pub const COMMAND_STEP: f64 = 0.02;
+/// How long (s) after a commanded step a sudden tension fall is taken as its answer.
+pub const STEP_EXPLAINS_S: f64 = 0.5;
 /// A sensed joint error beyond this (deg) ends tracking (Table III's worst is about 1°).
 pub const TRACKING_LOST_DEG: f64 = 5.0;
 /// While holding, a cable whose tension has read below this (N) for [`SLACK_REEL_S`] is reeled in.
@@ -67,6 +79,15 @@ pub const SLACK_REEL_S: f64 = 0.1;
 pub const REEL_IN_M_S: f64 = 0.025;
 /// Most cable (m) a holding spool reels in over a run (a cut cable has no end to catch).
 pub const REEL_IN_MAX_M: f64 = 0.2;
+/// A cable whose tension was lost counts as recovered once both readings stay above this (N) for
+/// [`RESUME_S`]; then tracking resumes along a blend ([`RecoveryBlend`]).
+pub const RESUME_N: f64 = 20.0;
+/// How long (s) both tensions must read above [`RESUME_N`] before tracking resumes.
+pub const RESUME_S: f64 = 0.2;
+/// Shortest blend (s) from the held crane back onto the trajectory.
+pub const BLEND_MIN_S: f64 = 2.0;
+/// Most recoveries from lost tension in one run; after them a lost tension holds the crane.
+pub const MAX_RECOVERIES: u32 = 3;
 
 /// What the supervisor knows of its motors: the velocity loops' lag and limits, and the speed error
 /// bound δ̄ of Assumption 5.
@@ -93,6 +114,14 @@ pub struct SupervisorConfig {
     pub encoder_noise: bool,
     /// Control rate (Hz) at which [`Supervisor::review`] is called.
     pub control_hz: f64,
+    /// The joints' rate limits (rad/s), for the recovery blend.
+    pub rate_max: [f64; 3],
+    /// A change of command (rad/s) in one tick beyond which it is a commanded step ([`COMMAND_STEP`]
+    /// of the URDF's top speeds).
+    pub step_speed: [f64; 3],
+    /// Whether a lost tension that comes back (a slack cable, not a cut) is recovered from: the
+    /// slack reeled in, then tracking resumed along a blend; otherwise every fault holds for good.
+    pub recover: bool,
 }
 
 impl SupervisorConfig {
@@ -140,6 +169,9 @@ impl SupervisorConfig {
             motors,
             encoder_noise: noise,
             control_hz,
+            rate_max: crane.limits.rate_max,
+            step_speed: max_speed.map(|w| COMMAND_STEP * w),
+            recover: true,
         }
     }
 }
@@ -184,6 +216,12 @@ pub enum Detection {
         /// The fractions of the tensions of A and B that vanished in one tick.
         fall: [f64; 2],
     },
+    /// Not a fault: both cables are taut again after a lost tension, and tracking resumes along a
+    /// blend from the held pose back onto the trajectory.
+    Resumed {
+        /// Length of the blend (s).
+        blend_s: f64,
+    },
     /// A sensed joint error grew beyond [`TRACKING_LOST_DEG`].
     TrackingLost {
         /// The joint.
@@ -202,6 +240,7 @@ impl Detection {
             Detection::TensionLost { .. } => "tension-lost",
             Detection::MotorStall { .. } => "motor-stall",
             Detection::PayloadLost { .. } => "payload-lost",
+            Detection::Resumed { .. } => "resumed",
             Detection::TrackingLost { .. } => "tracking-lost",
         }
     }
@@ -241,6 +280,10 @@ impl fmt::Display for Detection {
                 100.0 * fall[0],
                 100.0 * fall[1]
             ),
+            Detection::Resumed { blend_s } => write!(
+                f,
+                "both cables taut again: tracking resumes along a {blend_s:.2} s blend onto the trajectory"
+            ),
             Detection::TrackingLost { joint, error_deg } => {
                 write!(f, "{} tracking lost: sensed error {error_deg:.2} deg", joint.name())
             }
@@ -264,6 +307,57 @@ pub trait Supervise {
 
     /// Whether the supervisor has taken over (the law's commands no longer reach the motors).
     fn holding(&self) -> bool;
+
+    /// The desired state the law is handed at `t` (s): `desired`, the reference's, unless the
+    /// supervisor re-planned it (a blend back onto the trajectory after a recovery).
+    fn desired(&mut self, _t: f64, desired: Sample) -> Sample {
+        desired
+    }
+}
+
+/// A blend from the pose θ_r where the crane was held at rest back onto the trajectory:
+/// θ_ref(t) = θ_r + s(τ) (θ_d(t) − θ_r), τ = (t − t_r)/T, s = 10τ³ − 15τ⁴ + 6τ⁵, so θ_ref starts at
+/// θ_r at rest (no velocity step, which would put the cables slack again) and meets θ_d, θ̇_d, θ̈_d at
+/// τ = 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecoveryBlend {
+    /// Start time t_r (s).
+    pub t0: f64,
+    /// Length T (s).
+    pub duration: f64,
+    /// The held pose θ_r (rad, sensed).
+    pub from: [f64; 3],
+}
+
+impl RecoveryBlend {
+    /// The blended desired state at `t` from the trajectory's `d`.
+    pub fn sample(&self, t: f64, d: &Sample) -> Sample {
+        let tau = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / self.duration;
+        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (self.duration * self.duration);
+        let mut out = *d;
+        for j in 0..3 {
+            let gap = d.theta[j] - self.from[j];
+            out.theta[j] = self.from[j] + s * gap;
+            out.theta_dot[j] = s * d.theta_dot[j] + ds * gap;
+            out.theta_ddot[j] = s * d.theta_ddot[j] + 2.0 * ds * d.theta_dot[j] + dds * gap;
+        }
+        out
+    }
+}
+
+/// What the supervisor is doing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    /// Passing the law's commands through, detectors armed.
+    Watching,
+    /// Holding the crane for good (a fault it cannot recover from).
+    Holding,
+    /// Holding after a lost tension, reeling the slack in, waiting for both cables to be taut.
+    Recovering,
+    /// Tracking again along a blend back onto the trajectory (detectors armed).
+    Blending(RecoveryBlend),
 }
 
 /// The fault supervisor of the module docs.
@@ -281,8 +375,14 @@ pub struct Supervisor {
     frozen_ticks: [u32; 3],
     frozen_motion: [f64; 3],
     tension_ticks: [u32; 2],
-    holding: bool,
+    mode: Mode,
     detection: Option<(f64, Detection)>,
+    /// Ticks since the last commanded step (saturating).
+    since_step: u32,
+    /// Ticks both cables have read taut while recovering.
+    taut_ticks: u32,
+    /// Recoveries so far.
+    recoveries: u32,
     /// Cable reeled in while holding (m), per cable.
     reeled: [f64; 2],
     /// Ticks each cable has read slack while holding.
@@ -302,10 +402,56 @@ impl Supervisor {
             frozen_ticks: [0; 3],
             frozen_motion: [0.0; 3],
             tension_ticks: [0; 2],
-            holding: false,
+            mode: Mode::Watching,
             detection: None,
+            taut_ticks: 0,
+            recoveries: 0,
+            since_step: u32::MAX,
             reeled: [0.0; 2],
             slack_ticks: [0; 2],
+        }
+    }
+
+    /// Forget what the detectors saw (after a hold: the motors' expected speeds become the measured).
+    fn rearm(&mut self, obs: &Observation) {
+        self.prev = None;
+        self.expected = obs.omega;
+        self.stall_ticks = [0; 3];
+        self.frozen_ticks = [0; 3];
+        self.frozen_motion = [0.0; 3];
+        self.tension_ticks = [0; 2];
+    }
+
+    /// Hold the crane: every motor at 0, a cable slack for [`SLACK_REEL_S`] reeled in (at most
+    /// [`REEL_IN_MAX_M`]).
+    fn hold(&mut self, obs: &Observation, omega_c: &mut [f64; 3]) {
+        *omega_c = [0.0; 3];
+        let act = &self.cfg.model.act;
+        let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
+        let wait = self.ticks(SLACK_REEL_S);
+        for c in 0..2 {
+            let slack = obs.tension[c].is_finite() && obs.tension[c] < TAUT_N;
+            self.slack_ticks[c] = if slack { self.slack_ticks[c] + 1 } else { 0 };
+            if self.slack_ticks[c] >= wait && self.reeled[c] < REEL_IN_MAX_M {
+                // ω > 0 shortens the paid-out cable (Eq. 13: ℓ̇0 = −ω i r).
+                omega_c[1 + c] = REEL_IN_M_S / ir[c];
+                self.reeled[c] += REEL_IN_M_S * self.h;
+            }
+        }
+    }
+
+    /// The blend back onto the trajectory from the sensed pose at `t`: long enough that its extra
+    /// rate, 1.875 |θ_d − θ_r| / T at most, stays within half the joints' rate limits.
+    fn blend_from(&self, t: f64, obs: &Observation, desired: &Sample) -> RecoveryBlend {
+        let mut duration = BLEND_MIN_S;
+        for j in 0..3 {
+            let gap = (desired.theta[j] - obs.theta_sensed[j]).abs();
+            duration = duration.max(1.875 * gap / (0.5 * self.cfg.rate_max[j]));
+        }
+        RecoveryBlend {
+            t0: t,
+            duration,
+            from: obs.theta_sensed,
         }
     }
 
@@ -411,7 +557,8 @@ impl Supervisor {
         }
         if let Some((_, _, pt)) = prev {
             let fall = [0, 1].map(|c| (pt[c] - obs.tension[c]) / pt[c]);
-            if fall[0] > SUDDEN_FALL && fall[1] > SUDDEN_FALL {
+            let explained = self.since_step <= self.ticks(STEP_EXPLAINS_S);
+            if fall[0] > SUDDEN_FALL && fall[1] > SUDDEN_FALL && !explained {
                 return Some(Detection::PayloadLost { fall });
             }
         }
@@ -436,35 +583,62 @@ impl Supervise for Supervisor {
         desired: &Sample,
         omega_c: &mut [f64; 3],
     ) -> Option<Detection> {
-        let found = if self.holding {
-            None
-        } else {
-            self.detect(obs, desired)
-        };
-        if let Some(d) = found {
-            self.holding = true;
-            self.detection = Some((t, d));
-        }
-        if self.holding {
-            *omega_c = [0.0; 3];
-            let act = &self.cfg.model.act;
-            let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
-            let wait = self.ticks(SLACK_REEL_S);
-            for c in 0..2 {
-                let slack = obs.tension[c].is_finite() && obs.tension[c] < TAUT_N;
-                self.slack_ticks[c] = if slack { self.slack_ticks[c] + 1 } else { 0 };
-                if self.slack_ticks[c] >= wait && self.reeled[c] < REEL_IN_MAX_M {
-                    // ω > 0 shortens the paid-out cable (Eq. 13: ℓ̇0 = −ω i r).
-                    omega_c[1 + c] = REEL_IN_M_S / ir[c];
-                    self.reeled[c] += REEL_IN_M_S * self.h;
+        let mut report = None;
+        match self.mode {
+            Mode::Watching | Mode::Blending(_) => {
+                let target = self.desired(t, *desired);
+                if let Mode::Blending(b) = self.mode {
+                    if t >= b.t0 + b.duration {
+                        self.mode = Mode::Watching;
+                    }
+                }
+                if let Some(d) = self.detect(obs, &target) {
+                    report = Some(d);
+                    self.detection.get_or_insert((t, d));
+                    let slack = matches!(d, Detection::TensionLost { .. });
+                    self.mode = if slack && self.cfg.recover && self.recoveries < MAX_RECOVERIES {
+                        self.taut_ticks = 0;
+                        Mode::Recovering
+                    } else {
+                        Mode::Holding
+                    };
+                }
+            }
+            Mode::Holding => {}
+            Mode::Recovering => {
+                let taut = obs.tension.iter().all(|&x| x >= RESUME_N);
+                self.taut_ticks = if taut { self.taut_ticks + 1 } else { 0 };
+                if self.reeled.iter().any(|&r| r >= REEL_IN_MAX_M) {
+                    // A cable reeled in as far as the hold reels and still slack: cut.
+                    self.mode = Mode::Holding;
+                } else if self.taut_ticks >= self.ticks(RESUME_S) {
+                    let blend = self.blend_from(t, obs, desired);
+                    self.recoveries += 1;
+                    self.rearm(obs);
+                    self.mode = Mode::Blending(blend);
+                    report = Some(Detection::Resumed {
+                        blend_s: blend.duration,
+                    });
                 }
             }
         }
+        if matches!(self.mode, Mode::Holding | Mode::Recovering) {
+            self.hold(obs, omega_c);
+        }
+        let stepped = (0..3).any(|i| (omega_c[i] - self.sent[i]).abs() > self.cfg.step_speed[i]);
+        self.since_step = if stepped { 0 } else { self.since_step.saturating_add(1) };
         self.sent = *omega_c;
-        found
+        report
     }
 
     fn holding(&self) -> bool {
-        self.holding
+        matches!(self.mode, Mode::Holding | Mode::Recovering)
+    }
+
+    fn desired(&mut self, t: f64, desired: Sample) -> Sample {
+        match self.mode {
+            Mode::Blending(b) => b.sample(t, &desired),
+            _ => desired,
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! the crane ends held at rest, finite and inside its joint limits. And the supervisor never acts
 //! on the paper's tests: with it on, their tracking is bit-identical to a run without it.
 
-use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
+use lsms_control::trajectory::{Blend, Row, Trajectory, Waypoint};
 use lsms_control::{Cable, Controller, Gains, Joint};
 use lsms_twin::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
 use lsms_twin::profile::{nominal_model, twin_options, ProfileKind, HARDWARE_EPSILON};
@@ -290,3 +290,75 @@ fn the_supervisor_never_acts_on_the_papers_tests() {
     }
 }
 
+
+/// A trajectory at constant rates `rate_deg` (deg/s) from `start_deg` for `duration` s, given with
+/// its rates: it starts with a velocity step from rest.
+fn velocity_step(start_deg: [f64; 3], rate_deg: [f64; 3], duration: f64) -> Trajectory {
+    let rows: Vec<Row> = (0..=4)
+        .map(|k| {
+            let t = duration * k as f64 / 4.0;
+            Row {
+                t,
+                theta: [0, 1, 2].map(|j| (start_deg[j] + rate_deg[j] * t).to_radians()),
+                theta_dot: Some(rate_deg.map(f64::to_radians)),
+            }
+        })
+        .collect();
+    Trajectory::from_rows(&rows).unwrap()
+}
+
+/// Slack recovery: a trajectory starting with a velocity step of 5°/s on every joint (within the
+/// rate limits) from rest, hardware profile, 35 kg. The step rings cable A slack at about 0.22 s;
+/// the supervisor detects it, holds and reels in, resumes once both cables are taut along a blend,
+/// and from 3 s on tracks as well as the paper's law does without it (shoulder and elbow within
+/// 0.1°; the waist's bearing friction leaves both runs about 0.1° there).
+#[test]
+fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
+    let c = crane();
+    let traj = velocity_step([0.0, -20.0, 20.0], [5.0, 5.0, -5.0], 8.0);
+    traj.check(&c.envelope, &c.limits).unwrap();
+    lsms_twin::feasibility::check_motor_limits(&c, &controller(&c), &traj).unwrap();
+    let fly_it = |supervised: bool| {
+        let mut p = plant(&c, traj.sample(0.0).theta, 35.0);
+        let mut sup = supervisor(&c);
+        fly_guarded(
+            &mut p,
+            &mut controller(&c),
+            &traj,
+            &LoopOptions::default(),
+            &mut (),
+            &mut FaultSchedule::none(),
+            if supervised { Some(&mut sup) } else { None },
+        )
+    };
+    let (bare, run) = (fly_it(false), fly_it(true));
+    assert!(bare.error.is_none() && run.error.is_none());
+    let slack = bare.ticks.iter().find(|t| t.tension.iter().any(|&x| x < 1.0));
+    assert!(slack.is_some(), "the step puts a cable slack");
+    let kinds: Vec<_> = run
+        .events
+        .iter()
+        .map(|e| match e {
+            LoopEvent::Detected { t, detection } => (*t, detection.key()),
+            LoopEvent::FaultInjected { t, .. } => (*t, "fault"),
+        })
+        .collect();
+    assert_eq!(kinds.len(), 2, "{kinds:?}");
+    assert_eq!((kinds[0].1, kinds[1].1), ("tension-lost", "resumed"), "{kinds:?}");
+    assert!(kinds[1].0 < 1.0, "resumed at {} s", kinds[1].0);
+    let worst = |r: &Run, j: usize| {
+        r.ticks
+            .iter()
+            .filter(|t| t.t >= 3.0)
+            .map(|t| t.e[j].abs().to_degrees())
+            .fold(0.0, f64::max)
+    };
+    for j in 0..3 {
+        let (b, s) = (worst(&bare, j), worst(&run, j));
+        eprintln!("joint {j}: max |e| from 3 s on {s:.4} deg (the law alone {b:.4} deg)");
+        assert!(s <= 0.1f64.max(1.1 * b), "joint {j}: {s} deg vs {b} deg");
+        if j > 0 {
+            assert!(s <= 0.1, "joint {j}: {s} deg");
+        }
+    }
+}
