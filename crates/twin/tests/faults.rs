@@ -362,3 +362,73 @@ fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
         }
     }
 }
+
+/// A dropped payload changes the multibody's mass properties both where the direct step reads them
+/// and in Rapier's bodies: after the drop, a twin stepped by Rapier's pipeline still agrees with one
+/// stepped directly (as they agree without faults), and both move away from a twin that kept its
+/// payload; the static tensions fall to the bare crane's.
+#[test]
+fn a_dropped_payload_reaches_the_direct_step_and_rapiers_bodies_alike() {
+    use lsms_twin::{Stepper, Twin};
+    let c = crane();
+    let theta0 = [0.1, 0.15, -0.2];
+    let make = |stepper: Stepper, payload_kg: f64| {
+        Twin::new(
+            &c,
+            TwinOptions {
+                physics_hz: 2000.0,
+                payload_kg,
+                stepper,
+                initial_theta: theta0,
+                ..TwinOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let mut direct = make(Stepper::Direct, 35.0);
+    let mut rapier = make(Stepper::RapierPipeline, 35.0);
+    let mut kept = make(Stepper::Direct, 35.0);
+    let bare = make(Stepper::Direct, 0.0);
+    let cmd = |k: usize| {
+        let t = k as f64 / 2000.0;
+        [0.5 * t.sin(), 10.0 * (2.0 * t).sin(), -8.0 * t.cos()]
+    };
+    for k in 0..200 {
+        for tw in [&mut direct, &mut rapier, &mut kept] {
+            tw.step(&cmd(k)).unwrap();
+        }
+    }
+    direct.drop_payload();
+    rapier.drop_payload();
+    assert!(direct
+        .events()
+        .contains(&lsms_twin::TwinEvent::PayloadDropped { kg: 35.0 }));
+    assert_eq!((direct.payload_kg(), kept.payload_kg()), (0.0, 35.0));
+    let (m_bare, _) = bare.body_mass(2);
+    assert!((direct.body_mass(2).0 - m_bare).abs() < 1e-12);
+    let mut apart = 0.0f64;
+    let mut moved = 0.0f64;
+    for k in 200..1200 {
+        for tw in [&mut direct, &mut rapier, &mut kept] {
+            tw.step(&cmd(k)).unwrap();
+        }
+        for j in 0..3 {
+            apart = apart.max((direct.state().theta[j] - rapier.state().theta[j]).abs());
+            moved = moved.max((direct.state().theta[j] - kept.state().theta[j]).abs());
+        }
+    }
+    eprintln!("after the drop: direct vs Rapier's pipeline {apart:.2e} rad, vs the twin that kept it {moved:.2e} rad");
+    assert!(apart < 1e-6, "direct and Rapier's pipeline differ by {apart} rad");
+    assert!(moved > 1e3 * apart.max(1e-9), "the drop moved the crane by only {moved} rad");
+    // At the same pose the crane without its payload needs the bare crane's static tensions.
+    let mut placed = make(Stepper::Direct, 35.0);
+    placed.drop_payload();
+    placed.set_pose(theta0).unwrap();
+    let (t_drop, t_bare) = (placed.static_tensions(), bare.static_tensions());
+    for cable in 0..2 {
+        assert!(
+            (t_drop[cable] - t_bare[cable]).abs() < 1e-9 * t_bare[cable].abs().max(1.0),
+            "{t_drop:?} vs {t_bare:?}"
+        );
+    }
+}
