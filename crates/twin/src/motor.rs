@@ -65,6 +65,8 @@ pub struct Motors {
     lag: [f64; 3],
     last_mean: [f64; 3],
     phase: [[f64; 3]; 3],
+    /// Motors stopped by a fault ([`Motors::stall`]): speed 0 from then on.
+    stalled: [bool; 3],
 }
 
 impl Motors {
@@ -84,6 +86,7 @@ impl Motors {
             lag: [0.0; 3],
             last_mean: [0.0; 3],
             phase,
+            stalled: [false; 3],
         }
     }
 
@@ -109,6 +112,33 @@ impl Motors {
     /// Advance by `dt` toward the commands `omega_c` (held over the step): the speeds at `t + dt` and
     /// their means over the step, which are what the waist and the spools turn through.
     pub fn advance(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
+        let mut step = self.advance_healthy(omega_c, t, dt);
+        for i in 0..3 {
+            if self.stalled[i] {
+                self.lag[i] = 0.0;
+                step.omega[i] = 0.0;
+                step.mean[i] = 0.0;
+            }
+        }
+        step.previous_mean = self.last_mean;
+        self.last_mean = step.mean;
+        step
+    }
+
+    /// Stall motor `motor` (0 waist, 1 spool A, 2 spool B; fault injection): it stops at once and
+    /// turns at speed 0 whatever it is commanded from now on.
+    pub fn stall(&mut self, motor: usize) {
+        self.stalled[motor] = true;
+        self.lag[motor] = 0.0;
+    }
+
+    /// Whether motor `motor` is stalled.
+    pub fn is_stalled(&self, motor: usize) -> bool {
+        self.stalled[motor]
+    }
+
+    /// [`Motors::advance`] of motors without faults (`previous_mean` left for the caller).
+    fn advance_healthy(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
         let mut out = MotorStep {
             omega: *omega_c,
             mean: *omega_c,
@@ -135,7 +165,6 @@ impl Motors {
                 out.mean[i] = mean + self.speed_error(i, t + 0.5 * dt);
             }
         }
-        self.last_mean = out.mean;
         out
     }
 

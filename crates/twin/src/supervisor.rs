@@ -1,0 +1,644 @@
+//! A fault supervisor above the paper's law: it watches what a real controller can see (the joint
+//! encoders, the motor speed readings next to its own commands, the cable tension readings of load
+//! cells at the spools), detects a fault from them, reports it once, and then holds the crane: every
+//! motor commanded to speed 0, so the spools hold their cables and the waist stands, except that a
+//! spool whose cable reads slack (below [`TAUT_N`]) reels it in at [`REEL_IN_M_S`] until it is taut
+//! again (at most [`REEL_IN_MAX_M`] in all): an arm or forearm left swinging on a slack cable after
+//! a cut of the other (the joints have no friction) is caught by its cable and damped by it.
+//! A lost tension is first taken for a slack cable: once both cables read above [`RESUME_N`] for
+//! [`RESUME_S`] the supervisor resumes tracking along a [`RecoveryBlend`] from the held pose back
+//! onto the trajectory (at most [`MAX_RECOVERIES`] times); a cable still slack after
+//! [`REEL_IN_MAX_M`] of reeling is cut, and the crane stays held. While
+//! nothing is detected it passes the law's commands through untouched (the tracking is bit-identical to a run
+//! without it).
+//!
+//! Detectors, in the order they are checked each control tick:
+//! - **implausible encoder jump**: the reading moved by more than [`JUMP_LIMIT_DEG`] beyond the
+//!   motion the measured motor speeds explain through Eq. (18)–(20) in one tick;
+//! - **frozen encoder**: the reading has not changed by a single bit while the measured motor speeds
+//!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
+//!   [`FROZEN_NOISY_S`];
+//! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`]
+//!   (a cut cable, or a slack one: the paper's law has no authority over a joint then; a cut takes
+//!   the other cable's tension down a tick later, so the first cable to go is the one reported);
+//! - **motor stall**: the measured speed away from the speed the motor's known lag and limits make
+//!   of the commands by more than a band around its speed error δ̄ (Assumption 5), for
+//!   [`STALL_S`];
+//! - **payload lost**: both tension readings fall by more than [`SUDDEN_FALL`] of their value in one
+//!   tick (neither to zero, which is a cut), unless the supervisor's own commands stepped within
+//!   [`STEP_EXPLAINS_S`] before (a trajectory starting with a velocity step rings the cables as
+//!   hard): the crane unloaded at once. (On 200 random feasible
+//!   trajectories both fell together by at most 7 % in a tick; 35 kg falling off K takes 38 % and 47 %.
+//!   The payload the static moment balance of [`lsms_control::statics`] reads from cable B's tension
+//!   is no detector: with point pulleys and the believed transitions it is off by half the payload at
+//!   some poses of Ω_s.)
+//! - **tracking lost**: a sensed joint error beyond [`TRACKING_LOST_DEG`].
+//!
+//! One tick's review does not allocate.
+
+use crate::faults::Motor;
+use crate::profile::{ProfileKind, HARDWARE_SPEED_ERROR};
+use crate::runner::Observation;
+use crate::CraneModel;
+use lsms_control::trajectory::Sample;
+use lsms_control::{AnalyticModel, Cable, Joint};
+use std::fmt;
+
+/// A reading that moves by more than this (deg) beyond the motion the motors explain in one tick is
+/// implausible (normal innovations are about the encoder noise, 0.01°).
+pub const JUMP_LIMIT_DEG: f64 = 0.5;
+/// A reading that stays bit-identical while the motors move the joint by more than this (deg, about
+/// 9 encoder quanta) is frozen.
+pub const FROZEN_MOTION_DEG: f64 = 0.05;
+/// A noisy encoder whose reading stays bit-identical for this long (s) is frozen (with 0.005° of
+/// noise on a 0.0055° quantum a live reading repeats with probability ≈ 0.3 per sample).
+pub const FROZEN_NOISY_S: f64 = 0.5;
+/// A tension reading below this (N) is a lost cable (the static tensions over Ω_s are tens of N or more).
+pub const TENSION_LOST_N: f64 = 2.0;
+/// How long (s) a tension reading must stay below [`TENSION_LOST_N`]: one tick at 400 Hz (on the
+/// paper's four tests the readings stay above 77 N).
+pub const TENSION_LOST_S: f64 = 0.0025;
+/// How long (s) a motor must stay outside its speed band to be stalled.
+pub const STALL_S: f64 = 0.0025;
+/// Fraction of both tension readings that must vanish in one tick for the payload to count as lost.
+pub const SUDDEN_FALL: f64 = 0.2;
+/// A command that changes by more than this fraction of the motor's URDF top speed in one tick is a
+/// commanded step (a trajectory starting with a velocity step): a sudden fall of the tensions within
+/// [`STEP_EXPLAINS_S`] after it is the crane answering it, not a payload falling off.
+pub const COMMAND_STEP: f64 = 0.02;
+/// How long (s) after a commanded step a sudden tension fall is taken as its answer.
+pub const STEP_EXPLAINS_S: f64 = 0.5;
+/// A sensed joint error beyond this (deg) ends tracking (Table III's worst is about 1°).
+pub const TRACKING_LOST_DEG: f64 = 5.0;
+/// While holding, a cable whose tension has read below this (N) for [`SLACK_REEL_S`] is reeled in.
+pub const TAUT_N: f64 = 2.0;
+/// How long (s) a cable must read slack before a holding spool reels it in (a payload that falls
+/// off leaves both cables slack for about 60 ms while the crane springs back).
+pub const SLACK_REEL_S: f64 = 0.1;
+/// Rate (m/s of cable) at which a holding spool reels in its slack cable.
+pub const REEL_IN_M_S: f64 = 0.025;
+/// Most cable (m) a holding spool reels in over a run (a cut cable has no end to catch).
+pub const REEL_IN_MAX_M: f64 = 0.2;
+/// A cable whose tension was lost counts as recovered once both readings stay above this (N) for
+/// [`RESUME_S`]; then tracking resumes along a blend ([`RecoveryBlend`]).
+pub const RESUME_N: f64 = 20.0;
+/// How long (s) both tensions must read above [`RESUME_N`] before tracking resumes.
+pub const RESUME_S: f64 = 0.2;
+/// Shortest blend (s) from the held crane back onto the trajectory.
+pub const BLEND_MIN_S: f64 = 2.0;
+/// Most recoveries from lost tension in one run; after them a lost tension holds the crane.
+pub const MAX_RECOVERIES: u32 = 3;
+
+/// What the supervisor knows of its motors: the velocity loops' lag and limits, and the speed error
+/// bound δ̄ of Assumption 5.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorKnowledge {
+    /// First-order lag τ (s) of the velocity loops; 0 = they follow the command at once.
+    pub tau: f64,
+    /// Speed limits (rad/s) of ω0, ω_A, ω_B.
+    pub max_speed: [f64; 3],
+    /// Acceleration limits (rad/s²).
+    pub max_accel: [f64; 3],
+    /// Speed error bounds δ̄ (rad/s), Assumption 5.
+    pub delta_bar: [f64; 3],
+}
+
+/// Everything the supervisor is told before a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupervisorConfig {
+    /// The analytic model it believes (the law's), for Eq. (18)–(20).
+    pub model: AnalyticModel,
+    /// The motors.
+    pub motors: MotorKnowledge,
+    /// Whether the encoders carry noise (then a reading that never changes is dead).
+    pub encoder_noise: bool,
+    /// Control rate (Hz) at which [`Supervisor::review`] is called.
+    pub control_hz: f64,
+    /// The joints' rate limits (rad/s), for the recovery blend.
+    pub rate_max: [f64; 3],
+    /// A change of command (rad/s) in one tick beyond which it is a commanded step ([`COMMAND_STEP`]
+    /// of the URDF's top speeds).
+    pub step_speed: [f64; 3],
+    /// Whether a lost tension that comes back (a slack cable, not a cut) is recovered from: the
+    /// slack reeled in, then tracking resumed along a blend; otherwise every fault holds for good.
+    pub recover: bool,
+}
+
+impl SupervisorConfig {
+    /// The supervisor of a profile at `control_hz`: the controller's belief `model`, the profile's
+    /// motors (15 ms lag, the URDF's limits, δ̄ of the hardware profile; ideal motors on the ideal
+    /// profile) and encoders (noisy on the hardware profile).
+    pub fn for_profile(
+        crane: &CraneModel,
+        model: AnalyticModel,
+        profile: ProfileKind,
+        control_hz: f64,
+    ) -> Self {
+        let max_speed = [
+            crane.waist.motor_max_speed,
+            crane.cables[0].motor_max_speed,
+            crane.cables[1].motor_max_speed,
+        ];
+        let max_accel = [
+            crane.waist.motor_max_accel,
+            crane.cables[0].motor_max_accel,
+            crane.cables[1].motor_max_accel,
+        ];
+        let (motors, noise) = match profile {
+            ProfileKind::Ideal => (
+                MotorKnowledge {
+                    tau: 0.0,
+                    max_speed: [f64::INFINITY; 3],
+                    max_accel: [f64::INFINITY; 3],
+                    delta_bar: [0.0; 3],
+                },
+                false,
+            ),
+            ProfileKind::Hardware => (
+                MotorKnowledge {
+                    tau: 0.015,
+                    max_speed,
+                    max_accel,
+                    delta_bar: HARDWARE_SPEED_ERROR,
+                },
+                true,
+            ),
+        };
+        SupervisorConfig {
+            model,
+            motors,
+            encoder_noise: noise,
+            control_hz,
+            rate_max: crane.limits.rate_max,
+            step_speed: max_speed.map(|w| COMMAND_STEP * w),
+            recover: true,
+        }
+    }
+}
+
+/// A fault the supervisor detected, with the figures that gave it away.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Detection {
+    /// A reading moved implausibly far in one tick.
+    EncoderJump {
+        /// The joint.
+        joint: Joint,
+        /// The unexplained part of the move (deg).
+        jump_deg: f64,
+    },
+    /// A reading froze while the joint moved.
+    EncoderFrozen {
+        /// The joint.
+        joint: Joint,
+        /// How far the motors moved the joint meanwhile (deg).
+        moved_deg: f64,
+        /// How long the reading has not changed (s).
+        for_s: f64,
+    },
+    /// A cable's tension reading vanished (cut or slack).
+    TensionLost {
+        /// The cable.
+        cable: Cable,
+        /// Its reading (N).
+        tension: f64,
+    },
+    /// A motor does not turn as commanded.
+    MotorStall {
+        /// The motor.
+        motor: Motor,
+        /// The speed its lag and limits make of the commands (rad/s).
+        expected: f64,
+        /// Its measured speed (rad/s).
+        measured: f64,
+    },
+    /// Both tensions fell at once: the payload came off.
+    PayloadLost {
+        /// The fractions of the tensions of A and B that vanished in one tick.
+        fall: [f64; 2],
+    },
+    /// Not a fault: both cables are taut again after a lost tension, and tracking resumes along a
+    /// blend from the held pose back onto the trajectory.
+    Resumed {
+        /// Length of the blend (s).
+        blend_s: f64,
+    },
+    /// A sensed joint error grew beyond [`TRACKING_LOST_DEG`].
+    TrackingLost {
+        /// The joint.
+        joint: Joint,
+        /// Its sensed error (deg).
+        error_deg: f64,
+    },
+}
+
+impl Detection {
+    /// A short name of the detection (`encoder-jump`, `tension-lost`, …) for reports.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Detection::EncoderJump { .. } => "encoder-jump",
+            Detection::EncoderFrozen { .. } => "encoder-frozen",
+            Detection::TensionLost { .. } => "tension-lost",
+            Detection::MotorStall { .. } => "motor-stall",
+            Detection::PayloadLost { .. } => "payload-lost",
+            Detection::Resumed { .. } => "resumed",
+            Detection::TrackingLost { .. } => "tracking-lost",
+        }
+    }
+}
+
+impl fmt::Display for Detection {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Detection::EncoderJump { joint, jump_deg } => write!(
+                f,
+                "{} encoder jumped {jump_deg:.3} deg in one tick beyond what the motors explain",
+                joint.name()
+            ),
+            Detection::EncoderFrozen {
+                joint,
+                moved_deg,
+                for_s,
+            } => write!(
+                f,
+                "{} encoder frozen for {for_s:.3} s while the motors moved the joint {moved_deg:.3} deg",
+                joint.name()
+            ),
+            Detection::TensionLost { cable, tension } => {
+                write!(f, "cable {cable} lost its tension ({tension:.2} N): cut or slack")
+            }
+            Detection::MotorStall {
+                motor,
+                expected,
+                measured,
+            } => write!(
+                f,
+                "motor {motor} stalled: measured {measured:.3} rad/s, expected {expected:.3} rad/s"
+            ),
+            Detection::PayloadLost { fall } => write!(
+                f,
+                "payload lost: the tensions of A and B fell by {:.0} % and {:.0} % in one tick",
+                100.0 * fall[0],
+                100.0 * fall[1]
+            ),
+            Detection::Resumed { blend_s } => write!(
+                f,
+                "both cables taut again: tracking resumes along a {blend_s:.2} s blend onto the trajectory"
+            ),
+            Detection::TrackingLost { joint, error_deg } => {
+                write!(f, "{} tracking lost: sensed error {error_deg:.2} deg", joint.name())
+            }
+        }
+    }
+}
+
+/// A supervisor above a control law: it reviews the law's commands once per control tick.
+pub trait Supervise {
+    /// Review the law's commands `omega_c` at tick time `t` (s) with the plant's observation `obs`
+    /// and the desired state `desired`; it may replace them (to hold the crane), and returns a
+    /// detection when it newly detects a fault. Only sensed quantities of `obs` may be used
+    /// (θ_sensed, ω, the tension readings), never the true θ.
+    fn review(
+        &mut self,
+        t: f64,
+        obs: &Observation,
+        desired: &Sample,
+        omega_c: &mut [f64; 3],
+    ) -> Option<Detection>;
+
+    /// Whether the supervisor has taken over (the law's commands no longer reach the motors).
+    fn holding(&self) -> bool;
+
+    /// The desired state the law is handed at `t` (s): `desired`, the reference's, unless the
+    /// supervisor re-planned it (a blend back onto the trajectory after a recovery).
+    fn desired(&mut self, _t: f64, desired: Sample) -> Sample {
+        desired
+    }
+}
+
+/// A blend from the pose θ_r where the crane was held at rest back onto the trajectory:
+/// θ_ref(t) = θ_r + s(τ) (θ_d(t) − θ_r), τ = (t − t_r)/T, s = 10τ³ − 15τ⁴ + 6τ⁵, so θ_ref starts at
+/// θ_r at rest (no velocity step, which would put the cables slack again) and meets θ_d, θ̇_d, θ̈_d at
+/// τ = 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecoveryBlend {
+    /// Start time t_r (s).
+    pub t0: f64,
+    /// Length T (s).
+    pub duration: f64,
+    /// The held pose θ_r (rad, sensed).
+    pub from: [f64; 3],
+}
+
+impl RecoveryBlend {
+    /// The blended desired state at `t` from the trajectory's `d`.
+    pub fn sample(&self, t: f64, d: &Sample) -> Sample {
+        let tau = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / self.duration;
+        let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (self.duration * self.duration);
+        let mut out = *d;
+        for j in 0..3 {
+            let gap = d.theta[j] - self.from[j];
+            out.theta[j] = self.from[j] + s * gap;
+            out.theta_dot[j] = s * d.theta_dot[j] + ds * gap;
+            out.theta_ddot[j] = s * d.theta_ddot[j] + 2.0 * ds * d.theta_dot[j] + dds * gap;
+        }
+        out
+    }
+}
+
+/// What the supervisor is doing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    /// Passing the law's commands through, detectors armed.
+    Watching,
+    /// Holding the crane for good (a fault it cannot recover from).
+    Holding,
+    /// Holding after a lost tension, reeling the slack in, waiting for both cables to be taut.
+    Recovering,
+    /// Tracking again along a blend back onto the trajectory (detectors armed).
+    Blending(RecoveryBlend),
+}
+
+/// The fault supervisor of the module docs.
+#[derive(Clone, Debug)]
+pub struct Supervisor {
+    cfg: SupervisorConfig,
+    h: f64,
+    /// The last tick's sensed angles, measured motor speeds and tension readings.
+    prev: Option<([f64; 3], [f64; 3], [f64; 2])>,
+    /// The commands sent at the last tick (held over the period since).
+    sent: [f64; 3],
+    /// The motors' expected speeds (the known lag and limits applied to the commands).
+    expected: [f64; 3],
+    stall_ticks: [u32; 3],
+    frozen_ticks: [u32; 3],
+    frozen_motion: [f64; 3],
+    tension_ticks: [u32; 2],
+    mode: Mode,
+    detection: Option<(f64, Detection)>,
+    /// Ticks since the last commanded step (saturating).
+    since_step: u32,
+    /// Ticks both cables have read taut while recovering.
+    taut_ticks: u32,
+    /// Recoveries so far.
+    recoveries: u32,
+    /// Cable reeled in while holding (m), per cable.
+    reeled: [f64; 2],
+    /// Ticks each cable has read slack while holding.
+    slack_ticks: [u32; 2],
+}
+
+impl Supervisor {
+    /// A supervisor told `cfg`, with nothing seen yet.
+    pub fn new(cfg: SupervisorConfig) -> Self {
+        Supervisor {
+            h: 1.0 / cfg.control_hz,
+            cfg,
+            prev: None,
+            sent: [0.0; 3],
+            expected: [0.0; 3],
+            stall_ticks: [0; 3],
+            frozen_ticks: [0; 3],
+            frozen_motion: [0.0; 3],
+            tension_ticks: [0; 2],
+            mode: Mode::Watching,
+            detection: None,
+            taut_ticks: 0,
+            recoveries: 0,
+            since_step: u32::MAX,
+            reeled: [0.0; 2],
+            slack_ticks: [0; 2],
+        }
+    }
+
+    /// Forget what the detectors saw (after a hold: the motors' expected speeds become the measured).
+    fn rearm(&mut self, obs: &Observation) {
+        self.prev = None;
+        self.expected = obs.omega;
+        self.stall_ticks = [0; 3];
+        self.frozen_ticks = [0; 3];
+        self.frozen_motion = [0.0; 3];
+        self.tension_ticks = [0; 2];
+    }
+
+    /// Hold the crane: every motor at 0, a cable slack for [`SLACK_REEL_S`] reeled in (at most
+    /// [`REEL_IN_MAX_M`]).
+    fn hold(&mut self, obs: &Observation, omega_c: &mut [f64; 3]) {
+        *omega_c = [0.0; 3];
+        let act = &self.cfg.model.act;
+        let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
+        let wait = self.ticks(SLACK_REEL_S);
+        for c in 0..2 {
+            let slack = obs.tension[c].is_finite() && obs.tension[c] < TAUT_N;
+            self.slack_ticks[c] = if slack { self.slack_ticks[c] + 1 } else { 0 };
+            if self.slack_ticks[c] >= wait && self.reeled[c] < REEL_IN_MAX_M {
+                // ω > 0 shortens the paid-out cable (Eq. 13: ℓ̇0 = −ω i r).
+                omega_c[1 + c] = REEL_IN_M_S / ir[c];
+                self.reeled[c] += REEL_IN_M_S * self.h;
+            }
+        }
+    }
+
+    /// The blend back onto the trajectory from the sensed pose at `t`: long enough that its extra
+    /// rate, 1.875 |θ_d − θ_r| / T at most, stays within half the joints' rate limits.
+    fn blend_from(&self, t: f64, obs: &Observation, desired: &Sample) -> RecoveryBlend {
+        let mut duration = BLEND_MIN_S;
+        for j in 0..3 {
+            let gap = (desired.theta[j] - obs.theta_sensed[j]).abs();
+            duration = duration.max(1.875 * gap / (0.5 * self.cfg.rate_max[j]));
+        }
+        RecoveryBlend {
+            t0: t,
+            duration,
+            from: obs.theta_sensed,
+        }
+    }
+
+    /// The detection that made it hold the crane, with its time (s).
+    pub fn detection(&self) -> Option<(f64, Detection)> {
+        self.detection
+    }
+
+    /// Ticks a condition lasting `s` seconds takes (at least 1).
+    fn ticks(&self, s: f64) -> u32 {
+        (s / self.h).round().max(1.0) as u32
+    }
+
+    /// Advance the motors' expected speeds over the last period under the commands sent then.
+    fn predict_motors(&mut self) {
+        let m = &self.cfg.motors;
+        let a = if m.tau > 0.0 {
+            (-self.h / m.tau).exp()
+        } else {
+            0.0
+        };
+        for i in 0..3 {
+            let target = self.sent[i].clamp(-m.max_speed[i], m.max_speed[i]);
+            let lagged = target + (self.expected[i] - target) * a;
+            let dmax = m.max_accel[i] * self.h;
+            self.expected[i] += (lagged - self.expected[i]).clamp(-dmax, dmax);
+        }
+    }
+
+    /// Every detector on this tick, in the order of the module docs.
+    fn detect(&mut self, obs: &Observation, desired: &Sample) -> Option<Detection> {
+        let th = obs.theta_sensed;
+        let omega = obs.omega;
+        self.predict_motors();
+        let prev = self.prev.replace((th, omega, obs.tension));
+        if let Some((pth, pomega, _)) = prev {
+            let mean = [0, 1, 2].map(|i| 0.5 * (pomega[i] + omega[i]));
+            let rate = self.cfg.model.joint_rates(&pth, &mean);
+            for j in Joint::ALL {
+                let k = j.index();
+                let unexplained = (th[k] - pth[k]) - rate[k] * self.h;
+                if unexplained.abs() > JUMP_LIMIT_DEG.to_radians() {
+                    return Some(Detection::EncoderJump {
+                        joint: j,
+                        jump_deg: unexplained.to_degrees(),
+                    });
+                }
+            }
+            let noisy_ticks = self.ticks(FROZEN_NOISY_S);
+            for j in Joint::ALL {
+                let k = j.index();
+                if th[k].to_bits() == pth[k].to_bits() {
+                    self.frozen_ticks[k] += 1;
+                    self.frozen_motion[k] += rate[k] * self.h;
+                } else {
+                    self.frozen_ticks[k] = 0;
+                    self.frozen_motion[k] = 0.0;
+                }
+                let moved = self.frozen_motion[k].abs() > FROZEN_MOTION_DEG.to_radians();
+                let dead = self.cfg.encoder_noise && self.frozen_ticks[k] >= noisy_ticks;
+                if self.frozen_ticks[k] > 0 && (moved || dead) {
+                    return Some(Detection::EncoderFrozen {
+                        joint: j,
+                        moved_deg: self.frozen_motion[k].to_degrees(),
+                        for_s: self.frozen_ticks[k] as f64 * self.h,
+                    });
+                }
+            }
+        }
+        let lost_ticks = self.ticks(TENSION_LOST_S);
+        for cable in Cable::ALL {
+            let c = cable.index();
+            let tn = obs.tension[c];
+            if tn.is_finite() && tn < TENSION_LOST_N {
+                self.tension_ticks[c] += 1;
+                if self.tension_ticks[c] >= lost_ticks {
+                    return Some(Detection::TensionLost {
+                        cable,
+                        tension: tn,
+                    });
+                }
+            } else {
+                self.tension_ticks[c] = 0;
+            }
+        }
+        let stall_ticks = self.ticks(STALL_S);
+        for motor in Motor::ALL {
+            let i = motor.index();
+            let m = &self.cfg.motors;
+            let band = 2.0 * m.delta_bar[i] + 0.2 * self.expected[i].abs() + 0.05;
+            if (omega[i] - self.expected[i]).abs() > band {
+                self.stall_ticks[i] += 1;
+                if self.stall_ticks[i] >= stall_ticks {
+                    return Some(Detection::MotorStall {
+                        motor,
+                        expected: self.expected[i],
+                        measured: omega[i],
+                    });
+                }
+            } else {
+                self.stall_ticks[i] = 0;
+            }
+        }
+        if let Some((_, _, pt)) = prev {
+            let fall = [0, 1].map(|c| (pt[c] - obs.tension[c]) / pt[c]);
+            let explained = self.since_step <= self.ticks(STEP_EXPLAINS_S);
+            if fall[0] > SUDDEN_FALL && fall[1] > SUDDEN_FALL && !explained {
+                return Some(Detection::PayloadLost { fall });
+            }
+        }
+        for j in Joint::ALL {
+            let e = th[j.index()] - desired.theta[j.index()];
+            if e.abs() > TRACKING_LOST_DEG.to_radians() {
+                return Some(Detection::TrackingLost {
+                    joint: j,
+                    error_deg: e.to_degrees(),
+                });
+            }
+        }
+        None
+    }
+}
+
+impl Supervise for Supervisor {
+    fn review(
+        &mut self,
+        t: f64,
+        obs: &Observation,
+        desired: &Sample,
+        omega_c: &mut [f64; 3],
+    ) -> Option<Detection> {
+        let mut report = None;
+        match self.mode {
+            Mode::Watching | Mode::Blending(_) => {
+                let target = self.desired(t, *desired);
+                if let Mode::Blending(b) = self.mode {
+                    if t >= b.t0 + b.duration {
+                        self.mode = Mode::Watching;
+                    }
+                }
+                if let Some(d) = self.detect(obs, &target) {
+                    report = Some(d);
+                    self.detection.get_or_insert((t, d));
+                    let slack = matches!(d, Detection::TensionLost { .. });
+                    self.mode = if slack && self.cfg.recover && self.recoveries < MAX_RECOVERIES {
+                        self.taut_ticks = 0;
+                        Mode::Recovering
+                    } else {
+                        Mode::Holding
+                    };
+                }
+            }
+            Mode::Holding => {}
+            Mode::Recovering => {
+                let taut = obs.tension.iter().all(|&x| x >= RESUME_N);
+                self.taut_ticks = if taut { self.taut_ticks + 1 } else { 0 };
+                if self.reeled.iter().any(|&r| r >= REEL_IN_MAX_M) {
+                    // A cable reeled in as far as the hold reels and still slack: cut.
+                    self.mode = Mode::Holding;
+                } else if self.taut_ticks >= self.ticks(RESUME_S) {
+                    let blend = self.blend_from(t, obs, desired);
+                    self.recoveries += 1;
+                    self.rearm(obs);
+                    self.mode = Mode::Blending(blend);
+                    report = Some(Detection::Resumed {
+                        blend_s: blend.duration,
+                    });
+                }
+            }
+        }
+        if matches!(self.mode, Mode::Holding | Mode::Recovering) {
+            self.hold(obs, omega_c);
+        }
+        let stepped = (0..3).any(|i| (omega_c[i] - self.sent[i]).abs() > self.cfg.step_speed[i]);
+        self.since_step = if stepped { 0 } else { self.since_step.saturating_add(1) };
+        self.sent = *omega_c;
+        report
+    }
+
+    fn holding(&self) -> bool {
+        matches!(self.mode, Mode::Holding | Mode::Recovering)
+    }
+
+    fn desired(&mut self, t: f64, desired: Sample) -> Sample {
+        match self.mode {
+            Mode::Blending(b) => b.sample(t, &desired),
+            _ => desired,
+        }
+    }
+}
