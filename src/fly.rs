@@ -4,18 +4,18 @@ use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{Controller, Gains};
 use lsms_record::{RecordOptions, Recorder, Session};
+use lsms_twin::faults::{FaultSchedule, ScheduledFault};
 use lsms_twin::profile::{
     nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
 };
-use lsms_twin::faults::{FaultSchedule, ScheduledFault};
 use lsms_twin::runner::{
     error_stats, fly_guarded, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
 };
-use lsms_twin::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_twin::suite::{
     make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
     SuiteReport, SuiteTest,
 };
+use lsms_twin::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
 use lsms_twin::{default_urdf_path, CraneModel};
 use serde_json::json;
@@ -489,6 +489,17 @@ fn events_json(events: &[LoopEvent]) -> serde_json::Value {
             LoopEvent::Detected { t, detection } => json!({"t": t, "kind": "detected",
                 "detection": detection.key(), "message": detection.to_string(),
                 "action": "hold: motors stopped, slack cables reeled in"}),
+            LoopEvent::MotorSaturated {
+                t,
+                motor,
+                commanded,
+                limit,
+            } => {
+                let name = ["0", "A", "B"][*motor];
+                json!({"t": t,
+                "kind": "motor_saturated", "motor": name,
+                "commanded_rad_s": commanded, "limit_rad_s": limit, "message": e.to_string()})
+            }
         })
         .collect::<Vec<_>>())
 }

@@ -542,7 +542,15 @@ fn bad_faults_are_refused_naming_the_flag_and_value() {
         assert_bad(&["run", "--trajectory", traj, "--fault", value], says);
     }
     assert_bad(
-        &["run", "--trajectory", traj, "--plant", "analytic", "--fault", "cut:A@3"],
+        &[
+            "run",
+            "--trajectory",
+            traj,
+            "--plant",
+            "analytic",
+            "--fault",
+            "cut:A@3",
+        ],
         "wrap cables",
     );
     assert_bad(

@@ -173,6 +173,7 @@ impl Observer for Recorder {
         let level = match event {
             lsms_twin::runner::LoopEvent::FaultInjected { .. } => "WARN",
             lsms_twin::runner::LoopEvent::Detected { .. } => "ERROR",
+            lsms_twin::runner::LoopEvent::MotorSaturated { .. } => "WARN",
         };
         let entry = rerun::TextLog::new(event.to_string()).with_level(level);
         if let Err(e) = Recorder::event(self, event.t(), entry) {

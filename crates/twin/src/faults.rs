@@ -117,8 +117,11 @@ impl FromStr for ScheduledFault {
             None => (what.trim(), None),
         };
         let joint = |x: Option<&str>| {
-            x.and_then(Joint::from_name)
-                .ok_or_else(|| bad(format!("{kind} needs a joint (waist, shoulder, elbow): {FORMS}")))
+            x.and_then(Joint::from_name).ok_or_else(|| {
+                bad(format!(
+                    "{kind} needs a joint (waist, shoulder, elbow): {FORMS}"
+                ))
+            })
         };
         let fault = match kind {
             "cut" => Fault::Cut(
@@ -271,7 +274,10 @@ mod tests {
         assert_eq!(s.next_due(2.9), None);
         assert_eq!(s.next_due(3.1).unwrap().fault, Fault::PayloadDrop);
         assert_eq!(s.next_due(100.0), None);
-        assert_eq!(s.rewound().next_due(1.0).unwrap().fault, Fault::Cut(Cable::A));
+        assert_eq!(
+            s.rewound().next_due(1.0).unwrap().fault,
+            Fault::Cut(Cable::A)
+        );
         assert!(s.check_within(0.0, 3.0).is_ok());
         assert_eq!(s.check_within(0.0, 2.0).unwrap_err().t, 3.0);
         assert_eq!(s.check_within(1.5, 5.0).unwrap_err().t, 1.0);

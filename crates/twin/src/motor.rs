@@ -137,6 +137,15 @@ impl Motors {
         self.stalled[motor]
     }
 
+    /// The speed limits (rad/s) the motors saturate at, for the lagged model (URDF `<lsms>`); the
+    /// ideal model has none.
+    pub fn speed_limits(&self) -> Option<[f64; 3]> {
+        match self.model {
+            MotorModel::Ideal => None,
+            MotorModel::FirstOrder { .. } => Some(self.max_speed),
+        }
+    }
+
     /// [`Motors::advance`] of motors without faults (`previous_mean` left for the caller).
     fn advance_healthy(&mut self, omega_c: &[f64; 3], t: f64, dt: f64) -> MotorStep {
         let mut out = MotorStep {

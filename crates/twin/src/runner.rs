@@ -80,7 +80,9 @@ pub enum PlantError {
     #[error("analytic plant: non-finite joint angle {0:?}")]
     NonFinite([f64; 3]),
     /// The plant cannot take this fault (faults are injected in the twin with wrap cables).
-    #[error("fault {0}: this plant cannot take it (faults are injected in the twin with wrap cables)")]
+    #[error(
+        "fault {0}: this plant cannot take it (faults are injected in the twin with wrap cables)"
+    )]
     FaultUnsupported(Fault),
 }
 
@@ -98,6 +100,10 @@ pub trait Plant {
     /// Inject `fault` now (between steps); plants without fault injection refuse.
     fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
         Err(PlantError::FaultUnsupported(*fault))
+    }
+    /// The speeds (rad/s) at which the plant's motors saturate, if they do.
+    fn motor_speed_limits(&self) -> Option<[f64; 3]> {
+        None
     }
 }
 
@@ -378,13 +384,28 @@ pub enum LoopEvent {
         /// What it detected.
         detection: Detection,
     },
+    /// The law commanded motor `motor` (0 waist, 1 spool A, 2 spool B) beyond the speed it
+    /// saturates at, at the control tick at `t` (s), after ticks within it: the motor delivers only
+    /// its limit, so the paper's loop no longer acts as designed.
+    MotorSaturated {
+        /// Time of the tick (s).
+        t: f64,
+        /// The motor.
+        motor: usize,
+        /// The command (rad/s).
+        commanded: f64,
+        /// The motor's speed limit (rad/s).
+        limit: f64,
+    },
 }
 
 impl LoopEvent {
     /// Time of the event (s).
     pub fn t(&self) -> f64 {
         match self {
-            LoopEvent::FaultInjected { t, .. } | LoopEvent::Detected { t, .. } => *t,
+            LoopEvent::FaultInjected { t, .. }
+            | LoopEvent::Detected { t, .. }
+            | LoopEvent::MotorSaturated { t, .. } => *t,
         }
     }
 }
@@ -404,6 +425,16 @@ impl std::fmt::Display for LoopEvent {
                 "t = {t:.4} s: supervisor detected {}: {detection}; holding the crane (motors stopped)",
                 detection.key()
             ),
+            LoopEvent::MotorSaturated {
+                t,
+                motor,
+                commanded,
+                limit,
+            } => write!(
+                f,
+                "t = {t:.4} s: motor {} saturated: commanded {commanded:.1} rad/s, limit {limit:.1} rad/s",
+                MOTOR_NAMES[*motor]
+            ),
         }
     }
 }
@@ -411,6 +442,13 @@ impl std::fmt::Display for LoopEvent {
 /// Most supervisor events kept in one run: a detection and a resumption per recovery from a lost
 /// tension ([`crate::supervisor::MAX_RECOVERIES`]), and the detection that holds the crane for good.
 const MAX_DETECTIONS: usize = 2 * crate::supervisor::MAX_RECOVERIES as usize + 2;
+
+/// Most motor-saturation events kept in one run (each is the start of a stretch of saturated
+/// commands of one motor).
+const MAX_SATURATIONS: usize = 32;
+
+/// Names of the motors in events: waist, spool A, spool B.
+const MOTOR_NAMES: [&str; 3] = ["0 (waist)", "A", "B"];
 
 /// A finished (or stopped) run: the log, the error that stopped it, if any, and its events.
 #[derive(Debug)]
@@ -530,7 +568,9 @@ pub fn fly_guarded(
     }
     let n_steps = steps as usize;
     let mut ticks = Vec::with_capacity(n_steps / sub + 1);
-    let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS);
+    let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS + MAX_SATURATIONS);
+    let limits = plant.motor_speed_limits();
+    let mut saturated = [false; 3];
     let mut omega_c = [0.0; 3];
     let mut tick_t = t0;
     for k in 0..=n_steps {
@@ -562,6 +602,22 @@ pub fn fly_guarded(
                 guard,
                 &mut events,
             );
+            if let Some(limit) = limits {
+                for i in 0..3 {
+                    let now = !(omega_c[i].abs() <= limit[i]);
+                    if now && !saturated[i] {
+                        let e = LoopEvent::MotorSaturated {
+                            t: tick_t,
+                            motor: i,
+                            commanded: omega_c[i],
+                            limit: limit[i],
+                        };
+                        push_event(&mut events, e);
+                        observer.event(&e, &*plant);
+                    }
+                    saturated[i] = now;
+                }
+            }
         }
         if k == n_steps {
             break;
@@ -798,6 +854,9 @@ impl Driven for TwinPlant {
 impl Plant for TwinPlant {
     fn dt(&self) -> f64 {
         self.twin.dt()
+    }
+    fn motor_speed_limits(&self) -> Option<[f64; 3]> {
+        self.twin.motor_speed_limits()
     }
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(self.twin.step(omega_c)?)

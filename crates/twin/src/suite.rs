@@ -3,14 +3,14 @@
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
 use crate::beads::{BeadOptions, BeadTwin};
+use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
-use crate::faults::{FaultSchedule, ScheduledFault};
-use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use crate::runner::{
-    error_stats, fly_guarded, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions, Observer,
-    Plant, Run, RunError, Switch, TwinPlant,
+    error_stats, fly_guarded, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions,
+    Observer, Plant, Run, RunError, Switch, TwinPlant,
 };
+use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use crate::twin::{TwinError, TwinOptions};
 use crate::CraneModel;
 use lsms_control::trajectory::{Blend, Limits, Trajectory, TrajectoryError, Waypoint};

@@ -528,10 +528,7 @@ impl Supervisor {
             if tn.is_finite() && tn < TENSION_LOST_N {
                 self.tension_ticks[c] += 1;
                 if self.tension_ticks[c] >= lost_ticks {
-                    return Some(Detection::TensionLost {
-                        cable,
-                        tension: tn,
-                    });
+                    return Some(Detection::TensionLost { cable, tension: tn });
                 }
             } else {
                 self.tension_ticks[c] = 0;
@@ -626,7 +623,11 @@ impl Supervise for Supervisor {
             self.hold(obs, omega_c);
         }
         let stepped = (0..3).any(|i| (omega_c[i] - self.sent[i]).abs() > self.cfg.step_speed[i]);
-        self.since_step = if stepped { 0 } else { self.since_step.saturating_add(1) };
+        self.since_step = if stepped {
+            0
+        } else {
+            self.since_step.saturating_add(1)
+        };
         self.sent = *omega_c;
         report
     }

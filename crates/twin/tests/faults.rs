@@ -120,17 +120,24 @@ fn check_fault_run_with(
         "{fault}: {:?}",
         run.events
     );
-    let (t_det, det) = run.detection().unwrap_or_else(|| panic!("{fault}: not detected"));
+    let (t_det, det) = run
+        .detection()
+        .unwrap_or_else(|| panic!("{fault}: not detected"));
     let delay = t_det - T_FAULT;
     assert!(
         (0.0..=bound).contains(&delay),
         "{fault}: detected {delay} s after the fault (bound {bound} s)"
     );
     assert!(expect(&det), "{fault}: detected as {det}");
-    let limits = [Joint::Waist, Joint::Shoulder, Joint::Elbow].map(|j| p.twin.model().joint_limits(j));
+    let limits =
+        [Joint::Waist, Joint::Shoulder, Joint::Elbow].map(|j| p.twin.model().joint_limits(j));
     for t in &run.ticks {
         assert!(
-            t.theta.iter().chain(&t.omega).chain(&t.omega_c).all(|x| x.is_finite()),
+            t.theta
+                .iter()
+                .chain(&t.omega)
+                .chain(&t.omega_c)
+                .all(|x| x.is_finite()),
             "{fault}: non-finite tick at {}",
             t.t
         );
@@ -143,7 +150,11 @@ fn check_fault_run_with(
             );
         }
         if t.t > t_det {
-            assert_eq!(t.omega_c[0], 0.0, "{fault}: the supervisor holds the waist at {}", t.t);
+            assert_eq!(
+                t.omega_c[0], 0.0,
+                "{fault}: the supervisor holds the waist at {}",
+                t.t
+            );
         }
     }
     let end = run.ticks.last().unwrap().t;
@@ -290,7 +301,6 @@ fn the_supervisor_never_acts_on_the_papers_tests() {
     }
 }
 
-
 /// A trajectory at constant rates `rate_deg` (deg/s) from `start_deg` for `duration` s, given with
 /// its rates: it starts with a velocity step from rest.
 fn velocity_step(start_deg: [f64; 3], rate_deg: [f64; 3], duration: f64) -> Trajectory {
@@ -333,18 +343,26 @@ fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
     };
     let (bare, run) = (fly_it(false), fly_it(true));
     assert!(bare.error.is_none() && run.error.is_none());
-    let slack = bare.ticks.iter().find(|t| t.tension.iter().any(|&x| x < 1.0));
+    let slack = bare
+        .ticks
+        .iter()
+        .find(|t| t.tension.iter().any(|&x| x < 1.0));
     assert!(slack.is_some(), "the step puts a cable slack");
     let kinds: Vec<_> = run
         .events
         .iter()
-        .map(|e| match e {
-            LoopEvent::Detected { t, detection } => (*t, detection.key()),
-            LoopEvent::FaultInjected { t, .. } => (*t, "fault"),
+        .filter_map(|e| match e {
+            LoopEvent::Detected { t, detection } => Some((*t, detection.key())),
+            LoopEvent::FaultInjected { t, .. } => Some((*t, "fault")),
+            LoopEvent::MotorSaturated { .. } => None,
         })
         .collect();
     assert_eq!(kinds.len(), 2, "{kinds:?}");
-    assert_eq!((kinds[0].1, kinds[1].1), ("tension-lost", "resumed"), "{kinds:?}");
+    assert_eq!(
+        (kinds[0].1, kinds[1].1),
+        ("tension-lost", "resumed"),
+        "{kinds:?}"
+    );
     assert!(kinds[1].0 < 1.0, "resumed at {} s", kinds[1].0);
     let worst = |r: &Run, j: usize| {
         r.ticks
@@ -418,8 +436,14 @@ fn a_dropped_payload_reaches_the_direct_step_and_rapiers_bodies_alike() {
         }
     }
     eprintln!("after the drop: direct vs Rapier's pipeline {apart:.2e} rad, vs the twin that kept it {moved:.2e} rad");
-    assert!(apart < 1e-6, "direct and Rapier's pipeline differ by {apart} rad");
-    assert!(moved > 1e3 * apart.max(1e-9), "the drop moved the crane by only {moved} rad");
+    assert!(
+        apart < 1e-6,
+        "direct and Rapier's pipeline differ by {apart} rad"
+    );
+    assert!(
+        moved > 1e3 * apart.max(1e-9),
+        "the drop moved the crane by only {moved} rad"
+    );
     // At the same pose the crane without its payload needs the bare crane's static tensions.
     let mut placed = make(Stepper::Direct, 35.0);
     placed.drop_payload();

@@ -189,7 +189,13 @@ fn soak(n: usize) -> Soak {
             delta[0] = delta[0].max(dw[0].abs());
             delta[1] = delta[1].max(dw[1].hypot(dw[2]));
         }
-        let measured1 = theorem1(ctl.model.act.i0, ctl.gains.kappa0, delta[0], THEOREM_MU, 0.0);
+        let measured1 = theorem1(
+            ctl.model.act.i0,
+            ctl.gains.kappa0,
+            delta[0],
+            THEOREM_MU,
+            0.0,
+        );
         let measured2 = theorem2_for(
             &ctl,
             &c.envelope,
@@ -210,8 +216,9 @@ fn soak(n: usize) -> Soak {
             );
         }
         if let Some((t, det)) = run.detection() {
-            out.failures
-                .push(format!("{tag}: the supervisor acted at t = {t:.4} s: {det}"));
+            out.failures.push(format!(
+                "{tag}: the supervisor acted at t = {t:.4} s: {det}"
+            ));
             continue;
         }
         if !(t2.conditions_met && t2.gain_ratio_ok && t1.conditions_met) {
@@ -242,8 +249,9 @@ fn soak(n: usize) -> Soak {
         let ratio = (e0 / measured1.ultimate_bound).max(e12 / measured2.ultimate_bound);
         out.worst_ratio = out.worst_ratio.max(ratio);
         if ratio > WORST_RATIO {
-            out.failures
-                .push(format!("{tag}: errors {ratio:.2} times the Theorem 1-2 bounds"));
+            out.failures.push(format!(
+                "{tag}: errors {ratio:.2} times the Theorem 1-2 bounds"
+            ));
         }
     }
     out

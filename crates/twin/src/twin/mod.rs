@@ -327,6 +327,11 @@ impl Twin {
         self.model.options()
     }
 
+    /// The motors' speed limits (rad/s), where the motor model has them ([`Motors::speed_limits`]).
+    pub fn motor_speed_limits(&self) -> Option<[f64; 3]> {
+        self.data.motors.speed_limits()
+    }
+
     /// Events of the last step (or of construction / [`Twin::set_pose`]).
     pub fn events(&self) -> &[TwinEvent] {
         self.data.events()

@@ -358,7 +358,8 @@ fn build_bodies(world: &mut PhysicsWorld, crane: &CraneModel, opts: &TwinOptions
         let mut com = li.com;
         let mut inertia = inertia_matrix(li);
         if b == 2 && opts.payload_kg > 0.0 {
-            (m, com, inertia) = with_payload(m, &com, &inertia, &crane.point(Point::K), opts.payload_kg);
+            (m, com, inertia) =
+                with_payload(m, &com, &inertia, &crane.point(Point::K), opts.payload_kg);
         }
         mass[b] = m;
         com_local[b] = Point3::from(com);
