@@ -123,13 +123,23 @@ pub struct FlyArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct ScenarioArgs {
     /// Payload at K (kg, 0 to 1000).
-    #[arg(long, value_name = "KG", default_value_t = 35.0)]
+    #[arg(
+        long,
+        value_name = "KG",
+        default_value_t = 35.0,
+        allow_hyphen_values = true
+    )]
     pub payload: f64,
     /// Gravity: lunar, mars, earth, or a value in m/s² (0 to 30).
-    #[arg(long, value_name = "G", default_value = "lunar")]
+    #[arg(
+        long,
+        value_name = "G",
+        default_value = "lunar",
+        allow_hyphen_values = true
+    )]
     pub gravity: String,
     /// Physics rate of the plant (Hz, 400 to 100000; default lsms_twin::suite::PLANT_HZ).
-    #[arg(long = "physics-hz", value_name = "HZ")]
+    #[arg(long = "physics-hz", value_name = "HZ", allow_hyphen_values = true)]
     pub physics_hz: Option<f64>,
 }
 
@@ -139,7 +149,7 @@ impl ScenarioArgs {
         if !(self.payload.is_finite() && (0.0..=1000.0).contains(&self.payload)) {
             return Err(Failure(format!(
                 "--payload {} must be a mass in [0, 1000] kg",
-                self.payload
+                lsms_control::short_num(self.payload)
             )));
         }
         let gravity = match self.gravity.trim().to_ascii_lowercase().as_str() {
@@ -147,7 +157,8 @@ impl ScenarioArgs {
             "mars" => MARS_GRAVITY,
             "earth" => EARTH_GRAVITY,
             other => match other.parse::<f64>() {
-                Ok(g) if g.is_finite() && (0.0..=30.0).contains(&g) => g,
+                // `+ 0.0`: a gravity of -0 is 0.
+                Ok(g) if g.is_finite() && (0.0..=30.0).contains(&g) => g + 0.0,
                 _ => {
                     return Err(Failure(format!(
                         "--gravity {}: expected lunar, mars, earth or m/s² in [0, 30]",
@@ -159,13 +170,14 @@ impl ScenarioArgs {
         if let Some(hz) = self.physics_hz {
             if !(400.0..=100_000.0).contains(&hz) {
                 return Err(Failure(format!(
-                    "--physics-hz {hz} must be in [400, 100000] Hz"
+                    "--physics-hz {} must be in [400, 100000] Hz",
+                    lsms_control::short_num(hz)
                 )));
             }
         }
         let physics_hz = self.physics_hz;
         Ok(Scenario {
-            payload_kg: self.payload,
+            payload_kg: self.payload + 0.0,
             gravity,
             physics_hz,
         })
@@ -196,8 +208,8 @@ pub struct SuiteArgs {
     /// Write PNG figures shaped like Figs. 5–8 to DIR/fig<N>_<test>.png.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
-    /// Compress the tests' time by this factor (1 = the full tests of a few minutes each).
-    #[arg(long, default_value_t = 1.0)]
+    /// Compress the tests' time by this factor (0.001 to 1; 1 = the full tests of a few minutes each).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub time_scale: f64,
     #[command(flatten)]
     pub fly: FlyArgs,
@@ -215,6 +227,31 @@ pub struct RunArgs {
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub fly: FlyArgs,
+}
+
+/// Smallest `--time-scale` (a test compressed 1000 times: the waist test in 0.15 s).
+pub const MIN_TIME_SCALE: f64 = 1e-3;
+
+/// Check `--time-scale`: in [[`MIN_TIME_SCALE`], 1].
+pub(crate) fn time_scale(v: f64) -> Result<f64, Failure> {
+    if v.is_finite() && (MIN_TIME_SCALE..=1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Failure(format!(
+            "--time-scale {} must be in [{MIN_TIME_SCALE}, 1]",
+            lsms_control::short_num(v)
+        )))
+    }
+}
+
+/// The one error line of a command that failed with `session` open: what it recorded is kept in
+/// `<stem>.failed.rrd` (the target is left as it was), and the line names that file.
+pub(crate) fn fail(session: Option<Session>, msg: String) -> Failure {
+    match session.map(Session::abandon) {
+        Some(Ok(Some(p))) => Failure(format!("{msg} (its recording is in {})", p.display())),
+        Some(Err(e)) => Failure(format!("{msg} (and keeping its recording failed: {e})")),
+        _ => Failure(msg),
+    }
 }
 
 /// The pieces of one flight: model, controller, plant.
@@ -391,7 +428,8 @@ impl SuiteHooks for CliHooks<'_> {
         if let Some(r) = self.recorder.take() {
             r.finish(Some(run)).map_err(|e| e.to_string())?;
         }
-        if let Some(dir) = self.plots {
+        // A test that stopped on an error writes no figure and no log (the command fails).
+        if let (Some(dir), None) = (self.plots, &run.error) {
             lsms_record::figures::write_suite_figure(dir, test, &run.ticks)
                 .map_err(|e| e.to_string())?;
         }
@@ -460,12 +498,7 @@ fn fly_one(
 
 /// `lsms suite`.
 pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0 && a.time_scale <= 1.0) {
-        return Err(Failure(format!(
-            "--time-scale {} must be in (0, 1]",
-            a.time_scale
-        )));
-    }
+    time_scale(a.time_scale)?;
     let mut s = setup(&a.fly)?;
     let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {
@@ -496,12 +529,18 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         progress: progress("", 0.0),
         recorder: None,
     };
-    let report =
-        run_suite(&s.model, &opts, &mut s.controller, &mut hooks).map_err(|e| match e {
-            // A refused trajectory is reported as the trajectory's own error.
-            SuiteError::Trajectory { source, .. } => Failure(source.to_string()),
-            other => Failure(other.to_string()),
-        })?;
+    let report = match run_suite(&s.model, &opts, &mut s.controller, &mut hooks) {
+        Ok(r) => r,
+        Err(e) => {
+            let msg = match e {
+                // A refused trajectory is reported as the trajectory's own error.
+                SuiteError::Trajectory { source, .. } => source.to_string(),
+                other => other.to_string(),
+            };
+            drop(hooks);
+            return Err(fail(session, msg));
+        }
+    };
     if let Some(ses) = session {
         ses.close()?;
     }
@@ -646,22 +685,43 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
 pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
     let text = lsms_twin::files::read_input(path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
-    lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))
+    let traj = lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
+        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    // A run logs every control tick: refuse one longer than the runner allows before it starts.
+    let max = lsms_twin::runner::max_duration(LoopOptions::default().control_hz);
+    if !(traj.duration() <= max) {
+        let n = lsms_control::short_num;
+        return Err(Failure(format!(
+            "{}: the trajectory lasts {} s (t = {} to {} s); a run may last at most {max:.0} s ({} control ticks)",
+            path.display(),
+            n(traj.duration()),
+            n(traj.start_time()),
+            n(traj.end_time()),
+            lsms_twin::runner::MAX_TICKS
+        )));
+    }
+    Ok(traj)
 }
 
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
     let mut s = setup(&a.fly)?;
     let session = Session::open(&a.fly.record_options())?;
+    // A refused trajectory is logged as an event of its own recording (kept in <stem>.failed.rrd).
+    let refuse = |session: Option<Session>, model: &CraneModel, msg: String| {
+        if let Some(ses) = &session {
+            if let Err(e) = ses.refused("run", model, &msg) {
+                return fail(
+                    session,
+                    format!("{msg} (and recording the refusal failed: {e})"),
+                );
+            }
+        }
+        fail(session, msg)
+    };
     let traj = match read_trajectory(&a.trajectory, &s.model) {
         Ok(t) => t,
-        Err(e) => {
-            if let Some(ses) = &session {
-                ses.refused("run", &s.model, &e.0)?;
-            }
-            return Err(e);
-        }
+        Err(e) => return Err(refuse(session, &s.model, e.0)),
     };
     if lsms_twin::suite::motors_limited(s.kind, s.plant) {
         if let Err(e) = lsms_twin::feasibility::check_motor_limits(&s.model, &s.controller, &traj) {
@@ -669,21 +729,22 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
                 "{}: the motors cannot fly this trajectory: {e}",
                 a.trajectory.display()
             );
-            if let Some(ses) = &session {
-                ses.refused("run", &s.model, &msg)?;
-            }
-            return Err(Failure(msg));
+            return Err(refuse(session, &s.model, msg));
         }
     }
-    let run = fly_one(&mut s, &traj, "run", session.as_ref())?;
+    let run = match fly_one(&mut s, &traj, "run", session.as_ref()) {
+        Ok(r) => r,
+        Err(e) => return Err(fail(session, e.0)),
+    };
+    // A run that stopped on an error writes no log and replaces no recording: the command fails.
+    if let Some(e) = &run.error {
+        return Err(fail(session, format!("{}: {e}", a.trajectory.display())));
+    }
     if let Some(ses) = session {
         ses.close()?;
     }
     if let Some(path) = &a.csv {
         write_csv(path, &run.ticks)?;
-    }
-    if let Some(e) = &run.error {
-        return Err(Failure(e.to_string()));
     }
     let st = error_stats(&run.ticks, traj.start_time());
     if a.fly.json {

@@ -89,25 +89,25 @@ enum Cmd {
         #[arg(long, value_enum)]
         joint: Joint,
         /// First angle (deg).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         from: f64,
         /// Last angle (deg).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         to: f64,
-        /// Step (deg, > 0).
-        #[arg(long)]
+        /// Step (deg, > 0; at most 10⁶ rows).
+        #[arg(long, allow_hyphen_values = true)]
         step: f64,
         /// Shoulder angle held while the elbow is swept (deg).
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         theta1: f64,
         /// Elbow angle held while the shoulder is swept (deg).
-        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         theta2: f64,
         /// URDF of the crane (default: the built-in assets/lsms.urdf).
         #[arg(long)]
         urdf: Option<PathBuf>,
         /// Pulley radius (m) of the twin's columns instead of the URDF's (0 = point pulleys).
-        #[arg(long = "pulley-radius")]
+        #[arg(long = "pulley-radius", allow_hyphen_values = true)]
         pulley_radius: Option<f64>,
         /// Cable geometry of the analytic columns: point pulleys, or sheaves of the URDF's radii
         /// (of --pulley-radius when given).
@@ -124,21 +124,21 @@ enum Cmd {
         /// Measured θ1* (deg).
         #[arg(
             long = "theta1-star",
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             required_unless_present = "from_validate"
         )]
         theta1_star: Option<f64>,
         /// Measured θ2* (deg).
         #[arg(
             long = "theta2-star",
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             required_unless_present = "from_validate"
         )]
         theta2_star: Option<f64>,
         /// Measured θ2** (deg).
         #[arg(
             long = "theta2-star2",
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             required_unless_present = "from_validate"
         )]
         theta2_star2: Option<f64>,
@@ -176,7 +176,10 @@ fn finite_arg(name: &str, v: f64) -> Result<f64, Failure> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Failure(format!("--{name} {v} is not a finite number")))
+        Err(Failure(format!(
+            "--{name} {} is not a finite number",
+            lsms_control::short_num(v)
+        )))
     }
 }
 
@@ -190,7 +193,8 @@ fn in_envelope(model: &CraneModel, joint: usize, name: &str, deg: f64) -> Result
     let joint_name = ["waist", "shoulder", "elbow"][joint];
     if deg < lo - 1e-9 || deg > hi + 1e-9 {
         return Err(Failure(format!(
-            "--{name} {deg} deg: the {joint_name} angle is outside the safe envelope [{lo:.2}, {hi:.2}] deg"
+            "--{name} {} deg: the {joint_name} angle is outside the safe envelope [{lo:.2}, {hi:.2}] deg",
+            lsms_control::short_num(deg)
         )));
     }
     Ok(deg.to_radians())
@@ -314,19 +318,25 @@ fn sweep(
     let t1 = in_envelope(&model, 1, "theta1", theta1)?;
     let t2 = in_envelope(&model, 2, "theta2", theta2)?;
     finite_arg("step", step)?;
+    let n = lsms_control::short_num;
     if step <= 0.0 {
-        return Err(Failure(format!("--step {step} must be positive")));
+        return Err(Failure(format!("--step {} must be positive", n(step))));
     }
     if (to - from).abs() / step > MAX_SWEEP_ROWS {
         return Err(Failure(format!(
-            "--step {step}: {:.0} rows; a sweep prints at most {MAX_SWEEP_ROWS} (use a larger step)",
-            (to - from).abs() / step
+            "--step {}: {} rows; a sweep prints at most {MAX_SWEEP_ROWS} (use a larger step)",
+            n(step),
+            n(((to - from).abs() / step).round())
         )));
     }
+    // `+ 0.0`: a radius of -0 is 0.
+    let pulley_radius = pulley_radius.map(|r| r + 0.0);
+    let max_r = validate::MAX_PULLEY_RADIUS;
     if let Some(r) = pulley_radius {
-        if !(r.is_finite() && r >= 0.0) {
+        if !(r.is_finite() && (0.0..=max_r).contains(&r)) {
             return Err(Failure(format!(
-                "--pulley-radius {r} must be a length >= 0 (m)"
+                "--pulley-radius {} must be a length in [0, {max_r}] m",
+                n(r)
             )));
         }
     }
@@ -341,7 +351,11 @@ fn sweep(
             pulley_radius,
             ..Default::default()
         },
-    )?;
+    )
+    .map_err(|e| match pulley_radius {
+        Some(r) => Failure(format!("--pulley-radius {} m: {e}", n(r))),
+        None => Failure(e.to_string()),
+    })?;
     let n = ((to - from).abs() / step + 1e-9).floor() as usize;
     let dir = if to >= from { 1.0 } else { -1.0 };
     if csv {
@@ -439,6 +453,7 @@ fn calibrate_targets(
 
 fn calibrate(
     targets_deg: [f64; 3],
+    from_flags: bool,
     model: fly::ModelArg,
     out: &PathBuf,
     urdf: &Option<PathBuf>,
@@ -446,6 +461,16 @@ fn calibrate(
     let path = urdf.clone().unwrap_or_else(default_urdf_path);
     let text = lsms_twin::files::read_input(&path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    if from_flags {
+        let crane = CraneModel::from_urdf_str(&text)
+            .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        for (k, (name, joint)) in [("theta1-star", 1), ("theta2-star", 2), ("theta2-star2", 2)]
+            .into_iter()
+            .enumerate()
+        {
+            in_envelope(&crane, joint, name, targets_deg[k])?;
+        }
+    }
     let targets = Transitions {
         theta1_star: targets_deg[0].to_radians(),
         theta2_star: targets_deg[1].to_radians(),
@@ -477,8 +502,40 @@ fn calibrate(
     Ok(())
 }
 
+/// Parse the command line; a usage error is one line on stderr and exit code 2 (help and version
+/// are printed as clap prints them).
+fn parse_cli() -> Result<Cli, ExitCode> {
+    use clap::error::ErrorKind;
+    match Cli::try_parse() {
+        Ok(cli) => Ok(cli),
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                // clap's first paragraph says what is wrong; usage and tips follow a blank line.
+                let text = e.render().to_string();
+                let first: Vec<&str> = text
+                    .lines()
+                    .take_while(|l| !l.trim().is_empty())
+                    .map(str::trim)
+                    .collect();
+                let msg = first.join(" ");
+                eprintln!(
+                    "error: {} (see lsms --help)",
+                    msg.strip_prefix("error: ").unwrap_or(&msg)
+                );
+                Err(ExitCode::from(2))
+            }
+        },
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match parse_cli() {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
     let result = match &cli.cmd {
         Cmd::Suite(a) => fly::suite(a),
         Cmd::Run(a) => fly::run(a),
@@ -518,7 +575,7 @@ fn main() -> ExitCode {
             [*theta1_star, *theta2_star, *theta2_star2],
             from_validate.as_deref(),
         )
-        .and_then(|t| calibrate(t, *model, out, urdf)),
+        .and_then(|t| calibrate(t, from_validate.is_none(), *model, out, urdf)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -51,8 +51,8 @@ pub enum MonteCarloCmd {
 /// The flags of a study (and of `--rerun`).
 #[derive(clap::Args)]
 pub struct StudyArgs {
-    /// Number of runs of the study (1 to 100,000,000).
-    #[arg(long, default_value_t = 1000)]
+    /// Number of runs of the study (1 to 2,000,000).
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true)]
     pub runs: u64,
     /// The paper's test every run flies (default: all joints, 180 s).
     #[arg(long, value_enum, conflicts_with = "trajectory")]
@@ -64,26 +64,31 @@ pub struct StudyArgs {
     /// of the nominal URDF's radii.
     #[arg(long, value_enum, default_value = "point")]
     pub model: crate::fly::ModelArg,
-    /// Compress the test's time by this factor (1 = the paper's test; for short studies).
-    #[arg(long = "time-scale", default_value_t = 1.0)]
+    /// Compress the test's time by this factor (0.001 to 1; 1 = the paper's test; for short studies).
+    #[arg(long = "time-scale", default_value_t = 1.0, allow_hyphen_values = true)]
     pub time_scale: f64,
     /// Dispersions (TOML; default: the built-in ones of docs/montecarlo.md).
     #[arg(long, value_name = "FILE.toml")]
     pub dispersions: Option<PathBuf>,
     /// Seed of the study: run k depends on (seed, k) only.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     pub seed: u64,
     /// Output directory.
     #[arg(long, value_name = "DIR", default_value = "montecarlo")]
     pub out: PathBuf,
-    /// Worker threads (default: every core).
-    #[arg(long, value_name = "J")]
+    /// Worker threads (1 to 1024; default: every core).
+    #[arg(long, value_name = "J", allow_hyphen_values = true)]
     pub jobs: Option<usize>,
     /// Compute only shard I of N (a deterministic slice of the runs) into DIR/part-I.parquet.
-    #[arg(long, value_name = "I/N", conflicts_with = "rerun")]
+    #[arg(
+        long,
+        value_name = "I/N",
+        conflicts_with = "rerun",
+        allow_hyphen_values = true
+    )]
     pub shard: Option<String>,
     /// Fly run K alone again (bit-identical to its row in the study), and print its row.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub rerun: Option<u64>,
     /// With --rerun: write a Rerun recording of the run to FILE (.rrd).
     #[arg(long, value_name = "FILE", requires = "rerun")]
@@ -120,12 +125,7 @@ fn fnv(bytes: &[u8]) -> u64 {
 
 /// The study the flags describe, every input checked, and its metadata.
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0 && a.time_scale <= 1.0) {
-        return Err(Failure(format!(
-            "--time-scale {} must be in (0, 1]",
-            a.time_scale
-        )));
-    }
+    crate::fly::time_scale(a.time_scale)?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
     let text = lsms_twin::files::read_input(&path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
@@ -272,6 +272,13 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
         .as_deref()
         .map(|s| Shard::parse(s, a.runs))
         .transpose()?;
+    let max_runs = lsms_montecarlo::run::MAX_RUNS;
+    if a.runs == 0 || a.runs > max_runs {
+        return Err(Failure(format!(
+            "--runs {} must be in [1, {max_runs}]",
+            a.runs
+        )));
+    }
     if let Some(k) = a.rerun {
         if k >= a.runs {
             return Err(Failure(format!(
@@ -464,12 +471,23 @@ fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
     let flight = study.fly(k, &mut obs);
     finish(&obs.progress);
     if let Some(r) = obs.recorder.take() {
-        r.finish(flight.run.as_ref())?;
+        if let Err(e) = r.finish(flight.run.as_ref()) {
+            return Err(crate::fly::fail(session, e.to_string()));
+        }
     }
-    if let Some(ses) = session {
-        ses.close()?;
-    }
-    if let (Some(dir), Some(run)) = (&a.plots, &flight.run) {
+    // A failed run writes no figure and replaces no recording (what it recorded is kept apart).
+    let failed = if flight.row.error.is_empty() {
+        if let Some(ses) = session {
+            ses.close()?;
+        }
+        None
+    } else {
+        Some(crate::fly::fail(
+            session,
+            format!("run {k} failed: {}", flight.row.error),
+        ))
+    };
+    if let (Some(dir), Some(run), None) = (&a.plots, &flight.run, &failed) {
         match &study.reference {
             StudyReference::Test { test, .. } => {
                 lsms_record::figures::write_suite_figure(dir, *test, &run.ticks)?;
@@ -502,8 +520,8 @@ fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
             out!("{name:<20} {v}");
         }
     }
-    if !row.error.is_empty() {
-        return Err(Failure(format!("run {k} failed: {}", row.error)));
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(()),
     }
-    Ok(())
 }

@@ -19,7 +19,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug, Clone)]
 pub struct ValidateArgs {
     /// Override all pulley radii (m); 0 gives point pulleys (the paper's model). Default: the URDF's.
-    #[arg(long = "pulley-radius", allow_negative_numbers = true)]
+    #[arg(long = "pulley-radius", allow_hyphen_values = true)]
     pub pulley_radius: Option<f64>,
     /// Machine-readable JSON instead of a table.
     #[arg(long)]
@@ -27,14 +27,18 @@ pub struct ValidateArgs {
     /// URDF of the crane (default: the built-in assets/lsms.urdf).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
-    /// Multiplier of the URDF's cable EA (100 = the stiff-cable profile).
-    #[arg(long = "ea-scale", default_value_t = 100.0)]
+    /// Multiplier of the URDF's cable EA (0.01 to 10000; 100 = the stiff-cable profile).
+    #[arg(long = "ea-scale", default_value_t = 100.0, allow_hyphen_values = true)]
     pub ea_scale: f64,
-    /// Multiplier of the URDF's cable damping.
-    #[arg(long = "damping-scale", default_value_t = 1.0)]
+    /// Multiplier of the URDF's cable damping (0 to 10000).
+    #[arg(
+        long = "damping-scale",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
     pub damping_scale: f64,
-    /// Mean joint rate of the slow ramp (deg/s).
-    #[arg(long, default_value_t = 2.0)]
+    /// Mean joint rate of the slow ramp (deg/s, 0.01 to 100).
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     pub rate: f64,
     #[command(flatten)]
     pub scenario: crate::fly::ScenarioArgs,
@@ -48,11 +52,11 @@ pub struct ValidateArgs {
     #[arg(long, value_enum, default_value = "wrap")]
     pub cable: CableArg,
     /// Beads of the longer cable (bead model only; default lsms_twin::beads::DEFAULT_BEADS).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub beads: Option<usize>,
     /// Spool tension (N) of both cables in the kinematic bead validation (default: each cable's
     /// static tension of the wrap model at the start pose).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub tension: Option<f64>,
     /// Bead model only: fly the paper's controller on the bead plant instead of the kinematic
     /// cross-check (experimental: the controller does not hold the crane on it, docs/beads.md).
@@ -60,9 +64,18 @@ pub struct ValidateArgs {
     pub closed_loop: bool,
     /// Kinematic chain validation only: linear damping (1/s) of the beads or rope particles
     /// (default lsms_twin::beads::KINEMATIC_DAMPING).
-    #[arg(long = "bead-damping", allow_negative_numbers = true)]
+    #[arg(long = "bead-damping", allow_hyphen_values = true)]
     pub bead_damping: Option<f64>,
 }
+
+/// Largest `--pulley-radius` (m) of `validate` and `sweep`: ten times the LSMS-L35's 20 mm pulleys.
+pub const MAX_PULLEY_RADIUS: f64 = 0.2;
+
+/// Smallest `--tension` (N) of the kinematic chain validation: a chain held by less hangs slack.
+pub const MIN_SPOOL_TENSION: f64 = 1.0;
+
+/// Most `--beads` of the longer cable (lsms_twin::beads refuses more).
+pub const MAX_BEADS: usize = 10_000;
 
 /// The cable model of `--cable`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -256,6 +269,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
     let model = CraneModel::from_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let scenario = args.scenario.scenario().map_err(|e| e.0)?;
+    let n = lsms_control::short_num;
     for (name, v) in [
         ("ea-scale", args.ea_scale),
         ("damping-scale", args.damping_scale),
@@ -270,54 +284,75 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     }
     // Bounds that keep the run's size finite and its physics meaningful.
     if !(0.01..=100.0).contains(&args.rate) {
-        return Err(format!("--rate {} must be in [0.01, 100] deg/s", args.rate));
-    }
-
-    if !(args.ea_scale > 0.0 && args.ea_scale <= 1e4) {
         return Err(format!(
-            "--ea-scale {} must be in (0, 10000]",
-            args.ea_scale
+            "--rate {} must be in [0.01, 100] deg/s",
+            n(args.rate)
+        ));
+    }
+    if !(0.01..=1e4).contains(&args.ea_scale) {
+        return Err(format!(
+            "--ea-scale {} must be in [0.01, 10000]",
+            n(args.ea_scale)
         ));
     }
     if !(0.0..=1e4).contains(&args.damping_scale) {
         return Err(format!(
             "--damping-scale {} must be in [0, 10000]",
-            args.damping_scale
+            n(args.damping_scale)
         ));
     }
-    if let Some(t) = args.tension {
-        if args.cable == CableArg::Wrap || args.closed_loop {
-            return Err(
-                "--tension applies to the kinematic chain validation (--cable beads|rope) only"
-                    .into(),
-            );
-        }
-        if !(t.is_finite() && t > 0.0 && t <= MAX_SPOOL_TENSION) {
+    // The options of the kinematic chain validation apply to it only, whatever their value.
+    let chain = args.cable != CableArg::Wrap && !args.closed_loop;
+    let shown = |v: Option<f64>| v.map(lsms_control::short_num);
+    for (name, given, applies) in [
+        (
+            "beads",
+            args.beads.map(|b| b.to_string()),
+            args.cable != CableArg::Wrap,
+        ),
+        ("tension", shown(args.tension), chain),
+        ("bead-damping", shown(args.bead_damping), chain),
+    ] {
+        if let (Some(v), false) = (given, applies) {
             return Err(format!(
-                "--tension {t} must be a force in (0, {MAX_SPOOL_TENSION}] N"
+                "--{name} {v}: only the bead or rope validation (--cable beads|rope{}) takes --{name}",
+                if name == "beads" { "" } else { ", without --closed-loop" }
+            ));
+        }
+    }
+    if let Some(b) = args.beads {
+        if !(1..=MAX_BEADS).contains(&b) {
+            return Err(format!("--beads {b} must be in [1, {MAX_BEADS}]"));
+        }
+    }
+    if let Some(t) = args.tension {
+        if !(t.is_finite() && (MIN_SPOOL_TENSION..=MAX_SPOOL_TENSION).contains(&t)) {
+            return Err(format!(
+                "--tension {} must be a force in [{MIN_SPOOL_TENSION}, {MAX_SPOOL_TENSION}] N",
+                n(t)
             ));
         }
     }
     if let Some(c) = args.bead_damping {
-        if args.cable == CableArg::Wrap || args.closed_loop {
-            return Err("--bead-damping applies to the kinematic chain validation (--cable beads|rope) only".into());
-        }
         if !(c.is_finite() && (0.0..=1000.0).contains(&c)) {
-            return Err(format!("--bead-damping {c} must be in [0, 1000] 1/s"));
+            return Err(format!("--bead-damping {} must be in [0, 1000] 1/s", n(c)));
         }
     }
     if args.closed_loop && args.cable != CableArg::Beads {
         return Err("--closed-loop applies to --cable beads only (the wrap model's validation is closed-loop)".into());
     }
-    if let Some(r) = args.pulley_radius {
-        if !(r.is_finite() && (0.0..=0.2).contains(&r)) {
+    // `+ 0.0`: a radius of -0 is 0.
+    let pulley_radius = args.pulley_radius.map(|r| r + 0.0);
+    if let Some(r) = pulley_radius {
+        if !(r.is_finite() && (0.0..=MAX_PULLEY_RADIUS).contains(&r)) {
             return Err(format!(
-                "--pulley-radius {r} must be a length in [0, 0.2] m"
+                "--pulley-radius {} must be a length in [0, {MAX_PULLEY_RADIUS}] m",
+                n(r)
             ));
         }
     }
     let opts = ValidateOptions {
-        pulley_radius: args.pulley_radius,
+        pulley_radius,
         ea_scale: args.ea_scale,
         damping_scale: args.damping_scale,
         rate_deg_s: args.rate,
@@ -413,7 +448,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     if shown {
         eprintln!("\rvalidate: done in {:.1} s", start.elapsed().as_secs_f64());
     }
-    let radius = match args.pulley_radius {
+    let radius = match pulley_radius {
         Some(x) => format!("{x} m (override)"),
         None => {
             let radii: Vec<String> = model
@@ -445,7 +480,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
                 }),
             );
         }
-        o.insert("pulley_radius_m".into(), json!(args.pulley_radius));
+        o.insert("pulley_radius_m".into(), json!(pulley_radius));
         o.insert("cable".into(), json!(cable_name(args.cable)));
         o.insert("max_length_diff_a_m".into(), json!(r.max_length_diff_m[0]));
         o.insert("max_length_diff_b_m".into(), json!(r.max_length_diff_m[1]));

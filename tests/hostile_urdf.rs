@@ -6,51 +6,18 @@
 //! number of cases per class is printed at the end (`cargo test --test hostile_urdf -- --nocapture`;
 //! with `HOSTILE_URDF_VERBOSE=1` every case and its error line).
 
+mod common;
+use common::{run_bounded, Rng};
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// Longest a case may run (the loader answers in milliseconds).
 const TIMEOUT: Duration = Duration::from_secs(5);
 /// The default seed of the random mutations.
 const DEFAULT_SEED: u64 = 0x1157_2011;
-
-// ---------------------------------------------------------------------------------------------
-// A deterministic generator (SplitMix64).
-// ---------------------------------------------------------------------------------------------
-
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn sign(&mut self) -> f64 {
-        if self.next() & 1 == 0 {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-    fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
-        &v[self.below(v.len())]
-    }
-}
 
 // ---------------------------------------------------------------------------------------------
 // A small scanner of the reference file: its elements and attributes with their byte ranges.
@@ -347,31 +314,9 @@ struct Outcome {
 type RunResult = Result<(i32, String), String>;
 
 fn run_case(bin: &Path, file: &Path, err_file: &Path) -> RunResult {
-    let err = std::fs::File::create(err_file).map_err(|e| e.to_string())?;
-    let mut child = Command::new(bin)
-        .args(["geometry", "--urdf"])
-        .arg(file)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::from(err))
-        .spawn()
-        .map_err(|e| e.to_string())?;
-    let start = Instant::now();
-    loop {
-        match child.try_wait().map_err(|e| e.to_string())? {
-            Some(status) => {
-                let stderr = String::from_utf8_lossy(&std::fs::read(err_file).unwrap_or_default())
-                    .into_owned();
-                return Ok((status.code().unwrap_or(-1), stderr));
-            }
-            None if start.elapsed() > TIMEOUT => {
-                let _ = child.kill();
-                let _ = child.wait();
-                return Err(format!("hung: killed after {TIMEOUT:?}"));
-            }
-            None => std::thread::sleep(Duration::from_millis(2)),
-        }
-    }
+    let mut cmd = Command::new(bin);
+    cmd.args(["geometry", "--urdf"]).arg(file);
+    run_bounded(&mut cmd, err_file, TIMEOUT).map(|e| (e.code.unwrap_or(-1), e.stderr))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1279,10 +1224,7 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
 
 #[test]
 fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
-    let seed = std::env::var("HOSTILE_URDF_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(DEFAULT_SEED);
+    let seed = common::seed("HOSTILE_URDF_SEED", DEFAULT_SEED);
     println!("hostile URDF seed: {seed} (set HOSTILE_URDF_SEED to replay another)");
     let mut rng = Rng(seed);
     let reference = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();

@@ -1,5 +1,10 @@
-//! Helpers shared by the command-line tests: run the `lsms` binary, and check a refusal.
-use std::process::Command;
+//! Helpers shared by the command-line tests: run the `lsms` binary, check a refusal, run it with a
+//! time limit, and a small deterministic generator for the hostile-input suites.
+// Each test crate that includes this module uses only some of its helpers.
+#![allow(dead_code)]
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 /// Run `lsms` with `args`: (exit code, stdout, stderr).
 pub fn lsms(args: &[&str]) -> (i32, String, String) {
@@ -24,4 +29,90 @@ pub fn assert_bad(args: &[&str], needle: &str) {
         "{args:?}: '{err}' should name '{needle}'"
     );
     assert!(!err.contains("panicked"));
+}
+
+/// How a time-limited run ended: its exit code (`None` when a signal ended it) and its stderr.
+pub struct Ended {
+    /// The exit code, or `None` if the process was ended by a signal.
+    pub code: Option<i32>,
+    /// Everything the process wrote on stderr.
+    pub stderr: String,
+}
+
+/// Run `cmd` with stdin closed, stdout discarded and stderr captured in `err_file` (a file, so that
+/// a chatty child never blocks on a full pipe); kill it after `timeout` (then `Err` says so).
+pub fn run_bounded(cmd: &mut Command, err_file: &Path, timeout: Duration) -> Result<Ended, String> {
+    let err = std::fs::File::create(err_file).map_err(|e| e.to_string())?;
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(err))
+        .spawn()
+        .map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    loop {
+        match child.try_wait().map_err(|e| e.to_string())? {
+            Some(status) => {
+                let stderr = String::from_utf8_lossy(&std::fs::read(err_file).unwrap_or_default())
+                    .into_owned();
+                return Ok(Ended {
+                    code: status.code(),
+                    stderr,
+                });
+            }
+            None if start.elapsed() > timeout => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(format!("hung: killed after {timeout:?}"));
+            }
+            None => std::thread::sleep(Duration::from_millis(2)),
+        }
+    }
+}
+
+/// A deterministic generator (SplitMix64) for the hostile-input suites: the same seed gives the
+/// same cases.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// A whole number in [0, n).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    /// A number in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// A number in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    /// +1 or −1.
+    pub fn sign(&mut self) -> f64 {
+        if self.next() & 1 == 0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+    /// One element of `v`.
+    pub fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
+        &v[self.below(v.len())]
+    }
+}
+
+/// The seed of a hostile suite: the environment variable `var` if set, else `default`.
+pub fn seed(var: &str, default: u64) -> u64 {
+    std::env::var(var)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
 }

@@ -24,3 +24,33 @@ pub use model::{AnalyticModel, CableState};
 pub use sheave::{PulleyRadii, SheaveError, SheaveModel};
 pub use transitions::{Spreader, TransitionError, Transitions};
 pub mod trajectory;
+
+/// A number for an error message: as Rust prints it, or in exponent form when that is shorter
+/// (`1e308`, not 309 digits).
+pub fn short_num(x: f64) -> String {
+    let plain = format!("{x}");
+    let exp = format!("{x:e}");
+    if exp.len() < plain.len() {
+        exp
+    } else {
+        plain
+    }
+}
+
+/// Input text quoted in an error message: control characters escaped, at most 40 characters
+/// (longer text is cut, with its length), so that the message stays one readable line.
+pub fn quote_input(text: &str) -> String {
+    const MAX: usize = 40;
+    let n = text.chars().count();
+    let head: String = text
+        .chars()
+        .take(MAX)
+        .collect::<String>()
+        .escape_debug()
+        .to_string();
+    if n > MAX {
+        format!("{head}… ({n} characters)")
+    } else {
+        head
+    }
+}

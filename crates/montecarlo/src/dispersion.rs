@@ -111,6 +111,14 @@ impl Distribution {
                 if std < 0.0 {
                     return Err(format!("std {std} is negative"));
                 }
+                // Unbounded: a draw outside the range fails its run, so the mean must lie in the
+                // range and σ must not exceed its width (else most runs would fail).
+                if !(range[0]..=range[1]).contains(&mean) || std > range[1] - range[0] {
+                    return Err(format!(
+                        "normal {{ mean = {mean}, std = {std} }}: the mean must lie in the physical range [{}, {}] and std must not exceed its width",
+                        range[0], range[1]
+                    ));
+                }
             }
             Distribution::TruncatedNormal {
                 mean,
@@ -127,6 +135,12 @@ impl Distribution {
                 }
                 if min >= max {
                     return Err(format!("truncation [{min}, {max}] has min ≥ max"));
+                }
+                // A truncation far narrower than σ accepts almost no draw (under 1 in 2,500).
+                if (max - min) < 1e-3 * std {
+                    return Err(format!(
+                        "truncation [{min}, {max}] is narrower than 1/1000 of std {std}: almost every draw would be rejected"
+                    ));
                 }
                 if max < mean - 6.0 * std || min > mean + 6.0 * std {
                     return Err(format!(
@@ -277,7 +291,17 @@ impl Dispersions {
             let line = e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let msg = e.message().lines().next().unwrap_or("invalid TOML").trim();
+            let first = e.message().lines().next().unwrap_or("invalid TOML").trim();
+            // A message quoting a huge key or value is cut short, so that it stays one line.
+            let mut msg: String = first
+                .chars()
+                .take(200)
+                .collect::<String>()
+                .escape_debug()
+                .to_string();
+            if first.chars().count() > 200 {
+                msg.push('…');
+            }
             DispersionError(match line {
                 Some(l) => format!("line {l}: {msg}"),
                 None => msg.to_string(),

@@ -19,4 +19,6 @@ mod visuals;
 pub use blueprint::blueprint;
 pub use paths::{ENTITY_PATHS, SIM_TIME};
 pub use recorder::{Recorder, RecorderSummary, SLACK_TENSION_N};
-pub use session::{failed_path, RecordError, RecordOptions, Session};
+pub use session::{
+    failed_path, RecordError, RecordOptions, Session, CONNECT_TIMEOUT, SPAWN_TIMEOUT,
+};

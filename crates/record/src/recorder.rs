@@ -24,6 +24,8 @@ const SCALAR_BATCH: usize = 4000;
 
 /// Wall time after which buffered rows are sent anyway, so that a live viewer keeps up.
 const FLUSH_WALL: Duration = Duration::from_millis(100);
+/// Longest a recording's final flush may wait for its sinks (a viewer that stopped reading).
+const FLUSH_TIMEOUT: Duration = Duration::from_secs(60);
 
 /// What a finished [`Recorder`] wrote.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,7 +139,7 @@ impl Recorder {
         self.flush_scalars()?;
         self.flush_scene()?;
         self.rec
-            .flush_blocking()
+            .flush_with_timeout(FLUSH_TIMEOUT)
             .map_err(|e| RecordError(format!("flushing the recording: {e}")))?;
         Ok(())
     }

@@ -6,9 +6,18 @@ use lsms_twin::CraneModel;
 use rerun::sink::{FileSink, GrpcSink, LogSink, SinkFlushError};
 use rerun::{RecordingStreamBuilder, TextLog};
 use std::fmt;
+use std::io::{Read, Write};
+use std::net::{IpAddr, SocketAddr, TcpStream, ToSocketAddrs};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// Longest `--connect` waits for a viewer: resolving its address, opening a connection and the
+/// viewer's first answer together.
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// Longest `--spawn` waits for the viewer it started to open its port and answer.
+pub const SPAWN_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// An error while opening, writing or reading a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,7 +175,97 @@ fn open_file(p: &Path) -> Result<(Arc<FileSink>, PathBuf), RecordError> {
     Ok((Arc::new(sink), tmp))
 }
 
+/// The socket addresses of `host` (a name, an IPv4 address or a bracketed IPv6 address), resolved
+/// within `timeout` (a name server that does not answer is left behind on its own thread).
+fn resolve(host: &str, port: u16, timeout: Duration) -> Result<Vec<SocketAddr>, String> {
+    let bare = host.trim_start_matches('[').trim_end_matches(']');
+    if let Ok(ip) = bare.parse::<IpAddr>() {
+        return Ok(vec![SocketAddr::new(ip, port)]);
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    let name = bare.to_string();
+    std::thread::spawn(move || {
+        let _ = tx.send(
+            (name.as_str(), port)
+                .to_socket_addrs()
+                .map(|a| a.collect::<Vec<_>>()),
+        );
+    });
+    match rx.recv_timeout(timeout) {
+        Ok(Ok(a)) if !a.is_empty() => Ok(a),
+        Ok(Ok(_)) => Err(format!("{host} has no address")),
+        Ok(Err(e)) => Err(format!("cannot resolve {host}: {e}")),
+        Err(_) => Err(format!(
+            "resolving {host} took longer than {} s",
+            timeout.as_secs_f64()
+        )),
+    }
+}
+
+/// The client's HTTP/2 connection preface and an empty SETTINGS frame (RFC 9113 §3.4).
+const H2_PREFACE: &[u8] = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n\x00\x00\x00\x04\x00\x00\x00\x00\x00";
+
+/// Check that a viewer answers at `uri` before `deadline`: its address resolves, a connection
+/// opens, and, for `rerun+http`, the server answers the HTTP/2 preface with its SETTINGS frame, the
+/// first thing every gRPC (HTTP/2) server sends. A listener that accepts and stays silent, or an
+/// address that drops packets, fails here instead of blocking the recording.
+fn probe_viewer(uri: &rerun::external::re_uri::ProxyUri, deadline: Instant) -> Result<(), String> {
+    use rerun::external::re_uri::Scheme;
+    let left = || deadline.saturating_duration_since(Instant::now());
+    let host = uri.origin.host.to_string();
+    let port = uri.origin.port;
+    let addrs = resolve(&host, port, left())?;
+    let mut why = String::new();
+    for addr in addrs {
+        if left().is_zero() {
+            break;
+        }
+        let mut s = match TcpStream::connect_timeout(&addr, left()) {
+            Ok(s) => s,
+            Err(e) => {
+                why = format!("connecting to {addr}: {e}");
+                continue;
+            }
+        };
+        if uri.origin.scheme != Scheme::RerunHttp {
+            return Ok(()); // TLS: the client speaks first; a connection is all we can check.
+        }
+        let answer = (|| {
+            s.set_write_timeout(Some(left().max(Duration::from_millis(1))))?;
+            s.write_all(H2_PREFACE)?;
+            s.set_read_timeout(Some(left().max(Duration::from_millis(1))))?;
+            let mut frame = [0u8; 9];
+            s.read_exact(&mut frame)?;
+            Ok::<_, std::io::Error>(frame)
+        })();
+        return match answer {
+            Ok(frame) if frame[3] == 0x4 => Ok(()),
+            Ok(_) => Err(format!(
+                "{addr} answered, but not as a gRPC (HTTP/2) server"
+            )),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                ) =>
+            {
+                Err(format!("{addr} accepted the connection but did not answer"))
+            }
+            Err(e) => Err(format!("{addr} did not answer: {e}")),
+        };
+    }
+    if why.is_empty() {
+        why = "no address could be tried".into();
+    }
+    Err(why)
+}
+
 /// Spawn a viewer and give its proxy URL; `None` (and a line on stderr) when none is installed.
+///
+/// Like `rerun::spawn`, a process already listening on the default port is taken for a viewer (it
+/// must answer as one); otherwise `rerun --port=9876` is started and must open the port and answer
+/// within [`SPAWN_TIMEOUT`], or it is stopped and the command fails. (`rerun::spawn` itself first
+/// runs `rerun --version` without a time limit, and does not wait for the port.)
 fn spawn_viewer() -> Result<Option<String>, RecordError> {
     if !on_path("rerun") {
         eprintln!(
@@ -174,12 +273,78 @@ fn spawn_viewer() -> Result<Option<String>, RecordError> {
         );
         return Ok(None);
     }
-    let spawned = rerun::spawn(&rerun::SpawnOptions::default())
-        .map_err(|e| RecordError(format!("--spawn: {e}")))?;
-    Ok(Some(format!(
-        "rerun+http://127.0.0.1:{}/proxy",
-        spawned.port
-    )))
+    let port = rerun::DEFAULT_SERVER_PORT;
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let uri = parse_proxy(&url)?;
+    let addr = SocketAddr::new(IpAddr::from([127, 0, 0, 1]), port);
+    let secs = SPAWN_TIMEOUT.as_secs();
+    if TcpStream::connect_timeout(&addr, Duration::from_millis(500)).is_ok() {
+        probe_viewer(&uri, Instant::now() + CONNECT_TIMEOUT).map_err(|e| {
+            RecordError(format!(
+                "--spawn: port {port} is taken, and not by a viewer: {e}"
+            ))
+        })?;
+        return Ok(Some(url));
+    }
+    let mut cmd = std::process::Command::new("rerun");
+    cmd.arg(format!("--port={port}"))
+        .args([
+            "--memory-limit=75%",
+            "--server-memory-limit=1GiB",
+            "--expect-data-soon",
+        ])
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    #[cfg(unix)]
+    {
+        // Its own process group: a Ctrl-C meant for lsms leaves the viewer open.
+        use std::os::unix::process::CommandExt as _;
+        cmd.process_group(0);
+    }
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| RecordError(format!("--spawn: starting `rerun`: {e}")))?;
+    let deadline = Instant::now() + SPAWN_TIMEOUT;
+    let stop = |child: &mut std::process::Child, why: String| {
+        let _ = child.kill();
+        let _ = child.wait();
+        RecordError(format!("--spawn: {why}; stopped it"))
+    };
+    let mut launcher_done = false;
+    loop {
+        if TcpStream::connect_timeout(&addr, Duration::from_millis(200)).is_ok() {
+            break;
+        }
+        if !launcher_done {
+            match child.try_wait() {
+                // A launcher may start the viewer and exit: keep waiting for the port.
+                Ok(Some(status)) if status.success() => launcher_done = true,
+                Ok(Some(status)) => {
+                    return Err(RecordError(format!(
+                        "--spawn: `rerun` exited ({status}) without opening port {port}"
+                    )))
+                }
+                Ok(None) | Err(_) => {}
+            }
+        }
+        if Instant::now() >= deadline {
+            return Err(stop(
+                &mut child,
+                format!("the viewer `rerun` did not open port {port} within {secs} s"),
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    if let Err(e) = probe_viewer(&uri, deadline.max(Instant::now() + Duration::from_secs(1))) {
+        return Err(stop(
+            &mut child,
+            format!(
+                "the viewer `rerun` opened port {port} but did not answer within {secs} s ({e})"
+            ),
+        ));
+    }
+    Ok(Some(url))
 }
 
 impl Session {
@@ -192,18 +357,25 @@ impl Session {
         check_scene_hz(opts.scene_hz)?;
         let mut grpc = opts.connect.as_deref().map(proxy_url);
         if let Some(url) = &grpc {
-            parse_proxy(url)?;
+            let uri = parse_proxy(url)?;
+            probe_viewer(&uri, Instant::now() + CONNECT_TIMEOUT).map_err(|e| {
+                RecordError(format!(
+                    "--connect {url}: no Rerun viewer answers within {} s ({e})",
+                    CONNECT_TIMEOUT.as_secs()
+                ))
+            })?;
         }
-        let (file, tmp) = match opts.rrd.as_deref().map(open_file).transpose()? {
-            Some((f, t)) => (Some(f), Some(t)),
-            None => (None, None),
-        };
         if opts.spawn {
             let spawned = spawn_viewer()?;
             if grpc.is_none() {
                 grpc = spawned;
             }
         }
+        // Opened last, so that a refused viewer leaves no temporary file behind.
+        let (file, tmp) = match opts.rrd.as_deref().map(open_file).transpose()? {
+            Some((f, t)) => (Some(f), Some(t)),
+            None => (None, None),
+        };
         if file.is_none() && grpc.is_none() {
             return Ok(None);
         }
@@ -253,6 +425,20 @@ impl Session {
         match (self.path.take(), self.tmp.take()) {
             (Some(path), Some(tmp)) => self.finish_file(&tmp, &path),
             _ => Ok(()),
+        }
+    }
+
+    /// End the session of a command that failed: what it recorded is kept in `<stem>.failed.rrd`
+    /// beside the target (returned), the target is left as it was, and nothing is printed (the
+    /// caller names the file in its one error line).
+    pub fn abandon(mut self) -> Result<Option<PathBuf>, RecordError> {
+        match (self.path.take(), self.tmp.take()) {
+            (Some(path), Some(tmp)) => {
+                let failed = failed_path(&path);
+                self.finish_file(&tmp, &failed)?;
+                Ok(Some(failed))
+            }
+            _ => Ok(None),
         }
     }
 

@@ -330,6 +330,11 @@ impl Default for LoopOptions {
 /// refused before it starts.
 pub const MAX_TICKS: usize = 2_000_000;
 
+/// Longest run (s) at `control_hz` whose log fits in [`MAX_TICKS`] control ticks.
+pub fn max_duration(control_hz: f64) -> f64 {
+    (MAX_TICKS - 1) as f64 / control_hz
+}
+
 /// Why a run stopped or did not start.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

@@ -12,6 +12,10 @@ pub const ROWS_HEADER: &str =
 /// Header of a waypoint CSV file (the leading time column is optional).
 pub const WAYPOINTS_HEADER: &str = "[t,]theta0_deg,theta1_deg,theta2_deg";
 
+/// Largest |t| (s) a trajectory file may give: beyond it the control ticks, 2.5 ms apart, would
+/// fall between representable times (the spacing of f64 near 10⁹ s is 1.2·10⁻⁷ s).
+pub const MAX_ABS_TIME: f64 = 1e9;
+
 /// Column names of a sampled table in file order: time, angles, rates.
 const ROW_COLS: [&str; 7] = [
     "t",
@@ -77,7 +81,7 @@ fn read_header<'a>(
     } else {
         Err(TrajectoryError::UnknownHeader {
             line,
-            found: text.to_string(),
+            found: crate::quote_input(text),
             expected,
         })
     }
@@ -104,15 +108,18 @@ fn parse_fields(
             line,
             column: i + 1,
             name: names[i],
-            text: f.to_string(),
+            text: crate::quote_input(f),
         })?;
         if !v.is_finite() {
             return Err(TrajectoryError::NonFinite {
                 line,
                 column: i + 1,
                 name: names[i],
-                text: f.to_string(),
+                text: crate::quote_input(f),
             });
+        }
+        if names[i] == "t" && v.abs() > MAX_ABS_TIME {
+            return Err(TrajectoryError::TimeOutOfRange { line, t: v });
         }
         out[i] = v;
     }

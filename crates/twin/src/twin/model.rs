@@ -520,7 +520,9 @@ fn build_cables(
         let mut pulleys = [RoutePulley::new(Vector3::zeros(), 0.0, 1.0, true); MAX_PULLEYS];
         for (k, p) in spec.pulleys.iter().enumerate() {
             let (b, iso, half, radius) = pulley_collider(robot, p.point)?;
-            let r = opts.pulley_radius.unwrap_or(radius);
+            // `+ 0.0` turns a radius of -0 (which `>= 0` admits) into +0: parry's cylinder asserts
+            // a positive sign bit.
+            let r = opts.pulley_radius.unwrap_or(radius) + 0.0;
             let col = ColliderBuilder::cylinder(half, r)
                 .position(to_rapier_pose(&iso))
                 .density(0.0)
