@@ -464,11 +464,24 @@ fn calibrate(
     if from_flags {
         let crane = CraneModel::from_urdf_str(&text)
             .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
-        for (k, (name, joint)) in [("theta1-star", 1), ("theta2-star", 2), ("theta2-star2", 2)]
-            .into_iter()
-            .enumerate()
-        {
-            in_envelope(&crane, joint, name, targets_deg[k])?;
+        let targets = [
+            ("theta1-star", "theta1*", 1),
+            ("theta2-star", "theta2*", 2),
+            ("theta2-star2", "theta2**", 2),
+        ];
+        for (k, (flag, symbol, joint)) in targets.into_iter().enumerate() {
+            let (lo, hi) = (
+                crane.envelope.theta_min[joint].to_degrees(),
+                crane.envelope.theta_max[joint].to_degrees(),
+            );
+            let v = targets_deg[k];
+            if !(v >= lo - 1e-9 && v <= hi + 1e-9) {
+                return Err(Failure(format!(
+                    "--{flag} {} deg: the target {symbol} is outside the {} angle's safe envelope [{lo:.2}, {hi:.2}] deg",
+                    lsms_control::short_num(v),
+                    ["waist", "shoulder", "elbow"][joint]
+                )));
+            }
         }
     }
     let targets = Transitions {

@@ -9,7 +9,7 @@ use crate::ids::Joint;
 pub enum TrajectoryError {
     /// A row of a trajectory file lies outside Ω_s (checked row by row, so that the error names the
     /// file's line, before the trajectory through the rows is checked).
-    #[error("line {line}: {joint} angle {} deg is outside the safe envelope [{min_deg:.2}, {max_deg:.2}] deg", angle(.value_deg))]
+    #[error("line {line}: {joint} angle {value_deg:.3} deg is outside the safe envelope [{min_deg:.2}, {max_deg:.2}] deg")]
     RowOutsideEnvelope {
         /// 1-based line number.
         line: usize,
@@ -95,7 +95,7 @@ pub enum TrajectoryError {
         t: f64,
     },
     /// A row's time is not strictly after the previous row's.
-    #[error("line {line}: time {} s is not after the previous row's {} s", crate::short_num(*.t), crate::short_num(*.prev))]
+    #[error("line {line}: time {t} s is not after the previous row's {prev} s")]
     NonIncreasingTime {
         /// 1-based line number.
         line: usize,
@@ -193,15 +193,6 @@ pub enum TrajectoryError {
         /// The limit (rad/s²).
         limit: f64,
     },
-}
-
-/// An angle (deg) of an error message: three decimals, or exponent form for a huge one.
-fn angle(deg: &f64) -> String {
-    if deg.abs() < 1e6 {
-        format!("{deg:.3}")
-    } else {
-        crate::short_num(*deg)
-    }
 }
 
 /// The side of Ω_s named in [`TrajectoryError::OutsideEnvelope`]: `max` above the bound, else `min`.
