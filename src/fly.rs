@@ -500,6 +500,9 @@ fn fly_one(
 pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     time_scale(a.time_scale)?;
     let mut s = setup(&a.fly)?;
+    if let Some(dir) = &a.csv {
+        std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
+    }
     let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {
         None => SuiteTest::ALL.to_vec(),
@@ -510,9 +513,6 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             TestArg::All => SuiteTest::All,
         }],
     };
-    if let Some(dir) = &a.csv {
-        std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
-    }
     let opts = SuiteOptions {
         profile: s.kind,
         plant: s.plant,
