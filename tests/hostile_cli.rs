@@ -8,7 +8,8 @@
 //!
 //! Random choices come from one seed, printed (set `HOSTILE_CLI_SEED` to replay another); the
 //! number of cases per class is printed at the end (`cargo test --test hostile_cli -- --nocapture`;
-//! with `HOSTILE_CLI_VERBOSE=1` every case and its error line).
+//! with `HOSTILE_CLI_VERBOSE=1` every case and its error line; `HOSTILE_CLI_BIN=PATH` runs the
+//! cases against another build of `lsms`).
 
 mod common;
 use common::{run_bounded, Rng};
@@ -1441,7 +1442,11 @@ fn hostile_files_and_flags_are_refused_with_one_line_and_leave_outputs_alone() {
 
     let root = std::env::temp_dir().join(format!("lsms-hostile-cli-{}", std::process::id()));
     std::fs::create_dir_all(&root).unwrap();
-    let bin = PathBuf::from(env!("CARGO_BIN_EXE_lsms"));
+    // HOSTILE_CLI_BIN tries another build of the program (an older one, to see what it did).
+    let bin = std::env::var_os("HOSTILE_CLI_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_lsms")));
+    println!("program: {}", bin.display());
     let started = Instant::now();
     let workers = std::thread::available_parallelism().map_or(2, |n| n.get().clamp(2, 8));
     let results: Vec<(usize, Result<String, (&'static str, String)>)> = std::thread::scope(|s| {
