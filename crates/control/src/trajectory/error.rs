@@ -86,6 +86,14 @@ pub enum TrajectoryError {
         /// The field text.
         text: String,
     },
+    /// A row's time is beyond ±[`super::MAX_ABS_TIME`].
+    #[error("line {line}: time {} s is outside [-1e9, 1e9] s", crate::short_num(*.t))]
+    TimeOutOfRange {
+        /// 1-based line number.
+        line: usize,
+        /// The time given (s).
+        t: f64,
+    },
     /// A row's time is not strictly after the previous row's.
     #[error("line {line}: time {t} s is not after the previous row's {prev} s")]
     NonIncreasingTime {
