@@ -5,22 +5,36 @@
 use lsms_control::Gains;
 use lsms_twin::family::scale_urdf_text;
 use lsms_twin::profile::{nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON};
+use lsms_twin::runner::LoopEvent;
 use lsms_twin::suite::{run_suite, NoHooks, SuiteError, SuiteOptions, SuiteTest};
 use lsms_twin::CraneModel;
 
 /// The shoulder test (at a time scale of 0.25, 40 simulated seconds) on the hardware twin of
 /// `crane`: Table III's max |e| per joint (deg), or the suite's error.
 fn shoulder(crane: &CraneModel) -> Result<[f64; 3], SuiteError> {
+    let report = shoulder_run(crane, 0.25, true)?;
+    assert!(report.run.events.is_empty(), "{:?}", report.run.events);
+    Ok(report.stats.max_deg)
+}
+
+/// The shoulder test at `time_scale` on the hardware twin of `crane`, with or without the
+/// supervisor: the test's report.
+fn shoulder_run(
+    crane: &CraneModel,
+    time_scale: f64,
+    supervise: bool,
+) -> Result<lsms_twin::suite::TestReport, SuiteError> {
     let mut law =
         nominal_controller(crane, HARDWARE_EPSILON, CableGeometry::Point, Gains::PAPER).unwrap();
     let opts = SuiteOptions {
         profile: ProfileKind::Hardware,
         tests: vec![SuiteTest::Shoulder],
-        time_scale: 0.25,
+        time_scale,
+        supervise,
         ..SuiteOptions::default()
     };
-    let report = run_suite(crane, &opts, &mut law, &mut NoHooks::default())?;
-    Ok(report.tests[0].stats.max_deg)
+    let mut report = run_suite(crane, &opts, &mut law, &mut NoHooks::default())?;
+    Ok(report.tests.remove(0))
 }
 
 #[test]
@@ -55,6 +69,33 @@ fn a_crane_three_times_the_size_flies_the_shoulder_test_with_its_spools_scaled()
         lengths_only = lengths_only.replace(from, to);
     }
     let lengths_only = CraneModel::from_urdf_str(&lengths_only).unwrap();
+    // At the test's full length its desired path is within the motors' limits, so it flies; its
+    // cable mode, 1/√3 as damped, diverges, and the loop reports the motors it drives into their
+    // speed limits as events (without the supervisor, which would hold the crane).
+    let full = shoulder_run(&lengths_only, 1.0, false).unwrap();
+    let saturations: Vec<_> = full
+        .run
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            LoopEvent::MotorSaturated {
+                t,
+                commanded,
+                limit,
+                ..
+            } => Some((*t, *commanded, *limit)),
+            _ => None,
+        })
+        .collect();
+    println!(
+        "lengths only, full length: max |e| {:.1?} deg, {} saturations, first {:?}",
+        full.stats.max_deg,
+        saturations.len(),
+        saturations.first()
+    );
+    assert!(full.stats.max_deg[1] > 5.0, "{:?}", full.stats.max_deg);
+    assert!(!saturations.is_empty());
+    assert!(saturations.iter().all(|(_, c, l)| c.abs() > *l));
     match shoulder(&lengths_only) {
         Err(SuiteError::MotorLimits { source, .. }) => {
             println!("lengths only: {source}");
