@@ -38,16 +38,8 @@ pub fn check_motor_limits(
     traj: &Trajectory,
 ) -> Result<(), MotorLimitError> {
     let names = ["0", "A", "B"];
-    let speed = [
-        crane.waist.motor_max_speed,
-        crane.cables[0].motor_max_speed,
-        crane.cables[1].motor_max_speed,
-    ];
-    let accel = [
-        crane.waist.motor_max_accel,
-        crane.cables[0].motor_max_accel,
-        crane.cables[1].motor_max_accel,
-    ];
+    let speed = crane.motor_max_speeds();
+    let accel = crane.motor_max_accels();
     let (t0, t1) = (traj.start_time(), traj.end_time());
     let n = ((t1 - t0) / CHECK_DT).ceil().max(1.0) as usize;
     let mut prev: Option<[f64; 3]> = None;

@@ -134,16 +134,8 @@ impl SupervisorConfig {
         profile: ProfileKind,
         control_hz: f64,
     ) -> Self {
-        let max_speed = [
-            crane.waist.motor_max_speed,
-            crane.cables[0].motor_max_speed,
-            crane.cables[1].motor_max_speed,
-        ];
-        let max_accel = [
-            crane.waist.motor_max_accel,
-            crane.cables[0].motor_max_accel,
-            crane.cables[1].motor_max_accel,
-        ];
+        let max_speed = crane.motor_max_speeds();
+        let max_accel = crane.motor_max_accels();
         let (motors, noise) = match profile {
             ProfileKind::Ideal => (
                 MotorKnowledge {

@@ -1619,6 +1619,24 @@ impl CraneModel {
         lsms_control::SheaveModel::new(&self.geometry, radii.unwrap_or(self.pulley_radii()))
     }
 
+    /// Motor speed limits (rad/s) of waist, spool A and spool B (URDF `<lsms>`).
+    pub fn motor_max_speeds(&self) -> [f64; 3] {
+        [
+            self.waist.motor_max_speed,
+            self.cables[0].motor_max_speed,
+            self.cables[1].motor_max_speed,
+        ]
+    }
+
+    /// Motor acceleration limits (rad/s²) of waist, spool A and spool B (URDF `<lsms>`).
+    pub fn motor_max_accels(&self) -> [f64; 3] {
+        [
+            self.waist.motor_max_accel,
+            self.cables[0].motor_max_accel,
+            self.cables[1].motor_max_accel,
+        ]
+    }
+
     /// The point A–K of [`CranePoints`], in its carrier's frame.
     pub fn point(&self, p: Point) -> Vec3 {
         self.geometry.points[p]

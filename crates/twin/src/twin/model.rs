@@ -124,7 +124,12 @@ impl TwinModel {
             .and_then(|(mb, id)| mb.link(id))
             .map_or(0.0, |link| link.joint.data.softness.cfm_coeff(dt));
         let (cables, routes) = build_cables(&mut world, crane, &bodies, &opts)?;
-        let motors = Motors::new(opts.motors, max_speeds(crane), max_accels(crane), opts.seed);
+        let motors = Motors::new(
+            opts.motors,
+            crane.motor_max_speeds(),
+            crane.motor_max_accels(),
+            opts.seed,
+        );
         let template = TwinData {
             world: World(world),
             motors,
@@ -592,24 +597,6 @@ fn initial_state(cables: &[CableSpec; 2]) -> TwinState {
         paths: [CablePath::default(); 2],
         pulleys,
     }
-}
-
-/// Motor speed limits (rad/s) of waist, A, B from the URDF extension.
-fn max_speeds(crane: &CraneModel) -> [f64; 3] {
-    [
-        crane.waist.motor_max_speed,
-        crane.cables[0].motor_max_speed,
-        crane.cables[1].motor_max_speed,
-    ]
-}
-
-/// Motor acceleration limits (rad/s²) of waist, A, B from the URDF extension.
-fn max_accels(crane: &CraneModel) -> [f64; 3] {
-    [
-        crane.waist.motor_max_accel,
-        crane.cables[0].motor_max_accel,
-        crane.cables[1].motor_max_accel,
-    ]
 }
 
 fn iso_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
