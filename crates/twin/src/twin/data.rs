@@ -6,7 +6,7 @@ use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
 use lsms_control::{Cable, Pulley};
-use nalgebra::{Isometry3, Matrix3, Point3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
 
 /// The Rapier world of one run. Rapier's sets (bodies, colliders, joints, islands, broad and narrow
@@ -47,6 +47,37 @@ pub(crate) struct CableData {
     pub n_nodes: usize,
 }
 
+/// The link frames of the current pose as the step's kinematics uses them, derived from the poses
+/// once whenever they change ([`LinkFrames::of`]): rotation matrices R_b, joint axes a_j = R_j ẑ
+/// (each revolute joint turns about its child body's z axis) and joint origins o_j.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LinkFrames {
+    /// R_b of kingpost, arm and forearm in {G}.
+    pub rot: [Matrix3<f64>; 3],
+    /// a_j in {G} (unit).
+    pub axis: [Vector3<f64>; 3],
+    /// o_j in {G} (m).
+    pub origin: [Vector3<f64>; 3],
+}
+
+impl LinkFrames {
+    /// The frames of `poses`.
+    pub fn of(poses: &[Isometry3<f64>; 3]) -> Self {
+        let rot = poses.map(|p| *p.rotation.to_rotation_matrix().matrix());
+        LinkFrames {
+            rot,
+            axis: rot.map(|r| r.column(2).into_owned()),
+            origin: poses.map(|p| p.translation.vector),
+        }
+    }
+
+    /// The point `p` of body `b`'s frame in {G}: R_b p + o_b.
+    #[inline]
+    pub fn point(&self, b: usize, p: &Point3<f64>) -> Vector3<f64> {
+        self.rot[b] * p.coords + self.origin[b]
+    }
+}
+
 /// Everything a step of the twin changes: the Rapier world, motor states, link
 /// poses, the state snapshot, the cables' paths and forces, events. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
@@ -56,6 +87,8 @@ pub struct TwinData {
     pub(crate) motors: Motors,
     /// Poses of kingpost {0}, arm {1}, forearm {2} in {G}.
     pub(crate) poses: [Isometry3<f64>; 3],
+    /// The frames of `poses` (set with them, in `stages::read_joints`).
+    pub(crate) frames: LinkFrames,
     pub(crate) state: TwinState,
     pub(crate) cables: [CableData; 2],
     pub(crate) forces: [[AppliedForce; MAX_NODES]; 2],

@@ -24,7 +24,7 @@
 
 use super::model::WAIST_SERVO_GAIN;
 use super::{TwinData, TwinModel};
-use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// The joint-space quantities of the current state, computed once per step ([`joint_space`]) and
 /// used by the implicit cable tensions and by the direct multibody step.
@@ -44,8 +44,8 @@ pub struct JointSpace {
 pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
     let v = d.state.theta_dot;
     let g = Vector3::new(0.0, 0.0, m.opts.gravity);
-    let axes = [0, 1, 2].map(|j| d.poses[j].rotation * Vector3::z());
-    let origins = [0, 1, 2].map(|j| d.poses[j].translation.vector);
+    let axes = d.frames.axis;
+    let origins = d.frames.origin;
     // Angular velocities ω_b = Σ_{j≤b} a_j θ̇_j, and the axes' rates ȧ_j = ω_{j−1} × a_j.
     let mut omega = [Vector3::zeros(); 3];
     let mut axis_rate = [Vector3::zeros(); 3];
@@ -67,23 +67,26 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
         gravity: Vector3::zeros(),
         bias: Vector3::zeros(),
     };
-    for b in 0..3 {
-        let c = (d.poses[b] * d.com_local[b]).coords;
-        let r = d.poses[b].rotation.to_rotation_matrix();
-        let inertia = r.matrix() * d.inertia_local[b] * r.matrix().transpose();
-        // Linear Jacobian columns a_j × (c_b − o_j), and I_b a_j, for the joints that move body b.
+    // The angular part of M_ij is Σ_{b ≥ max(i,j)} a_iᵀ I_b a_j = a_iᵀ (Σ_{b ≥ j} I_b) a_j for i ≤ j:
+    // the bodies' world inertias are summed from the forearm down (`composite`), and
+    // `composite_axis[j]` = (Σ_{b ≥ j} I_b) a_j. (Ranges are half-open so that the loops unroll.)
+    let mut composite = Matrix3::zeros();
+    let mut composite_axis = [Vector3::zeros(); 3];
+    for b in (0..3).rev() {
+        let c = d.frames.point(b, &d.com_local[b]);
+        let r = &d.frames.rot[b];
+        let inertia = r * d.inertia_local[b] * r.transpose();
+        // Linear Jacobian columns a_j × (c_b − o_j) for the joints that move body b.
         let mut jv = [Vector3::zeros(); 3];
-        let mut ia = [Vector3::zeros(); 3];
         let mut cdot = Vector3::zeros();
-        for j in 0..=b {
+        for j in 0..b + 1 {
             jv[j] = axes[j].cross(&(c - origins[j]));
-            ia[j] = inertia * axes[j];
             cdot += jv[j] * v[j];
         }
         // Bias accelerations at θ̈ = 0: angular Σ θ̇_j ȧ_j, linear d/dt of Σ θ̇_j a_j × (c_b − o_j).
         let mut alpha = Vector3::zeros();
         let mut acc = Vector3::zeros();
-        for j in 0..=b {
+        for j in 0..b + 1 {
             alpha += axis_rate[j] * v[j];
             acc += (axis_rate[j].cross(&(c - origins[j]))
                 + axes[j].cross(&(cdot - origin_velocity[j])))
@@ -92,15 +95,26 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
         let force = acc * d.mass[b];
         let torque = inertia * alpha + omega[b].cross(&(inertia * omega[b]));
         let weight = g * d.mass[b];
-        for i in 0..=b {
+        for i in 0..b + 1 {
             js.gravity[i] += jv[i].dot(&weight);
             js.bias[i] += jv[i].dot(&force) + axes[i].dot(&torque);
-            for j in 0..=i {
-                let mij = d.mass[b] * jv[i].dot(&jv[j]) + axes[i].dot(&ia[j]);
+            for j in 0..i + 1 {
+                let mij = d.mass[b] * jv[i].dot(&jv[j]);
                 js.mass[(i, j)] += mij;
                 if i != j {
                     js.mass[(j, i)] += mij;
                 }
+            }
+        }
+        composite += inertia;
+        composite_axis[b] = composite * axes[b];
+    }
+    for j in 0..3 {
+        for i in 0..j + 1 {
+            let mij = axes[i].dot(&composite_axis[j]);
+            js.mass[(i, j)] += mij;
+            if i != j {
+                js.mass[(j, i)] += mij;
             }
         }
     }
@@ -214,15 +228,29 @@ fn solve_waist_rows(free_rate: f64, w0: f64, rows: &[SoftRow]) -> f64 {
 /// Poses in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
 /// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them.
 pub fn link_poses(m: &TwinModel, theta: &[f64; 3]) -> [Isometry3<f64>; 3] {
-    let mut parent = Isometry3::identity();
     let mut poses = [Isometry3::identity(); 3];
     for k in 0..3 {
         let (f1, f2_inv) = &m.joint_frames[k];
-        let joint = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), theta[k]);
-        parent = parent * f1 * joint * f2_inv;
-        poses[k] = parent;
+        // The waist's parent is the base at the origin: its f1 is the joint frame in {G}.
+        let frame = if k == 0 { *f1 } else { poses[k - 1] * f1 };
+        poses[k] = rotated_about_x(&frame, theta[k]) * f2_inv;
     }
     poses
+}
+
+/// `frame · R_x(θ)`: the rotation q · (cos θ/2, sin θ/2 x̂) written out (8 products instead of a
+/// general quaternion product's 16), the translation unchanged.
+#[inline]
+fn rotated_about_x(frame: &Isometry3<f64>, theta: f64) -> Isometry3<f64> {
+    let (s, c) = (0.5 * theta).sin_cos();
+    let q = frame.rotation.quaternion();
+    let rotated = Quaternion::new(
+        q.w * c - q.i * s,
+        q.w * s + q.i * c,
+        q.j * c + q.k * s,
+        q.k * c - q.j * s,
+    );
+    Isometry3::from_parts(frame.translation, UnitQuaternion::new_unchecked(rotated))
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! [`TwinModel`]: what is fixed for one crane and one set of options, built once from the URDF.
 
-use super::data::{CableData, TwinData, World};
+use super::data::{CableData, LinkFrames, TwinData, World};
 use super::direct::JointSpace;
 use super::events::EventBuffer;
 use super::{stages, AppliedForce, PulleyState, TwinError, TwinOptions, TwinState, MAX_NODES};
@@ -134,6 +134,7 @@ impl TwinModel {
             world: World(world),
             motors,
             poses: [Isometry3::identity(); 3],
+            frames: LinkFrames::of(&[Isometry3::identity(); 3]),
             state: initial_state(&cables),
             cables: routes.map(|route| CableData {
                 route,

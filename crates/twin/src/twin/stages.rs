@@ -1,6 +1,7 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
+use super::data::LinkFrames;
 use super::direct::{end_velocity, joint_space, link_poses};
 use super::forces::{implicit_tensions, static_tensions};
 use super::model::WAIST_SERVO_GAIN;
@@ -433,6 +434,7 @@ pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Resul
 fn read_joints(m: &TwinModel, d: &mut TwinData) {
     if d.bodies_stale {
         d.poses = link_poses(m, &d.state.theta);
+        d.frames = LinkFrames::of(&d.poses);
         return;
     }
     let w = &d.world.0;
@@ -445,6 +447,7 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
     for b in 0..3 {
         d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
     }
+    d.frames = LinkFrames::of(&d.poses);
 }
 
 /// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius):
@@ -452,17 +455,20 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
 fn locate_pulleys(m: &TwinModel, d: &mut TwinData, cable: Cable) {
     let rig = &m.cables[cable.index()];
     let route = &mut d.cables[cable.index()].route;
-    let mut normal = Vector3::zeros();
     for k in 0..rig.n {
-        let pose = d.poses[rig.pulley_body[k]] * rig.pulley_local[k];
+        let b = rig.pulley_body[k];
         let p = &mut route.pulleys_mut()[k];
-        p.centre = pose.translation.vector;
+        p.centre = d
+            .frames
+            .point(b, &rig.pulley_local[k].translation.vector.into());
         p.radius = rig.pulley_radius[k];
-        if k == 0 {
-            // parry's cylinder axis (local y) is the pulley axis: the cable plane's normal.
-            normal = pose.rotation * Vector3::y();
-        }
     }
+    // parry's cylinder axis (local y) of the first pulley is the pulley axis: the plane's normal.
+    let normal = if rig.n > 0 {
+        d.frames.rot[rig.pulley_body[0]] * (rig.pulley_local[0].rotation * Vector3::y())
+    } else {
+        Vector3::zeros()
+    };
     route.set_normal(normal);
 }
 
@@ -471,8 +477,8 @@ fn eval_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) -> Result<(), TwinE
     locate_pulleys(m, d, cable);
     let c = cable.index();
     let rig = &m.cables[c];
-    let start = (d.poses[0] * rig.spool_local).coords;
-    let end = (d.poses[rig.end_body] * rig.end_local).coords;
+    let start = d.frames.point(0, &rig.spool_local);
+    let end = d.frames.point(rig.end_body, &rig.end_local);
     let cd = &mut d.cables[c];
     let path = &mut d.state.paths[c];
     cd.route
@@ -513,17 +519,21 @@ fn eval_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) -> Result<(), TwinE
     };
     n += 1;
     cd.n_nodes = n;
-    // ∂ℓ/∂θ_j = −Σ_{nodes on bodies b ≥ j} w · (a_j × (p − o_j)), w the force per unit tension.
+    // ∂ℓ/∂θ_j = −Σ_{nodes on bodies b ≥ j} w · (a_j × (p − o_j)) = −a_j · (M_j − o_j × W_j), w the
+    // force per unit tension, M_j = Σ p × w and W_j = Σ w over those nodes (suffix sums per body).
+    let mut moment = [Vector3::zeros(); 3];
+    let mut force = [Vector3::zeros(); 3];
+    for node in &cd.nodes[..n] {
+        moment[node.body] += node.point.cross(&node.force);
+        force[node.body] += node.force;
+    }
+    for j in (0..2).rev() {
+        moment[j] += moment[j + 1];
+        force[j] += force[j + 1];
+    }
+    let f = &d.frames;
     for j in 0..3 {
-        let a = d.poses[j].rotation * Vector3::z();
-        let o = d.poses[j].translation.vector;
-        let mut g = 0.0;
-        for node in &cd.nodes[..n] {
-            if node.body >= j {
-                g -= node.force.dot(&a.cross(&(node.point - o)));
-            }
-        }
-        cd.grad[j] = g;
+        cd.grad[j] = -f.axis[j].dot(&(moment[j] - f.origin[j].cross(&force[j])));
     }
     Ok(())
 }
