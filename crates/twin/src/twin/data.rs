@@ -6,7 +6,7 @@ use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
 use lsms_control::{Cable, Pulley};
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
 
 /// The Rapier world of one run. Rapier's sets (bodies, colliders, joints, islands, broad and narrow
@@ -47,9 +47,9 @@ pub(crate) struct CableData {
     pub n_nodes: usize,
 }
 
-/// The link frames of the current pose as the step's kinematics uses them, derived from the poses
-/// once whenever they change ([`LinkFrames::of`]): rotation matrices R_b, joint axes a_j = R_j ẑ
-/// (each revolute joint turns about its child body's z axis) and joint origins o_j.
+/// The link frames of the current pose: rotation matrices R_b, joint axes a_j = R_j ẑ (each
+/// revolute joint turns about its child body's z axis) and joint origins o_j, from θ by the direct
+/// step's kinematics ([`super::direct::link_frames`]) or from Rapier's body poses ([`LinkFrames::of`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LinkFrames {
     /// R_b of kingpost, arm and forearm in {G}.
@@ -61,7 +61,7 @@ pub(crate) struct LinkFrames {
 }
 
 impl LinkFrames {
-    /// The frames of `poses`.
+    /// The frames of the body poses `poses`.
     pub fn of(poses: &[Isometry3<f64>; 3]) -> Self {
         let rot = poses.map(|p| *p.rotation.to_rotation_matrix().matrix());
         LinkFrames {
@@ -69,6 +69,15 @@ impl LinkFrames {
             axis: rot.map(|r| r.column(2).into_owned()),
             origin: poses.map(|p| p.translation.vector),
         }
+    }
+
+    /// The pose of body `b` in {G} as an isometry.
+    pub fn pose(&self, b: usize) -> Isometry3<f64> {
+        let r = Rotation3::from_matrix_unchecked(self.rot[b]);
+        Isometry3::from_parts(
+            Translation3::from(self.origin[b]),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
     }
 
     /// The point `p` of body `b`'s frame in {G}: R_b p + o_b.
@@ -79,20 +88,16 @@ impl LinkFrames {
 }
 
 /// Everything a step of the twin changes: the Rapier world, motor states, link
-/// poses, the state snapshot, the cables' paths and forces, events. `Clone`: a copy taken mid-run and
+/// frames, the state snapshot, the cables' paths and force nodes, events. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
 #[derive(Clone)]
 pub struct TwinData {
     pub(crate) world: World,
     pub(crate) motors: Motors,
-    /// Poses of kingpost {0}, arm {1}, forearm {2} in {G}.
-    pub(crate) poses: [Isometry3<f64>; 3],
-    /// The frames of `poses` (set with them, in `stages::read_joints`).
+    /// Frames of kingpost {0}, arm {1}, forearm {2} in {G} (set in `stages::read_joints`).
     pub(crate) frames: LinkFrames,
     pub(crate) state: TwinState,
     pub(crate) cables: [CableData; 2],
-    pub(crate) forces: [[AppliedForce; MAX_NODES]; 2],
-    pub(crate) n_forces: [usize; 2],
     pub(crate) at_limit: [bool; 3],
     /// M(θ) and Q_g of the pose at the start of the current step (stage 2).
     pub(crate) joint_space: JointSpace,
@@ -127,10 +132,15 @@ impl TwinData {
         self.events.as_slice()
     }
 
-    /// The forces `cable` exerts on the bodies in the current state (they sum to zero).
-    pub fn cable_forces(&self, cable: Cable) -> &[AppliedForce] {
+    /// The forces `cable` exerts on the bodies in the current state (they sum to zero): its path's
+    /// force nodes (per unit tension) times its tension, formed when asked for.
+    pub fn cable_forces(&self, cable: Cable) -> impl ExactSizeIterator<Item = AppliedForce> + '_ {
         let c = cable.index();
-        &self.forces[c][..self.n_forces[c]]
+        let (cd, t) = (&self.cables[c], self.state.tension[c]);
+        cd.nodes[..cd.n_nodes].iter().map(move |node| AppliedForce {
+            force: node.force * t,
+            ..*node
+        })
     }
 
     /// ∂ℓ/∂θ_j of `cable` at the current pose (m/rad), from the path's directions.
@@ -140,7 +150,7 @@ impl TwinData {
 
     /// Pose of body `b` (0 kingpost {0}, 1 arm {1}, 2 forearm {2}) in {G}.
     pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
-        self.poses[b]
+        self.frames.pose(b)
     }
 
     /// Cable lengths and spreader contacts of the current state.

@@ -17,14 +17,15 @@
 //!    its effort limit. A single sweep (friction after servo) instead leaves θ̇0 short by τ_c dt w0
 //!    every step, a rate error proportional to dt (docs/physics_rate.md);
 //! 4. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate) and the links' poses from θ⁺
-//!    ([`link_poses`], Rapier's revolute-joint kinematics); Rapier's own multibody is brought up to
+//!    ([`link_frames`], Rapier's revolute-joint kinematics); Rapier's own multibody is brought up to
 //!    date only when something needs it ([`super::stages::sync_bodies`]).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 
+use super::data::LinkFrames;
 use super::model::WAIST_SERVO_GAIN;
 use super::{TwinData, TwinModel};
-use nalgebra::{Isometry3, Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// The joint-space quantities of the current state, computed once per step ([`joint_space`]) and
 /// used by the implicit cable tensions and by the direct multibody step.
@@ -225,32 +226,78 @@ fn solve_waist_rows(free_rate: f64, w0: f64, rows: &[SoftRow]) -> f64 {
     (offset / slope).max(lo).min(hi)
 }
 
-/// Poses in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
-/// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them.
-pub fn link_poses(m: &TwinModel, theta: &[f64; 3]) -> [Isometry3<f64>; 3] {
-    let mut poses = [Isometry3::identity(); 3];
+/// A rigid transform x ↦ R x + t held as a rotation matrix and a translation, as the direct step's
+/// kinematics composes them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Transform {
+    /// R.
+    pub rot: Matrix3<f64>,
+    /// t (m).
+    pub pos: Vector3<f64>,
+}
+
+impl Transform {
+    /// x ↦ x.
+    pub const IDENTITY: Transform = Transform {
+        rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        pos: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// The transform of the isometry `iso`.
+    pub fn of(iso: &Isometry3<f64>) -> Self {
+        Transform {
+            rot: *iso.rotation.to_rotation_matrix().matrix(),
+            pos: iso.translation.vector,
+        }
+    }
+
+    /// self ∘ other: x ↦ R_s (R_o x + t_o) + t_s.
+    #[inline]
+    fn then(&self, other: &Transform) -> Transform {
+        Transform {
+            rot: self.rot * other.rot,
+            pos: self.rot * other.pos + self.pos,
+        }
+    }
+
+    /// self ∘ R_x(θ), R_x(θ) = [[1, 0, 0], [0, c, −s], [0, s, c]]: columns (R e0, c R e1 + s R e2,
+    /// c R e2 − s R e1).
+    #[inline]
+    fn rotated_about_x(&self, theta: f64) -> Transform {
+        let (s, c) = theta.sin_cos();
+        let (r1, r2) = (self.rot.column(1), self.rot.column(2));
+        Transform {
+            rot: Matrix3::from_columns(&[
+                self.rot.column(0).into_owned(),
+                r1 * c + r2 * s,
+                r2 * c - r1 * s,
+            ]),
+            pos: self.pos,
+        }
+    }
+}
+
+/// Frames in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
+/// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them
+/// (with rotation matrices where Rapier composes quaternions).
+pub(crate) fn link_frames(m: &TwinModel, theta: &[f64; 3]) -> LinkFrames {
+    let mut frames = LinkFrames {
+        rot: [Matrix3::zeros(); 3],
+        axis: [Vector3::zeros(); 3],
+        origin: [Vector3::zeros(); 3],
+    };
+    let mut parent = Transform::IDENTITY;
     for k in 0..3 {
         let (f1, f2_inv) = &m.joint_frames[k];
         // The waist's parent is the base at the origin: its f1 is the joint frame in {G}.
-        let frame = if k == 0 { *f1 } else { poses[k - 1] * f1 };
-        poses[k] = rotated_about_x(&frame, theta[k]) * f2_inv;
+        let joint = if k == 0 { *f1 } else { parent.then(f1) };
+        let body = joint.rotated_about_x(theta[k]).then(f2_inv);
+        frames.rot[k] = body.rot;
+        frames.axis[k] = body.rot.column(2).into_owned();
+        frames.origin[k] = body.pos;
+        parent = body;
     }
-    poses
-}
-
-/// `frame · R_x(θ)`: the rotation q · (cos θ/2, sin θ/2 x̂) written out (8 products instead of a
-/// general quaternion product's 16), the translation unchanged.
-#[inline]
-fn rotated_about_x(frame: &Isometry3<f64>, theta: f64) -> Isometry3<f64> {
-    let (s, c) = (0.5 * theta).sin_cos();
-    let q = frame.rotation.quaternion();
-    let rotated = Quaternion::new(
-        q.w * c - q.i * s,
-        q.w * s + q.i * c,
-        q.j * c + q.k * s,
-        q.k * c - q.j * s,
-    );
-    Isometry3::from_parts(frame.translation, UnitQuaternion::new_unchecked(rotated))
+    frames
 }
 
 #[cfg(test)]

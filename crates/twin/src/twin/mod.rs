@@ -339,7 +339,7 @@ impl Twin {
 
     /// The forces `cable` exerts on the bodies in the current state: spool, pulley tangent points,
     /// attachment (they sum to zero, Newton's third law for a massless cable).
-    pub fn cable_forces(&self, cable: Cable) -> &[AppliedForce] {
+    pub fn cable_forces(&self, cable: Cable) -> impl ExactSizeIterator<Item = AppliedForce> + '_ {
         self.data.cable_forces(cable)
     }
 
@@ -355,7 +355,7 @@ impl Twin {
 
     /// Pose of body `b` (0 kingpost {0}, 1 arm {1}, 2 forearm {2}) in {G}.
     pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
-        self.data.poses[b]
+        self.data.body_pose(b)
     }
 
     /// Cut `cable`: its tension is zero from now on (fault injection), [`stages::cut_cable`].

@@ -1,7 +1,7 @@
 //! [`TwinModel`]: what is fixed for one crane and one set of options, built once from the URDF.
 
 use super::data::{CableData, LinkFrames, TwinData, World};
-use super::direct::JointSpace;
+use super::direct::{JointSpace, Transform};
 use super::events::EventBuffer;
 use super::{stages, AppliedForce, PulleyState, TwinError, TwinOptions, TwinState, MAX_NODES};
 use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
@@ -83,7 +83,7 @@ pub struct TwinModel {
     /// Each joint's frames as Rapier's revolute joint has them: the joint frame in the parent body
     /// (f1) and the inverse of the joint frame in the child body (f2⁻¹); the child body's pose is
     /// parent · f1 · R_x(θ) · f2⁻¹, the parent of the waist being the fixed base at the origin.
-    pub(crate) joint_frames: [(Isometry3<f64>, Isometry3<f64>); 3],
+    pub(crate) joint_frames: [(Transform, Transform); 3],
     /// The waist servo's torque limit (N m): the URDF waist effort, unbounded if the URDF gives 0.
     pub(crate) waist_effort: f64,
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
@@ -133,7 +133,6 @@ impl TwinModel {
         let template = TwinData {
             world: World(world),
             motors,
-            poses: [Isometry3::identity(); 3],
             frames: LinkFrames::of(&[Isometry3::identity(); 3]),
             state: initial_state(&cables),
             cables: routes.map(|route| CableData {
@@ -143,8 +142,6 @@ impl TwinModel {
                 nodes: [AppliedForce::ZERO; MAX_NODES],
                 n_nodes: 0,
             }),
-            forces: [[AppliedForce::ZERO; MAX_NODES]; 2],
-            n_forces: [0; 2],
             at_limit: [false; 3],
             joint_space: JointSpace {
                 mass: Matrix3::identity(),
@@ -219,7 +216,7 @@ impl TwinModel {
     /// Mass (kg) and world centre of mass of body `b` (0 kingpost, 1 arm, 2 forearm with payload) in
     /// the state of `data`.
     pub fn body_mass(&self, data: &TwinData, b: usize) -> (f64, Vector3<f64>) {
-        (data.mass[b], (data.poses[b] * data.com_local[b]).coords)
+        (data.mass[b], data.frames.point(b, &data.com_local[b]))
     }
 
     /// Rigid-body handles of kingpost, arm, forearm in every data's world.
@@ -390,7 +387,7 @@ type JointProps = (
     [usize; 3],
     [usize; 3],
     f64,
-    [(Isometry3<f64>, Isometry3<f64>); 3],
+    [(Transform, Transform); 3],
 );
 
 /// Joints: waist, shoulder, elbow as multibody revolute joints (reduced coordinates), the waist with
@@ -406,7 +403,7 @@ fn build_joints(
     let mut joints = [MultibodyJointHandle::invalid(); 3];
     let mut limits = [[0.0; 2]; 3];
     let mut waist_effort = f64::MAX;
-    let mut joint_frames = [(Isometry3::identity(), Isometry3::identity()); 3];
+    let mut joint_frames = [(Transform::IDENTITY, Transform::IDENTITY); 3];
     let parents = [base, handles[0], handles[1]];
     for joint in Joint::ALL {
         let (k, name) = (joint.index(), joint.name());
@@ -427,7 +424,7 @@ fn build_joints(
         });
         let f1 = frame * Isometry3::from_parts(Translation3::identity(), align);
         let f2 = Isometry3::from_parts(Translation3::identity(), align);
-        joint_frames[k] = (f1, f2.inverse());
+        joint_frames[k] = (Transform::of(&f1), Transform::of(&f2.inverse()));
         let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(to_rapier_pose(&f1))
             .local_frame2(to_rapier_pose(&f2))

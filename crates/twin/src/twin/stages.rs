@@ -2,7 +2,7 @@
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
 use super::data::LinkFrames;
-use super::direct::{end_velocity, joint_space, link_poses};
+use super::direct::{end_velocity, joint_space, link_frames};
 use super::forces::{implicit_tensions, static_tensions};
 use super::model::WAIST_SERVO_GAIN;
 use super::{AppliedForce, Stepper, TwinData, TwinError, TwinEvent, TwinModel};
@@ -73,7 +73,7 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
         }
     }
     let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
-    let coms = [0, 1, 2].map(|b| (d.poses[b] * d.com_local[b]).coords);
+    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.com_local[b]));
     for c in 0..2 {
         if tension[c] <= 0.0 {
             continue;
@@ -378,8 +378,8 @@ pub(crate) fn set_sides(m: &TwinModel, d: &mut TwinData) -> Result<(), TwinError
         let c = cable.index();
         locate_pulleys(m, d, cable);
         let rig = &m.cables[c];
-        let start = (d.poses[0] * rig.spool_local).coords;
-        let end = (d.poses[rig.end_body] * rig.end_local).coords;
+        let start = d.frames.point(0, &rig.spool_local);
+        let end = d.frames.point(rig.end_body, &rig.end_local);
         let route = &mut d.cables[c].route;
         let n = route.normal();
         let centres: [Vector3<f64>; MAX_PULLEYS] = {
@@ -392,7 +392,7 @@ pub(crate) fn set_sides(m: &TwinModel, d: &mut TwinData) -> Result<(), TwinError
         for k in 0..rig.n {
             let prev = if k == 0 { start } else { centres[k - 1] };
             let next = if k + 1 == rig.n { end } else { centres[k + 1] };
-            let root = d.poses[rig.pulley_body[k]].translation.vector;
+            let root = d.frames.origin[rig.pulley_body[k]];
             let s = (next - prev).cross(&(root - centres[k])).dot(&n);
             if s.is_nan() || s.abs() <= 1e-12 {
                 return Err(TwinError::Model(format!(
@@ -430,11 +430,10 @@ pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Resul
 
 /// θ, θ̇ from the multibody's coordinates and the link poses from its bodies; after direct steps,
 /// which keep θ and θ̇ in the state while Rapier's multibody lags, the poses from θ
-/// ([`super::direct::link_poses`]).
+/// ([`super::direct::link_frames`]).
 fn read_joints(m: &TwinModel, d: &mut TwinData) {
     if d.bodies_stale {
-        d.poses = link_poses(m, &d.state.theta);
-        d.frames = LinkFrames::of(&d.poses);
+        d.frames = link_frames(m, &d.state.theta);
         return;
     }
     let w = &d.world.0;
@@ -444,10 +443,8 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
         d.state.theta[k] = link.joint().coords()[3];
         d.state.theta_dot[k] = mb.joint_velocity(link)[0];
     }
-    for b in 0..3 {
-        d.poses[b] = from_rapier_pose(w.bodies[m.bodies[b]].position());
-    }
-    d.frames = LinkFrames::of(&d.poses);
+    let poses = m.bodies.map(|h| from_rapier_pose(w.bodies[h].position()));
+    d.frames = LinkFrames::of(&poses);
 }
 
 /// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius):
@@ -561,7 +558,7 @@ fn tensions(m: &TwinModel, d: &mut TwinData, emit: bool) {
             (rig.ea / l0 * stretch + rig.damping / l0 * strain_rate).max(0.0)
         };
         d.state.tension[c] = t;
-        fill_forces(m, d, c);
+        pulley_states(m, d, c);
         if emit && prev_taut[c] != (t > 0.0) {
             let cable = rig.name;
             d.events.push(if t > 0.0 {
@@ -585,18 +582,10 @@ fn tensions(m: &TwinModel, d: &mut TwinData, emit: bool) {
     }
 }
 
-/// The forces of cable `c` at its tension, and its pulleys' contact state and force.
-fn fill_forces(m: &TwinModel, d: &mut TwinData, c: usize) {
+/// The contact state and force of cable `c`'s pulleys at its tension.
+fn pulley_states(m: &TwinModel, d: &mut TwinData, c: usize) {
     let t = d.state.tension[c];
     let rig = &m.cables[c];
-    let cd = &d.cables[c];
-    for (k, node) in cd.nodes[..cd.n_nodes].iter().enumerate() {
-        d.forces[c][k] = AppliedForce {
-            force: node.force * t,
-            ..*node
-        };
-    }
-    d.n_forces[c] = cd.n_nodes;
     for k in 0..rig.n {
         let pc = &d.state.paths[c].pulleys[k];
         let s = &mut d.state.pulleys[rig.pulley[k].index()];
