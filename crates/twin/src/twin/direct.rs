@@ -56,11 +56,22 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
         w += axes[j] * v[j];
         omega[j] = w;
     }
-    // The joint origins' velocities: o_j moves with body j − 1 (o_0 is fixed).
-    let mut origin_velocity = [Vector3::zeros(); 3];
-    for j in 1..3 {
-        for k in 0..j {
-            origin_velocity[j] += axes[k].cross(&(origins[j] - origins[k])) * v[k];
+    // Bias accelerations at θ̈ = 0, forward along the chain: α_b = α_{b−1} + ȧ_b θ̇_b, and a point p of
+    // body b accelerates at a_p = a_{o_b} + α_b × (p − o_b) + ω_b × (ω_b × (p − o_b)), the joint
+    // origin o_b being a point of both b − 1 and b (o_0 fixed).
+    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.com_local[b]));
+    let mut alpha = [Vector3::zeros(); 3];
+    let mut com_acc = [Vector3::zeros(); 3];
+    let mut origin_acc = Vector3::zeros();
+    let mut angular = Vector3::zeros();
+    for b in 0..3 {
+        angular += axis_rate[b] * v[b];
+        alpha[b] = angular;
+        let r = coms[b] - origins[b];
+        com_acc[b] = origin_acc + angular.cross(&r) + omega[b].cross(&omega[b].cross(&r));
+        if b < 2 {
+            let r = origins[b + 1] - origins[b];
+            origin_acc += angular.cross(&r) + omega[b].cross(&omega[b].cross(&r));
         }
     }
     let mut js = JointSpace {
@@ -74,27 +85,16 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
     let mut composite = Matrix3::zeros();
     let mut composite_axis = [Vector3::zeros(); 3];
     for b in (0..3).rev() {
-        let c = d.frames.point(b, &d.com_local[b]);
+        let c = coms[b];
         let r = &d.frames.rot[b];
         let inertia = r * d.inertia_local[b] * r.transpose();
         // Linear Jacobian columns a_j × (c_b − o_j) for the joints that move body b.
         let mut jv = [Vector3::zeros(); 3];
-        let mut cdot = Vector3::zeros();
         for j in 0..b + 1 {
             jv[j] = axes[j].cross(&(c - origins[j]));
-            cdot += jv[j] * v[j];
         }
-        // Bias accelerations at θ̈ = 0: angular Σ θ̇_j ȧ_j, linear d/dt of Σ θ̇_j a_j × (c_b − o_j).
-        let mut alpha = Vector3::zeros();
-        let mut acc = Vector3::zeros();
-        for j in 0..b + 1 {
-            alpha += axis_rate[j] * v[j];
-            acc += (axis_rate[j].cross(&(c - origins[j]))
-                + axes[j].cross(&(cdot - origin_velocity[j])))
-                * v[j];
-        }
-        let force = acc * d.mass[b];
-        let torque = inertia * alpha + omega[b].cross(&(inertia * omega[b]));
+        let force = com_acc[b] * d.mass[b];
+        let torque = inertia * alpha[b] + omega[b].cross(&(inertia * omega[b]));
         let weight = g * d.mass[b];
         for i in 0..b + 1 {
             js.gravity[i] += jv[i].dot(&weight);
