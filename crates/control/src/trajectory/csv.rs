@@ -76,7 +76,10 @@ fn read_header<'a>(
     }) {
         return Ok((line, columns));
     }
-    if fields.iter().all(|f| f.parse::<f64>().is_ok()) {
+    if text.contains('\r') {
+        // `lines` splits at LF (dropping a CR before it): a CR left inside a line is a line end.
+        Err(TrajectoryError::CrLineEnds { line })
+    } else if fields.iter().all(|f| f.parse::<f64>().is_ok()) {
         Err(TrajectoryError::MissingHeader { line, expected })
     } else {
         Err(TrajectoryError::UnknownHeader {
@@ -340,6 +343,12 @@ mod tests {
             parse_csv("# nothing\n\n"),
             Err(TrajectoryError::EmptyFile { .. })
         ));
+        // Classic Mac line ends: named as such, and CRLF still reads.
+        let cr = "t,theta0_deg,theta1_deg,theta2_deg\r0,0,0,-10\r10,0,-5,-10\r";
+        let e = parse_csv(cr).unwrap_err();
+        assert_eq!(e, TrajectoryError::CrLineEnds { line: 1 });
+        assert!(e.to_string().contains("bare CR") && !e.to_string().contains('\r'));
+        assert_eq!(parse_csv(&cr.replace('\r', "\r\n")).unwrap().len(), 2);
         assert_eq!(
             parse_csv("t,theta0_deg,theta1_deg,theta2_deg\n").unwrap_err(),
             TrajectoryError::NoData { line: 1 }

@@ -28,6 +28,12 @@ pub enum TrajectoryError {
         /// The expected header.
         expected: &'static str,
     },
+    /// The file's lines end in a bare carriage return (classic Mac line ends), so it reads as one line.
+    #[error("line {line}: the lines end in a bare CR (classic Mac line ends): save the file with LF or CRLF line ends")]
+    CrLineEnds {
+        /// 1-based line number of the line holding the CRs.
+        line: usize,
+    },
     /// The first content line is data, not a header.
     #[error("line {line}: missing header: expected `{expected}` before the data")]
     MissingHeader {
