@@ -38,6 +38,9 @@ pub struct JointSpace {
     /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m): what the links'
     /// inertia needs at θ̈ = 0 (recursive Newton–Euler on the three revolute links).
     pub bias: Vector3<f64>,
+    /// M(θ)⁻¹, shared by the implicit tensions and the direct step (`None` if M is singular, which
+    /// a checked model cannot give).
+    pub mass_inverse: Option<Matrix3<f64>>,
 }
 
 /// M(θ), Q_g and h(θ, θ̇) of the current state in one pass over kingpost, arm and forearm: joint
@@ -78,6 +81,7 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
         mass: Matrix3::zeros(),
         gravity: Vector3::zeros(),
         bias: Vector3::zeros(),
+        mass_inverse: None,
     };
     // The angular part of M_ij is Σ_{b ≥ max(i,j)} a_iᵀ I_b a_j = a_iᵀ (Σ_{b ≥ j} I_b) a_j for i ≤ j:
     // the bodies' world inertias are summed from the forearm down (`composite`), and
@@ -119,6 +123,7 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
             }
         }
     }
+    js.mass_inverse = js.mass.try_inverse();
     js
 }
 
@@ -138,21 +143,25 @@ pub fn end_velocity(
         .waist_friction
         .map_or((0.0, 0.0), |f| (f.coulomb, f.viscous));
     let damping = Vector3::new(viscous, 0.0, 0.0);
-    let mut a = js.mass;
-    a[(0, 0)] += dt * damping[0];
     let mut force = js.gravity - js.bias - damping.component_mul(&v);
     for (c, t) in tension.iter().enumerate() {
         if *t > 0.0 {
             force -= Vector3::from(d.cables[c].grad) * *t;
         }
     }
-    let Some(chol) = a.cholesky() else {
-        // A non-positive-definite mass matrix cannot come from a checked model; keep the state
+    let Some(minv) = js.mass_inverse else {
+        // A singular mass matrix cannot come from a checked model; keep the state
         // finite-checkable by the sensors stage instead of dividing by zero here.
         return Vector3::repeat(f64::NAN);
     };
-    let vp = v + chol.solve(&force) * dt;
-    let w = chol.solve(&Vector3::x());
+    // A = M + k e0 e0ᵀ, k = dt b0 (the waist's viscous damping, implicit), inverted from M⁻¹ by
+    // Sherman–Morrison: A⁻¹ f = M⁻¹ f − k M⁻¹e0 (M⁻¹ f)_0 / (1 + k M⁻¹_00), A⁻¹ e0 = M⁻¹e0 / (1 + k M⁻¹_00).
+    let k = dt * damping[0];
+    let col0 = minv.column(0).into_owned();
+    let denom = 1.0 + k * minv[(0, 0)];
+    let mf = minv * force;
+    let vp = v + (mf - col0 * (k * mf[0] / denom)) * dt;
+    let w = col0 / denom;
     // Waist servo (Rapier's force-based motor: cfm = 1/(dt G), impulse bounded by the effort limit)
     // and waist bearing (Rapier's soft Coulomb friction on θ̇0), solved together exactly.
     let servo = SoftRow {

@@ -78,7 +78,7 @@ pub(crate) fn implicit_tensions(
             implicit_spring |= alpha > 0.0;
         }
     }
-    let Some(minv) = js.mass.try_inverse() else {
+    let Some(minv) = js.mass_inverse else {
         let t = [0, 1].map(|c| {
             if active[c] {
                 (k[c] * s_pred[c]).max(0.0)

@@ -147,6 +147,7 @@ impl TwinModel {
                 mass: Matrix3::identity(),
                 gravity: Vector3::zeros(),
                 bias: Vector3::zeros(),
+                mass_inverse: Some(Matrix3::identity()),
             },
             direct: false,
             bodies_stale: false,
