@@ -82,6 +82,10 @@ pub struct BeadOptions {
     /// Rope chain only: natural frequency (Hz) of the rope's structural edges (Rapier normalizes it
     /// by the edge's effective mass; far above the substep rate it saturates, i.e. is stiff).
     pub rope_hz: f64,
+    /// Prescribed motion with beads: segments this many times shorter where the chain can touch a
+    /// pulley along the motion (the stretches [`BeadTwin::prescribed_refined`] is given), which
+    /// divides the chordal swing of the tension (∝ s²) by its square; 1 = uniform.
+    pub refine: usize,
 }
 
 /// The chain a [`BeadTwin`] models each cable with.
@@ -109,17 +113,20 @@ impl Default for BeadOptions {
             linear_damping: 0.0,
             chain: ChainKind::Beads,
             rope_hz: 1.0e5,
+            refine: 1,
         }
     }
 }
 
 impl BeadOptions {
-    /// The options of the kinematic validation: the defaults with [`KINEMATIC_DAMPING`] and
-    /// [`KINEMATIC_BEAD_INERTIA`].
+    /// The options of the kinematic validation: the defaults with [`KINEMATIC_DAMPING`],
+    /// [`KINEMATIC_BEAD_INERTIA`], [`KINEMATIC_REFINE`] and [`KINEMATIC_SUBSTEPS`].
     pub fn kinematic() -> BeadOptions {
         BeadOptions {
             linear_damping: KINEMATIC_DAMPING,
             min_bead_inertia: KINEMATIC_BEAD_INERTIA,
+            refine: KINEMATIC_REFINE,
+            solver_iterations: KINEMATIC_SUBSTEPS,
             ..BeadOptions::default()
         }
     }
@@ -133,6 +140,15 @@ impl BeadOptions {
         }
     }
 }
+
+/// Segment refinement ([`BeadOptions::refine`]) of the kinematic validation where the chain can
+/// touch a pulley: cable B's chordal tension swing falls with s² (docs/beads.md).
+pub const KINEMATIC_REFINE: usize = 3;
+
+/// Rapier substeps per step in the kinematic validation ([`BeadOptions::kinematic`]): no payload
+/// hangs on the chain, and 8 hold the refined chain's figures of 16 at half the cost (measured on
+/// the whole sweep, docs/beads.md).
+pub const KINEMATIC_SUBSTEPS: usize = 8;
 
 /// Linear damping (1/s) of the beads in the kinematic validation ([`BeadOptions::kinematic`]).
 pub const KINEMATIC_DAMPING: f64 = 5.0;
@@ -192,8 +208,10 @@ pub struct BeadState {
 
 /// Time (s) a prescribed-motion twin holds its start pose at construction, its spools ramping up
 /// to their tension ([`SPOOL_RAMP_S`]), so that the chain lies settled on the pulleys when the
-/// motion starts; its clock is then reset to 0 and [`ChainStats`] counts from there.
-pub const SETTLE_S: f64 = 0.25;
+/// motion starts; its clock is then reset to 0 and [`ChainStats`] counts from there. Measured
+/// (refined chain, whole sweep): after 0.25 s cable B's attachment tension still rang, its extremes
+/// (−3.9 %, +4.0 %) 5 and 19 ms into the sweep; after 1 s they lie in the sweep.
+pub const SETTLE_S: f64 = 1.0;
 
 /// Time (s) over which the spools of a prescribed-motion twin ramp their tension up from zero
 /// while it settles ([`SETTLE_S`]), so that the chain is not struck at the start.
@@ -209,6 +227,8 @@ pub struct ChainStats {
     pub tension_range: [[f64; 2]; 2],
     /// Time-mean tension (N) of A, B at the attachment end of the chain.
     pub tension_mean: [f64; 2],
+    /// Times (s) of the smallest and the largest tension of A, B in `tension_range`.
+    pub tension_extreme_t: [[f64; 2]; 2],
     /// Smallest and largest spool span (m) of A, B: the free straight cable from the spool point
     /// to the chain's first bead.
     pub span_range: [[f64; 2]; 2],
@@ -224,6 +244,7 @@ impl ChainStats {
             max_length_err: [0.0; 2],
             tension_range: [[f64::INFINITY, f64::NEG_INFINITY]; 2],
             tension_mean: [0.0; 2],
+            tension_extreme_t: [[0.0; 2]; 2],
             span_range: [[f64::INFINITY, f64::NEG_INFINITY]; 2],
             f_lift_steps: 0,
             steps: 0,
@@ -257,6 +278,9 @@ struct Chain {
     rest: f64,
     tension_filtered: f64,
     pulleys: Vec<(RigPulley, ColliderHandle, f64)>,
+    /// Prescribed motion, refined chain: each chain segment's share of the chain's length
+    /// (segment k + 1 of `segs`), empty for a uniform chain.
+    seg_share: Vec<f64>,
 }
 
 /// The bead-chain twin of an LSMS crane (see the module documentation).
@@ -332,7 +356,7 @@ impl BeadTwin {
         opts: TwinOptions,
         bopts: BeadOptions,
     ) -> Result<BeadTwin, TwinError> {
-        BeadTwin::build(model, opts, bopts, None)
+        BeadTwin::build(model, opts, bopts, None, &[Vec::new(), Vec::new()])
     }
 
     /// The bead twin of `model` for prescribed motion ([`BeadTwin::drive`]): the crane's joints
@@ -348,6 +372,27 @@ impl BeadTwin {
         bopts: BeadOptions,
         spool_span: [f64; 2],
         tension: [f64; 2],
+    ) -> Result<BeadTwin, TwinError> {
+        BeadTwin::prescribed_refined(
+            model,
+            opts,
+            bopts,
+            spool_span,
+            tension,
+            &[Vec::new(), Vec::new()],
+        )
+    }
+
+    /// [`BeadTwin::prescribed`] with the chain's segments [`BeadOptions::refine`] times shorter
+    /// on the stretches `fine[c]` of cable c: intervals (m) of distance from the attachment along
+    /// the chain (laid on the wrap path), e.g. where the chain can touch a pulley along the motion.
+    pub fn prescribed_refined(
+        model: &CraneModel,
+        opts: TwinOptions,
+        bopts: BeadOptions,
+        spool_span: [f64; 2],
+        tension: [f64; 2],
+        fine: &[Vec<(f64, f64)>; 2],
     ) -> Result<BeadTwin, TwinError> {
         for (c, v) in spool_span.iter().enumerate() {
             if !(v.is_finite() && *v >= 0.0) {
@@ -373,7 +418,7 @@ impl BeadTwin {
                 .max(tension[0].max(tension[1]) / MAX_SPOOL_ACCEL),
             ..bopts
         };
-        let mut bt = BeadTwin::build(model, opts, bopts, Some(spool_span))?;
+        let mut bt = BeadTwin::build(model, opts, bopts, Some(spool_span), fine)?;
         // Settle at the start pose, then restart the clock at 0.
         let theta = bt.state.theta;
         let steps = (SETTLE_S / bt.dt()).ceil() as usize;
@@ -394,6 +439,7 @@ impl BeadTwin {
         opts: TwinOptions,
         bopts: BeadOptions,
         lay: Option<[f64; 2]>,
+        fine: &[Vec<(f64, f64)>; 2],
     ) -> Result<BeadTwin, TwinError> {
         if bopts.beads == 0 || bopts.beads > 10_000 {
             return Err(TwinError::BadOption {
@@ -485,7 +531,11 @@ impl BeadTwin {
             let (spool_local, end_body, end_local, ir) = twin.rig_anchors(cable);
             let rig_pulleys = twin.rig_pulleys(cable);
             let spec = &model.cables[c];
-            let n = n_of(c);
+            let mut n = n_of(c);
+            let refined = lay.is_some()
+                && bopts.chain == ChainKind::Beads
+                && bopts.refine > 1
+                && !fine[c].is_empty();
             let bead_group = Group::from_bits_truncate(1 << (8 + c));
             let mut pulley_bits = 0u32;
             let mut pulleys = Vec::new();
@@ -526,6 +576,10 @@ impl BeadTwin {
                 // (ρ = r − s²/(12 r)).
                 let arc = match (bopts.arc_correction && r > 0.0, bopts.chain) {
                     (false, _) => 0.0,
+                    (true, ChainKind::Beads) if refined => {
+                        let s = seg_c / bopts.refine as f64;
+                        s * s / (24.0 * r)
+                    }
                     (true, ChainKind::Beads) => seg_c * seg_c / (24.0 * r),
                     (true, ChainKind::Rope) => -seg_c * seg_c / (12.0 * r),
                 };
@@ -561,11 +615,53 @@ impl BeadTwin {
                 }
             }
             let rest = d0.map_or(rest, |d0| total - d0);
+            // Refined chain: segment lengths from the spool end, s on the coarse stretches and
+            // s / refine on the fine ones (each stretch split evenly).
+            let mut seg_share = Vec::new();
+            if let (true, Some(d0)) = (refined, d0) {
+                let s_c = rest / n as f64;
+                let s_f = s_c / bopts.refine as f64;
+                // Fine stretches in distance v from the spool-end bead, merged.
+                let mut iv: Vec<(f64, f64)> = fine[c]
+                    .iter()
+                    .map(|&(a, b)| ((rest - b).max(0.0), (rest - a).min(rest)))
+                    .filter(|(a, b)| b > a)
+                    .collect();
+                iv.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut merged: Vec<(f64, f64)> = Vec::new();
+                for (a, b) in iv {
+                    match merged.last_mut() {
+                        Some(m) if a <= m.1 + s_c => m.1 = m.1.max(b),
+                        _ => merged.push((a, b)),
+                    }
+                }
+                let _ = d0;
+                let mut v = 0.0;
+                let piece = |from: f64, to: f64, s: f64, out: &mut Vec<f64>| {
+                    let l = to - from;
+                    if l > 1e-9 {
+                        let m = (l / s).ceil().max(1.0) as usize;
+                        out.extend(std::iter::repeat_n(l / m as f64, m));
+                    }
+                };
+                let mut lens = Vec::new();
+                for (a, b) in merged {
+                    piece(v, a, s_c, &mut lens);
+                    piece(a.max(v), b, s_f, &mut lens);
+                    v = b.max(v);
+                }
+                piece(v, rest, s_c, &mut lens);
+                n = lens.len();
+                seg_share = lens.iter().map(|l| l / rest).collect();
+            }
             let bead_mass = spec.mass_per_length * rest / n as f64;
             let rope = bopts.chain == ChainKind::Rope;
             let mut beads = Vec::with_capacity(n);
             for i in 0..if rope { 0 } else { n } {
                 let x = match d0 {
+                    Some(d0) if !seg_share.is_empty() => {
+                        at_length(&dense, d0 + rest * seg_share[..i].iter().sum::<f64>())
+                    }
                     Some(d0) => at_length(&dense, d0 + rest * i as f64 / n as f64),
                     None => at_length(&dense, total * (i + 1) as f64 / (n + 1) as f64),
                 };
@@ -697,8 +793,12 @@ impl BeadTwin {
                 soft = Some(h);
             } else {
                 let mut prev = a0;
-                for &b in beads.iter().chain(std::iter::once(&a1)) {
-                    let j = RopeJointBuilder::new(seg).contacts_enabled(false).build();
+                for (k, &b) in beads.iter().chain(std::iter::once(&a1)).enumerate() {
+                    let l = match k {
+                        0 => seg,
+                        _ => seg_share.get(k - 1).map_or(seg, |f| f * rest),
+                    };
+                    let j = RopeJointBuilder::new(l).contacts_enabled(false).build();
                     segs.push(w.impulse_joints.insert(prev, b, j, true));
                     prev = b;
                 }
@@ -717,6 +817,7 @@ impl BeadTwin {
                 rest,
                 tension_filtered: s0.tension[c],
                 pulleys,
+                seg_share,
             });
         }
         let chain_b = chains.pop().expect("two chains");
@@ -826,6 +927,66 @@ impl BeadTwin {
         }
     }
 
+    /// Pulleys of cable `c` in routing order: the pulley, its centre and axis in {G}, and the
+    /// radius (m) of the circle the bead centres ride on.
+    pub fn pulley_frames(&self, c: usize) -> Vec<(Pulley, Vector3<f64>, Vector3<f64>, f64)> {
+        let w = self.twin.world();
+        self.chains[c]
+            .pulleys
+            .iter()
+            .map(|(p, col, r)| {
+                let cp = w.colliders[*col].position();
+                let axis = crate::convert::from_rapier_pose(cp).rotation * Vector3::y();
+                (p.pulley, from_rapier_vec(cp.translation), axis, *r)
+            })
+            .collect()
+    }
+
+    /// Narrow-phase contacts of cable `c`'s beads: the pulley, the bead's index (spool end 0), the
+    /// manifold's normal on the bead in {G}, its force (N, Σ impulse / dt) and its first contact
+    /// point on the pulley side (its local point placed with the collider's stored pose) in {G}.
+    /// Diagnostic; allocates.
+    pub fn bead_contacts(&self, c: usize) -> Vec<(Pulley, usize, Vector3<f64>, f64, Vector3<f64>)> {
+        let w = self.twin.world();
+        let ch = &self.chains[c];
+        let dt = self.twin.dt();
+        let mut out = Vec::new();
+        for (p, col, _) in &ch.pulleys {
+            for pair in w.narrow_phase.contact_pairs_with(*col) {
+                let other = if pair.collider1 == *col {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let Some(body) = w.colliders[other].parent() else {
+                    continue;
+                };
+                let Some(i) = ch.beads.iter().position(|b| *b == body) else {
+                    continue;
+                };
+                for m in pair.solver_manifolds() {
+                    let sign = if pair.collider1 == *col { 1.0 } else { -1.0 };
+                    let q = m.points.first().map_or(Vector3::zeros(), |q| {
+                        let (pc, lp) = if pair.collider1 == *col {
+                            (w.colliders[*col].position(), q.local_p1)
+                        } else {
+                            (w.colliders[*col].position(), q.local_p2)
+                        };
+                        from_rapier_vec(pc.transform_point(lp))
+                    });
+                    out.push((
+                        p.pulley,
+                        i,
+                        from_rapier_vec(m.data.normal) * sign,
+                        m.points.iter().map(|q| q.data.impulse).sum::<f64>() / dt,
+                        q,
+                    ));
+                }
+            }
+        }
+        out
+    }
+
     /// Bead speeds' maximum (m/s) over both cables.
     pub fn max_bead_speed(&self) -> f64 {
         let w = self.twin.world();
@@ -911,7 +1072,11 @@ impl BeadTwin {
                 (l / (ch.n + 1) as f64).max(1e-6)
             };
             for (k, h) in ch.segs.iter().enumerate() {
-                let max = if free_spool && k == 0 { 1.0e3 } else { seg };
+                let max = match (free_spool, k) {
+                    (true, 0) => 1.0e3,
+                    (true, _) => ch.seg_share.get(k - 1).map_or(seg, |f| f * l),
+                    _ => seg,
+                };
                 if let Some(j) = w.impulse_joints.get_mut(*h, false) {
                     j.data
                         .set_limits(rapier3d_f64::dynamics::JointAxis::LinX, [0.0, max]);
@@ -1005,8 +1170,14 @@ impl BeadTwin {
                     let k = st.steps as f64;
                     st.tension_mean[c] = (st.tension_mean[c] * k + s.tension[c]) / (k + 1.0);
                     let tr = &mut st.tension_range[c];
-                    tr[0] = tr[0].min(s.tension[c]);
-                    tr[1] = tr[1].max(s.tension[c]);
+                    if s.tension[c] < tr[0] {
+                        tr[0] = s.tension[c];
+                        st.tension_extreme_t[c][0] = s.t;
+                    }
+                    if s.tension[c] > tr[1] {
+                        tr[1] = s.tension[c];
+                        st.tension_extreme_t[c][1] = s.t;
+                    }
                     let sr = &mut st.span_range[c];
                     sr[0] = sr[0].min(span[c]);
                     sr[1] = sr[1].max(span[c]);

@@ -303,6 +303,10 @@ pub fn run_kinematic_sweep(
     let samples = 400;
     let mut l_min = l_start;
     let mut dl = Vec::with_capacity(samples + 1);
+    // Where along each chain (distance from the attachment) a pulley comes near the cable along
+    // the sweep: its entry and exit tangent points, or the span point closest to it while the cable
+    // clears it (geometry only: contact is left to the narrow phase), for the refined chain.
+    let mut near: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
     for i in 0..=samples {
         let t = sweep.end_time() * i as f64 / samples as f64;
         probe.set_pose(sweep.sample(t).theta)?;
@@ -310,6 +314,18 @@ pub fn run_kinematic_sweep(
         let mut row = [(0.0, 0.0); 2];
         for c in 0..2 {
             let pts = s.paths[c].points();
+            for (k, p) in s.paths[c].pulleys().iter().enumerate() {
+                if near[c].len() <= k {
+                    near[c].push((f64::INFINITY, f64::NEG_INFINITY));
+                }
+                // A pulley the span clears by more than the chain's sag can reach is not near.
+                if !p.in_contact && p.clearance > NEAR_CLEARANCE {
+                    continue;
+                }
+                let (a, b) = (from_end(pts, p.entry), from_end(pts, p.exit));
+                let r = &mut near[c][k];
+                *r = (r.0.min(a.min(b)), r.1.max(a.max(b)));
+            }
             let free = (pts[1] - pts[0]).norm();
             row[c] = (s.paths[c].length - l_start[c], free);
             l_min[c] = l_min[c].min(s.paths[c].length);
@@ -344,9 +360,17 @@ pub fn run_kinematic_sweep(
     };
     let wrap_report = validate_on(&mut wrap, model, opts, sweep, &mut |f| progress(0.03 * f))?;
     let wall_wrap = clock.elapsed().as_secs_f64();
+    // Margin of the fine stretches: three coarse segments past the extreme tangent points.
+    for c in 0..2 {
+        let margin = 3.0 * l_start[c] / n[c] as f64;
+        near[c].retain(|r| r.0 <= r.1);
+        for r in &mut near[c] {
+            *r = ((r.0 - margin).max(0.0), r.1 + margin);
+        }
+    }
     let clock = std::time::Instant::now();
     let mut chain = Prescribed {
-        plant: BeadTwin::prescribed(model, topts, beads, span, t_set)?,
+        plant: BeadTwin::prescribed_refined(model, topts, beads, span, t_set, &near)?,
         reference: sweep,
         tension: t_set,
     };
@@ -364,9 +388,36 @@ pub fn run_kinematic_sweep(
         chain: chain_report,
         stats,
         spool_span_m: span,
-        beads: n,
+        beads: chain.plant.bead_counts(),
         wall_s: [wall_wrap, wall_chain],
     })
+}
+
+/// Clearance (m) of the wrap path's span from a pulley below which the refined chain
+/// ([`BeadOptions::refine`]) counts the pulley as near: the bead polygon lies within s²/(8 r)
+/// (2 mm at the default N) of the wrap path, so 10 mm leaves a wide margin.
+const NEAR_CLEARANCE: f64 = 0.01;
+
+/// Distance (m) from the end of the polyline `pts` to its point closest to `p`.
+fn from_end(pts: &[nalgebra::Vector3<f64>], p: nalgebra::Vector3<f64>) -> f64 {
+    let total: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let (mut best, mut at, mut s) = (f64::INFINITY, 0.0, 0.0);
+    for w in pts.windows(2) {
+        let d = w[1] - w[0];
+        let l = d.norm();
+        let f = if l > 0.0 {
+            ((p - w[0]).dot(&d) / (l * l)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let e = (w[0] + d * f - p).norm();
+        if e < best {
+            best = e;
+            at = s + f * l;
+        }
+        s += l;
+    }
+    total - at
 }
 
 /// [`run_validation`] with the bead-chain cables of [`crate::beads`] instead of the wrap model:

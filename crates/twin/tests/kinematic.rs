@@ -115,22 +115,52 @@ fn a_sweep_inside_one_configuration_changes_no_contact_and_holds_the_tension() {
     assert_eq!(s.f_lift_steps, 0, "a taut cable B stays on F");
     for c in 0..2 {
         assert!(s.max_length_err[c] <= 2e-3, "cable {c}: {:?}", s);
-        // The tension the spool holds reaches the attachment within 5 % on average (cable B's
-        // beads over F and I fluctuate more step by step: the chordal action of a polygon over
-        // 2 cm pulleys, docs/beads.md).
+        // The tension the spool holds reaches the attachment within 5 % at every step: cable A
+        // touches no pulley here, cable B runs over F and I on segments refined there
+        // (`BeadOptions::refine`), which keeps the chordal swing small (docs/beads.md).
         let set = r.tension_n[c];
+        let [lo, hi] = s.tension_range[c];
+        assert!(
+            lo >= 0.95 * set && hi <= 1.05 * set,
+            "cable {c}: tension {lo}..{hi} N for {set} N"
+        );
         let mean = s.tension_mean[c];
         assert!(
-            (mean - set).abs() <= 0.05 * set,
+            (mean - set).abs() <= 0.01 * set,
             "cable {c}: mean tension {mean} N for {set} N"
         );
     }
-    // Cable A touches no pulley here: its tension is held within 5 % at every step.
-    let [lo, hi] = s.tension_range[0];
-    let set = r.tension_n[0];
+}
+
+/// The cause of cable B's tension swing: a uniform chain of the default N over the 2 cm pulleys F
+/// and I (chordal action of its 17.5 mm segments) leaves the 5 % band on the same sweep.
+#[test]
+fn a_uniform_chain_swings_cable_b_tension_beyond_five_percent() {
+    let m = model();
+    let sweep = Sweep {
+        hi: [10f64.to_radians(), (-10f64).to_radians()],
+        lo: [0.0, (-20f64).to_radians()],
+        period: 2.0,
+    };
+    let b = BeadOptions {
+        beads: N,
+        refine: 1,
+        ..BeadOptions::kinematic()
+    };
+    let r = run_kinematic_sweep(
+        &m,
+        &ValidateOptions::default(),
+        b,
+        None,
+        &sweep,
+        &mut |_| {},
+    )
+    .expect("kinematic sweep runs");
+    let set = r.tension_n[1];
+    let [lo, hi] = r.stats.tension_range[1];
     assert!(
-        lo >= 0.95 * set && hi <= 1.05 * set,
-        "cable A: tension {lo}..{hi} N for {set} N"
+        lo < 0.95 * set || hi > 1.05 * set,
+        "cable B: tension {lo}..{hi} N for {set} N"
     );
 }
 
