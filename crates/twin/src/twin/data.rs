@@ -1,6 +1,6 @@
 //! [`TwinData`]: everything one step of the twin changes, cloneable for snapshots.
 
-use super::direct::JointSpace;
+use super::direct::{JointSpace, Transform};
 use super::events::EventBuffer;
 use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
@@ -63,11 +63,15 @@ pub(crate) struct LinkFrames {
 impl LinkFrames {
     /// The frames of the body poses `poses`.
     pub fn of(poses: &[Isometry3<f64>; 3]) -> Self {
-        let rot = poses.map(|p| *p.rotation.to_rotation_matrix().matrix());
+        Self::from_bodies(&poses.map(|p| Transform::of(&p)))
+    }
+
+    /// The frames of the bodies' transforms `bodies`.
+    pub fn from_bodies(bodies: &[Transform; 3]) -> Self {
         LinkFrames {
-            rot,
-            axis: rot.map(|r| r.column(2).into_owned()),
-            origin: poses.map(|p| p.translation.vector),
+            rot: bodies.map(|b| b.rot),
+            axis: bodies.map(|b| b.rot.column(2).into_owned()),
+            origin: bodies.map(|b| b.pos),
         }
     }
 

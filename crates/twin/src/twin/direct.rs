@@ -290,23 +290,14 @@ impl Transform {
 /// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them
 /// (with rotation matrices where Rapier composes quaternions).
 pub(crate) fn link_frames(m: &TwinModel, theta: &[f64; 3]) -> LinkFrames {
-    let mut frames = LinkFrames {
-        rot: [Matrix3::zeros(); 3],
-        axis: [Vector3::zeros(); 3],
-        origin: [Vector3::zeros(); 3],
-    };
-    let mut parent = Transform::IDENTITY;
+    let mut bodies = [Transform::IDENTITY; 3];
     for k in 0..3 {
         let (f1, f2_inv) = &m.joint_frames[k];
         // The waist's parent is the base at the origin: its f1 is the joint frame in {G}.
-        let joint = if k == 0 { *f1 } else { parent.then(f1) };
-        let body = joint.rotated_about_x(theta[k]).then(f2_inv);
-        frames.rot[k] = body.rot;
-        frames.axis[k] = body.rot.column(2).into_owned();
-        frames.origin[k] = body.pos;
-        parent = body;
+        let joint = if k == 0 { *f1 } else { bodies[k - 1].then(f1) };
+        bodies[k] = joint.rotated_about_x(theta[k]).then(f2_inv);
     }
-    frames
+    LinkFrames::from_bodies(&bodies)
 }
 
 #[cfg(test)]
