@@ -489,7 +489,7 @@ pub fn solve_path(
     let optional = problem.optional_mask();
     let warm_bits = warm.map_or(0, |w| w.bits()) & optional;
 
-    let mut warm_cand = Candidate::EMPTY;
+    let mut warm_cand = Candidate::empty();
     problem.evaluate(warm_bits | always, &mut warm_cand);
     if warm_cand.is_valid() {
         // The common case in a running twin: the previous contact set still holds.
@@ -498,7 +498,7 @@ pub fn solve_path(
         out.candidates_evaluated = 1;
         return Ok(());
     }
-    let mut cands = [warm_cand, Candidate::EMPTY];
+    let mut cands = [warm_cand, Candidate::empty()];
     let mut best = 0usize; // index of the best candidate so far in `cands`
     let mut evaluated: u8 = 1;
 
@@ -571,12 +571,14 @@ struct Span {
 }
 
 impl Span {
-    const ZERO: Span = Span {
+    /// The entries of [`Candidate::spans`] past the last span: all bits zero, so that an empty
+    /// candidate is set up by zeroing memory rather than by copying a constant.
+    const UNUSED: Span = Span {
         a: V2::new(0.0, 0.0),
         b: V2::new(0.0, 0.0),
         d: V2::new(0.0, 0.0),
         len: 0.0,
-        exists: true,
+        exists: false,
     };
 
     /// The tangent span leaving A and arriving at B with the prescribed sides.
@@ -648,19 +650,26 @@ struct Candidate {
 }
 
 impl Candidate {
-    const EMPTY: Candidate = Candidate {
-        mask: 0,
-        wrapped: [0; MAX_PULLEYS],
-        nw: 0,
-        spans: [Span::ZERO; MAX_PULLEYS + 1],
-        wrap: [0.0; MAX_PULLEYS],
-        clearance: [0.0; MAX_PULLEYS],
-        closest: [V2::new(0.0, 0.0); MAX_PULLEYS],
-        passing: [0; MAX_PULLEYS],
-        length: 0.0,
-        violations: u32::MAX,
-        violation: f64::INFINITY,
-    };
+    /// A candidate worse than any evaluated one (every field zero but the violation counts).
+    #[inline]
+    fn empty() -> Candidate {
+        let mut c = Candidate {
+            mask: 0,
+            wrapped: [0; MAX_PULLEYS],
+            nw: 0,
+            spans: [Span::UNUSED; MAX_PULLEYS + 1],
+            wrap: [0.0; MAX_PULLEYS],
+            clearance: [0.0; MAX_PULLEYS],
+            closest: [V2::new(0.0, 0.0); MAX_PULLEYS],
+            passing: [0; MAX_PULLEYS],
+            length: 0.0,
+            violations: 0,
+            violation: 0.0,
+        };
+        c.violations = u32::MAX;
+        c.violation = f64::INFINITY;
+        c
+    }
 
     fn is_valid(&self) -> bool {
         self.violations == 0
@@ -704,34 +713,33 @@ impl Problem {
         if nn.is_nan() || nn <= 1e-12 || !nn.is_finite() {
             return Err(CableError::DegenerateNormal);
         }
-        // Scaled by reciprocals: one division per unit vector instead of three.
+        // Scaled by a reciprocal: one division instead of three.
         let nhat = normal * (1.0 / nn);
-        // e1: the coordinate axis least aligned with n, made orthogonal to n.
-        let axis = if nhat.x.abs() <= nhat.y.abs() && nhat.x.abs() <= nhat.z.abs() {
-            V3::x()
-        } else if nhat.y.abs() <= nhat.z.abs() {
-            V3::y()
-        } else {
-            V3::z()
-        };
-        let e1_raw = axis - nhat * axis.dot(&nhat);
-        let e1 = e1_raw * (1.0 / e1_raw.norm());
-        let e2 = nhat.cross(&e1);
+        let (e1, e2) = plane_basis(&nhat);
         let origin = *start;
+        // Every coordinate is at most MAX_COORD in magnitude (checked above and per pulley), so
+        // the projections and their squared distances below stay finite.
         let to2 = |p: &V3| {
             let q = p - origin;
             V2::new(q.dot(&e1), q.dot(&e2))
         };
-        let mut out_of_plane = (end - origin).dot(&nhat).abs();
-
-        let mut circles = [Circle {
-            c: V2::zeros(),
-            r: 0.0,
-            s: 1.0,
-        }; MAX_PULLEYS];
-        let mut always_mask = 0u8;
+        let mut problem = Problem {
+            origin,
+            e1,
+            e2,
+            start: V2::zeros(),
+            end: to2(end),
+            circles: [Circle {
+                c: V2::zeros(),
+                r: 0.0,
+                s: 1.0,
+            }; MAX_PULLEYS],
+            n,
+            always_mask: 0,
+            out_of_plane: (end - origin).dot(&nhat).abs(),
+        };
         for (i, p) in pulleys.iter().enumerate() {
-            if !is_finite3(&p.centre) || !p.radius.is_finite() || p.radius.abs() > MAX_COORD {
+            if !(is_finite3(&p.centre) && p.radius.abs() <= MAX_COORD) {
                 return Err(CableError::NonFinite(CableInput::Pulley(i)));
             }
             if p.radius < 0.0 {
@@ -746,25 +754,21 @@ impl Problem {
                     side: p.side,
                 });
             }
-            out_of_plane = out_of_plane.max((p.centre - origin).dot(&nhat).abs());
-            circles[i] = Circle {
+            problem.out_of_plane = problem
+                .out_of_plane
+                .max((p.centre - origin).dot(&nhat).abs());
+            problem.circles[i] = Circle {
                 c: to2(&p.centre),
                 r: p.radius,
                 s: p.side,
             };
             if p.always {
-                always_mask |= 1 << i;
+                problem.always_mask |= 1 << i;
             }
         }
-        let start2 = V2::zeros();
-        let end2 = to2(end);
-        if !(end2.x.is_finite() && end2.y.is_finite()) {
-            return Err(CableError::NonFinite(CableInput::End));
-        }
-        for (i, ci) in circles[..n].iter().enumerate() {
-            if !(ci.c.x.is_finite() && ci.c.y.is_finite()) {
-                return Err(CableError::NonFinite(CableInput::Pulley(i)));
-            }
+        let (start2, end2) = (problem.start, problem.end);
+        let circles = &problem.circles[..n];
+        for (i, ci) in circles.iter().enumerate() {
             // Distances are compared squared: |x| < r' ⟺ |x|² < r'² for r' > 0 (never for r' ≤ 0).
             let inner = ci.r - GEOM_TOL;
             if inner > 0.0 {
@@ -781,7 +785,7 @@ impl Problem {
                     });
                 }
             }
-            for (j, cj) in circles[..n].iter().enumerate().skip(i + 1) {
+            for (j, cj) in circles.iter().enumerate().skip(i + 1) {
                 let dist2 = (cj.c - ci.c).norm_squared();
                 let reach = ci.r + cj.r - GEOM_TOL;
                 if dist2 <= GEOM_TOL * GEOM_TOL || (reach > 0.0 && dist2 < reach * reach) {
@@ -792,17 +796,7 @@ impl Problem {
                 }
             }
         }
-        Ok(Self {
-            origin,
-            e1,
-            e2,
-            start: start2,
-            end: end2,
-            circles,
-            n,
-            always_mask,
-            out_of_plane,
-        })
+        Ok(problem)
     }
 
     fn optional_mask(&self) -> u8 {
@@ -961,6 +955,21 @@ impl Problem {
     }
 }
 
+/// An orthonormal basis (e1, e2) of the plane with unit normal `n`, e1 × e2 = n, without a square
+/// root or a branch on the axes (Duff et al., "Building an orthonormal basis, revisited", 2017):
+/// with s = sign(n_z), a = −1/(s + n_z) and b = n_x n_y a, e1 = (1 + s n_x² a, s b, −s n_x) and
+/// e2 = (b, s + n_y² a, −n_y).
+#[inline]
+fn plane_basis(n: &V3) -> (V3, V3) {
+    let s = 1.0f64.copysign(n.z);
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    (
+        V3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x),
+        V3::new(b, s + n.y * n.y * a, -n.y),
+    )
+}
+
 /// Clearance σ of circle `c` from `span` (see module docs) and the span point closest to its centre.
 ///
 /// The closest point comes from a parry segment projection; inside the span σ is
@@ -1008,9 +1017,11 @@ fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
-/// Whether all components are finite and at most [`MAX_COORD`] in magnitude.
+/// Whether all components are finite and at most [`MAX_COORD`] in magnitude (a NaN or an infinity
+/// fails the comparison).
+#[inline]
 fn is_finite3(v: &V3) -> bool {
-    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
+    (v.x.abs() <= MAX_COORD) & (v.y.abs() <= MAX_COORD) & (v.z.abs() <= MAX_COORD)
 }
 
 #[cfg(test)]
@@ -1567,7 +1578,7 @@ mod tests {
             };
             tested += 1;
             let problem = Problem::new(&s, &e, &pulleys, &n).unwrap();
-            let mut cand = Candidate::EMPTY;
+            let mut cand = Candidate::empty();
             let valid = (0..4u8)
                 .filter(|opt| {
                     problem.evaluate((opt << 1) | 1, &mut cand);

@@ -2,7 +2,8 @@
 
 use super::direct::{JointSpace, Transform};
 use super::events::EventBuffer;
-use super::{AppliedForce, CableSummary, TwinEvent, TwinState, MAX_NODES};
+use super::stages::for_each_node;
+use super::{AppliedForce, CableSummary, TwinEvent, TwinModel, TwinState, MAX_NODES};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
 use lsms_control::{Cable, Pulley};
@@ -35,16 +36,16 @@ impl Clone for World {
 }
 
 /// The changing part of one cable: its route over the pulleys (warm-started contact set), whether
-/// it was cut, the length gradient and the force nodes of the current path.
+/// it was cut, the length gradient and the anchors of the current path (its force nodes are
+/// formed from the path, [`super::stages::for_each_node`]).
 #[derive(Clone, Debug)]
 pub(crate) struct CableData {
     pub route: CableRoute,
     pub cut: bool,
     /// ∂ℓ/∂θ_j (m/rad).
     pub grad: [f64; 3],
-    /// Force per unit tension at each node.
-    pub nodes: [AppliedForce; MAX_NODES],
-    pub n_nodes: usize,
+    /// The spool exit point and the attachment point in {G} (m).
+    pub anchors: [Vector3<f64>; 2],
 }
 
 /// The link frames of the current pose: rotation matrices R_b, joint axes a_j = R_j ẑ (each
@@ -136,15 +137,26 @@ impl TwinData {
         self.events.as_slice()
     }
 
-    /// The forces `cable` exerts on the bodies in the current state (they sum to zero): its path's
-    /// force nodes (per unit tension) times its tension, formed when asked for.
-    pub fn cable_forces(&self, cable: Cable) -> impl ExactSizeIterator<Item = AppliedForce> + '_ {
+    /// The forces `cable` of the crane `m` exerts on the bodies in the current state (they sum to
+    /// zero): its path's force nodes (per unit tension) times its tension, formed when asked for.
+    pub fn cable_forces(
+        &self,
+        m: &TwinModel,
+        cable: Cable,
+    ) -> impl ExactSizeIterator<Item = AppliedForce> {
         let c = cable.index();
-        let (cd, t) = (&self.cables[c], self.state.tension[c]);
-        cd.nodes[..cd.n_nodes].iter().map(move |node| AppliedForce {
-            force: node.force * t,
-            ..*node
-        })
+        let t = self.state.tension[c];
+        let mut nodes = [AppliedForce::ZERO; MAX_NODES];
+        let mut n = 0;
+        for_each_node(&m.cables[c], self, c, |body, point, force| {
+            nodes[n] = AppliedForce {
+                body,
+                point: *point,
+                force: force * t,
+            };
+            n += 1;
+        });
+        nodes.into_iter().take(n)
     }
 
     /// ∂ℓ/∂θ_j of `cable` at the current pose (m/rad), from the path's directions.

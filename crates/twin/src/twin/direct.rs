@@ -269,33 +269,38 @@ impl Transform {
         }
     }
 
-    /// self ∘ R_x(θ), R_x(θ) = [[1, 0, 0], [0, c, −s], [0, s, c]]: columns (R e0, c R e1 + s R e2,
-    /// c R e2 − s R e1).
+    /// self ∘ R_z(θ), R_z(θ) = [[c, −s, 0], [s, c, 0], [0, 0, 1]]: columns (c R e0 + s R e1,
+    /// c R e1 − s R e0, R e2).
     #[inline]
-    fn rotated_about_x(&self, theta: f64) -> Transform {
+    fn rotated_about_z(&self, theta: f64) -> Transform {
         let (s, c) = theta.sin_cos();
-        let (r1, r2) = (self.rot.column(1), self.rot.column(2));
+        let (r0, r1) = (self.rot.column(0), self.rot.column(1));
         Transform {
             rot: Matrix3::from_columns(&[
-                self.rot.column(0).into_owned(),
-                r1 * c + r2 * s,
-                r2 * c - r1 * s,
+                r0 * c + r1 * s,
+                r1 * c - r0 * s,
+                self.rot.column(2).into_owned(),
             ]),
             pos: self.pos,
         }
     }
 }
 
-/// Frames in {G} of kingpost, arm and forearm at joint angles θ: parent · f1 · R_x(θ_k) · f2⁻¹ per
-/// joint, from the fixed base at the origin, as Rapier's multibody forward kinematics computes them
-/// (with rotation matrices where Rapier composes quaternions).
+/// Frames in {G} of kingpost, arm and forearm at joint angles θ: parent · F_k · R_z(θ_k) per joint
+/// (F_k the joint's frame in its parent, [`TwinModel::joint_frames`]), from the fixed base at the
+/// origin: the poses of Rapier's multibody forward kinematics, composed with rotation matrices
+/// where Rapier composes quaternions.
 pub(crate) fn link_frames(m: &TwinModel, theta: &[f64; 3]) -> LinkFrames {
     let mut bodies = [Transform::IDENTITY; 3];
     for k in 0..3 {
-        let (f1, f2_inv) = &m.joint_frames[k];
-        // The waist's parent is the base at the origin: its f1 is the joint frame in {G}.
-        let joint = if k == 0 { *f1 } else { bodies[k - 1].then(f1) };
-        bodies[k] = joint.rotated_about_x(theta[k]).then(f2_inv);
+        let frame = &m.joint_frames[k];
+        // The waist's parent is the base at the origin: its frame is the joint frame in {G}.
+        let joint = if k == 0 {
+            *frame
+        } else {
+            bodies[k - 1].then(frame)
+        };
+        bodies[k] = joint.rotated_about_z(theta[k]);
     }
     LinkFrames::from_bodies(&bodies)
 }

@@ -339,8 +339,8 @@ impl Twin {
 
     /// The forces `cable` exerts on the bodies in the current state: spool, pulley tangent points,
     /// attachment (they sum to zero, Newton's third law for a massless cable).
-    pub fn cable_forces(&self, cable: Cable) -> impl ExactSizeIterator<Item = AppliedForce> + '_ {
-        self.data.cable_forces(cable)
+    pub fn cable_forces(&self, cable: Cable) -> impl ExactSizeIterator<Item = AppliedForce> {
+        self.data.cable_forces(&self.model, cable)
     }
 
     /// ∂ℓ/∂θ_j of `cable` at the current pose (m/rad), from the path's directions.

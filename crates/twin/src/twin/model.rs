@@ -3,7 +3,7 @@
 use super::data::{CableData, LinkFrames, TwinData, World};
 use super::direct::{JointSpace, Transform};
 use super::events::EventBuffer;
-use super::{stages, AppliedForce, PulleyState, TwinError, TwinOptions, TwinState, MAX_NODES};
+use super::{stages, PulleyState, TwinError, TwinOptions, TwinState};
 use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
 use crate::convert::{to_rapier_mat, to_rapier_pose, to_rapier_vec};
 use crate::motor::{MotorModel, Motors};
@@ -27,6 +27,10 @@ pub(crate) const WAIST_SERVO_GAIN: f64 = 1.0e7;
 /// (`direct_and_rapier_pipelines_agree_step_by_step`).
 pub(crate) const PIPELINE_PGS_SWEEPS: usize = 128;
 
+/// Largest deviation of a URDF joint axis from z of its frame that the twin accepts (the crane
+/// model's own check, `urdf::check_revolute`, is the same).
+const JOINT_AXIS_TOL: f64 = 1e-9;
+
 /// The fixed part of one cable's rig: anchors, routing pulleys, material, spool.
 #[derive(Clone, Debug)]
 pub(crate) struct CableSpec {
@@ -40,8 +44,11 @@ pub(crate) struct CableSpec {
     pub pulley: [Pulley; MAX_PULLEYS],
     pub pulley_body: [usize; MAX_PULLEYS],
     pub pulley_collider: [ColliderHandle; MAX_PULLEYS],
-    /// Each pulley's pose on its carrier body (parry's cylinder axis, local y, is the pulley axis).
-    pub pulley_local: [Isometry3<f64>; MAX_PULLEYS],
+    /// Each pulley's centre on its carrier body (its collider's origin).
+    pub pulley_centre_local: [Point3<f64>; MAX_PULLEYS],
+    /// The cable plane's normal on the first pulley's carrier body: that pulley's axis (its
+    /// collider's local y, parry's cylinder axis), unit.
+    pub normal_local: Vector3<f64>,
     /// Each pulley's radius (m), as its collider has it.
     pub pulley_radius: [f64; MAX_PULLEYS],
     pub ea: f64,
@@ -80,10 +87,11 @@ pub struct TwinModel {
     pub(crate) link_ids: [usize; 3],
     pub(crate) assembly: [usize; 3],
     pub(crate) limits: [[f64; 2]; 3],
-    /// Each joint's frames as Rapier's revolute joint has them: the joint frame in the parent body
-    /// (f1) and the inverse of the joint frame in the child body (f2⁻¹); the child body's pose is
-    /// parent · f1 · R_x(θ) · f2⁻¹, the parent of the waist being the fixed base at the origin.
-    pub(crate) joint_frames: [(Transform, Transform); 3],
+    /// Each joint's URDF frame in its parent body F_k: the child body's pose is parent · F_k · R_z(θ_k),
+    /// the parent of the waist being the fixed base at the origin (Rapier's revolute joint turns
+    /// about x of its frames f1 = F_k A, f2 = A, A turning x onto z: parent · f1 · R_x(θ) · f2⁻¹ is
+    /// the same pose).
+    pub(crate) joint_frames: [Transform; 3],
     /// The waist servo's torque limit (N m): the URDF waist effort, unbounded if the URDF gives 0.
     pub(crate) waist_effort: f64,
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
@@ -139,8 +147,7 @@ impl TwinModel {
                 route,
                 cut: false,
                 grad: [0.0; 3],
-                nodes: [AppliedForce::ZERO; MAX_NODES],
-                n_nodes: 0,
+                anchors: [Vector3::zeros(); 2],
             }),
             at_limit: [false; 3],
             joint_space: JointSpace {
@@ -388,7 +395,7 @@ type JointProps = (
     [usize; 3],
     [usize; 3],
     f64,
-    [(Transform, Transform); 3],
+    [Transform; 3],
 );
 
 /// Joints: waist, shoulder, elbow as multibody revolute joints (reduced coordinates), the waist with
@@ -404,7 +411,7 @@ fn build_joints(
     let mut joints = [MultibodyJointHandle::invalid(); 3];
     let mut limits = [[0.0; 2]; 3];
     let mut waist_effort = f64::MAX;
-    let mut joint_frames = [(Transform::IDENTITY, Transform::IDENTITY); 3];
+    let mut joint_frames = [Transform::IDENTITY; 3];
     let parents = [base, handles[0], handles[1]];
     for joint in Joint::ALL {
         let (k, name) = (joint.index(), joint.name());
@@ -419,13 +426,21 @@ fn build_joints(
             )));
         }
         limits[k] = lim;
-        // Rapier's revolute axis is x of the joint frames: rotate x onto the URDF axis.
-        let align = UnitQuaternion::rotation_between(&Vector3::x(), &axis).unwrap_or_else(|| {
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-        });
+        // Each joint turns about z of its frame (Eq. 1; the crane model checks the URDF axis to
+        // 1e-9): the twin takes z exactly, so that Rapier's joint and the direct kinematics
+        // (`direct::link_frames`) turn about the same axis.
+        if (axis - Vector3::z()).amax() > JOINT_AXIS_TOL {
+            return Err(TwinError::Model(format!(
+                "joint '{name}' must turn about z of its frame (axis {} {} {})",
+                axis.x, axis.y, axis.z
+            )));
+        }
+        // Rapier's revolute axis is x of the joint frames: rotate x onto z.
+        let align = UnitQuaternion::rotation_between(&Vector3::x(), &Vector3::z())
+            .expect("x and z are not opposite");
         let f1 = frame * Isometry3::from_parts(Translation3::identity(), align);
         let f2 = Isometry3::from_parts(Translation3::identity(), align);
-        joint_frames[k] = (Transform::of(&f1), Transform::of(&f2.inverse()));
+        joint_frames[k] = Transform::of(&frame);
         let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
             .local_frame1(to_rapier_pose(&f1))
             .local_frame2(to_rapier_pose(&f2))
@@ -519,7 +534,8 @@ fn build_cables(
             pulley: [Pulley::D; MAX_PULLEYS],
             pulley_body: [0; MAX_PULLEYS],
             pulley_collider: [ColliderHandle::invalid(); MAX_PULLEYS],
-            pulley_local: [Isometry3::identity(); MAX_PULLEYS],
+            pulley_centre_local: [Point3::origin(); MAX_PULLEYS],
+            normal_local: Vector3::zeros(),
             pulley_radius: [0.0; MAX_PULLEYS],
             ea: spec.ea * opts.ea_scale,
             damping: spec.damping * opts.damping_scale,
@@ -548,7 +564,10 @@ fn build_cables(
                     .colliders
                     .insert_with_parent(col, handles[b], &mut world.bodies);
             rig.pulley_body[k] = b;
-            rig.pulley_local[k] = iso;
+            rig.pulley_centre_local[k] = Point3::from(iso.translation.vector);
+            if k == 0 {
+                rig.normal_local = iso.rotation * Vector3::y();
+            }
             rig.pulley_radius[k] = r;
             rig.pulley[k] = p.point;
             seen += 1;

@@ -4,8 +4,8 @@
 use super::data::LinkFrames;
 use super::direct::{end_velocity, joint_space, link_frames};
 use super::forces::{implicit_tensions, static_tensions};
-use super::model::WAIST_SERVO_GAIN;
-use super::{AppliedForce, Stepper, TwinData, TwinError, TwinEvent, TwinModel};
+use super::model::{CableSpec, WAIST_SERVO_GAIN};
+use super::{Stepper, TwinData, TwinError, TwinEvent, TwinModel};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{from_rapier_pose, to_rapier_vec};
 use crate::motor::MotorStep;
@@ -78,13 +78,12 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
         if tension[c] <= 0.0 {
             continue;
         }
-        let cd = &d.cables[c];
-        for f in &cd.nodes[..cd.n_nodes] {
-            let force = f.force * tension[c];
-            let w = &mut wrench[f.body];
+        for_each_node(&m.cables[c], d, c, |body, point, w| {
+            let force = w * tension[c];
+            let w = &mut wrench[body];
             w.0 += force;
-            w.1 += (f.point - coms[f.body]).cross(&force);
-        }
+            w.1 += (point - coms[body]).cross(&force);
+        });
     }
     let w = d.world_mut();
     for (b, (f, tau)) in wrench.iter().enumerate() {
@@ -453,16 +452,14 @@ fn locate_pulleys(m: &TwinModel, d: &mut TwinData, cable: Cable) {
     let rig = &m.cables[cable.index()];
     let route = &mut d.cables[cable.index()].route;
     for k in 0..rig.n {
-        let b = rig.pulley_body[k];
         let p = &mut route.pulleys_mut()[k];
         p.centre = d
             .frames
-            .point(b, &rig.pulley_local[k].translation.vector.into());
+            .point(rig.pulley_body[k], &rig.pulley_centre_local[k]);
         p.radius = rig.pulley_radius[k];
     }
-    // parry's cylinder axis (local y) of the first pulley is the pulley axis: the plane's normal.
     let normal = if rig.n > 0 {
-        d.frames.rot[rig.pulley_body[0]] * (rig.pulley_local[0].rotation * Vector3::y())
+        d.frames.rot[rig.pulley_body[0]] * rig.normal_local
     } else {
         Vector3::zeros()
     };
@@ -477,62 +474,86 @@ fn eval_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) -> Result<(), TwinE
     let start = d.frames.point(0, &rig.spool_local);
     let end = d.frames.point(rig.end_body, &rig.end_local);
     let cd = &mut d.cables[c];
-    let path = &mut d.state.paths[c];
+    cd.anchors = [start, end];
     cd.route
-        .evaluate(&start, &end, path)
+        .evaluate(&start, &end, &mut d.state.paths[c])
         .map_err(|source| TwinError::Cable {
             cable: rig.name,
             pulleys: rig.pulley_list(),
             source,
         })?;
-    let mut n = 0;
-    cd.nodes[n] = AppliedForce {
-        body: 0,
-        point: start,
-        force: path.u_start,
-    };
-    n += 1;
+    // ∂ℓ/∂θ_j = −Σ_{nodes on bodies b ≥ j} w · (a_j × (p − o_j)) = −a_j · (M_j − o_j × W_j), w the
+    // force per unit tension, M_j = Σ p × w and W_j = Σ w over those nodes (suffix sums per body).
+    let mut sums = BodySums::default();
+    for_each_node(rig, d, c, |body, point, w| sums.add(body, point, &w));
+    let f = &d.frames;
+    let (moment, force) = sums.suffix();
+    let grad = &mut d.cables[c].grad;
+    for j in 0..3 {
+        grad[j] = -f.axis[j].dot(&(moment[j] - f.origin[j].cross(&force[j])));
+    }
+    Ok(())
+}
+
+/// Calls `f(body, point, w)` for each force node of cable `c`'s current path: the force `w` per unit
+/// tension that the cable exerts on `body` at `point` in {G}, at the spool exit (along the first
+/// span), at each wrapped pulley's entry and exit tangent points (−u_in, u_out) and at the
+/// attachment (back along the last span).
+#[inline]
+pub(crate) fn for_each_node(
+    rig: &CableSpec,
+    d: &TwinData,
+    c: usize,
+    mut f: impl FnMut(usize, &Vector3<f64>, Vector3<f64>),
+) {
+    let (path, [start, end]) = (&d.state.paths[c], &d.cables[c].anchors);
+    f(0, start, path.u_start);
     for k in 0..rig.n {
         let pc = &path.pulleys[k];
         if pc.in_contact {
             let b = rig.pulley_body[k];
-            cd.nodes[n] = AppliedForce {
-                body: b,
-                point: pc.entry,
-                force: -pc.u_in,
-            };
-            cd.nodes[n + 1] = AppliedForce {
-                body: b,
-                point: pc.exit,
-                force: pc.u_out,
-            };
-            n += 2;
+            f(b, &pc.entry, -pc.u_in);
+            f(b, &pc.exit, pc.u_out);
         }
     }
-    cd.nodes[n] = AppliedForce {
-        body: rig.end_body,
-        point: end,
-        force: path.u_end,
-    };
-    n += 1;
-    cd.n_nodes = n;
-    // ∂ℓ/∂θ_j = −Σ_{nodes on bodies b ≥ j} w · (a_j × (p − o_j)) = −a_j · (M_j − o_j × W_j), w the
-    // force per unit tension, M_j = Σ p × w and W_j = Σ w over those nodes (suffix sums per body).
-    let mut moment = [Vector3::zeros(); 3];
-    let mut force = [Vector3::zeros(); 3];
-    for node in &cd.nodes[..n] {
-        moment[node.body] += node.point.cross(&node.force);
-        force[node.body] += node.force;
+    f(rig.end_body, end, path.u_end);
+}
+
+/// Per-body sums of the cable's force nodes (per unit tension): moments Σ p × w about the origin
+/// and forces Σ w. Bodies are matched to fixed slots so that the sums stay in registers.
+#[derive(Default)]
+struct BodySums {
+    moment: [Vector3<f64>; 3],
+    force: [Vector3<f64>; 3],
+}
+
+impl BodySums {
+    /// Adds the node of force `w` at `p` on body `body` (0, 1 or 2).
+    #[inline]
+    fn add(&mut self, body: usize, p: &Vector3<f64>, w: &Vector3<f64>) {
+        let pw = p.cross(w);
+        match body {
+            0 => {
+                self.moment[0] += pw;
+                self.force[0] += w;
+            }
+            1 => {
+                self.moment[1] += pw;
+                self.force[1] += w;
+            }
+            _ => {
+                self.moment[2] += pw;
+                self.force[2] += w;
+            }
+        }
     }
-    for j in (0..2).rev() {
-        moment[j] += moment[j + 1];
-        force[j] += force[j + 1];
+
+    /// The sums over bodies b ≥ j for j = 0, 1, 2.
+    fn suffix(&self) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+        let (m, w) = (&self.moment, &self.force);
+        let (m12, w12) = (m[1] + m[2], w[1] + w[2]);
+        ([m[0] + m12, m12, m[2]], [w[0] + w12, w12, w[2]])
     }
-    let f = &d.frames;
-    for j in 0..3 {
-        cd.grad[j] = -f.axis[j].dot(&(moment[j] - f.origin[j].cross(&force[j])));
-    }
-    Ok(())
 }
 
 /// Tension of each cable in the current state, its forces on the bodies and the pulleys' contact
