@@ -587,7 +587,7 @@ impl Span {
     /// `d = cos α D̂ + sin α perp(D̂)` with `sin α = −Δ/L` satisfies
     /// `cross(d, D) = Δ`, i.e. both centres sit at their signed offsets from the
     /// line; the span length is `h = √(L² − Δ²)`, so `d = (h D − Δ perp(D)) / L²`
-    /// (one square root and one division on the direction's path).
+    /// (one square root and one division on the direction's path; a proper tangent, h² > 0, exists).
     fn tangent(a: &Circle, b: &Circle) -> Span {
         let dv = b.c - a.c;
         let l2 = dv.norm_squared();
@@ -603,13 +603,19 @@ impl Span {
             };
         }
         let h2 = l2 - delta * delta;
-        let exists = delta.abs() - l2.sqrt() <= GEOM_TOL;
-        let (d, h) = if h2 > 0.0 {
+        let (d, h, exists) = if h2 > 0.0 {
+            // |Δ| < L: the tangent exists.
             let h = h2.sqrt();
-            ((dv * h - perp(&dv) * delta) / l2, h)
+            ((dv * h - perp(&dv) * delta) * (1.0 / l2), h, true)
         } else {
-            // |Δ| ≥ L: no proper tangent; the limiting direction sin α = ∓1.
-            (perp(&dv) * (-delta.signum() / l2.sqrt()), 0.0)
+            // |Δ| ≥ L: no proper tangent (unless |Δ| = L within the tolerance); the limiting
+            // direction sin α = ∓1.
+            let l = l2.sqrt();
+            (
+                perp(&dv) * (-delta.signum() / l),
+                0.0,
+                delta.abs() - l <= GEOM_TOL,
+            )
         };
         let pd = perp(&d);
         Span {

@@ -91,7 +91,7 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
     for b in (0..3).rev() {
         let c = coms[b];
         let r = &d.frames.rot[b];
-        let inertia = r * d.inertia_local[b] * r.transpose();
+        let inertia = world_inertia(r, &d.inertia_local[b]);
         // Linear Jacobian columns a_j × (c_b − o_j) for the joints that move body b.
         let mut jv = [Vector3::zeros(); 3];
         for j in 0..b + 1 {
@@ -125,6 +125,16 @@ pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
     }
     js.mass_inverse = js.mass.try_inverse();
     js
+}
+
+/// R I Rᵀ for a symmetric I: the body inertia I in the world frame of rotation R, its six distinct
+/// entries each a row of R I dotted with a row of R.
+#[inline(always)]
+fn world_inertia(r: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
+    let ri = r * inertia;
+    let e = |i: usize, j: usize| ri.row(i).dot(&r.row(j));
+    let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// The end-of-step joint velocities v⁺ of the direct step (items 1–3 of the module docs), with the
