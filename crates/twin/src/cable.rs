@@ -483,7 +483,9 @@ pub fn solve_path(
     warm: Option<&ContactSet>,
     out: &mut CablePath,
 ) -> Result<(), CableError> {
-    let problem = Problem::new(start, end, pulleys, normal)?;
+    let nhat = Problem::check_inputs(start, end, pulleys, normal)?;
+    let problem = Problem::project(start, end, pulleys, &nhat);
+    problem.check_geometry()?;
     let n = problem.n;
     let always = problem.always_mask;
     let optional = problem.optional_mask();
@@ -701,7 +703,15 @@ struct Problem {
 }
 
 impl Problem {
-    fn new(start: &V3, end: &V3, pulleys: &[Pulley], normal: &V3) -> Result<Self, CableError> {
+    /// The checks of the inputs themselves (count, finite coordinates, radii, sides, the normal's
+    /// length), in that order and pulley by pulley; the unit normal.
+    #[inline]
+    fn check_inputs(
+        start: &V3,
+        end: &V3,
+        pulleys: &[Pulley],
+        normal: &V3,
+    ) -> Result<V3, CableError> {
         let n = pulleys.len();
         if n > MAX_PULLEYS {
             return Err(CableError::TooManyPulleys { count: n });
@@ -719,31 +729,6 @@ impl Problem {
         if nn.is_nan() || nn <= 1e-12 || !nn.is_finite() {
             return Err(CableError::DegenerateNormal);
         }
-        // Scaled by a reciprocal: one division instead of three.
-        let nhat = normal * (1.0 / nn);
-        let (e1, e2) = plane_basis(&nhat);
-        let origin = *start;
-        // Every coordinate is at most MAX_COORD in magnitude (checked above and per pulley), so
-        // the projections and their squared distances below stay finite.
-        let to2 = |p: &V3| {
-            let q = p - origin;
-            V2::new(q.dot(&e1), q.dot(&e2))
-        };
-        let mut problem = Problem {
-            origin,
-            e1,
-            e2,
-            start: V2::zeros(),
-            end: to2(end),
-            circles: [Circle {
-                c: V2::zeros(),
-                r: 0.0,
-                s: 1.0,
-            }; MAX_PULLEYS],
-            n,
-            always_mask: 0,
-            out_of_plane: (end - origin).dot(&nhat).abs(),
-        };
         for (i, p) in pulleys.iter().enumerate() {
             if !(is_finite3(&p.centre) && p.radius.abs() <= MAX_COORD) {
                 return Err(CableError::NonFinite(CableInput::Pulley(i)));
@@ -760,9 +745,41 @@ impl Problem {
                     side: p.side,
                 });
             }
+        }
+        // Scaled by a reciprocal: one division instead of three.
+        Ok(normal * (1.0 / nn))
+    }
+
+    /// The inputs that passed [`Problem::check_inputs`] (`nhat` its unit normal) in plane
+    /// coordinates through the start anchor. Every coordinate is at most MAX_COORD in magnitude,
+    /// so the projections and their squared distances stay finite.
+    #[inline]
+    fn project(start: &V3, end: &V3, pulleys: &[Pulley], nhat: &V3) -> Problem {
+        let (e1, e2) = plane_basis(nhat);
+        let origin = *start;
+        let to2 = |p: &V3| {
+            let q = p - origin;
+            V2::new(q.dot(&e1), q.dot(&e2))
+        };
+        let mut problem = Problem {
+            origin,
+            e1,
+            e2,
+            start: V2::zeros(),
+            end: to2(end),
+            circles: [Circle {
+                c: V2::zeros(),
+                r: 0.0,
+                s: 1.0,
+            }; MAX_PULLEYS],
+            n: pulleys.len(),
+            always_mask: 0,
+            out_of_plane: (end - origin).dot(nhat).abs(),
+        };
+        for (i, p) in pulleys.iter().enumerate() {
             problem.out_of_plane = problem
                 .out_of_plane
-                .max((p.centre - origin).dot(&nhat).abs());
+                .max((p.centre - origin).dot(nhat).abs());
             problem.circles[i] = Circle {
                 c: to2(&p.centre),
                 r: p.radius,
@@ -772,19 +789,24 @@ impl Problem {
                 problem.always_mask |= 1 << i;
             }
         }
-        let (start2, end2) = (problem.start, problem.end);
-        let circles = &problem.circles[..n];
+        problem
+    }
+
+    /// The checks of the projected geometry: no anchor inside a pulley, no two pulleys overlapping.
+    #[inline]
+    fn check_geometry(&self) -> Result<(), CableError> {
+        let circles = &self.circles[..self.n];
         for (i, ci) in circles.iter().enumerate() {
             // Distances are compared squared: |x| < r' ⟺ |x|² < r'² for r' > 0 (never for r' ≤ 0).
             let inner = ci.r - GEOM_TOL;
             if inner > 0.0 {
-                if (start2 - ci.c).norm_squared() < inner * inner {
+                if (self.start - ci.c).norm_squared() < inner * inner {
                     return Err(CableError::AnchorInsidePulley {
                         anchor: Anchor::Start,
                         pulley: i,
                     });
                 }
-                if (end2 - ci.c).norm_squared() < inner * inner {
+                if (self.end - ci.c).norm_squared() < inner * inner {
                     return Err(CableError::AnchorInsidePulley {
                         anchor: Anchor::End,
                         pulley: i,
@@ -802,7 +824,7 @@ impl Problem {
                 }
             }
         }
-        Ok(problem)
+        Ok(())
     }
 
     fn optional_mask(&self) -> u8 {
@@ -1583,7 +1605,9 @@ mod tests {
                 continue;
             };
             tested += 1;
-            let problem = Problem::new(&s, &e, &pulleys, &n).unwrap();
+            let nhat = Problem::check_inputs(&s, &e, &pulleys, &n).unwrap();
+            let problem = Problem::project(&s, &e, &pulleys, &nhat);
+            problem.check_geometry().unwrap();
             let mut cand = Candidate::empty();
             let valid = (0..4u8)
                 .filter(|opt| {

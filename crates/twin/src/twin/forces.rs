@@ -148,12 +148,11 @@ pub(crate) fn implicit_tensions(
 /// λ, the largest eigenvalue of K^½ G M⁻¹ Gᵀ K^½ over the taut cables (`w` = G M⁻¹ Gᵀ, K = diag
 /// `k`), and τ = c/EA, the smallest of theirs: the stiffest cable mode of [`damper_weight`].
 fn stiffest_mode(m: &TwinModel, k: &[f64; 2], w: &[[f64; 2]; 2], active: &[bool; 2]) -> (f64, f64) {
-    let s = |i: usize, j: usize| {
-        if active[i] && active[j] {
-            (k[i] * k[j]).sqrt() * w[i][j]
-        } else {
-            0.0
-        }
+    // √(k_i k_i) = k_i (a correctly rounded square root of a rounded square returns the number).
+    let s = |i: usize, j: usize| match (active[i] && active[j], i == j) {
+        (false, _) => 0.0,
+        (true, true) => k[i] * w[i][i],
+        (true, false) => (k[i] * k[j]).sqrt() * w[i][j],
     };
     let (s00, s01, s11) = (s(0, 0), s(0, 1), s(1, 1));
     let lambda = 0.5 * (s00 + s11) + (0.25 * (s00 - s11).powi(2) + s01 * s01).sqrt();
