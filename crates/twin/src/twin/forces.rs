@@ -66,8 +66,9 @@ pub(crate) fn implicit_tensions(
             continue;
         }
         let l0 = d.state.rest_length[c];
-        k[c] = rig.ea / l0;
-        dm[c] = rig.damping / l0;
+        let per_length = 1.0 / l0;
+        k[c] = rig.ea * per_length;
+        dm[c] = rig.damping * per_length;
         // The spring's stretch at s + α dt ṡ⁺ (α of `CableSpec::spring_implicitness`), predicted
         // here with v⁺ = v.
         let alpha = rig.spring_implicitness;
@@ -124,8 +125,11 @@ pub(crate) fn implicit_tensions(
     let (a00, a01, b0) = row(0);
     let (a11, a10, b1) = row(1);
     if active[0] && active[1] {
-        let det = a00 * a11 - a01 * a10;
-        let t = [(b0 * a11 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det];
+        let per_det = 1.0 / (a00 * a11 - a01 * a10);
+        let t = [
+            (b0 * a11 - a01 * b1) * per_det,
+            (a00 * b1 - a10 * b0) * per_det,
+        ];
         if t[0] >= 0.0 && t[1] >= 0.0 {
             return t;
         }
@@ -158,7 +162,7 @@ fn stiffest_mode(m: &TwinModel, k: &[f64; 2], w: &[[f64; 2]; 2], active: &[bool;
     let lambda = 0.5 * (s00 + s11) + (0.25 * (s00 - s11).powi(2) + s01 * s01).sqrt();
     let tau = (0..2)
         .filter(|&c| active[c])
-        .map(|c| m.cables[c].damping / m.cables[c].ea)
+        .map(|c| m.cables[c].tau)
         .fold(f64::INFINITY, f64::min);
     (lambda, tau)
 }

@@ -62,6 +62,8 @@ pub(crate) struct CableSpec {
     /// the numerical damping α EA dt / ℓ0, the twin's largest step error at the URDF's cable (5× the
     /// rest at 400 Hz, measured with `examples/step_error.rs`).
     pub spring_implicitness: f64,
+    /// τ = c/EA (s), the cable's damping time.
+    pub tau: f64,
 }
 
 impl CableSpec {
@@ -541,9 +543,10 @@ fn build_cables(
             damping: spec.damping * opts.damping_scale,
             ir: spec.gear_ratio * spec.spool_radius,
             spring_implicitness: 0.0,
+            tau: 0.0,
         };
-        let tau = rig.damping / rig.ea;
-        rig.spring_implicitness = (1.0 - 2.0 * tau * opts.physics_hz).clamp(0.0, 1.0);
+        rig.tau = rig.damping / rig.ea;
+        rig.spring_implicitness = (1.0 - 2.0 * rig.tau * opts.physics_hz).clamp(0.0, 1.0);
         let mut pulleys = [RoutePulley::new(Vector3::zeros(), 0.0, 1.0, true); MAX_PULLEYS];
         for (k, p) in spec.pulleys.iter().enumerate() {
             let (b, iso, half, radius) = pulley_collider(robot, p.point)?;

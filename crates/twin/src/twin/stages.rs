@@ -576,7 +576,7 @@ fn tensions(m: &TwinModel, d: &mut TwinData, emit: bool) {
             0.0
         } else {
             let strain_rate = rate + d.state.omega[1 + c] * rig.ir;
-            (rig.ea / l0 * stretch + rig.damping / l0 * strain_rate).max(0.0)
+            ((rig.ea * stretch + rig.damping * strain_rate) / l0).max(0.0)
         };
         d.state.tension[c] = t;
         pulley_states(m, d, c);
