@@ -849,65 +849,63 @@ impl Problem {
                 cand.nw += 1;
             }
         }
-        let anchor_start = Circle {
-            c: self.start,
-            r: 0.0,
-            s: 1.0,
-        };
         let anchor_end = Circle {
             c: self.end,
             r: 0.0,
             s: 1.0,
         };
-        let node = |j: usize, cand: &Candidate| -> Circle {
-            if j == 0 {
-                anchor_start
-            } else if j <= cand.nw {
-                self.circles[cand.wrapped[j - 1]]
-            } else {
-                anchor_end
-            }
-        };
 
+        // The spans node to node (start, the wrapped pulleys, end), and each wrapped pulley's wrap
+        // angle from the spans either side of it as soon as both are known.
         let mut violations = 0u32;
         let mut violation = 0.0f64;
         let mut length = 0.0f64;
+        cand.wrap = [0.0; MAX_PULLEYS];
+        cand.clearance = [0.0; MAX_PULLEYS];
+        let mut from = Circle {
+            c: self.start,
+            r: 0.0,
+            s: 1.0,
+        };
         for j in 0..=cand.nw {
-            let span = Span::tangent(&node(j, cand), &node(j + 1, cand));
+            let to = if j < cand.nw {
+                self.circles[cand.wrapped[j]]
+            } else {
+                anchor_end
+            };
+            let span = Span::tangent(&from, &to);
             if !span.exists {
                 violations += 1;
                 violation += 1.0;
             }
             length += span.len;
             cand.spans[j] = span;
-        }
-
-        cand.wrap = [0.0; MAX_PULLEYS];
-        cand.clearance = [0.0; MAX_PULLEYS];
-        for m in 0..cand.nw {
-            let i = cand.wrapped[m];
-            let c = &self.circles[i];
-            let (din, dout) = (cand.spans[m].d, cand.spans[m + 1].d);
-            let raw = c.s * atan2(cross(&din, &dout), din.dot(&dout));
-            let always = self.always_mask & (1 << i) != 0;
-            let wrap = if always {
-                // Threaded pulley: branch (−π/2, 3π/2] keeps large wraps (cable reversal) continuous.
-                if raw <= -FRAC_PI_2 {
-                    raw + 2.0 * PI
+            if j > 0 {
+                // `from` is the wrapped pulley between span j − 1 and span j.
+                let i = cand.wrapped[j - 1];
+                let din = cand.spans[j - 1].d;
+                let raw = from.s * atan2(cross(&din, &span.d), din.dot(&span.d));
+                let always = self.always_mask & (1 << i) != 0;
+                let wrap = if always {
+                    // Threaded pulley: branch (−π/2, 3π/2] keeps large wraps (cable reversal) continuous.
+                    if raw <= -FRAC_PI_2 {
+                        raw + 2.0 * PI
+                    } else {
+                        raw
+                    }
+                } else if raw <= -PI {
+                    PI
                 } else {
                     raw
+                };
+                if !always && wrap < -WRAP_TOL {
+                    violations += 1;
+                    violation += -wrap;
                 }
-            } else if raw <= -PI {
-                PI
-            } else {
-                raw
-            };
-            if !always && wrap < -WRAP_TOL {
-                violations += 1;
-                violation += -wrap;
+                cand.wrap[i] = wrap;
+                length += from.r * wrap;
             }
-            cand.wrap[i] = wrap;
-            length += c.r * wrap;
+            from = to;
         }
 
         let mut span_idx = 0usize;
