@@ -390,7 +390,7 @@ fn build_bodies(world: &mut PhysicsWorld, crane: &CraneModel, opts: &TwinOptions
 }
 
 /// Joint handles, limits, multibody link ids and assembly ids of waist, shoulder, elbow, the waist
-/// servo's torque limit, and the joints' frames (f1, f2⁻¹).
+/// servo's torque limit, and the joints' URDF frames in their parents (F_k).
 type JointProps = (
     [MultibodyJointHandle; 3],
     [[f64; 2]; 3],
