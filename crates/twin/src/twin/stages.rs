@@ -520,7 +520,7 @@ pub(crate) fn for_each_node(
 }
 
 /// Per-body sums of the cable's force nodes (per unit tension): moments Σ p × w about the origin
-/// and forces Σ w. Bodies are matched to fixed slots so that the sums stay in registers.
+/// and forces Σ w, each body's kept in a slot addressed by a constant index.
 #[derive(Default)]
 struct BodySums {
     moment: [Vector3<f64>; 3],
