@@ -19,8 +19,10 @@
 //!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
 //!   [`FROZEN_NOISY_S`];
 //! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`]
-//!   (a cut cable, or a slack one: the paper's law has no authority over a joint then; a cut takes
-//!   the other cable's tension down a tick later, so the first cable to go is the one reported);
+//!   (a cut cable, or a slack one: the paper's law has no authority over a joint then). Every cable
+//!   whose reading has stayed low that long is reported: a cut can take the other cable slack within
+//!   the same tick (cable B cut in the middle of a move of all three joints leaves A slack at the
+//!   next 400 Hz reading too), and then the readings cannot tell which one went first;
 //! - **motor stall**: the measured speed away from the speed the motor's known lag and limits make
 //!   of the commands by more than a band around its speed error δ̄ (Assumption 5), for
 //!   [`STALL_S`];
@@ -187,12 +189,12 @@ pub enum Detection {
         /// How long the reading has not changed (s).
         for_s: f64,
     },
-    /// A cable's tension reading vanished (cut or slack).
+    /// One or both cables' tension readings vanished (cut or slack).
     TensionLost {
-        /// The cable.
-        cable: Cable,
-        /// Its reading (N).
-        tension: f64,
+        /// Which of A, B read below [`TENSION_LOST_N`] for [`TENSION_LOST_S`] (at least one).
+        lost: [bool; 2],
+        /// The readings of A, B (N).
+        tension: [f64; 2],
     },
     /// A motor does not turn as commanded.
     MotorStall {
@@ -255,9 +257,22 @@ impl fmt::Display for Detection {
                 "{} encoder frozen for {for_s:.3} s while the motors moved the joint {moved_deg:.3} deg",
                 joint.name()
             ),
-            Detection::TensionLost { cable, tension } => {
-                write!(f, "cable {cable} lost its tension ({tension:.2} N): cut or slack")
-            }
+            Detection::TensionLost { lost, tension } => match lost {
+                [true, true] => write!(
+                    f,
+                    "cables A and B lost their tension in the same tick ({:.2} N, {:.2} N): \
+                     either cut, or both slack",
+                    tension[0], tension[1]
+                ),
+                _ => {
+                    let c = if lost[0] { Cable::A } else { Cable::B };
+                    write!(
+                        f,
+                        "cable {c} lost its tension ({:.2} N): cut or slack",
+                        tension[c.index()]
+                    )
+                }
+            },
             Detection::MotorStall {
                 motor,
                 expected,
@@ -514,17 +529,21 @@ impl Supervisor {
             }
         }
         let lost_ticks = self.ticks(TENSION_LOST_S);
-        for cable in Cable::ALL {
-            let c = cable.index();
+        let mut lost = [false; 2];
+        for c in 0..2 {
             let tn = obs.tension[c];
             if tn.is_finite() && tn < TENSION_LOST_N {
                 self.tension_ticks[c] += 1;
-                if self.tension_ticks[c] >= lost_ticks {
-                    return Some(Detection::TensionLost { cable, tension: tn });
-                }
+                lost[c] = self.tension_ticks[c] >= lost_ticks;
             } else {
                 self.tension_ticks[c] = 0;
             }
+        }
+        if lost[0] || lost[1] {
+            return Some(Detection::TensionLost {
+                lost,
+                tension: obs.tension,
+            });
         }
         let stall_ticks = self.ticks(STALL_S);
         for motor in Motor::ALL {

@@ -208,14 +208,31 @@ fn rest_rates(c: &CraneModel, theta: &[f64; 3]) -> [f64; 3] {
     out
 }
 
+/// A cut cable is detected as a lost tension that names it (alone, or with the other cable when
+/// both readings fell in the same tick).
 #[test]
 fn a_cut_cable_is_detected_and_the_crane_held() {
     let c = crane();
-    for cable in Cable::ALL {
-        check_fault_run(&c, Fault::Cut(cable), 0.05, |d| {
-            matches!(d, Detection::TensionLost { .. })
-        });
-    }
+    let names_a: fn(&Detection) -> bool = |d| {
+        matches!(
+            d,
+            Detection::TensionLost {
+                lost: [true, _],
+                ..
+            }
+        )
+    };
+    let names_b: fn(&Detection) -> bool = |d| {
+        matches!(
+            d,
+            Detection::TensionLost {
+                lost: [_, true],
+                ..
+            }
+        )
+    };
+    check_fault_run(&c, Fault::Cut(Cable::A), 0.05, names_a);
+    check_fault_run(&c, Fault::Cut(Cable::B), 0.05, names_b);
 }
 
 #[test]
