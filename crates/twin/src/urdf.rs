@@ -188,8 +188,12 @@ fn joint_by_name<'a>(
         .ok_or_else(|| ModelError::Missing(format!("joint '{name}'")))
 }
 
+/// Largest deviation of a joint's origin rpy (rad) and axis from the frames of Eq. (1) that the
+/// crane model accepts (the twin holds its joint axes to it too).
+pub(crate) const FRAME_TOL: f64 = 1e-9;
+
 fn near(a: &[f64; 3], b: &[f64; 3]) -> bool {
-    a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() < FRAME_TOL)
 }
 
 /// Largest joint rate, acceleration and effort limit of a revolute joint (rad/s, rad/s², N m).

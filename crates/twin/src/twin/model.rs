@@ -27,10 +27,6 @@ pub(crate) const WAIST_SERVO_GAIN: f64 = 1.0e7;
 /// (`direct_and_rapier_pipelines_agree_step_by_step`).
 pub(crate) const PIPELINE_PGS_SWEEPS: usize = 128;
 
-/// Largest deviation of a URDF joint axis from z of its frame that the twin accepts (the crane
-/// model's own check, `urdf::check_revolute`, is the same).
-const JOINT_AXIS_TOL: f64 = 1e-9;
-
 /// The fixed part of one cable's rig: anchors, routing pulleys, material, spool.
 #[derive(Clone, Debug)]
 pub(crate) struct CableSpec {
@@ -431,7 +427,7 @@ fn build_joints(
         // Each joint turns about z of its frame (Eq. 1; the crane model checks the URDF axis to
         // 1e-9): the twin takes z exactly, so that Rapier's joint and the direct kinematics
         // (`direct::link_frames`) turn about the same axis.
-        if (axis - Vector3::z()).amax() > JOINT_AXIS_TOL {
+        if (axis - Vector3::z()).amax() >= crate::urdf::FRAME_TOL {
             return Err(TwinError::Model(format!(
                 "joint '{name}' must turn about z of its frame (axis {} {} {})",
                 axis.x, axis.y, axis.z
