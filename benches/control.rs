@@ -3,7 +3,7 @@
 //! (target ≤ 150 ns).
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 use std::hint::black_box;
 
 /// Time `ctl.command` over a sweep of poses across every configuration.
@@ -25,7 +25,7 @@ fn bench_law(c: &mut Criterion, name: &str, ctl: Controller) {
 }
 
 fn control_law(c: &mut Criterion) {
-    let crane = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
+    let crane = CraneModel::from_file(lsms_model::default_urdf_path()).unwrap();
     let point = Controller::new(crane.analytic(), Gains::PAPER);
     bench_law(c, "control_law", point);
     let sheave =

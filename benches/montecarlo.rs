@@ -5,9 +5,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_montecarlo::{run_many, Dispersions, Study, StudyReference};
-use lsms_twin::runner::TwinPlant;
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::{default_urdf_path, CraneModel, TwinOptions};
+use lsms_sim::runner::TwinPlant;
+use lsms_sim::suite::SuiteTest;
+use lsms_model::{default_urdf_path, CraneModel};
+use lsms_twin::TwinOptions;
 use std::hint::black_box;
 
 fn study(runs: u64) -> Study {
@@ -25,7 +26,7 @@ fn study(runs: u64) -> Study {
         Dispersions::default(),
         1,
         runs,
-        lsms_twin::profile::CableGeometry::Point,
+        lsms_model::belief::CableGeometry::Point,
     )
     .expect("study")
 }

@@ -4,13 +4,13 @@
 //! target ≤ 0.75 s wall (≥ 800× real time).
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
-use lsms_twin::profile::{nominal_model, HARDWARE_EPSILON};
-use lsms_twin::suite::{run_suite, NoHooks, Scenario, SuiteOptions};
-use lsms_twin::CraneModel;
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_sim::suite::{run_suite, NoHooks, Scenario, SuiteOptions};
+use lsms_model::CraneModel;
 use std::hint::black_box;
 
 fn whole_suite(c: &mut Criterion) {
-    let model = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
+    let model = CraneModel::from_file(lsms_model::default_urdf_path()).unwrap();
     let mut ctl = Controller::new(
         nominal_model(&model, HARDWARE_EPSILON).unwrap(),
         Gains::PAPER,

@@ -6,10 +6,11 @@
 //! ```
 
 use lsms_twin::beads::{BeadOptions, BeadTwin};
-use lsms_twin::{CraneModel, Twin, TwinOptions};
+use lsms_model::CraneModel;
+use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).expect("built-in model loads")
+    CraneModel::from_file(lsms_model::default_urdf_path()).expect("built-in model loads")
 }
 
 /// The pose of the static studies (rad).

@@ -7,14 +7,15 @@
 //! ```
 
 use lsms_control::{Cable, Controller, Gains};
-use lsms_twin::profile::{nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON};
-use lsms_twin::runner::{fly, switches, LoopOptions};
-use lsms_twin::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
-use lsms_twin::CraneModel;
+use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::profile::ProfileKind;
+use lsms_sim::runner::{fly, switches, LoopOptions};
+use lsms_sim::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
+use lsms_model::CraneModel;
 
 /// The largest |θ_believed − θ_contact| (deg) over the switches of `cable`, pairing each contact
 /// change with the nearest believed change of the same kind.
-fn gap(sw: &[lsms_twin::runner::Switch], cable: Cable) -> f64 {
+fn gap(sw: &[lsms_sim::runner::Switch], cable: Cable) -> f64 {
     let j = if cable == Cable::A { 0 } else { 1 };
     sw.iter()
         .filter(|c| !c.believed && c.cable == cable)
@@ -28,7 +29,7 @@ fn gap(sw: &[lsms_twin::runner::Switch], cable: Cable) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
     println!("| belief | ε | max gap cable A (D) [deg] | max gap cable B (I, H) [deg] |");
     println!("|---|---|---|---|");
     for geometry in [CableGeometry::Point, CableGeometry::Sheave] {

@@ -11,10 +11,11 @@
 //! ```
 
 use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains};
-use lsms_twin::profile::{nominal_model, ProfileKind, HARDWARE_EPSILON};
-use lsms_twin::runner::{error_stats, fly, ErrorStats, LoopOptions};
-use lsms_twin::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
-use lsms_twin::CraneModel;
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_sim::profile::ProfileKind;
+use lsms_sim::runner::{error_stats, fly, ErrorStats, LoopOptions};
+use lsms_sim::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
+use lsms_model::CraneModel;
 
 /// Joint-space PD through the cable Jacobian of the analytic model.
 struct JacobianPd {
@@ -92,7 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(k) => SuiteTest::from_key(&k).ok_or(format!("unknown test '{k}'"))?,
         None => SuiteTest::Shoulder,
     };
-    let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
     let nominal = nominal_model(&crane, HARDWARE_EPSILON)?;
     let traj = test.trajectory(1.0, &crane.envelope, &crane.limits)?;
     let loop_opts = LoopOptions::default();

@@ -9,15 +9,15 @@
 //! ```
 
 use lsms_control::Gains;
-use lsms_twin::profile::{
-    nominal_controller, twin_options, CableGeometry, ProfileKind, HARDWARE_EPSILON,
-};
-use lsms_twin::runner::{error_stats, fly, LoopOptions, TwinPlant};
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::{CraneModel, MotorModel, SensorModel, SpeedError, TwinOptions};
+use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::runner::{error_stats, fly, LoopOptions, TwinPlant};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::CraneModel;
+use lsms_twin::{MotorModel, SensorModel, SpeedError, TwinOptions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
     let test = match std::env::args().nth(1) {
         Some(key) => SuiteTest::from_key(&key).ok_or(format!("unknown test '{key}'"))?,
         None => SuiteTest::All,

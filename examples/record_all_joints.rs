@@ -5,9 +5,9 @@
 use lsms_control::{Controller, Gains};
 use lsms_record::figures::write_suite_figure;
 use lsms_record::{RecordOptions, Session};
-use lsms_twin::runner::{fly, AnalyticPlant, LoopOptions};
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::CraneModel;
+use lsms_sim::runner::{fly, AnalyticPlant, LoopOptions};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::CraneModel;
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_else(|| "target/all_joints.rrd".into()),
     );
     let scale: f64 = args.next().map_or(Ok(1.0), |s| s.parse())?;
-    let model = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let model = CraneModel::from_file(lsms_model::default_urdf_path())?;
     let analytic = model.analytic();
     let mut controller = Controller::new(analytic, Gains::PAPER);
     let traj = SuiteTest::All.trajectory(scale, &model.envelope, &model.limits)?;

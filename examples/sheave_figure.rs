@@ -13,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| "docs/sheave_geometry.png".into());
     let t1: f64 = args.get(1).map_or(Ok(-30.0), |s| s.parse())?;
     let t2: f64 = args.get(2).map_or(Ok(-38.0), |s| s.parse())?;
-    let crane = lsms_twin::CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let crane = lsms_model::CraneModel::from_file(lsms_model::default_urdf_path())?;
     lsms_record::geometry_figure::write_geometry_figure(
         std::path::Path::new(&out),
         &crane,

@@ -1,5 +1,5 @@
 //! The twin's step error and cost against its physics rate on the sweep of
-//! [`lsms_twin::step_study`] (shoulder and elbow from rest across θ1* under the paper's controller,
+//! [`lsms_sim::step_study`] (shoulder and elbow from rest across θ1* under the paper's controller,
 //! point pulleys, ideal motors): each rate's largest joint-angle difference from the same run at
 //! 32 kHz, at the control ticks (over the run and after its first second), and its wall time per
 //! step, for the direct multibody step and for Rapier's whole pipeline.
@@ -9,11 +9,12 @@
 //! ```
 
 use lsms_control::{Controller, Gains};
-use lsms_twin::step_study::{largest_difference, sweep, CONTROL_HZ};
-use lsms_twin::{CraneModel, Stepper};
+use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
+use lsms_model::CraneModel;
+use lsms_twin::Stepper;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let crane = CraneModel::from_file(lsms_twin::default_urdf_path())?;
+    let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
     let ctl = Controller::new(crane.analytic(), Gains::PAPER);
     let steppers = match std::env::args().nth(1).as_deref() {
         None => vec![Stepper::Direct, Stepper::RapierPipeline],

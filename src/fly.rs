@@ -4,20 +4,19 @@ use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{Controller, Gains};
 use lsms_record::{RecordOptions, Recorder, Session};
-use lsms_twin::faults::{FaultSchedule, ScheduledFault};
-use lsms_twin::profile::{
-    nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
-};
-use lsms_twin::runner::{
+use lsms_sim::faults::{FaultSchedule, ScheduledFault};
+use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::profile::{ProfileKind, THEOREM_MU};
+use lsms_sim::runner::{
     error_stats, fly_guarded, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
 };
-use lsms_twin::suite::{
+use lsms_sim::suite::{
     make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
     SuiteReport, SuiteTest,
 };
-use lsms_twin::supervisor::{Supervise, Supervisor, SupervisorConfig};
+use lsms_sim::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_model::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -151,7 +150,7 @@ pub struct ScenarioArgs {
         allow_hyphen_values = true
     )]
     pub gravity: String,
-    /// Physics rate of the plant (Hz, 400 to 100000; default lsms_twin::suite::PLANT_HZ).
+    /// Physics rate of the plant (Hz, 400 to 100000; default lsms_sim::suite::PLANT_HZ).
     #[arg(long = "physics-hz", value_name = "HZ", allow_hyphen_values = true)]
     pub physics_hz: Option<f64>,
 }
@@ -400,7 +399,7 @@ pub(crate) fn finish(p: &Progress) {
     }
 }
 
-/// Write the control-tick log as CSV, whole or not at all ([`lsms_twin::files::write_whole`]).
+/// Write the control-tick log as CSV, whole or not at all ([`lsms_model::files::write_whole`]).
 pub fn write_csv(path: &Path, ticks: &[Tick]) -> Result<(), Failure> {
     use std::fmt::Write as _;
     let mut w = String::with_capacity(200 * (ticks.len() + 1));
@@ -426,7 +425,7 @@ config_a,config_b,contact_d,contact_h,contact_i"
         )
         .map_err(io)?;
     }
-    lsms_twin::files::write_whole(path, w.as_bytes())
+    lsms_model::files::write_whole(path, w.as_bytes())
         .map_err(|e| Failure(format!("{}: {e}", path.display())))
 }
 
@@ -804,12 +803,12 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
 
 /// Read a trajectory file ([`lsms_control::trajectory::load`]); errors name the file.
 pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
-    let text = lsms_twin::files::read_input(path)
+    let text = lsms_model::files::read_input(path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     let traj = lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     // A run logs every control tick: refuse one longer than the runner allows before it starts.
-    let max = lsms_twin::runner::max_duration(LoopOptions::default().control_hz);
+    let max = lsms_sim::runner::max_duration(LoopOptions::default().control_hz);
     if !(traj.duration() <= max) {
         let n = lsms_control::short_num;
         return Err(Failure(format!(
@@ -818,7 +817,7 @@ pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Traject
             n(traj.duration()),
             n(traj.start_time()),
             n(traj.end_time()),
-            lsms_twin::runner::MAX_TICKS
+            lsms_sim::runner::MAX_TICKS
         )));
     }
     Ok(traj)
@@ -844,8 +843,8 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
         Ok(t) => t,
         Err(e) => return Err(refuse(session, &s.model, e.0)),
     };
-    if lsms_twin::suite::motors_limited(s.kind, s.plant) {
-        if let Err(e) = lsms_twin::feasibility::check_motor_limits(&s.model, &s.controller, &traj) {
+    if lsms_sim::suite::motors_limited(s.kind, s.plant) {
+        if let Err(e) = lsms_sim::feasibility::check_motor_limits(&s.model, &s.controller, &traj) {
             let msg = format!(
                 "{}: the motors cannot fly this trajectory: {e}",
                 a.trajectory.display()

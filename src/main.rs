@@ -3,8 +3,8 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use lsms_control::sheave::PulleyRadii;
 use lsms_control::{AnalyticModel, Transitions};
-use lsms_twin::calibrate::calibrate_urdf_text;
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_model::calibrate::calibrate_urdf_text;
+use lsms_model::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -431,7 +431,7 @@ fn calibrate_targets(
         return Ok(t);
     };
     let at = |m: String| Failure(format!("{}: {m}", path.display()));
-    let text = lsms_twin::files::read_input(path).map_err(|e| at(e.to_string()))?;
+    let text = lsms_model::files::read_input(path).map_err(|e| at(e.to_string()))?;
     let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| at(format!("not a validate report: {e}")))?;
     let mut t = [0.0; 3];
@@ -459,7 +459,7 @@ fn calibrate(
     urdf: &Option<PathBuf>,
 ) -> Result<(), Failure> {
     let path = urdf.clone().unwrap_or_else(default_urdf_path);
-    let text = lsms_twin::files::read_input(&path)
+    let text = lsms_model::files::read_input(&path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     if from_flags {
         let crane = CraneModel::from_urdf_str(&text)
@@ -496,7 +496,7 @@ fn calibrate(
         fly::ModelArg::Point => crane.analytic().tr,
         fly::ModelArg::Sheave => crane.sheave(None)?.tr,
     };
-    lsms_twin::files::write_whole(out, new_text.as_bytes())
+    lsms_model::files::write_whole(out, new_text.as_bytes())
         .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
     out!(
         "turned strut D by {:+.4} deg, I by {:+.4} deg, H by {:+.4} deg; wrote {}",

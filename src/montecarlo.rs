@@ -10,9 +10,9 @@ use lsms_montecarlo::{
 };
 use lsms_record::study_figures::{write_histograms, write_scatter, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
-use lsms_twin::runner::{Observer, Plant, Tick};
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_sim::runner::{Observer, Plant, Tick};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::{default_urdf_path, CraneModel};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -127,13 +127,13 @@ fn fnv(bytes: &[u8]) -> u64 {
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
-    let text = lsms_twin::files::read_input(&path)
+    let text = lsms_model::files::read_input(&path)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     let crane = CraneModel::from_urdf_str(&text)
         .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     let dispersions = match &a.dispersions {
         Some(p) => {
-            let t = lsms_twin::files::read_input(p)
+            let t = lsms_model::files::read_input(p)
                 .map_err(|e| Failure(format!("{}: {e}", p.display())))?;
             Dispersions::from_toml(&t).map_err(|e| Failure(format!("{}: {e}", p.display())))?
         }
@@ -169,7 +169,7 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
         seed: a.seed,
         runs: a.runs,
         reference: reference.key(),
-        model: lsms_twin::profile::CableGeometry::from(a.model)
+        model: lsms_model::belief::CableGeometry::from(a.model)
             .key()
             .into(),
         crane: format!("{} urdf-fnv1a:{:016x}", crane.name, fnv(text.as_bytes())),
@@ -196,7 +196,7 @@ fn shard_command(a: &StudyArgs, count: u64) -> String {
         "lsms montecarlo --runs {} --seed {} --model {}",
         a.runs,
         a.seed,
-        lsms_twin::profile::CableGeometry::from(a.model).key()
+        lsms_model::belief::CableGeometry::from(a.model).key()
     );
     match (&a.trajectory, a.test) {
         (Some(p), _) => c += &format!(" --trajectory {}", q(p)),
@@ -333,7 +333,7 @@ fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Re
     write_parquet(&dir.join("runs.parquet"), rows, meta)?;
     let file = |name: &str, bytes: &[u8]| {
         let p = dir.join(name);
-        lsms_twin::files::write_whole(&p, bytes)
+        lsms_model::files::write_whole(&p, bytes)
             .map_err(|e| Failure(format!("{}: {e}", p.display())))
     };
     file("runs.csv", csv(rows).as_bytes())?;

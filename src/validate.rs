@@ -5,11 +5,11 @@
 
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
-use lsms_twin::validate::{
+use lsms_sim::validate::{
     run_kinematic_validation, run_validation, run_validation_beads, run_validation_believing,
     KinematicReport, ValidateOptions, ValidateReport, MAX_SPOOL_TENSION,
 };
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_model::{default_urdf_path, CraneModel};
 use serde_json::json;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -151,7 +151,7 @@ fn print_table(r: &ValidateReport, radius: &str) {
     );
 }
 
-fn spreader_json(s: &lsms_twin::validate::SpreaderResult) -> serde_json::Value {
+fn spreader_json(s: &lsms_sim::validate::SpreaderResult) -> serde_json::Value {
     json!({
         "analytic_deg": s.analytic_deg,
         "emerged_down_deg": s.emerged_down_deg,
@@ -358,7 +358,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         rate_deg_s: args.rate,
         payload_kg: scenario.payload_kg,
         gravity: scenario.gravity,
-        // Validation's own default (lsms_twin::validate::QUASI_STATIC_HZ for the wrap model, the
+        // Validation's own default (lsms_sim::validate::QUASI_STATIC_HZ for the wrap model, the
         // twin's 2 kHz for the bead chains) unless --physics-hz is given.
         physics_hz: args.scenario.physics_hz,
         model: args.model.into(),

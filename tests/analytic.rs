@@ -1,7 +1,7 @@
 //! Checks of crates/control that need the twin's URDF loader (lsms_twin), on the built-in LSMS-L35
 //! (assets/lsms.urdf). The Section II and III checks that need only lsms_control live beside it, in
 //! crates/control/tests/, on a fixture that the first test here ties to the URDF.
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 
 #[path = "../crates/control/tests/common/mod.rs"]
 mod fixture;
@@ -11,7 +11,7 @@ mod fixture;
 #[test]
 fn urdf_geometry_equals_the_control_fixture() {
     use lsms_control::Point;
-    let c = CraneModel::from_file(lsms_twin::default_urdf_path()).expect("built-in model loads");
+    let c = CraneModel::from_file(lsms_model::default_urdf_path()).expect("built-in model loads");
     let (urdf, fix) = (c.geometry.points, fixture::points());
     for p in Point::ALL {
         assert!(
@@ -34,8 +34,8 @@ fn urdf_geometry_equals_the_control_fixture() {
 #[test]
 fn calibrate_recovers_the_reference_spreaders() {
     use lsms_control::Pulley;
-    use lsms_twin::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
-    let path = lsms_twin::default_urdf_path();
+    use lsms_model::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
+    let path = lsms_model::default_urdf_path();
     let text = std::fs::read_to_string(&path).unwrap();
     let reference = CraneModel::from_urdf_str(&text).unwrap().geometry.points;
     let mut moved = rotate_strut_in_text(&text, Pulley::D, 4f64.to_radians()).unwrap();
@@ -49,7 +49,7 @@ fn calibrate_recovers_the_reference_spreaders() {
         theta2_star2: (-31.26f64).to_radians(),
     };
     let (out, _) =
-        calibrate_urdf_text(&moved, &targets, lsms_twin::profile::CableGeometry::Point).unwrap();
+        calibrate_urdf_text(&moved, &targets, lsms_model::belief::CableGeometry::Point).unwrap();
     let back = CraneModel::from_urdf_str(&out).unwrap().geometry.points;
     for (a, b) in [
         (back.d, reference.d),
@@ -66,10 +66,10 @@ fn calibrate_recovers_the_reference_spreaders() {
 #[test]
 fn calibrating_the_sheave_model_to_the_twins_transitions_recovers_the_struts() {
     use lsms_control::Pulley;
-    use lsms_twin::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
-    use lsms_twin::profile::CableGeometry;
-    use lsms_twin::validate::{run_validation, ValidateOptions};
-    let text = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();
+    use lsms_model::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
+    use lsms_model::belief::CableGeometry;
+    use lsms_sim::validate::{run_validation, ValidateOptions};
+    let text = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
     let turns = [(Pulley::D, 1.5f64), (Pulley::I, -1.0), (Pulley::H, 0.8)];
     let mut real = text.clone();
     for (p, deg) in turns {

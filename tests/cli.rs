@@ -5,7 +5,7 @@ use common::{assert_bad, lsms};
 use std::process::Command;
 
 fn reference_text() -> String {
-    std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap()
+    std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap()
 }
 
 fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {

@@ -1227,7 +1227,7 @@ fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {
     let seed = common::seed("HOSTILE_URDF_SEED", DEFAULT_SEED);
     println!("hostile URDF seed: {seed} (set HOSTILE_URDF_SEED to replay another)");
     let mut rng = Rng(seed);
-    let reference = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();
+    let reference = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
     let s = scan(&reference);
     let nums = number_attrs(&s);
     assert!(nums.len() > 60, "the scanner finds the number attributes");

@@ -5,7 +5,7 @@ use crate::dispersion::{Dispersions, Distribution};
 use lsms_control::cables::{cable_a_in, cable_b_in};
 use lsms_control::{AnalyticModel, Cable, Point, Pulley, SafeEnvelope, Vec3};
 use lsms_twin::sensor::SplitMix64;
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 
 /// The crane points a study moves: A, B (in {0}, relative to C), D, E, F (in {1}), H, I, J (in {2}).
 /// C and G are joint origins; K is where the payload hangs.
@@ -249,7 +249,7 @@ mod tests {
     use super::*;
 
     fn crane() -> CraneModel {
-        CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+        CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
     }
 
     #[test]

@@ -7,15 +7,15 @@ use crate::draw::{dispersed_crane, draw, realized_epsilon, Draw, MOVED_POINTS};
 use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
 use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains, Joint, Pulley};
-use lsms_twin::feasibility::check_motor_limits;
-use lsms_twin::profile::{
-    nominal_controller, twin_options, CableGeometry, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU,
-};
-use lsms_twin::runner::{
+use lsms_sim::feasibility::check_motor_limits;
+use lsms_model::belief::{nominal_controller, CableGeometry};
+use lsms_sim::profile::{twin_options, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
+use lsms_sim::runner::{
     error_stats, fly, switches, LoopOptions, Observer, Plant, Run, Tick, TwinPlant,
 };
-use lsms_twin::suite::{SuiteTest, PLANT_HZ};
-use lsms_twin::{CraneModel, MotorModel, SpeedError};
+use lsms_sim::suite::{SuiteTest, PLANT_HZ};
+use lsms_model::CraneModel;
+use lsms_twin::{MotorModel, SpeedError};
 use std::time::Instant;
 
 /// What a study flies: one of the paper's tests or a trajectory file.

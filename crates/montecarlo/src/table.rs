@@ -1,5 +1,5 @@
 //! The study's table: rows to Apache Parquet (through Arrow) and CSV, and Parquet back to rows. Every
-//! file is written whole or not at all ([`lsms_twin::files::write_whole`]).
+//! file is written whole or not at all ([`lsms_model::files::write_whole`]).
 
 use crate::run::{col, value_columns, RunRow};
 use arrow_array::{
@@ -174,7 +174,7 @@ pub fn parquet_bytes(rows: &[RunRow], meta: &StudyMeta) -> Result<Vec<u8>, Strin
 /// Write the rows to a Parquet file, whole or not at all.
 pub fn write_parquet(path: &Path, rows: &[RunRow], meta: &StudyMeta) -> Result<(), TableError> {
     let bytes = parquet_bytes(rows, meta).map_err(|m| err(path, m))?;
-    lsms_twin::files::write_whole(path, &bytes).map_err(|e| err(path, e))
+    lsms_model::files::write_whole(path, &bytes).map_err(|e| err(path, e))
 }
 
 /// Read a table written by [`write_parquet`]: its study description and rows. A truncated or foreign

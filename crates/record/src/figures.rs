@@ -5,8 +5,8 @@
 use crate::RecordError;
 use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::CableBConfig;
-use lsms_twin::runner::Tick;
-use lsms_twin::suite::SuiteTest;
+use lsms_sim::runner::Tick;
+use lsms_sim::suite::SuiteTest;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -393,7 +393,7 @@ pub fn write_png(
     let buf = render_rgb(title, ticks, joints, size)?;
     let png =
         encode_png(&buf, size).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
-    lsms_twin::files::write_whole(path, &png)
+    lsms_model::files::write_whole(path, &png)
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }
 

@@ -7,7 +7,8 @@ use crate::figures::{encode_png, register_font};
 use crate::RecordError;
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::{Point, Pulley, Vec3};
-use lsms_twin::{CraneModel, Twin, TwinOptions};
+use lsms_model::CraneModel;
+use lsms_twin::{Twin, TwinOptions};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -254,7 +255,7 @@ pub fn write_geometry_figure(
         root.present().map_err(err)?;
     }
     let png = encode_png(&buf, (w, h)).map_err(err)?;
-    lsms_twin::files::write_whole(path, &png)
+    lsms_model::files::write_whole(path, &png)
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }
 

@@ -2,7 +2,7 @@
 //!
 //! [`Session`] opens the sinks that the command line asked for (an `.rrd` file, a spawned viewer, a
 //! running viewer); [`Session::recorder`] gives a [`Recorder`] per run, an
-//! [`Observer`](lsms_twin::runner::Observer) that logs the run on the `sim_time` timeline.
+//! [`Observer`](lsms_sim::runner::Observer) that logs the run on the `sim_time` timeline.
 //! [`figures`] draws PNG figures shaped like the paper's Figs. 5–8, and [`inspect`] reads an `.rrd`
 //! back (for tests and tools).
 

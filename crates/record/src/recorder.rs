@@ -10,8 +10,8 @@ mod tick;
 use crate::blueprint::blueprint;
 use crate::RecordError;
 use lsms_control::CranePoints;
-use lsms_twin::runner::{Observer, Plant, Run, Tick};
-use lsms_twin::CraneModel;
+use lsms_sim::runner::{Observer, Plant, Run, Tick};
+use lsms_model::CraneModel;
 use rerun::blueprint::BlueprintActivation;
 use rerun::RecordingStream;
 use std::time::{Duration, Instant};
@@ -168,14 +168,14 @@ impl Observer for Recorder {
             self.error = Some(e);
         }
     }
-    fn event(&mut self, event: &lsms_twin::runner::LoopEvent, _plant: &dyn Plant) {
+    fn event(&mut self, event: &lsms_sim::runner::LoopEvent, _plant: &dyn Plant) {
         if self.error.is_some() {
             return;
         }
         let level = match event {
-            lsms_twin::runner::LoopEvent::FaultInjected { .. } => "WARN",
-            lsms_twin::runner::LoopEvent::Detected { .. } => "ERROR",
-            lsms_twin::runner::LoopEvent::MotorSaturated { .. } => "WARN",
+            lsms_sim::runner::LoopEvent::FaultInjected { .. } => "WARN",
+            lsms_sim::runner::LoopEvent::Detected { .. } => "ERROR",
+            lsms_sim::runner::LoopEvent::MotorSaturated { .. } => "WARN",
         };
         let entry = rerun::TextLog::new(event.to_string()).with_level(level);
         if let Err(e) = Recorder::event(self, event.t(), entry) {

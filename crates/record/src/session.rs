@@ -2,7 +2,7 @@
 //! a running viewer), and [`RecordError`].
 
 use crate::Recorder;
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 use rerun::sink::{FileSink, GrpcSink, LogSink, SinkFlushError};
 use rerun::{RecordingStreamBuilder, TextLog};
 use std::fmt;

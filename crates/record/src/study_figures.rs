@@ -28,7 +28,7 @@ fn err<E: std::fmt::Display>(e: E) -> RecordError {
 
 fn save(path: &Path, buf: &[u8], size: (u32, u32)) -> Result<(), RecordError> {
     let png = encode_png(buf, size).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
-    lsms_twin::files::write_whole(path, &png)
+    lsms_model::files::write_whole(path, &png)
         .map_err(|e| RecordError(format!("{}: {e}", path.display())))
 }
 

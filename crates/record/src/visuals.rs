@@ -1,9 +1,9 @@
 //! The URDF's visual shapes, grouped by the link that carries them and posed in that link's frame.
 
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-/// The links whose poses a [`lsms_twin::runner::Scene`] gives, plus the ground.
+/// The links whose poses a [`lsms_sim::runner::Scene`] gives, plus the ground.
 pub(crate) const CARRIERS: [&str; 4] = ["base", "kingpost", "arm", "forearm"];
 
 /// One visual shape in its carrier link's frame.

@@ -3,16 +3,17 @@ use lsms_control::{CableBConfig, Controller, Gains};
 use lsms_record::figures::{read_png, write_png, FIGURE_SIZE};
 use lsms_record::inspect::{read_rrd, RecordingContents};
 use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
-use lsms_twin::runner::{
+use lsms_sim::runner::{
     fly, AnalyticPlant, LoopOptions, Observation, Plant, PlantError, Run, Scene, Tick,
 };
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::{CraneModel, TwinError};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::CraneModel;
+use lsms_twin::TwinError;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 fn crane() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+    CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
 }
 
 fn scratch(name: &str) -> PathBuf {

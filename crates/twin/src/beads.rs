@@ -31,9 +31,8 @@
 //! (prescribed motion only). Figures and the studies behind the choices: docs/beads.md.
 
 use crate::convert::{from_rapier_vec, to_rapier_vec};
-use crate::runner::{Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};
 use crate::twin::{stages, RigPulley, Twin, TwinError, TwinOptions};
-use crate::urdf::CraneModel;
+use lsms_model::urdf::CraneModel;
 use lsms_control::{Cable, Point, Pulley};
 use nalgebra::{Point3, Vector3};
 use rapier3d_f64::dynamics::{
@@ -888,6 +887,11 @@ impl BeadTwin {
         &self.bopts
     }
 
+    /// The end effector K in the forearm frame {2}.
+    pub fn k_local(&self) -> Vector3<f64> {
+        self.k_local
+    }
+
     /// The underlying multibody twin (its wrap-model state is evaluated at this twin's pose).
     pub fn twin(&self) -> &Twin {
         &self.twin
@@ -1086,7 +1090,8 @@ impl BeadTwin {
     }
 
     /// Spool anchor, beads, attachment of cable `c` in {G}.
-    fn chain_points(&self, c: usize) -> Vec<Vector3<f64>> {
+    /// The chain's points of cable `c` (spool end, the beads, attachment) in {G}.
+    pub fn chain_points(&self, c: usize) -> Vec<Vector3<f64>> {
         (0..self.chains[c].n + 2).map(|i| self.node(c, i)).collect()
     }
 
@@ -1297,69 +1302,5 @@ impl BeadTwin {
             }
         }
         Ok(())
-    }
-}
-
-impl crate::runner::Driven for BeadTwin {
-    fn drive(
-        &mut self,
-        theta: &[f64; 3],
-        _theta_dot: &[f64; 3],
-        tension: &[f64; 2],
-    ) -> Result<(), PlantError> {
-        Ok(BeadTwin::drive(self, theta, tension)?)
-    }
-}
-
-impl Plant for BeadTwin {
-    fn dt(&self) -> f64 {
-        self.twin.dt()
-    }
-    fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
-        Ok(BeadTwin::step(self, omega_c)?)
-    }
-    fn observe(&self) -> Observation {
-        let s = &self.state;
-        Observation {
-            t: s.t,
-            theta: s.theta,
-            theta_sensed: s.theta_sensed,
-            omega: s.omega,
-            tension: s.tension,
-            path_length: s.path_length,
-            // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
-            pulleys: s.pulleys.map(|p| PulleyContact {
-                in_contact: p.in_contact,
-                measure: -p.gap,
-            }),
-        }
-    }
-    fn scene(&self) -> Scene {
-        let s = &self.state;
-        let mut path = [[nalgebra::Vector3::zeros(); MAX_SCENE_PATH]; 2];
-        let mut n_path = [0usize; 2];
-        for c in 0..2 {
-            let pts = self.chain_points(c);
-            // Subsample to the scene's capacity, keeping both ends.
-            let m = pts.len().min(MAX_SCENE_PATH);
-            for i in 0..m {
-                let j = if m == 1 {
-                    0
-                } else {
-                    i * (pts.len() - 1) / (m - 1)
-                };
-                path[c][i] = pts[j];
-            }
-            n_path[c] = m;
-        }
-        let fore = self.twin.body_pose(2);
-        Scene {
-            link_poses: [self.twin.body_pose(0), self.twin.body_pose(1), fore],
-            path,
-            n_path,
-            pulley_contact: s.pulleys.map(|p| p.in_contact),
-            tension: s.tension,
-            k: (fore * Point3::from(self.k_local)).coords,
-        }
     }
 }

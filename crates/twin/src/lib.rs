@@ -1,23 +1,12 @@
-//! The LSMS crane from URDF, and its physics twin.
-pub mod cable;
-pub mod calibrate;
-pub mod urdf;
-pub use urdf::{default_urdf_path, CraneModel, ModelError};
+//! The physics twin of an LSMS crane: the [`TwinModel`] built once from a checked
+//! [`lsms_model::CraneModel`], the [`TwinData`] a step advances by named stages, and the two cable
+//! models (the massless wrap cable over the pulley colliders, [`cable`]; the bead chains, [`beads`]).
 pub mod beads;
+pub mod cable;
 pub mod convert;
-pub mod family;
-pub mod faults;
-pub mod feasibility;
-pub mod files;
 pub mod motor;
-pub mod profile;
-pub mod runner;
 pub mod sensor;
-pub mod step_study;
-pub mod suite;
-pub mod supervisor;
 pub mod twin;
-pub mod validate;
 pub use motor::{MotorModel, MotorStep, SpeedError};
 pub use sensor::SensorModel;
 pub use twin::{

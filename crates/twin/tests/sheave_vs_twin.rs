@@ -5,7 +5,8 @@
 
 use lsms_control::sheave::PulleyRadii;
 use lsms_twin::sensor::SplitMix64;
-use lsms_twin::{default_urdf_path, twin_cable_lengths_at, CraneModel};
+use lsms_model::{default_urdf_path, CraneModel};
+use lsms_twin::twin_cable_lengths_at;
 
 #[test]
 fn twin_and_sheave_model_agree_on_lengths_and_contacts_for_random_radii_and_poses() {

@@ -5,7 +5,7 @@ use super::tick::{deg, plant_a, plant_b};
 use super::Recorder;
 use crate::paths::EVENTS;
 use crate::{RecordError, SIM_TIME};
-use lsms_twin::runner::{Run, Tick};
+use lsms_sim::runner::{Run, Tick};
 use rerun::TextLog;
 
 /// A cable whose tension falls below this (N) is reported slack in the event log.

@@ -9,7 +9,7 @@ use crate::visuals::{f3, q4, shapes, Shape, ShapeKind};
 use crate::RecordError;
 use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::Point;
-use lsms_twin::CraneModel;
+use lsms_model::CraneModel;
 use rerun::{
     Boxes3D, Color, Cylinders3D, Ellipsoids3D, FillMode, LineStrips3D, Points3D, Quaternion,
     RecordingStream, TextDocument, TransformAxes3D, ViewCoordinates,

@@ -13,7 +13,7 @@ use lsms_control::geometry::forward_kinematics;
 use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::{CableBConfig, CranePoints, Vec3};
 use lsms_control::{Point, Pulley};
-use lsms_twin::runner::{Plant, Scene, Tick};
+use lsms_sim::runner::{Plant, Scene, Tick};
 use rerun::{
     Color, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, Scalars, SeriesLines,
     StateChange, StateConfiguration, TimeColumn, Transform3D,

@@ -63,7 +63,7 @@ pub use stages::step;
 use crate::cable::{CableError, CablePath, MAX_PULLEYS};
 use crate::motor::MotorModel;
 use crate::sensor::SensorModel;
-use crate::urdf::CraneModel;
+use lsms_model::urdf::CraneModel;
 use lsms_control::{Cable, Pulley};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use std::sync::Arc;

@@ -7,7 +7,7 @@ use super::{stages, PulleyState, TwinError, TwinOptions, TwinState};
 use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
 use crate::convert::{to_rapier_mat, to_rapier_pose, to_rapier_vec};
 use crate::motor::{MotorModel, Motors};
-use crate::urdf::{point_link, CraneModel, LinkInertia, PulleyContact};
+use lsms_model::urdf::{point_link, CraneModel, LinkInertia, PulleyContact};
 use lsms_control::{Cable, Joint, Point, Pulley};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{
@@ -427,7 +427,7 @@ fn build_joints(
         // Each joint turns about z of its frame (Eq. 1; the crane model checks the URDF axis to
         // 1e-9): the twin takes z exactly, so that Rapier's joint and the direct kinematics
         // (`direct::link_frames`) turn about the same axis.
-        if (axis - Vector3::z()).amax() >= crate::urdf::FRAME_TOL {
+        if (axis - Vector3::z()).amax() >= lsms_model::urdf::FRAME_TOL {
             return Err(TwinError::Model(format!(
                 "joint '{name}' must turn about z of its frame (axis {} {} {})",
                 axis.x, axis.y, axis.z

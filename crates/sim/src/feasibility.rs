@@ -3,7 +3,7 @@
 //! (Ω_s, joint rates and accelerations) cannot see them: a crane scaled up in length with the same
 //! motors keeps its transitions and joint limits but needs faster motors for the same joint rates.
 
-use crate::urdf::CraneModel;
+use lsms_model::CraneModel;
 use lsms_control::trajectory::Trajectory;
 use lsms_control::Controller;
 

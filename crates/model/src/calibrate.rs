@@ -2,7 +2,7 @@
 //! that the transitions of the controller's model — point pulleys (Eq. 4–12) or sheaves of the
 //! URDF's radii ([`lsms_control::sheave`]) — hit measured angles, and rewrite the URDF.
 
-use crate::profile::CableGeometry;
+use crate::belief::CableGeometry;
 use crate::urdf::{point_link, CraneModel, ModelError};
 use lsms_control::sheave::PulleyRadii;
 use lsms_control::transitions::{Spreader, Transitions};

@@ -1,11 +1,11 @@
 //! The closed loop of crates/twin/src/runner.rs with the paper's suite trajectories.
 use lsms_control::{Controller, Gains};
-use lsms_twin::runner::{error_stats, fly, switches, AnalyticPlant, LoopOptions};
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::CraneModel;
+use lsms_sim::runner::{error_stats, fly, switches, AnalyticPlant, LoopOptions};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::CraneModel;
 
 fn crane() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+    CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
 }
 
 #[test]

@@ -5,7 +5,8 @@
 //! control ticks measure the step's truncation error (`examples/step_error.rs`, the physics-rate
 //! tests).
 
-use crate::{CraneModel, Stepper, Twin, TwinError, TwinOptions};
+use lsms_model::CraneModel;
+use lsms_twin::{Stepper, Twin, TwinError, TwinOptions};
 use lsms_control::Controller;
 use std::time::Instant;
 

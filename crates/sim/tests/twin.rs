@@ -5,8 +5,8 @@ use lsms_control::{Cable, Joint, Pulley};
 use lsms_twin::motor::{MotorModel, SpeedError};
 use lsms_twin::sensor::SensorModel;
 use lsms_twin::twin::{Twin, TwinEvent, TwinOptions, WaistFriction};
-use lsms_twin::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
-use lsms_twin::{default_urdf_path, CraneModel};
+use lsms_sim::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
+use lsms_model::{default_urdf_path, CraneModel};
 use nalgebra::Vector3;
 
 fn model() -> CraneModel {
@@ -295,7 +295,7 @@ fn non_finite_commands_are_errors_naming_them() {
 
 /// Every spreader gains and loses contact once, within 0.01° of the compared model's transition,
 /// and the twin's cable lengths agree with the model's to 1 µm along the whole sweep.
-fn assert_contact_and_lengths_match_the_model(r: &lsms_twin::validate::ValidateReport) {
+fn assert_contact_and_lengths_match_the_model(r: &lsms_sim::validate::ValidateReport) {
     for s in &r.spreaders {
         for (dir, d) in [("down", s.diff_down_deg()), ("up", s.diff_up_deg())] {
             let d = d.unwrap_or_else(|| panic!("{} {dir}: no contact change", s.spreader));
@@ -527,7 +527,7 @@ fn with_the_sheave_model_contact_emerges_at_its_finite_radius_transitions() {
     // must emerge at the sheave model's transitions, and the lengths must agree.
     let m = model();
     let opts = ValidateOptions {
-        model: lsms_twin::profile::CableGeometry::Sheave,
+        model: lsms_model::belief::CableGeometry::Sheave,
         rate_deg_s: 8.0,
         ..ValidateOptions::default()
     };

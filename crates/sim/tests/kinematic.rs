@@ -7,11 +7,12 @@
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::twin::twin_cable_lengths_at;
-use lsms_twin::validate::{run_kinematic_sweep, KinematicReport, Sweep, ValidateOptions};
-use lsms_twin::{CraneModel, Twin, TwinOptions};
+use lsms_sim::validate::{run_kinematic_sweep, KinematicReport, Sweep, ValidateOptions};
+use lsms_model::CraneModel;
+use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).expect("built-in model loads")
+    CraneModel::from_file(lsms_model::default_urdf_path()).expect("built-in model loads")
 }
 
 /// Beads of the longer cable in these tests: the default (docs/beads.md).

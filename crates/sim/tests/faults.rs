@@ -5,15 +5,17 @@
 
 use lsms_control::trajectory::{Blend, Row, Trajectory, Waypoint};
 use lsms_control::{Cable, Controller, Gains, Joint};
-use lsms_twin::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
-use lsms_twin::profile::{nominal_model, twin_options, ProfileKind, HARDWARE_EPSILON};
-use lsms_twin::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
-use lsms_twin::suite::{SuiteTest, PLANT_HZ};
-use lsms_twin::supervisor::{Detection, Supervisor, SupervisorConfig};
-use lsms_twin::{CraneModel, TwinOptions};
+use lsms_sim::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
+use lsms_sim::suite::{SuiteTest, PLANT_HZ};
+use lsms_sim::supervisor::{Detection, Supervisor, SupervisorConfig};
+use lsms_model::CraneModel;
+use lsms_twin::TwinOptions;
 
 fn crane() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+    CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
 }
 
 /// The hardware profile's controller (the ε-perturbed belief, the paper's gains).
@@ -61,7 +63,7 @@ fn moving(c: &CraneModel) -> Trajectory {
     ];
     let traj = Trajectory::through_waypoints(&w, Blend::Stop).unwrap();
     traj.check(&c.envelope, &c.limits).unwrap();
-    lsms_twin::feasibility::check_motor_limits(c, &controller(c), &traj).unwrap();
+    lsms_sim::feasibility::check_motor_limits(c, &controller(c), &traj).unwrap();
     traj
 }
 
@@ -196,7 +198,7 @@ const LIMIT_TOL: f64 = 0.01;
 /// (the worst sign pattern), taken with a factor 1.5 for the cables' elastic ringing.
 fn rest_rates(c: &CraneModel, theta: &[f64; 3]) -> [f64; 3] {
     let m = c.analytic();
-    let d = lsms_twin::profile::HARDWARE_SPEED_ERROR;
+    let d = lsms_sim::profile::HARDWARE_SPEED_ERROR;
     let mut out = [0.0f64; 3];
     for signs in 0..8 {
         let w = [0, 1, 2].map(|i| if signs >> i & 1 == 1 { d[i] } else { -d[i] });
@@ -344,7 +346,7 @@ fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
     let c = crane();
     let traj = velocity_step([0.0, -20.0, 20.0], [5.0, 5.0, -5.0], 8.0);
     traj.check(&c.envelope, &c.limits).unwrap();
-    lsms_twin::feasibility::check_motor_limits(&c, &controller(&c), &traj).unwrap();
+    lsms_sim::feasibility::check_motor_limits(&c, &controller(&c), &traj).unwrap();
     let fly_it = |supervised: bool| {
         let mut p = plant(&c, traj.sample(0.0).theta, 35.0);
         let mut sup = supervisor(&c);

@@ -3,16 +3,18 @@
 //! Christoffel symbols of M(θ), and a direct step allocates nothing.
 use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains};
-use lsms_twin::profile::{nominal_model, twin_options, ProfileKind};
-use lsms_twin::suite::SuiteTest;
+use lsms_model::belief::nominal_model;
+use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::suite::SuiteTest;
 use lsms_twin::twin::TwinModel;
-use lsms_twin::{step, CraneModel, Stepper, Twin, TwinOptions};
+use lsms_twin::{step, Stepper, Twin, TwinOptions};
+use lsms_model::CraneModel;
 use nalgebra::{Matrix3, Vector3};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 fn crane() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+    CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
 }
 
 /// The hardware profile (lagged motors with speed errors, waist bearing friction, sensor noise) at

@@ -2,16 +2,16 @@
 //! loop (decay at rate κ_i through a switch), and Theorems 1–2's bounds against measured errors.
 use lsms_control::trajectory::{Row, Trajectory};
 use lsms_control::{Cable, Controller, Gains};
-use lsms_twin::profile::{
-    nominal_model, theorem_bounds, twin_options, ProfileKind, HARDWARE_EPSILON,
-};
-use lsms_twin::runner::{error_stats, fly, switches, LoopOptions, Run, TwinPlant};
-use lsms_twin::suite::SuiteTest;
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind};
+use lsms_sim::runner::{error_stats, fly, switches, LoopOptions, Run, TwinPlant};
+use lsms_sim::suite::SuiteTest;
 use lsms_twin::twin::EARTH_GRAVITY;
-use lsms_twin::{CraneModel, TwinOptions};
+use lsms_model::CraneModel;
+use lsms_twin::TwinOptions;
 
 fn crane() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap()
+    CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
 }
 
 fn fly_twin(

@@ -7,11 +7,12 @@
 
 use lsms_control::Pulley;
 use lsms_twin::beads::{BeadOptions, BeadTwin};
-use lsms_twin::runner::Plant;
-use lsms_twin::{CraneModel, Twin, TwinOptions};
+use lsms_sim::runner::Plant;
+use lsms_model::CraneModel;
+use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {
-    CraneModel::from_file(lsms_twin::default_urdf_path()).expect("built-in model loads")
+    CraneModel::from_file(lsms_model::default_urdf_path()).expect("built-in model loads")
 }
 
 const POSE: [f64; 3] = [0.0, 0.3, -0.5];

@@ -9,7 +9,7 @@
 //! Angles do not change with the lengths: the transition angles of Table IV, Ω_s and the joint
 //! limits are those of the original crane. Cable lengths and their gradients ∂ℓ/∂θ grow by s; so does
 //! i r, so the motor speeds a trajectory needs, ω = −(∂ℓ/∂θ · θ̇_d)/(i r) (Eq. 13, 24, 27), stay those
-//! of the original crane ([`crate::feasibility`]). In joint space the mass matrix and the cables'
+//! of the original crane (`lsms_sim::feasibility`). In joint space the mass matrix and the cables'
 //! stiffness and damping, k (∂ℓ/∂θ)², all grow by s², so the cable mode of the joints keeps its
 //! frequency and damping ratio. Scaling the lengths alone, with the same spools, asks s times the
 //! motor speed of every cable; scaling the spools but not the cables leaves the cable mode 1/√s as

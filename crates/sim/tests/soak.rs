@@ -11,16 +11,16 @@
 use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
 use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
 use lsms_control::{Controller, Gains};
-use lsms_twin::faults::FaultSchedule;
-use lsms_twin::feasibility::check_motor_limits;
-use lsms_twin::profile::{
-    nominal_model, theorem_bounds, twin_options, ProfileKind, HARDWARE_EPSILON, THEOREM_MU,
-};
-use lsms_twin::runner::{fly_guarded, LoopOptions, TwinPlant};
+use lsms_sim::faults::FaultSchedule;
+use lsms_sim::feasibility::check_motor_limits;
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind, THEOREM_MU};
+use lsms_sim::runner::{fly_guarded, LoopOptions, TwinPlant};
 use lsms_twin::sensor::SplitMix64;
-use lsms_twin::suite::PLANT_HZ;
-use lsms_twin::supervisor::{Supervisor, SupervisorConfig};
-use lsms_twin::{CraneModel, TwinOptions};
+use lsms_sim::suite::PLANT_HZ;
+use lsms_sim::supervisor::{Supervisor, SupervisorConfig};
+use lsms_model::CraneModel;
+use lsms_twin::TwinOptions;
 
 /// Runs of the soak (the issue asks for 200).
 const SOAK_RUNS: usize = 200;
@@ -112,7 +112,7 @@ struct Soak {
 
 /// Fly `n` drawn runs; panics on a run that stops on an error or logs a non-finite value.
 fn soak(n: usize) -> Soak {
-    let c = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
+    let c = CraneModel::from_file(lsms_model::default_urdf_path()).unwrap();
     let nominal = nominal_model(&c, HARDWARE_EPSILON).unwrap();
     let ctl = Controller::new(nominal, Gains::PAPER);
     let mut out = Soak {
@@ -268,7 +268,7 @@ fn report(s: &Soak, wall: std::time::Duration) -> &[String] {
         s.worst_ratio,
         s.failures.len(),
         s.delta_max,
-        lsms_twin::profile::HARDWARE_SPEED_ERROR[1].hypot(lsms_twin::profile::HARDWARE_SPEED_ERROR[2]),
+        lsms_sim::profile::HARDWARE_SPEED_ERROR[1].hypot(lsms_sim::profile::HARDWARE_SPEED_ERROR[2]),
         s.beyond_profile_bound
     );
     for f in &s.findings {

@@ -3,8 +3,8 @@
 
 use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
 use crate::supervisor::{Detection, Supervise};
-use crate::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
-use crate::CraneModel;
+use lsms_twin::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
+use lsms_model::CraneModel;
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::trajectory::{Sample, Trajectory};
 use lsms_control::{

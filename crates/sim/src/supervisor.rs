@@ -41,7 +41,7 @@
 use crate::faults::Motor;
 use crate::profile::{ProfileKind, HARDWARE_SPEED_ERROR};
 use crate::runner::Observation;
-use crate::CraneModel;
+use lsms_model::CraneModel;
 use lsms_control::trajectory::Sample;
 use lsms_control::{AnalyticModel, Cable, Joint};
 use std::fmt;

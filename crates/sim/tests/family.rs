@@ -1,13 +1,14 @@
-//! A larger member of the LSMS family ([`lsms_twin::family`]): the L35 scaled 3× in every length,
+//! A larger member of the LSMS family ([`lsms_model::family`]): the L35 scaled 3× in every length,
 //! with its spools and cables scaled too, flies the paper's shoulder test on the hardware twin as the
 //! L35 does; the same lengths with the L35's spools are refused before the run, naming the motor:
 //! its cables would need three times the motor speed.
 use lsms_control::Gains;
-use lsms_twin::family::scale_urdf_text;
-use lsms_twin::profile::{nominal_controller, CableGeometry, ProfileKind, HARDWARE_EPSILON};
-use lsms_twin::runner::LoopEvent;
-use lsms_twin::suite::{run_suite, NoHooks, SuiteError, SuiteOptions, SuiteTest};
-use lsms_twin::CraneModel;
+use lsms_model::family::scale_urdf_text;
+use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::profile::ProfileKind;
+use lsms_sim::runner::LoopEvent;
+use lsms_sim::suite::{run_suite, NoHooks, SuiteError, SuiteOptions, SuiteTest};
+use lsms_model::CraneModel;
 
 /// The shoulder test (at a time scale of 0.25, 40 simulated seconds) on the hardware twin of
 /// `crane`: Table III's max |e| per joint (deg), or the suite's error.
@@ -23,7 +24,7 @@ fn shoulder_run(
     crane: &CraneModel,
     time_scale: f64,
     supervise: bool,
-) -> Result<lsms_twin::suite::TestReport, SuiteError> {
+) -> Result<lsms_sim::suite::TestReport, SuiteError> {
     let mut law =
         nominal_controller(crane, HARDWARE_EPSILON, CableGeometry::Point, Gains::PAPER).unwrap();
     let opts = SuiteOptions {
@@ -39,7 +40,7 @@ fn shoulder_run(
 
 #[test]
 fn a_crane_three_times_the_size_flies_the_shoulder_test_with_its_spools_scaled() {
-    let text = std::fs::read_to_string(lsms_twin::default_urdf_path()).unwrap();
+    let text = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
     let l35 = CraneModel::from_urdf_str(&text).unwrap();
     let scaled = scale_urdf_text(&text, 3.0).unwrap();
     let big = CraneModel::from_urdf_str(&scaled).unwrap();

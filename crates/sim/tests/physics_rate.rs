@@ -7,13 +7,13 @@
 //! too) falls in the first ticks, as the waist starts to turn from rest: the semi-implicit Euler
 //! step's own first-order error while the velocity changes.
 use lsms_control::{Controller, Gains};
-use lsms_twin::profile::{
-    nominal_controller, twin_options, CableGeometry, ProfileKind, HARDWARE_EPSILON,
-};
-use lsms_twin::runner::{fly, LoopOptions, TwinPlant};
-use lsms_twin::step_study::{largest_difference, sweep, CONTROL_HZ};
-use lsms_twin::suite::SuiteTest;
-use lsms_twin::{CraneModel, Stepper, TwinOptions};
+use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::runner::{fly, LoopOptions, TwinPlant};
+use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
+use lsms_sim::suite::SuiteTest;
+use lsms_model::CraneModel;
+use lsms_twin::{Stepper, TwinOptions};
 
 /// |e_j| (deg) at every control tick of the first `seconds` of `test` on the hardware twin at `hz`.
 fn errors(c: &CraneModel, test: SuiteTest, seconds: f64, hz: f64) -> Vec<[f64; 3]> {
@@ -41,7 +41,7 @@ fn errors(c: &CraneModel, test: SuiteTest, seconds: f64, hz: f64) -> Vec<[f64; 3
 
 #[test]
 fn the_hardware_twin_at_the_control_rate_tracks_as_at_ten_times_it() {
-    let c = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
+    let c = CraneModel::from_file(lsms_model::default_urdf_path()).unwrap();
     for (test, seconds) in [(SuiteTest::Waist, 40.0), (SuiteTest::All, 40.0)] {
         let coarse = errors(&c, test, seconds, 400.0);
         let fine = errors(&c, test, seconds, 4000.0);
@@ -67,7 +67,7 @@ fn the_hardware_twin_at_the_control_rate_tracks_as_at_ten_times_it() {
     }
 }
 
-/// The step-error sweep ([`lsms_twin::step_study`]: shoulder and elbow from rest across θ1*, ideal
+/// The step-error sweep ([`lsms_sim::step_study`]: shoulder and elbow from rest across θ1*, ideal
 /// motors, point pulleys, the URDF's cables) at the control rate stays within 10⁻³° of the same sweep
 /// at 8 kHz at every tick, and within 2·10⁻⁴° once the start's ringing has passed. The cable damper
 /// taken at the end-of-step velocity alone (the implicit damper, first order) measured 2.9·10⁻³° and
@@ -75,7 +75,7 @@ fn the_hardware_twin_at_the_control_rate_tracks_as_at_ten_times_it() {
 /// and 5.6·10⁻⁵° (`examples/step_error.rs`, against 32 kHz).
 #[test]
 fn the_fast_sweep_at_the_control_rate_is_within_a_thousandth_of_a_degree() {
-    let c = CraneModel::from_file(lsms_twin::default_urdf_path()).unwrap();
+    let c = CraneModel::from_file(lsms_model::default_urdf_path()).unwrap();
     let ctl = Controller::new(c.analytic(), Gains::PAPER);
     let (coarse, _) = sweep(&c, &ctl, 400.0, Stepper::Direct).unwrap();
     let (fine, _) = sweep(&c, &ctl, 8000.0, Stepper::Direct).unwrap();

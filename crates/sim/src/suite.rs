@@ -2,7 +2,7 @@
 //! Trajectories are smooth (C2), rest-to-rest between waypoints, held between moves, and checked
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
-use crate::beads::{BeadOptions, BeadTwin};
+use lsms_twin::beads::{BeadOptions, BeadTwin};
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
@@ -11,8 +11,8 @@ use crate::runner::{
     Observer, Plant, Run, RunError, Switch, TwinPlant,
 };
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
-use crate::twin::{TwinError, TwinOptions};
-use crate::CraneModel;
+use lsms_twin::twin::{TwinError, TwinOptions};
+use lsms_model::CraneModel;
 use lsms_control::trajectory::{Blend, Limits, Trajectory, TrajectoryError, Waypoint};
 use lsms_control::{ControlLaw, Gains, Joint, SafeEnvelope};
 
@@ -172,7 +172,7 @@ impl Default for Scenario {
     fn default() -> Self {
         Scenario {
             payload_kg: 35.0,
-            gravity: crate::twin::LUNAR_GRAVITY,
+            gravity: lsms_twin::twin::LUNAR_GRAVITY,
             physics_hz: None,
         }
     }
@@ -181,9 +181,9 @@ impl Default for Scenario {
 /// The cable model of the physics twin.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CableKind {
-    /// Massless elastic cables wrapping the pulleys ([`crate::cable`]).
+    /// Massless elastic cables wrapping the pulleys ([`lsms_twin::cable`]).
     Wrap,
-    /// Bead chains on Rapier joints over the pulley colliders ([`crate::beads`], experimental).
+    /// Bead chains on Rapier joints over the pulley colliders ([`lsms_twin::beads`], experimental).
     Beads,
 }
 

@@ -6,14 +6,14 @@
 //! sweep as prescribed motion instead, once with the wrap model and once with a bead chain whose
 //! contact comes from Rapier's narrow phase, and compares the two.
 
-use crate::beads::{BeadOptions, BeadTwin, ChainStats};
-use crate::profile::CableGeometry;
+use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
+use lsms_model::belief::CableGeometry;
 use crate::runner::{
     fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, Reference, RunError,
     Tick, TwinPlant,
 };
-use crate::twin::{TwinError, TwinOptions};
-use crate::urdf::CraneModel;
+use lsms_twin::twin::{TwinError, TwinOptions};
+use lsms_model::CraneModel;
 use lsms_control::sheave::PulleyRadii;
 use lsms_control::trajectory::Sample;
 use lsms_control::{Cables, Controller, Gains, Joint, Pulley};
@@ -23,7 +23,7 @@ use std::f64::consts::TAU;
 /// 2 kHz. The sweep moves at a few degrees per second, where the step size no longer matters: the
 /// emerged transitions at 1 kHz and 2 kHz agree to 3e-9° and the cable lengths to 5e-10 m (measured with
 /// `lsms validate --physics-hz 2000` against the default, radius 0 and the URDF's radii), and a test
-/// checks that agreement. The bead chains keep the twin's 2 kHz ([`crate::beads`]).
+/// checks that agreement. The bead chains keep the twin's 2 kHz ([`lsms_twin::beads`]).
 pub const QUASI_STATIC_HZ: f64 = 1000.0;
 
 /// Settings of a validation run.
@@ -60,7 +60,7 @@ impl Default for ValidateOptions {
             ea_scale: 100.0,
             damping_scale: 1.0,
             payload_kg: 35.0,
-            gravity: crate::twin::LUNAR_GRAVITY,
+            gravity: lsms_twin::twin::LUNAR_GRAVITY,
             physics_hz: None,
             control_hz: 400.0,
             rate_deg_s: 2.0,
@@ -332,7 +332,7 @@ pub fn run_kinematic_sweep(
         }
         dl.push(row);
     }
-    let n = crate::beads::chain_counts(beads.beads, wrap_plant.twin.state().rest_length);
+    let n = lsms_twin::beads::chain_counts(beads.beads, wrap_plant.twin.state().rest_length);
     let mut span = [0.0; 2];
     for c in 0..2 {
         let seg = l_start[c] / n[c] as f64;
@@ -420,7 +420,7 @@ fn from_end(pts: &[nalgebra::Vector3<f64>], p: nalgebra::Vector3<f64>) -> f64 {
     total - at
 }
 
-/// [`run_validation`] with the bead-chain cables of [`crate::beads`] instead of the wrap model:
+/// [`run_validation`] with the bead-chain cables of [`lsms_twin::beads`] instead of the wrap model:
 /// the closed loop on the bead plant (experimental: the controller does not hold the crane on it,
 /// docs/beads.md).
 pub fn run_validation_beads(

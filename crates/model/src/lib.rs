@@ -1,0 +1,9 @@
+//! The LSMS crane as a model: its URDF read and checked once (with the `<lsms>` extension), the
+//! family scaler, the calibration of the geometry to given transition angles, the controller's belief
+//! (the ε-perturbed nominal model of Assumption 4), and whole-file reads and writes.
+pub mod belief;
+pub mod calibrate;
+pub mod family;
+pub mod files;
+pub mod urdf;
+pub use urdf::{default_urdf_path, CraneModel, ModelError};

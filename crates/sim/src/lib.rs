@@ -1,0 +1,12 @@
+//! Simulation of an LSMS crane in closed loop: the plants (analytic, the twin with wrap cables or
+//! bead chains), the runner, the fault supervisor and the faults, the paper's test suite, the
+//! validation of the analytic model against contact physics, and the feasibility checks.
+pub mod bead_plant;
+pub mod faults;
+pub mod feasibility;
+pub mod profile;
+pub mod runner;
+pub mod step_study;
+pub mod suite;
+pub mod supervisor;
+pub mod validate;
