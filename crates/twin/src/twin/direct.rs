@@ -4,11 +4,11 @@
 //! joint dynamics, the cables, the waist servo and the waist bearing can act (no joint limit within
 //! reach: [`super::stages::multibody`] hands those steps to Rapier).
 //!
-//! The step, as Rapier's multibody solver takes it:
+//! The step ([`advance`]), as Rapier's multibody solver takes it:
 //! 1. A = M(θ) + dt·diag(b) (b the joints' viscous damping, implicit), and the free velocity
 //!    v_f = v + dt A⁻¹ (Q_g − Σ_c T_c ∇ℓ_c − h(θ, θ̇) − b∘v), h the Coriolis, centrifugal and
-//!    gyroscopic forces (Rapier treats h semi-implicitly; here it is explicit, a difference of
-//!    O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, `direct_and_rapier_pipelines_agree_step_by_step`);
+//!    gyroscopic forces ([`super::dynamics`]; Rapier treats h semi-implicitly, here it is explicit,
+//!    a difference of O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, `direct_and_rapier_pipelines_agree_step_by_step`);
 //! 2. the waist servo (Rapier's force-based velocity motor: λ_m = clamp((θ̇0 − θ̇0*) dt G, ±τ_max dt))
 //!    and the waist bearing's Coulomb friction (Rapier's soft friction constraint: λ_f =
 //!    clamp(θ̇0 / cfm_f, ±τ_c dt)) solved together exactly ([`solve_waist_rows`]): v⁺ = v_f − (λ_m +
@@ -16,128 +16,37 @@
 //!    sweeps. The stiff servo carries the bearing's friction, as a real velocity servo would, up to
 //!    its effort limit. A single sweep (friction after servo) instead leaves θ̇0 short by τ_c dt w0
 //!    every step, a rate error proportional to dt (docs/physics_rate.md);
-//! 4. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate) and the links' poses from θ⁺
-//!    ([`link_frames`], Rapier's revolute-joint kinematics); Rapier's own multibody is brought up to
-//!    date only when something needs it ([`super::stages::sync_bodies`]).
+//! 3. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate); the links' poses follow from θ⁺
+//!    ([`super::kinematics::link_frames`], Rapier's revolute-joint kinematics) in the cable-path
+//!    stage, and Rapier's own multibody is brought up to date only when something needs it
+//!    ([`super::stages::sync_bodies`]).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 
-use super::data::LinkFrames;
-use super::model::WAIST_SERVO_GAIN;
-use super::{TwinData, TwinModel};
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use super::data::TwinData;
+use super::dynamics::JointSpace;
+use super::model::{TwinModel, WAIST_SERVO_GAIN};
+use nalgebra::Vector3;
 
-/// The joint-space quantities of the current state, computed once per step ([`joint_space`]) and
-/// used by the implicit cable tensions and by the direct multibody step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointSpace {
-    /// Joint-space mass matrix M(θ) = Σ_b m_b J_vᵀ J_v + J_ωᵀ I_b J_ω (kg m²), payload included.
-    pub mass: Matrix3<f64>,
-    /// Generalized gravity forces Q_g,j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m).
-    pub gravity: Vector3<f64>,
-    /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m): what the links'
-    /// inertia needs at θ̈ = 0 (recursive Newton–Euler on the three revolute links).
-    pub bias: Vector3<f64>,
-    /// M(θ)⁻¹, shared by the implicit tensions and the direct step (`None` if M is singular, which
-    /// a checked model cannot give).
-    pub mass_inverse: Option<Matrix3<f64>>,
+/// The direct multibody step by dt (items 1–3 of the module docs): v⁺ ([`end_velocity`]) from the
+/// step's joint-space quantities and applied tensions, θ⁺ = θ + dt v⁺, with the waist motor at the
+/// step's mean speed `omega[0]` (rad/s); Rapier's multibody is left to lag the state.
+pub(crate) fn advance(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
+    let vp = end_velocity(
+        m,
+        d,
+        &d.joint_space,
+        &d.state.applied_tension,
+        m.i0 * omega[0],
+    );
+    for k in 0..3 {
+        d.state.theta[k] += vp[k] * m.dt;
+        d.state.theta_dot[k] = vp[k];
+    }
+    d.bodies_stale = true;
 }
 
-/// M(θ), Q_g and h(θ, θ̇) of the current state in one pass over kingpost, arm and forearm: joint
-/// axes a_j and origins o_j, centres of mass c_b and world inertias I_b shared by the three.
-pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
-    let v = d.state.theta_dot;
-    let g = Vector3::new(0.0, 0.0, m.opts.gravity);
-    let axes = d.frames.axis;
-    let origins = d.frames.origin;
-    // Angular velocities ω_b = Σ_{j≤b} a_j θ̇_j, and the axes' rates ȧ_j = ω_{j−1} × a_j.
-    let mut omega = [Vector3::zeros(); 3];
-    let mut axis_rate = [Vector3::zeros(); 3];
-    let mut w = Vector3::zeros();
-    for j in 0..3 {
-        axis_rate[j] = w.cross(&axes[j]);
-        w += axes[j] * v[j];
-        omega[j] = w;
-    }
-    // Bias accelerations at θ̈ = 0, forward along the chain: α_b = α_{b−1} + ȧ_b θ̇_b, and a point p of
-    // body b accelerates at a_p = a_{o_b} + α_b × (p − o_b) + ω_b × (ω_b × (p − o_b)), the joint
-    // origin o_b being a point of both b − 1 and b (o_0 fixed).
-    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.com_local[b]));
-    let mut alpha = [Vector3::zeros(); 3];
-    let mut com_acc = [Vector3::zeros(); 3];
-    let mut origin_acc = Vector3::zeros();
-    let mut angular = Vector3::zeros();
-    for b in 0..3 {
-        angular += axis_rate[b] * v[b];
-        alpha[b] = angular;
-        let r = coms[b] - origins[b];
-        com_acc[b] = origin_acc + angular.cross(&r) + omega[b].cross(&omega[b].cross(&r));
-        if b < 2 {
-            let r = origins[b + 1] - origins[b];
-            origin_acc += angular.cross(&r) + omega[b].cross(&omega[b].cross(&r));
-        }
-    }
-    let mut js = JointSpace {
-        mass: Matrix3::zeros(),
-        gravity: Vector3::zeros(),
-        bias: Vector3::zeros(),
-        mass_inverse: None,
-    };
-    // The angular part of M_ij is Σ_{b ≥ max(i,j)} a_iᵀ I_b a_j = a_iᵀ (Σ_{b ≥ j} I_b) a_j for i ≤ j:
-    // the bodies' world inertias are summed from the forearm down (`composite`), and
-    // `composite_axis[j]` = (Σ_{b ≥ j} I_b) a_j. (Ranges are half-open so that the loops unroll.)
-    let mut composite = Matrix3::zeros();
-    let mut composite_axis = [Vector3::zeros(); 3];
-    for b in (0..3).rev() {
-        let c = coms[b];
-        let r = &d.frames.rot[b];
-        let inertia = world_inertia(r, &d.inertia_local[b]);
-        // Linear Jacobian columns a_j × (c_b − o_j) for the joints that move body b.
-        let mut jv = [Vector3::zeros(); 3];
-        for j in 0..b + 1 {
-            jv[j] = axes[j].cross(&(c - origins[j]));
-        }
-        let force = com_acc[b] * d.mass[b];
-        let torque = inertia * alpha[b] + omega[b].cross(&(inertia * omega[b]));
-        let weight = g * d.mass[b];
-        for i in 0..b + 1 {
-            js.gravity[i] += jv[i].dot(&weight);
-            js.bias[i] += jv[i].dot(&force) + axes[i].dot(&torque);
-            for j in 0..i + 1 {
-                let mij = d.mass[b] * jv[i].dot(&jv[j]);
-                js.mass[(i, j)] += mij;
-                if i != j {
-                    js.mass[(j, i)] += mij;
-                }
-            }
-        }
-        composite += inertia;
-        composite_axis[b] = composite * axes[b];
-    }
-    for j in 0..3 {
-        for i in 0..j + 1 {
-            let mij = axes[i].dot(&composite_axis[j]);
-            js.mass[(i, j)] += mij;
-            if i != j {
-                js.mass[(j, i)] += mij;
-            }
-        }
-    }
-    js.mass_inverse = js.mass.try_inverse();
-    js
-}
-
-/// R I Rᵀ for a symmetric I: the body inertia I in the world frame of rotation R, its six distinct
-/// entries each a row of R I dotted with a row of R.
-#[inline(always)]
-fn world_inertia(r: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
-    let ri = r * inertia;
-    let e = |i: usize, j: usize| ri.row(i).dot(&r.row(j));
-    let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
-}
-
-/// The end-of-step joint velocities v⁺ of the direct step (items 1–3 of the module docs), with the
+/// The end-of-step joint velocities v⁺ of the direct step (items 1–2 of the module docs), with the
 /// cables pulling at `tension` (N) and the waist servo's target rate `waist_rate` (rad/s).
 pub fn end_velocity(
     m: &TwinModel,
@@ -243,76 +152,6 @@ fn solve_waist_rows(free_rate: f64, w0: f64, rows: &[SoftRow]) -> f64 {
     }
     // max/min rather than clamp: rounding must not turn a near-empty interval into a panic.
     (offset / slope).max(lo).min(hi)
-}
-
-/// A rigid transform x ↦ R x + t held as a rotation matrix and a translation, as the direct step's
-/// kinematics composes them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Transform {
-    /// R.
-    pub rot: Matrix3<f64>,
-    /// t (m).
-    pub pos: Vector3<f64>,
-}
-
-impl Transform {
-    /// x ↦ x.
-    pub const IDENTITY: Transform = Transform {
-        rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        pos: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    /// The transform of the isometry `iso`.
-    pub fn of(iso: &Isometry3<f64>) -> Self {
-        Transform {
-            rot: *iso.rotation.to_rotation_matrix().matrix(),
-            pos: iso.translation.vector,
-        }
-    }
-
-    /// self ∘ other: x ↦ R_s (R_o x + t_o) + t_s.
-    #[inline]
-    fn then(&self, other: &Transform) -> Transform {
-        Transform {
-            rot: self.rot * other.rot,
-            pos: self.rot * other.pos + self.pos,
-        }
-    }
-
-    /// self ∘ R_z(θ), R_z(θ) = [[c, −s, 0], [s, c, 0], [0, 0, 1]]: columns (c R e0 + s R e1,
-    /// c R e1 − s R e0, R e2).
-    #[inline]
-    fn rotated_about_z(&self, theta: f64) -> Transform {
-        let (s, c) = theta.sin_cos();
-        let (r0, r1) = (self.rot.column(0), self.rot.column(1));
-        Transform {
-            rot: Matrix3::from_columns(&[
-                r0 * c + r1 * s,
-                r1 * c - r0 * s,
-                self.rot.column(2).into_owned(),
-            ]),
-            pos: self.pos,
-        }
-    }
-}
-
-/// Frames in {G} of kingpost, arm and forearm at joint angles θ: parent · F_k · R_z(θ_k) per joint
-/// (F_k the joint's frame in its parent, [`TwinModel::joint_frames`]), from the fixed base at the
-/// origin: the poses of Rapier's multibody forward kinematics, composed with rotation matrices
-/// where Rapier composes quaternions.
-pub(crate) fn link_frames(m: &TwinModel, theta: &[f64; 3]) -> LinkFrames {
-    let mut bodies = [Transform::IDENTITY; 3];
-    for k in 0..3 {
-        let frame = &m.joint_frames[k];
-        // The waist's parent is the base at the origin: its frame is the joint frame in {G}.
-        let joint = if k == 0 {
-            *frame
-        } else {
-            bodies[k - 1].then(frame)
-        };
-        bodies[k] = joint.rotated_about_z(theta[k]);
-    }
-    LinkFrames::from_bodies(&bodies)
 }
 
 #[cfg(test)]

@@ -1,10 +1,68 @@
-//! Joint-space quantities of the twin at the current pose: generalized gravity, the mass matrix, the
-//! static tensions, and the linearly implicit cable tensions of the coming step.
+//! The cables' forces on the twin at the current pose: the force nodes of each cable's path on the
+//! bodies ([`for_each_node`], [`TwinData::cable_forces`]), and in joint space the generalized
+//! gravity, the mass matrix, the static tensions and the linearly implicit cable tensions of the
+//! coming step.
 
-use super::direct::{joint_space, JointSpace};
-use super::{TwinData, TwinModel};
+use super::data::TwinData;
+use super::dynamics::{self, JointSpace};
+use super::model::{CableSpec, TwinModel};
+use super::{AppliedForce, MAX_NODES};
 use crate::motor::MotorStep;
+use lsms_control::Cable;
 use nalgebra::{Matrix3, Vector3};
+
+impl TwinData {
+    /// The forces `cable` of the crane `m` exerts on the bodies in the current state (they sum to
+    /// zero): its path's force nodes (per unit tension) times its tension, formed when asked for.
+    pub fn cable_forces(
+        &self,
+        m: &TwinModel,
+        cable: Cable,
+    ) -> impl ExactSizeIterator<Item = AppliedForce> {
+        let c = cable.index();
+        let t = self.state.tension[c];
+        let mut nodes = [AppliedForce::ZERO; MAX_NODES];
+        let mut n = 0;
+        for_each_node(&m.cables[c], self, c, |body, point, force| {
+            nodes[n] = AppliedForce {
+                body,
+                point: *point,
+                force: force * t,
+            };
+            n += 1;
+        });
+        nodes.into_iter().take(n)
+    }
+}
+
+/// Calls `f(body, point, w)` for each force node of cable `c`'s current path: the force `w` per unit
+/// tension that the cable exerts on `body` at `point` in {G}, at the spool exit (along the first
+/// span), at each wrapped pulley's entry and exit tangent points (−u_in, u_out) and at the
+/// attachment (back along the last span).
+#[inline]
+pub(crate) fn for_each_node(
+    rig: &CableSpec,
+    d: &TwinData,
+    c: usize,
+    mut f: impl FnMut(usize, &Vector3<f64>, Vector3<f64>),
+) {
+    let (path, [start, end]) = (&d.state.paths[c], &d.cables[c].anchors);
+    f(0, start, path.u_start);
+    for k in 0..rig.n {
+        let pc = &path.pulleys[k];
+        if pc.in_contact {
+            let b = rig.pulley_body[k];
+            f(b, &pc.entry, -pc.u_in);
+            f(b, &pc.exit, pc.u_out);
+        }
+    }
+    f(rig.end_body, end, path.u_end);
+}
+
+/// M(θ), Q_g and h(θ, θ̇) of the current state of `d` (the crane's [`dynamics`]).
+pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
+    dynamics::joint_space(m.opts.gravity, &d.links, &d.frames, &d.state.theta_dot)
+}
 
 /// Generalized gravity forces Q_j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m), [`joint_space`].
 pub fn gravity_torques(m: &TwinModel, d: &TwinData) -> [f64; 3] {

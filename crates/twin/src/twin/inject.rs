@@ -3,8 +3,10 @@
 //! is a stage-like operation on ([`TwinModel`], [`TwinData`]) that reports a [`TwinEvent`]; none
 //! allocates except [`drop_payload`], which hands Rapier the forearm's new mass properties once.
 
-use super::model::with_payload;
-use super::{TwinData, TwinEvent, TwinModel};
+use super::data::TwinData;
+use super::dynamics::with_payload;
+use super::events::TwinEvent;
+use super::model::TwinModel;
 use crate::convert::{to_rapier_mat, to_rapier_vec};
 use lsms_control::Joint;
 use nalgebra::{Matrix3, Point3};
@@ -76,9 +78,9 @@ fn set_forearm_mass(
     com: Point3<f64>,
     inertia: Matrix3<f64>,
 ) {
-    d.mass[2] = mass;
-    d.com_local[2] = com;
-    d.inertia_local[2] = inertia;
+    d.links.mass[2] = mass;
+    d.links.com_local[2] = com;
+    d.links.inertia_local[2] = inertia;
     let mp = MassProperties::with_inertia_matrix(
         to_rapier_vec(&com.coords),
         mass,

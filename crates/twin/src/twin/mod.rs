@@ -23,6 +23,11 @@
 //!    ℓ̇ = ∇ℓ·θ̇, tension T = max(0, EA/ℓ0 (ℓ − ℓ0) + c/ℓ0 (ℓ̇ − ℓ̇0)) while ℓ > ℓ0, else 0;
 //! 6. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
 //!
+//! The modules below, each importing only those before it: `kinematics` (link frames from θ),
+//! [`dynamics`] (M, h, Q_g), `events`, `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`]
+//! (cable force nodes, implicit tensions), [`direct`] (the direct step), [`inject`] (faults),
+//! [`stages`], and `build` (a model from the URDF, its template data placed by the stages).
+//!
 //! Faults are injected between steps: [`stages::cut_cable`] and the operations of [`inject`]
 //! (a stalled motor, a frozen or spiking encoder, a payload that falls off K).
 //!
@@ -47,11 +52,14 @@
 //! Waist friction is Rapier's implicit joint friction (Coulomb, impulse-bounded) and joint damping
 //! (viscous) on the waist coordinate.
 
+mod build;
 mod data;
 pub mod direct;
+pub mod dynamics;
 mod events;
 pub mod forces;
 pub mod inject;
+mod kinematics;
 mod model;
 pub mod stages;
 
@@ -63,8 +71,8 @@ pub use stages::step;
 use crate::cable::{CableError, CablePath, MAX_PULLEYS};
 use crate::motor::MotorModel;
 use crate::sensor::SensorModel;
-use lsms_model::urdf::CraneModel;
 use lsms_control::{Cable, Pulley};
+use lsms_model::urdf::CraneModel;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use std::sync::Arc;
 
@@ -420,9 +428,9 @@ impl Twin {
     }
 
     /// Coriolis, centrifugal and gyroscopic generalized forces h(θ, θ̇) (N m) of the current state,
-    /// [`direct::joint_space`].
+    /// [`forces::joint_space`].
     pub fn bias_forces(&self) -> Vector3<f64> {
-        direct::joint_space(&self.model, &self.data).bias
+        forces::joint_space(&self.model, &self.data).bias
     }
 
     /// Joint-space mass matrix M(θ) (kg m²), [`forces::mass_matrix`].

@@ -1,11 +1,12 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
-use super::data::LinkFrames;
-use super::direct::{end_velocity, joint_space, link_frames};
-use super::forces::{implicit_tensions, static_tensions};
-use super::model::{CableSpec, WAIST_SERVO_GAIN};
-use super::{Stepper, TwinData, TwinError, TwinEvent, TwinModel};
+use super::data::TwinData;
+use super::events::TwinEvent;
+use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions};
+use super::kinematics::{link_frames, LinkFrames};
+use super::model::{TwinModel, WAIST_SERVO_GAIN};
+use super::{direct, inject, Stepper, TwinError};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{from_rapier_pose, to_rapier_vec};
 use crate::motor::MotorStep;
@@ -49,14 +50,14 @@ pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep 
     speeds
 }
 
-/// Stage 2: the joint-space quantities of the pose ([`super::direct::JointSpace`]), the path of the
-/// coming multibody step (direct, or Rapier's pipeline when a joint limit is within reach or the
-/// options ask for it), and the cable tensions of the coming step (linearly implicit in the end
+/// Stage 2: the joint-space quantities of the pose ([`super::dynamics::JointSpace`]), the path of
+/// the coming multibody step (direct, or Rapier's pipeline when a joint limit is within reach or
+/// the options ask for it), and the cable tensions of the coming step (linearly implicit in the end
 /// velocity, the damper averaged over the half steps either side of the step's start,
-/// [`super::forces::implicit_tensions`]). For Rapier's pipeline they are applied at spools, pulley tangent
-/// points and attachments, summed per body as a force and a torque about the body's centre of mass
-/// (Rapier's own world centre of mass is stale until its first step, so torques are not left to
-/// `add_force_at_point`); the direct step takes them as −Σ T_c ∇ℓ_c in joint space.
+/// [`super::forces::implicit_tensions`]). For Rapier's pipeline they are applied at spools, pulley tangent points and attachments, summed
+/// per body as a force and a torque about the body's centre of mass (Rapier's own world centre of
+/// mass is stale until its first step, so torques are not left to `add_force_at_point`); the direct
+/// step takes them as −Σ T_c ∇ℓ_c in joint space.
 pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.joint_space = joint_space(m, d);
     d.direct = m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true);
@@ -73,7 +74,7 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
         }
     }
     let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
-    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.com_local[b]));
+    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.links.com_local[b]));
     for c in 0..2 {
         if tension[c] <= 0.0 {
             continue;
@@ -94,22 +95,11 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     }
 }
 
-/// Stage 3: the multibody advances by dt: by the direct step ([`super::direct`]) when stage 2 chose
-/// it, else by Rapier's pipeline with the joint-limit constraints that can act in this step.
+/// Stage 3: the multibody advances by dt: by the direct step ([`direct::advance`]) when stage 2
+/// chose it, else by Rapier's pipeline with the joint-limit constraints that can act in this step.
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     if d.direct {
-        let vp = end_velocity(
-            m,
-            d,
-            &d.joint_space,
-            &d.state.applied_tension,
-            m.i0 * omega[0],
-        );
-        for k in 0..3 {
-            d.state.theta[k] += vp[k] * m.dt;
-            d.state.theta_dot[k] = vp[k];
-        }
-        d.bodies_stale = true;
+        direct::advance(m, d, omega);
     } else {
         sync_bodies(m, d);
         arm_limits(m, d);
@@ -178,7 +168,7 @@ pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinEr
         }
     }
     d.state.theta_sensed = m.opts.sensors.sense(&d.state.theta, m.opts.seed, d.state.t);
-    super::inject::frozen_encoders(d);
+    inject::frozen_encoders(d);
     check_finite(d)
 }
 
@@ -429,10 +419,10 @@ pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Resul
 
 /// θ, θ̇ from the multibody's coordinates and the link poses from its bodies; after direct steps,
 /// which keep θ and θ̇ in the state while Rapier's multibody lags, the poses from θ
-/// ([`super::direct::link_frames`]).
+/// ([`link_frames`]).
 fn read_joints(m: &TwinModel, d: &mut TwinData) {
     if d.bodies_stale {
-        d.frames = link_frames(m, &d.state.theta);
+        d.frames = link_frames(&m.joint_frames, &d.state.theta);
         return;
     }
     let w = &d.world.0;
@@ -493,30 +483,6 @@ fn eval_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) -> Result<(), TwinE
         grad[j] = -f.axis[j].dot(&(moment[j] - f.origin[j].cross(&force[j])));
     }
     Ok(())
-}
-
-/// Calls `f(body, point, w)` for each force node of cable `c`'s current path: the force `w` per unit
-/// tension that the cable exerts on `body` at `point` in {G}, at the spool exit (along the first
-/// span), at each wrapped pulley's entry and exit tangent points (−u_in, u_out) and at the
-/// attachment (back along the last span).
-#[inline]
-pub(crate) fn for_each_node(
-    rig: &CableSpec,
-    d: &TwinData,
-    c: usize,
-    mut f: impl FnMut(usize, &Vector3<f64>, Vector3<f64>),
-) {
-    let (path, [start, end]) = (&d.state.paths[c], &d.cables[c].anchors);
-    f(0, start, path.u_start);
-    for k in 0..rig.n {
-        let pc = &path.pulleys[k];
-        if pc.in_contact {
-            let b = rig.pulley_body[k];
-            f(b, &pc.entry, -pc.u_in);
-            f(b, &pc.exit, pc.u_out);
-        }
-    }
-    f(rig.end_body, end, path.u_end);
 }
 
 /// Per-body sums of the cable's force nodes (per unit tension): moments Σ p × w about the origin
