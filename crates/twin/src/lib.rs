@@ -10,6 +10,6 @@ pub mod twin;
 pub use motor::{MotorModel, MotorStep, SpeedError};
 pub use sensor::SensorModel;
 pub use twin::{
-    step, twin_cable_lengths_at, CableSummary, PulleyState, Stepper, Twin, TwinData, TwinError,
-    TwinEvent, TwinModel, TwinOptions, TwinState, WaistFriction,
+    step, twin_cable_lengths_at, CableSummary, PulleyState, StepPath, StepPathCounts, Stepper,
+    Twin, TwinData, TwinError, TwinEvent, TwinModel, TwinOptions, TwinState, WaistFriction,
 };

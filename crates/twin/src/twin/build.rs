@@ -2,7 +2,7 @@
 //! (bodies, multibody joints, the pulley colliders), the cable rigs, and the template data placed at
 //! the initial pose by the placement stages.
 
-use super::data::{CableData, TwinData, World};
+use super::data::{CableData, StepPath, StepPathCounts, TwinData, World};
 use super::dynamics::{with_payload, JointSpace, LinkMasses};
 use super::events::EventBuffer;
 use super::kinematics::{LinkFrames, Transform};
@@ -73,7 +73,8 @@ impl TwinModel {
                 bias: Vector3::zeros(),
                 mass_inverse: Some(Matrix3::identity()),
             },
-            direct: false,
+            path: StepPath::Pipeline,
+            step_paths: StepPathCounts::default(),
             bodies_stale: false,
             events: EventBuffer::default(),
             links: LinkMasses {
@@ -106,6 +107,9 @@ impl TwinModel {
         stages::place(&model, &mut data, [0.0; 3])?;
         stages::set_sides(&model, &mut data)?;
         stages::set_pose(&model, &mut data, opts.initial_theta)?;
+        // The placements above take no step; the counts are zeroed all the same, so that every
+        // data made from the template starts counting at zero.
+        data.step_paths = StepPathCounts::default();
         model.template = data;
         Ok(model)
     }

@@ -48,6 +48,24 @@ pub(crate) struct CableData {
     pub anchors: [Vector3<f64>; 2],
 }
 
+/// The path the multibody stage takes in one step ([`super::stages::choose_step_path`] decides).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepPath {
+    /// The direct joint-space step ([`super::direct`]).
+    Direct,
+    /// Rapier's whole pipeline, with the joint-limit constraints that can act.
+    Pipeline,
+}
+
+/// How many steps of a run took each path of the multibody stage ([`TwinData::step_paths`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct StepPathCounts {
+    /// Steps taken by the direct joint-space step.
+    pub direct: u64,
+    /// Steps taken by Rapier's pipeline.
+    pub pipeline: u64,
+}
+
 /// Everything a step of the twin changes: the Rapier world, motor states, link
 /// frames, the state snapshot, the cables' paths and force nodes, events. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
@@ -60,10 +78,12 @@ pub struct TwinData {
     pub(crate) state: TwinState,
     pub(crate) cables: [CableData; 2],
     pub(crate) at_limit: [bool; 3],
-    /// M(θ), h and Q_g of the pose at the start of the current step (stage 2).
+    /// M(θ), h and Q_g of the pose at the start of the current step ([`super::stages::cable_forces`]).
     pub(crate) joint_space: JointSpace,
-    /// Whether the current step's multibody stage takes the direct path (stage 2 decides).
-    pub(crate) direct: bool,
+    /// The path of the current step's multibody stage ([`super::stages::choose_step_path`]).
+    pub(crate) path: StepPath,
+    /// The steps each path took since the data was made ([`super::stages::multibody`] counts).
+    pub(crate) step_paths: StepPathCounts,
     /// Whether Rapier's multibody (joint coordinates and velocities, links, bodies) lags the state's
     /// θ and θ̇: the direct step keeps those and the poses itself, and
     /// [`super::stages::sync_bodies`] brings Rapier's up to date when something needs it.
@@ -106,6 +126,12 @@ impl TwinData {
             length: s.path_length,
             contact: Pulley::SPREADERS.map(|p| s.pulley(p).in_contact),
         }
+    }
+
+    /// How many steps took the direct path and how many Rapier's pipeline since the data was made
+    /// (a clone carries the counts on).
+    pub fn step_paths(&self) -> StepPathCounts {
+        self.step_paths
     }
 
     /// The payload hanging at K now (kg): the model's, until a fault drops it.

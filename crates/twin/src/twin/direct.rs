@@ -2,7 +2,7 @@
 //! semi-implicit Euler step of Rapier's multibody solver, without Rapier's pipeline (islands, broad
 //! and narrow phase, solver set-up, constraint assembly), for the steps in which nothing but the
 //! joint dynamics, the cables, the waist servo and the waist bearing can act (no joint limit within
-//! reach: [`super::stages::multibody`] hands those steps to Rapier).
+//! reach: [`super::stages::choose_step_path`] hands those steps to Rapier).
 //!
 //! The step ([`advance`]), as Rapier's multibody solver takes it:
 //! 1. A = M(θ) + dt·diag(b) (b the joints' viscous damping, implicit), and the free velocity

@@ -12,16 +12,17 @@
 //!
 //! # Pipeline of one step ([`step`], one function per stage in [`stages`])
 //! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]); waist servo target θ̇0 = i0 ω0;
-//! 2. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
+//! 2. [`stages::choose_step_path`]: the [`direct`] joint-space step while no joint limit is within
+//!    reach, else Rapier's pipeline with the limits that can act ([`StepPath`]);
+//! 3. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
 //!    the pulley tangent points and the attachment points (linearly implicit, see below);
-//! 3. [`stages::multibody`]: the multibody advances by semi-implicit Euler (gravity along +z of {G},
+//! 4. [`stages::multibody`]: the multibody advances by semi-implicit Euler (gravity along +z of {G},
 //!    Rapier's implicit waist motor torque saturating at the URDF waist effort, the waist bearing's
-//!    friction): by the [`direct`] joint-space step while no joint limit is within reach, else by
-//!    Rapier's pipeline with the limits that can act;
-//! 4. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);
-//! 5. [`stages::cable_paths`]: new paths over the pulleys (contact emerges from the geometry),
+//!    friction) on the path of stage 2, counted ([`TwinData::step_paths`]);
+//! 5. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);
+//! 6. [`stages::cable_paths`]: new paths over the pulleys (contact emerges from the geometry),
 //!    ℓ̇ = ∇ℓ·θ̇, tension T = max(0, EA/ℓ0 (ℓ − ℓ0) + c/ℓ0 (ℓ̇ − ℓ̇0)) while ℓ > ℓ0, else 0;
-//! 6. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
+//! 7. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
 //!
 //! The modules below, each importing only those before it: `kinematics` (link frames from θ),
 //! [`dynamics`] (M, h, Q_g), `events`, `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`]
@@ -63,7 +64,7 @@ mod kinematics;
 mod model;
 pub mod stages;
 
-pub use data::TwinData;
+pub use data::{StepPath, StepPathCounts, TwinData};
 pub use events::TwinEvent;
 pub use model::TwinModel;
 pub use stages::step;
@@ -338,6 +339,11 @@ impl Twin {
     /// The motors' speed limits (rad/s), where the motor model has them ([`Motors::speed_limits`]).
     pub fn motor_speed_limits(&self) -> Option<[f64; 3]> {
         self.data.motors.speed_limits()
+    }
+
+    /// How many steps took the direct path and how many Rapier's pipeline, [`TwinData::step_paths`].
+    pub fn step_paths(&self) -> StepPathCounts {
+        self.data.step_paths()
     }
 
     /// Events of the last step (or of construction / [`Twin::set_pose`]).

@@ -1,7 +1,7 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
-use super::data::TwinData;
+use super::data::{StepPath, TwinData};
 use super::events::TwinEvent;
 use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions};
 use super::kinematics::{link_frames, LinkFrames};
@@ -17,11 +17,12 @@ use rapier3d_f64::dynamics::{JointAxesMask, JointAxis};
 /// Distance (rad) from a joint limit at which [`TwinEvent::JointLimit`] is reported.
 const LIMIT_TOL: f64 = 1.0e-3;
 /// Distance from a joint limit (rad) inside which Rapier's limit constraint is kept in the step
-/// ([`multibody`]), on top of twice the joint's travel in one step.
+/// ([`multibody`]) and the step is Rapier's ([`choose_step_path`]), on top of twice the joint's
+/// travel in one step.
 const LIMIT_ARM_MARGIN: f64 = 0.01;
 
-/// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → cable
-/// forces → multibody → spools → cable paths → sensors. No allocation.
+/// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → step
+/// path → cable forces → multibody → spools → cable paths → sensors. No allocation.
 pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
     d.events.clear();
     const WC: [&str; 3] = ["omega_c[0]", "omega_c[1]", "omega_c[2]"];
@@ -35,6 +36,7 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
         }
     }
     let speeds = motors(m, d, omega_c);
+    d.path = choose_step_path(m, d);
     cable_forces(m, d, &speeds);
     multibody(m, d, &speeds.mean);
     spools(m, d, &speeds);
@@ -50,20 +52,31 @@ pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep 
     speeds
 }
 
-/// Stage 2: the joint-space quantities of the pose ([`super::dynamics::JointSpace`]), the path of
-/// the coming multibody step (direct, or Rapier's pipeline when a joint limit is within reach or
-/// the options ask for it), and the cable tensions of the coming step (linearly implicit in the end
-/// velocity, the damper averaged over the half steps either side of the step's start,
-/// [`super::forces::implicit_tensions`]). For Rapier's pipeline they are applied at spools, pulley tangent points and attachments, summed
+/// Stage 2: which path the multibody stage takes in the coming step (stored by [`step`] in the
+/// data for stages 3 and 4): the [`super::direct`] joint-space step, unless the options ask for
+/// Rapier's pipeline at every step or a joint limit is within reach of the step (twice its travel at
+/// the current rate plus [`LIMIT_ARM_MARGIN`]), which hands the step to Rapier's pipeline and its
+/// joint-limit constraints.
+pub fn choose_step_path(m: &TwinModel, d: &TwinData) -> StepPath {
+    if m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true) {
+        StepPath::Direct
+    } else {
+        StepPath::Pipeline
+    }
+}
+
+/// Stage 3: the joint-space quantities of the pose ([`super::dynamics::JointSpace`]) and the cable
+/// tensions of the coming step (linearly implicit in the end velocity, the damper averaged over the
+/// half steps either side of the step's start, [`super::forces::implicit_tensions`]). On the
+/// pipeline path (stage 2) they are applied at spools, pulley tangent points and attachments, summed
 /// per body as a force and a torque about the body's centre of mass (Rapier's own world centre of
 /// mass is stale until its first step, so torques are not left to `add_force_at_point`); the direct
 /// step takes them as −Σ T_c ∇ℓ_c in joint space.
 pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.joint_space = joint_space(m, d);
-    d.direct = m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true);
     let tension = implicit_tensions(m, d, &d.joint_space, speeds);
     d.state.applied_tension = tension;
-    if d.direct {
+    if d.path == StepPath::Direct {
         return;
     }
     let w = d.world_mut();
@@ -95,15 +108,21 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     }
 }
 
-/// Stage 3: the multibody advances by dt: by the direct step ([`direct::advance`]) when stage 2
-/// chose it, else by Rapier's pipeline with the joint-limit constraints that can act in this step.
+/// Stage 4: the multibody advances by dt on the path stage 2 chose, counted in the data's
+/// [`TwinData::step_paths`]: by the direct step ([`direct::advance`]), or by Rapier's pipeline with
+/// the joint-limit constraints that can act in this step.
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
-    if d.direct {
-        direct::advance(m, d, omega);
-    } else {
-        sync_bodies(m, d);
-        arm_limits(m, d);
-        d.world_mut().step();
+    match d.path {
+        StepPath::Direct => {
+            direct::advance(m, d, omega);
+            d.step_paths.direct += 1;
+        }
+        StepPath::Pipeline => {
+            sync_bodies(m, d);
+            arm_limits(m, d);
+            d.world_mut().step();
+            d.step_paths.pipeline += 1;
+        }
     }
 }
 
@@ -133,7 +152,7 @@ pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
     d.bodies_stale = false;
 }
 
-/// Stage 4: the spools pay out ℓ̇0 = −ω i r (Eq. 13) at the step's mean speeds; the clock and the
+/// Stage 5: the spools pay out ℓ̇0 = −ω i r (Eq. 13) at the step's mean speeds; the clock and the
 /// motor speeds advance.
 pub fn spools(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     for c in 0..2 {
@@ -143,7 +162,7 @@ pub fn spools(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.state.t += m.dt;
 }
 
-/// Stage 5: joint state and link poses from the multibody, new cable paths over the pulleys (contact
+/// Stage 6: joint state and link poses from the multibody, new cable paths over the pulleys (contact
 /// emerges from the geometry), tensions of the new state, taut/slack and contact events (if `emit`).
 pub fn cable_paths(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinError> {
     read_joints(m, d);
@@ -154,7 +173,7 @@ pub fn cable_paths(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), Tw
     Ok(())
 }
 
-/// Stage 6: joint-limit events (if `emit`), the sensed joint angles, and the finiteness check.
+/// Stage 7: joint-limit events (if `emit`), the sensed joint angles, and the finiteness check.
 pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinError> {
     if emit {
         for joint in Joint::ALL {
