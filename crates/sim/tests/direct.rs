@@ -4,11 +4,11 @@
 use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains};
 use lsms_model::belief::nominal_model;
+use lsms_model::CraneModel;
 use lsms_sim::profile::{twin_options, ProfileKind};
 use lsms_sim::suite::SuiteTest;
 use lsms_twin::twin::TwinModel;
-use lsms_twin::{step, Stepper, Twin, TwinOptions};
-use lsms_model::CraneModel;
+use lsms_twin::{step, StepPathCounts, Stepper, Twin, TwinOptions};
 use nalgebra::{Matrix3, Vector3};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -55,6 +55,7 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
         let n = (12.0 / dt).round() as usize;
         let mut omega_c = [0.0; 3];
         let (mut worst_v, mut worst_q) = (0.0f64, 0.0f64);
+        let mut probe_paths = StepPathCounts::default();
         for k in 0..n {
             if k % sub == 0 {
                 let s = traj.sample(k as f64 * dt);
@@ -63,8 +64,12 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
                     .omega_c;
             }
             let mut probe = d.clone();
+            let before = probe.step_paths();
             step(&direct, &mut probe, &omega_c).unwrap();
             step(&rapier, &mut d, &omega_c).unwrap();
+            let after = probe.step_paths();
+            probe_paths.direct += after.direct - before.direct;
+            probe_paths.pipeline += after.pipeline - before.pipeline;
             let (a, b) = (probe.state(), d.state());
             for j in 0..3 {
                 let dv = (a.theta_dot[j] - b.theta_dot[j]).abs();
@@ -73,7 +78,25 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
             }
         }
         eprintln!(
-            "{hz} Hz: {n} steps, max |dtheta_dot| {worst_v:.3e} rad/s, max |dtheta| {worst_q:.3e} rad"
+            "{hz} Hz: {n} steps, max |dtheta_dot| {worst_v:.3e} rad/s, max |dtheta| {worst_q:.3e} rad, \
+             probe paths {probe_paths:?}"
+        );
+        // The comparison is one of steppers only if each took its own path: the probe steps the
+        // direct one (Rapier's pipeline only where a joint limit comes within reach), every step of
+        // the reference Rapier's pipeline.
+        let n = n as u64;
+        assert!(
+            probe_paths.direct > 0,
+            "{hz} Hz: no direct step was compared"
+        );
+        assert_eq!(probe_paths.direct + probe_paths.pipeline, n);
+        assert_eq!(
+            d.step_paths(),
+            StepPathCounts {
+                direct: 0,
+                pipeline: n
+            },
+            "{hz} Hz: the reference's steps"
         );
         // Rapier solves the whole free acceleration with M + dt ∂h/∂θ̇ instead of M, a relative
         // difference of about 2 dt |θ̇| (5e-4 at 400 Hz and 0.1 rad/s) on each step's velocity
@@ -110,9 +133,22 @@ fn a_closed_loop_run_is_the_same_on_both_steppers() {
             }
             twin.step(&omega_c).unwrap();
         }
-        err
+        (err, n as u64, twin.step_paths())
     };
-    let (a, b) = (fly(Stepper::Direct), fly(Stepper::RapierPipeline));
+    let ((a, n, direct_paths), (b, _, pipeline_paths)) =
+        (fly(Stepper::Direct), fly(Stepper::RapierPipeline));
+    // Each run took its own path: the direct twin the direct step (Rapier's pipeline only where a
+    // joint limit comes within reach), the other Rapier's pipeline at every step.
+    eprintln!("paths: direct stepper {direct_paths:?}, pipeline stepper {pipeline_paths:?}");
+    assert!(direct_paths.direct > 0, "no direct step was flown");
+    assert_eq!(direct_paths.direct + direct_paths.pipeline, n);
+    assert_eq!(
+        pipeline_paths,
+        StepPathCounts {
+            direct: 0,
+            pipeline: n
+        }
+    );
     let worst = a
         .iter()
         .zip(&b)
@@ -206,6 +242,14 @@ fn a_direct_step_does_not_allocate() {
     }
     let n = ALLOCATIONS.with(Cell::get) - before;
     assert_eq!(n, 0, "400 direct steps allocated {n} times");
+    assert_eq!(
+        twin.step_paths(),
+        StepPathCounts {
+            direct: 401,
+            pipeline: 0
+        },
+        "the steps measured took the direct path"
+    );
 }
 
 /// The link poses the direct step computes from θ are Rapier's forward kinematics of the same θ
@@ -218,6 +262,14 @@ fn direct_link_poses_are_rapiers_forward_kinematics() {
     for _ in 0..800 {
         twin.step(&[2.0, 3.0, -2.0]).unwrap();
     }
+    assert_eq!(
+        twin.step_paths(),
+        StepPathCounts {
+            direct: 800,
+            pipeline: 0
+        },
+        "the poses compared are the direct step's"
+    );
     let theta = twin.state().theta;
     assert!((theta[0] - 0.0).abs() > 0.01, "the waist moved: {theta:?}");
     let mut placed = Twin::new(&c, opts).unwrap();

@@ -5,13 +5,13 @@
 
 use lsms_control::trajectory::{Blend, Row, Trajectory, Waypoint};
 use lsms_control::{Cable, Controller, Gains, Joint};
-use lsms_sim::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_model::CraneModel;
+use lsms_sim::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
 use lsms_sim::profile::{twin_options, ProfileKind};
 use lsms_sim::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
 use lsms_sim::suite::{SuiteTest, PLANT_HZ};
 use lsms_sim::supervisor::{Detection, Supervisor, SupervisorConfig};
-use lsms_model::CraneModel;
 use lsms_twin::TwinOptions;
 
 fn crane() -> CraneModel {
@@ -406,7 +406,7 @@ fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
 /// payload; the static tensions fall to the bare crane's.
 #[test]
 fn a_dropped_payload_reaches_the_direct_step_and_rapiers_bodies_alike() {
-    use lsms_twin::{Stepper, Twin};
+    use lsms_twin::{StepPathCounts, Stepper, Twin};
     let c = crane();
     let theta0 = [0.1, 0.15, -0.2];
     let make = |stepper: Stepper, payload_kg: f64| {
@@ -455,6 +455,21 @@ fn a_dropped_payload_reaches_the_direct_step_and_rapiers_bodies_alike() {
         }
     }
     eprintln!("after the drop: direct vs Rapier's pipeline {apart:.2e} rad, vs the twin that kept it {moved:.2e} rad");
+    // The two twins compared took their own paths at every step (no joint limit within reach).
+    assert_eq!(
+        direct.step_paths(),
+        StepPathCounts {
+            direct: 1200,
+            pipeline: 0
+        }
+    );
+    assert_eq!(
+        rapier.step_paths(),
+        StepPathCounts {
+            direct: 0,
+            pipeline: 1200
+        }
+    );
     assert!(
         apart < 1e-6,
         "direct and Rapier's pipeline differ by {apart} rad"
