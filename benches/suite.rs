@@ -5,8 +5,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
-use lsms_sim::suite::{run_suite, NoHooks, Scenario, SuiteOptions};
 use lsms_model::CraneModel;
+use lsms_sim::spec::Scenario;
+use lsms_sim::suite::{run_suite, NoHooks, SuiteOptions};
 use std::hint::black_box;
 
 fn whole_suite(c: &mut Criterion) {
@@ -26,10 +27,7 @@ fn whole_suite(c: &mut Criterion) {
         })
     });
     let at_1200 = SuiteOptions {
-        scenario: Scenario {
-            physics_hz: Some(1200.0),
-            ..Scenario::default()
-        },
+        scenario: Scenario::new(35.0, lsms_twin::twin::LUNAR_GRAVITY, Some(1200.0)).unwrap(),
         ..SuiteOptions::default()
     };
     g.bench_function("hardware_all_four_tests_1200hz", |b| {

@@ -29,29 +29,23 @@ fn gap(sw: &[lsms_sim::runner::Switch], cable: Cable) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
+    let crane = Arc::new(CraneModel::from_file(lsms_model::default_urdf_path())?);
     println!("| belief | ε | max gap cable A (D) [deg] | max gap cable B (I, H) [deg] |");
     println!("|---|---|---|---|");
     for geometry in [CableGeometry::Point, CableGeometry::Sheave] {
         for eps in [HARDWARE_EPSILON, 0.0] {
-            let mut ctl: Controller = nominal_controller(&crane, eps, geometry, Gains::PAPER)?;
+            let belief = Belief::new(&crane, eps, geometry, Gains::PAPER)?;
             let (mut ga, mut gb) = (0.0f64, 0.0f64);
             for test in [SuiteTest::Shoulder, SuiteTest::Elbow, SuiteTest::All] {
-                let traj = test.trajectory(1.0, &crane.envelope, &crane.limits)?;
-                let mut plant = make_plant(
-                    &crane,
-                    ProfileKind::Hardware,
-                    PlantKind::Twin(CableKind::Wrap),
-                    &Scenario::default(),
-                    traj.sample(0.0).theta,
-                )?;
-                let run = fly(
-                    plant.as_mut(),
-                    &mut ctl,
-                    &traj,
-                    &LoopOptions::default(),
-                    &mut (),
-                );
+                let reference = ReferenceSpec::Test {
+                    test,
+                    time_scale: 1.0,
+                };
+                let spec = RunSpec::builder(Arc::clone(&crane), reference)
+                    .belief(belief.clone())
+                    .build()?;
+                let mut ctl = belief.controller().clone();
+                let run = spec.fly(&mut ctl, &mut ())?.run;
                 if let Some(e) = run.error {
                     return Err(e.into());
                 }

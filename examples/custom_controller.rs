@@ -10,11 +10,13 @@
 //! cargo run --release --example custom_controller [-- waist|shoulder|elbow|all]
 //! ```
 
-use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains};
+use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains, Readings};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_sim::profile::ProfileKind;
-use lsms_sim::runner::{error_stats, fly, ErrorStats, LoopOptions};
-use lsms_sim::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
+use lsms_sim::runner::{error_stats, ErrorStats, LoopOptions};
+use lsms_sim::spec::{ReferenceSpec, RunSpec};
+use lsms_sim::suite::SuiteTest;
+use std::sync::Arc;
 use lsms_model::CraneModel;
 
 /// Joint-space PD through the cable Jacobian of the analytic model.
@@ -53,10 +55,11 @@ impl ControlLaw for JacobianPd {
 
     fn command(
         &mut self,
-        theta: &[f64; 3],
+        readings: &Readings,
         theta_d: &[f64; 3],
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
+        let theta = &readings.theta;
         let e = [0, 1, 2].map(|i| theta[i] - theta_d[i]);
         let e_dot = match self.last_e {
             Some(p) => [0, 1, 2].map(|i| (e[i] - p[i]) / self.dt),
@@ -95,22 +98,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
     let nominal = nominal_model(&crane, HARDWARE_EPSILON)?;
-    let traj = test.trajectory(1.0, &crane.envelope, &crane.limits)?;
     let loop_opts = LoopOptions::default();
-    let theta0 = traj.sample(traj.start_time()).theta;
+    // One run specification (hardware profile, the twin with wrap cables, 35 kg, lunar gravity),
+    // flown by each law.
+    let spec = RunSpec::builder(
+        Arc::new(crane),
+        ReferenceSpec::Test {
+            test,
+            time_scale: 1.0,
+        },
+    )
+    .build()?;
     let fly_with = |law: &mut dyn ControlLaw| -> Result<ErrorStats, Box<dyn std::error::Error>> {
-        let mut plant = make_plant(
-            &crane,
-            ProfileKind::Hardware,
-            PlantKind::Twin(CableKind::Wrap),
-            &Scenario::default(),
-            theta0,
-        )?;
-        let run = fly(plant.as_mut(), law, &traj, &loop_opts, &mut ());
+        let run = spec.fly(law, &mut ())?.run;
         if let Some(e) = run.error {
             return Err(e.into());
         }
-        Ok(error_stats(&run.ticks, traj.start_time()))
+        Ok(error_stats(&run.ticks, spec.trajectory().start_time()))
     };
     let mut pd = JacobianPd {
         model: nominal,

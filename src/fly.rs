@@ -2,24 +2,23 @@
 
 use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
-use lsms_control::{Controller, Gains};
-use lsms_record::{RecordOptions, Recorder, Session};
-use lsms_sim::faults::{FaultSchedule, ScheduledFault};
-use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
-use lsms_sim::profile::{ProfileKind, THEOREM_MU};
-use lsms_sim::runner::{
-    error_stats, fly_guarded, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
-};
-use lsms_sim::suite::{
-    make_plant, run_suite, CableKind, PlantKind, Scenario, SuiteError, SuiteHooks, SuiteOptions,
-    SuiteReport, SuiteTest,
-};
-use lsms_sim::supervisor::{Supervise, Supervisor, SupervisorConfig};
-use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
+use lsms_control::Gains;
+use lsms_model::belief::CableGeometry;
 use lsms_model::{default_urdf_path, CraneModel};
-use serde_json::json;
+use lsms_record::{RecordOptions, Recorder, Session};
+use lsms_sim::faults::ScheduledFault;
+use lsms_sim::profile::{ProfileKind, THEOREM_MU};
+use lsms_sim::report::{RunSummary, SuiteSummary};
+use lsms_sim::runner::{error_stats, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick};
+use lsms_sim::spec::{
+    Belief, CableKind, Flight, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
+    MAX_GRAVITY, MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
+};
+use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport, SuiteTest};
+use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Profile names on the command line.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -156,42 +155,30 @@ pub struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
-    /// The scenario, each value checked.
+    /// The scenario: the gravity's name parsed here, every value checked by [`Scenario::new`].
     pub fn scenario(&self) -> Result<Scenario, Failure> {
-        if !(self.payload.is_finite() && (0.0..=1000.0).contains(&self.payload)) {
-            return Err(Failure(format!(
-                "--payload {} must be a mass in [0, 1000] kg",
-                lsms_control::short_num(self.payload)
-            )));
-        }
         let gravity = match self.gravity.trim().to_ascii_lowercase().as_str() {
             "lunar" | "moon" => LUNAR_GRAVITY,
             "mars" => MARS_GRAVITY,
             "earth" => EARTH_GRAVITY,
-            other => match other.parse::<f64>() {
-                // `+ 0.0`: a gravity of -0 is 0.
-                Ok(g) if g.is_finite() && (0.0..=30.0).contains(&g) => g + 0.0,
-                _ => {
-                    return Err(Failure(format!(
-                        "--gravity {}: expected lunar, mars, earth or m/s² in [0, 30]",
-                        self.gravity
-                    )))
-                }
-            },
+            other => other.parse::<f64>().unwrap_or(f64::NAN),
         };
-        if let Some(hz) = self.physics_hz {
-            if !(400.0..=100_000.0).contains(&hz) {
-                return Err(Failure(format!(
-                    "--physics-hz {} must be in [400, 100000] Hz",
-                    lsms_control::short_num(hz)
-                )));
-            }
-        }
-        let physics_hz = self.physics_hz;
-        Ok(Scenario {
-            payload_kg: self.payload + 0.0,
-            gravity,
-            physics_hz,
+        Scenario::new(self.payload, gravity, self.physics_hz).map_err(|e| {
+            let n = lsms_control::short_num;
+            Failure(match e {
+                SpecError::Payload(v) => {
+                    format!("--payload {} must be a mass in [0, {MAX_PAYLOAD_KG}] kg", n(v))
+                }
+                SpecError::Gravity(_) => format!(
+                    "--gravity {}: expected lunar, mars, earth or m/s² in [0, {MAX_GRAVITY}]",
+                    self.gravity
+                ),
+                SpecError::PhysicsHz(v) => format!(
+                    "--physics-hz {} must be in [{MIN_PHYSICS_HZ}, {MAX_PHYSICS_HZ}] Hz",
+                    n(v)
+                ),
+                other => other.to_string(),
+            })
         })
     }
 }
@@ -241,9 +228,6 @@ pub struct RunArgs {
     pub fly: FlyArgs,
 }
 
-/// Smallest `--time-scale` (a test compressed 1000 times: the waist test in 0.15 s).
-pub const MIN_TIME_SCALE: f64 = 1e-3;
-
 /// Check `--time-scale`: in [[`MIN_TIME_SCALE`], 1].
 pub(crate) fn time_scale(v: f64) -> Result<f64, Failure> {
     if v.is_finite() && (MIN_TIME_SCALE..=1.0).contains(&v) {
@@ -266,11 +250,12 @@ pub(crate) fn fail(session: Option<Session>, msg: String) -> Failure {
     }
 }
 
-/// The pieces of one flight: model, controller, plant.
+/// The pieces of a flight the flags give: the plant's crane, the law's belief, the profile, the
+/// plant, the scenario, the faults and whether the supervisor watches; [`Setup::spec`] makes a
+/// [`RunSpec`] of them for a reference.
 struct Setup {
-    model: CraneModel,
-    controller: Controller,
-    cables: CableGeometry,
+    model: Arc<CraneModel>,
+    belief: Belief,
     kind: ProfileKind,
     plant: PlantKind,
     scenario: Scenario,
@@ -278,6 +263,20 @@ struct Setup {
     faults: Vec<ScheduledFault>,
     /// Whether the supervisor watches (the wrap-cable twin, unless `--no-supervisor`).
     supervise: bool,
+}
+
+impl Setup {
+    /// The run specification of `reference` with these flags.
+    fn spec(&self, reference: ReferenceSpec) -> Result<RunSpec, SpecError> {
+        RunSpec::builder(Arc::clone(&self.model), reference)
+            .belief(self.belief.clone())
+            .profile(self.kind)
+            .plant(self.plant)
+            .scenario(self.scenario)
+            .faults(self.faults.clone())
+            .supervise(self.supervise)
+            .build()
+    }
 }
 
 /// The `--fault` flags parsed (one line naming the flag and value on a bad one).
@@ -291,23 +290,6 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
         .collect()
 }
 
-/// Every fault's time inside the run [t0, t_end] (s) of `what`.
-fn check_fault_times(
-    faults: &[ScheduledFault],
-    t0: f64,
-    t_end: f64,
-    what: &str,
-) -> Result<(), Failure> {
-    FaultSchedule::new(faults.to_vec())
-        .check_within(t0, t_end)
-        .map_err(|f| {
-            Failure(format!(
-                "--fault {f}: t = {} s is outside {what} [{t0}, {t_end}] s",
-                f.t
-            ))
-        })
-}
-
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
     let faults = parse_faults(a)?;
@@ -315,17 +297,15 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let model =
         CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
     let kind: ProfileKind = a.profile.into();
-    let eps = match kind {
-        ProfileKind::Ideal => 0.0,
-        ProfileKind::Hardware => HARDWARE_EPSILON,
-    };
     let belief = match &a.controller_urdf {
-        Some(p) => {
-            CraneModel::from_file(p).map_err(|e| Failure(format!("{}: {e}", p.display())))?
-        }
-        None => model.clone(),
+        Some(p) => Belief::new(
+            &CraneModel::from_file(p).map_err(|e| Failure(format!("{}: {e}", p.display())))?,
+            kind.epsilon(),
+            a.model.into(),
+            Gains::PAPER,
+        )?,
+        None => Belief::new(&model, kind.epsilon(), a.model.into(), Gains::PAPER)?,
     };
-    let controller = nominal_controller(&belief, eps, a.model.into(), Gains::PAPER)?;
     let plant = match (a.plant, a.cable) {
         (PlantArg::Analytic, _) => PlantKind::Analytic,
         (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
@@ -351,9 +331,8 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         )));
     }
     Ok(Setup {
-        controller,
-        cables: a.model.into(),
-        model,
+        model: Arc::new(model),
+        belief,
         kind,
         plant,
         scenario,
@@ -427,10 +406,6 @@ config_a,config_b,contact_d,contact_h,contact_i"
     }
     lsms_model::files::write_whole(path, w.as_bytes())
         .map_err(|e| Failure(format!("{}: {e}", path.display())))
-}
-
-fn stats_json(s: &ErrorStats) -> serde_json::Value {
-    json!({ "max_deg": s.max_deg, "mean_deg": s.mean_deg, "std_deg": s.std_deg })
 }
 
 fn stats_row(title: &str, s: &ErrorStats) -> String {
@@ -515,32 +490,6 @@ impl Observer for CliHooks<'_> {
     }
 }
 
-/// A run's events (faults injected, the supervisor's detections) as JSON.
-fn events_json(events: &[LoopEvent]) -> serde_json::Value {
-    json!(events
-        .iter()
-        .map(|e| match e {
-            LoopEvent::FaultInjected { t, fault } => {
-                json!({"t": t, "kind": "fault", "fault": fault.to_string()})
-            }
-            LoopEvent::Detected { t, detection } => json!({"t": t, "kind": "detected",
-                "detection": detection.key(), "message": detection.to_string(),
-                "action": "hold: motors stopped, slack cables reeled in"}),
-            LoopEvent::MotorSaturated {
-                t,
-                motor,
-                commanded,
-                limit,
-            } => {
-                let name = ["0", "A", "B"][*motor];
-                json!({"t": t,
-                "kind": "motor_saturated", "motor": name,
-                "commanded_rad_s": commanded, "limit_rad_s": limit, "message": e.to_string()})
-            }
-        })
-        .collect::<Vec<_>>())
-}
-
 /// A run's events as lines of the table output.
 fn print_events(label: &str, events: &[LoopEvent]) {
     for e in events {
@@ -548,60 +497,52 @@ fn print_events(label: &str, events: &[LoopEvent]) {
     }
 }
 
-/// Fly one trajectory with progress and, when asked, a recording.
-fn fly_one(
-    s: &mut Setup,
-    traj: &Trajectory,
-    label: &str,
-    session: Option<&Session>,
-) -> Result<Run, Failure> {
-    let mut plant = make_plant(
-        &s.model,
-        s.kind,
-        s.plant,
-        &s.scenario,
-        traj.sample(traj.start_time()).theta,
-    )?;
+/// Fly the run `spec` with the paper's law of its belief, with progress and, when asked, a
+/// recording.
+fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Flight, Failure> {
+    let model = spec.crane();
     let mut hooks = CliHooks {
-        model: &s.model,
+        model,
         session,
         plots: None,
         csv: None,
-        progress: progress(label, traj.end_time()),
+        progress: progress(label, spec.trajectory().end_time()),
         recorder: None,
     };
     if let Some(ses) = session {
-        hooks.recorder = Some(ses.recorder(label, &s.model)?);
+        hooks.recorder = Some(ses.recorder(label, model)?);
     }
-    let control = LoopOptions::default();
-    let mut supervisor = s.supervise.then(|| {
-        Supervisor::new(SupervisorConfig::for_profile(
-            &s.model,
-            s.controller.model,
-            s.kind,
-            control.control_hz,
-        ))
-    });
-    let run = fly_guarded(
-        plant.as_mut(),
-        &mut s.controller,
-        traj,
-        &control,
-        &mut hooks,
-        &mut FaultSchedule::new(s.faults.clone()),
-        supervisor.as_mut().map(|x| x as &mut dyn Supervise),
-    );
+    let mut law = spec.belief().controller().clone();
+    let flight = spec.fly(&mut law, &mut hooks)?;
     finish(&hooks.progress);
     if let Some(r) = hooks.recorder.take() {
-        r.finish(Some(&run))?;
+        r.finish(Some(&flight.run))?;
     }
-    Ok(run)
+    Ok(flight)
+}
+
+/// The one error line of a refused run specification, naming the flag or the file.
+fn spec_failure(e: SpecError, file: Option<&Path>, what: &str) -> Failure {
+    let at = |m: String| match file {
+        Some(p) => Failure(format!("{}: {m}", p.display())),
+        None => Failure(m),
+    };
+    match e {
+        SpecError::FaultTime { fault, t0, t_end } => Failure(format!(
+            "--fault {fault}: t = {} s is outside {what} [{t0}, {t_end}] s",
+            fault.t
+        )),
+        SpecError::FaultPlant(f) => Failure(format!(
+            "--fault {f}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
+        )),
+        other => at(other.to_string()),
+    }
 }
 
 /// `lsms suite`.
 pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     time_scale(a.time_scale)?;
-    let mut s = setup(&a.fly)?;
+    let s = setup(&a.fly)?;
     if let Some(dir) = &a.csv {
         std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
     }
@@ -615,15 +556,6 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             TestArg::All => SuiteTest::All,
         }],
     };
-    for &test in &tests {
-        if let Ok(traj) = test.trajectory(a.time_scale, &s.model.envelope, &s.model.limits) {
-            let what = format!("test {}'s run", test.key());
-            if let Err(e) = check_fault_times(&s.faults, traj.start_time(), traj.end_time(), &what)
-            {
-                return Err(fail(session, e.0));
-            }
-        }
-    }
     let opts = SuiteOptions {
         profile: s.kind,
         plant: s.plant,
@@ -642,12 +574,16 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         progress: progress("", 0.0),
         recorder: None,
     };
-    let report = match run_suite(&s.model, &opts, &mut s.controller, &mut hooks) {
+    let mut law = s.belief.controller().clone();
+    let report = match run_suite(&s.model, &opts, &mut law, &mut hooks) {
         Ok(r) => r,
         Err(e) => {
             let msg = match e {
                 // A refused trajectory is reported as the trajectory's own error.
                 SuiteError::Trajectory { source, .. } => source.to_string(),
+                SuiteError::Spec { test, source } => {
+                    spec_failure(source, None, &format!("test {}'s run", test.key())).0
+                }
                 other => other.to_string(),
             };
             drop(hooks);
@@ -657,54 +593,14 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     if let Some(ses) = session {
         ses.close()?;
     }
+    let cables = s.belief.cables();
     if a.fly.json {
-        let mut j = suite_json(&report);
-        j["scenario"]["controller_cables"] = json!(s.cables.key());
-        out!("{}", serde_json::to_string_pretty(&j)?);
+        let summary = SuiteSummary::of(&report, cables);
+        out!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_suite(&report, s.cables);
+        print_suite(&report, cables);
     }
     Ok(())
-}
-
-/// The suite report as JSON: per test its Table III statistics, switches, position-hold errors
-/// and theorem bounds; the profile and the scenario.
-fn suite_json(r: &SuiteReport) -> serde_json::Value {
-    let mut out = serde_json::Map::new();
-    for t in &r.tests {
-        let mut o = stats_json(&t.stats);
-        o["switches"] = json!(t
-            .switches
-            .iter()
-            .map(|x| json!({"t": x.t, "cable": x.cable.to_string(), "change": x.change, "believed": x.believed,
-                            "theta1_deg": x.theta_deg[0], "theta2_deg": x.theta_deg[1]}))
-            .collect::<Vec<_>>());
-        o["position_hold_max_deg"] = json!(t
-            .hold
-            .iter()
-            .map(|(j, v)| (j.name().to_string(), json!(v)))
-            .collect::<serde_json::Map<_, _>>());
-        o["events"] = events_json(&t.run.events);
-        if let Some(th) = &t.theorems {
-            o["theorems"] = json!({
-                "waist_bound_deg": th.waist_bound.to_degrees(),
-                "waist_measured_deg": th.waist_measured.to_degrees(),
-                "shoulder_elbow_bound_deg": th.shoulder_elbow_bound.to_degrees(),
-                "shoulder_elbow_measured_deg": th.shoulder_elbow_measured.to_degrees(),
-                "conditions_met": th.theorem1_met && th.theorem2_met,
-            });
-        }
-        out.insert(t.test.key().into(), o);
-    }
-    out.insert("profile".into(), json!(r.profile.key()));
-    out.insert(
-        "scenario".into(),
-        json!({"payload_kg": r.scenario.payload_kg, "gravity_m_s2": r.scenario.gravity,
-               "physics_hz": r.physics_hz,
-               "plant": r.plant.describe(), "control_hz": r.control_hz,
-               "gains": r.gains.map(|g| g.as_array())}),
-    );
-    serde_json::Value::Object(out)
 }
 
 /// The suite report as tables: Table III, position-hold errors, Theorems 1–2, the switch log.
@@ -825,7 +721,7 @@ pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Traject
 
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
-    let mut s = setup(&a.fly)?;
+    let s = setup(&a.fly)?;
     let session = Session::open(&a.fly.record_options())?;
     // A refused trajectory is logged as an event of its own recording (kept in <stem>.failed.rrd).
     let refuse = |session: Option<Session>, model: &CraneModel, msg: String| {
@@ -843,22 +739,22 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
         Ok(t) => t,
         Err(e) => return Err(refuse(session, &s.model, e.0)),
     };
-    if lsms_sim::suite::motors_limited(s.kind, s.plant) {
-        if let Err(e) = lsms_sim::feasibility::check_motor_limits(&s.model, &s.controller, &traj) {
-            let msg = format!(
-                "{}: the motors cannot fly this trajectory: {e}",
-                a.trajectory.display()
-            );
+    let reference = ReferenceSpec::Trajectory {
+        name: a.trajectory.display().to_string(),
+        trajectory: Arc::new(traj),
+    };
+    let spec = match s.spec(reference) {
+        Ok(spec) => spec,
+        Err(e) => {
+            let msg = spec_failure(e, Some(&a.trajectory), "the run").0;
             return Err(refuse(session, &s.model, msg));
         }
-    }
-    if let Err(e) = check_fault_times(&s.faults, traj.start_time(), traj.end_time(), "the run") {
-        return Err(refuse(session, &s.model, e.0));
-    }
-    let run = match fly_one(&mut s, &traj, "run", session.as_ref()) {
+    };
+    let flight = match fly_one(&spec, "run", session.as_ref()) {
         Ok(r) => r,
         Err(e) => return Err(fail(session, e.0)),
     };
+    let run = &flight.run;
     // A run that stopped on an error writes no log and replaces no recording: the command fails.
     if let Some(e) = &run.error {
         return Err(fail(session, format!("{}: {e}", a.trajectory.display())));
@@ -869,11 +765,12 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
     if let Some(path) = &a.csv {
         write_csv(path, &run.ticks)?;
     }
-    let st = error_stats(&run.ticks, traj.start_time());
+    let st = error_stats(&run.ticks, spec.trajectory().start_time());
     if a.fly.json {
-        let mut j = stats_json(&st);
-        j["events"] = events_json(&run.events);
-        out!("{}", serde_json::to_string_pretty(&j)?);
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&RunSummary::of(&flight, st))?
+        );
     } else {
         out!("{TABLE_HEADER}");
         out!("{}", stats_row("run", &st));

@@ -5,7 +5,6 @@ use lsms_control::sheave::PulleyRadii;
 use lsms_control::{AnalyticModel, Transitions};
 use lsms_model::calibrate::calibrate_urdf_text;
 use lsms_model::{default_urdf_path, CraneModel};
-use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -238,17 +237,7 @@ fn geometry(urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
         ("r_b_m", a.r_b),
     ];
     if as_json {
-        let mut o = serde_json::Map::new();
-        o.insert("model".into(), json!(model.name));
-        for (k, v) in d {
-            o.insert(format!("{k}_m"), json!(v));
-        }
-        for (k, v) in th {
-            o.insert(format!("{k}_deg"), json!(v.to_degrees()));
-        }
-        for (k, v) in act {
-            o.insert(k.into(), json!(v));
-        }
+        let o = lsms_sim::report::GeometrySummary::of(&model.name, &m);
         out!("{}", serde_json::to_string_pretty(&o)?);
     } else {
         out!("model {}", model.name);
@@ -275,14 +264,8 @@ fn transitions(urdf: &Option<PathBuf>, as_json: bool, model: fly::ModelArg) -> R
         fly::ModelArg::Sheave => crane.sheave(None)?.tr,
     };
     if as_json {
-        out!(
-            "{}",
-            serde_json::to_string_pretty(&json!({
-                "theta1_star_deg": t.theta1_star.to_degrees(),
-                "theta2_star_deg": t.theta2_star.to_degrees(),
-                "theta2_star2_deg": t.theta2_star2.to_degrees(),
-            }))?
-        );
+        let o = lsms_sim::report::TransitionsSummary::of(t);
+        out!("{}", serde_json::to_string_pretty(&o)?);
     } else {
         out!("cable  transition  value [deg]  spreader contact");
         out!("A      theta1*     {:>10.4}  D", t.theta1_star.to_degrees());
@@ -432,21 +415,12 @@ fn calibrate_targets(
     };
     let at = |m: String| Failure(format!("{}: {m}", path.display()));
     let text = lsms_model::files::read_input(path).map_err(|e| at(e.to_string()))?;
-    let v: serde_json::Value =
+    let report: lsms_sim::report::ValidateSummary =
         serde_json::from_str(&text).map_err(|e| at(format!("not a validate report: {e}")))?;
+    let means = report.emerged_transitions().map_err(at)?;
     let mut t = [0.0; 3];
-    for (slot, key) in t.iter_mut().zip(["D", "I", "H"]) {
-        let s = &v[key];
-        let crossings: Vec<f64> = ["emerged_down_deg", "emerged_up_deg"]
-            .iter()
-            .filter_map(|k| s[k].as_f64())
-            .collect();
-        if crossings.is_empty() {
-            return Err(at(format!(
-                "spreader {key}: the report has no emerged transition"
-            )));
-        }
-        *slot = finite_arg(key, crossings.iter().sum::<f64>() / crossings.len() as f64)?;
+    for ((slot, key), v) in t.iter_mut().zip(["D", "I", "H"]).zip(means) {
+        *slot = finite_arg(key, v)?;
     }
     Ok(t)
 }

@@ -306,7 +306,7 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
     pb.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let sim: f64 = rows.iter().filter(|r| r.ok()).count() as f64
-        * (study.trajectory.end_time() - study.trajectory.start_time());
+        * (study.trajectory().end_time() - study.trajectory().start_time());
     eprintln!(
         "{label}: {} runs in {wall:.1} s on {jobs} jobs ({:.1} runs/min, {:.1} simulated s per wall s)",
         rows.len(),
@@ -337,7 +337,7 @@ fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Re
             .map_err(|e| Failure(format!("{}: {e}", p.display())))
     };
     file("runs.csv", csv(rows).as_bytes())?;
-    let doc = serde_json::json!({ "study": meta, "summary": summary });
+    let doc = lsms_montecarlo::summary::StudyReport::new(meta, &summary);
     file(
         "summary.json",
         serde_json::to_string_pretty(&doc)?.as_bytes(),
@@ -462,7 +462,7 @@ fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
     let label = format!("run {k}");
     let crane = study.crane_of(k);
     let mut obs = RerunObserver {
-        progress: progress(&label, study.trajectory.end_time()),
+        progress: progress(&label, study.trajectory().end_time()),
         recorder: None,
     };
     if let (Some(ses), Ok(c)) = (&session, &crane) {
@@ -498,25 +498,10 @@ fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
         }
     }
     let row = &flight.row;
-    let names = lsms_montecarlo::table::columns();
-    let fixed = [
-        serde_json::json!(row.run),
-        serde_json::json!(row.twin_seed),
-        serde_json::json!(row.error),
-        serde_json::json!(row.slack_steps),
-        serde_json::json!(row.theorem1_met),
-        serde_json::json!(row.theorem2_met),
-        serde_json::json!(row.inside_bound),
-    ];
-    let values = fixed
-        .into_iter()
-        .chain(row.values.iter().map(|v| serde_json::json!(v)));
     if a.json {
-        let m: serde_json::Map<String, serde_json::Value> =
-            names.iter().map(|n| n.0.clone()).zip(values).collect();
-        out!("{}", serde_json::to_string_pretty(&m)?);
+        out!("{}", serde_json::to_string_pretty(row)?);
     } else {
-        for ((name, _), v) in names.iter().zip(values) {
+        for (name, v) in row.named_values() {
             out!("{name:<20} {v}");
         }
     }

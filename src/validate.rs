@@ -10,7 +10,7 @@ use lsms_sim::validate::{
     KinematicReport, ValidateOptions, ValidateReport, MAX_SPOOL_TENSION,
 };
 use lsms_model::{default_urdf_path, CraneModel};
-use serde_json::json;
+use lsms_sim::report::{KinematicSummary, ValidateSummary};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -151,49 +151,12 @@ fn print_table(r: &ValidateReport, radius: &str) {
     );
 }
 
-fn spreader_json(s: &lsms_sim::validate::SpreaderResult) -> serde_json::Value {
-    json!({
-        "analytic_deg": s.analytic_deg,
-        "emerged_down_deg": s.emerged_down_deg,
-        "emerged_up_deg": s.emerged_up_deg,
-        "changes_down": s.changes_down,
-        "changes_up": s.changes_up,
-    })
-}
-
 fn cable_name(c: CableArg) -> &'static str {
     match c {
         CableArg::Wrap => "wrap",
         CableArg::Beads => "beads",
         CableArg::Rope => "rope",
     }
-}
-
-fn kinematic_json(r: &KinematicReport, cable: CableArg) -> serde_json::Value {
-    let mut sp = serde_json::Map::new();
-    for (w, c) in r.wrap.spreaders.iter().zip(&r.chain.spreaders) {
-        sp.insert(
-            w.spreader.to_string(),
-            json!({"wrap": spreader_json(w), "chain": spreader_json(c)}),
-        );
-    }
-    json!({
-        "cable": cable_name(cable),
-        "motion": "prescribed",
-        "tension_n": r.tension_n,
-        "beads": r.beads,
-        "spreaders": sp,
-        "max_length_err_m": r.stats.max_length_err,
-        "tension_range_n": r.stats.tension_range,
-        "tension_mean_n": r.stats.tension_mean,
-        "spool_span_range_m": r.stats.span_range,
-        "f_lift_steps": r.stats.f_lift_steps,
-        "max_tracking_error_deg": r.chain.max_tracking_error_deg,
-        "sim_time_s": r.chain.sim_time_s,
-        "steps": r.chain.steps,
-        "physics_hz": r.chain.physics_hz,
-        "wall_s": r.wall_s,
-    })
 }
 
 fn print_kinematic(r: &KinematicReport, cable: CableArg) {
@@ -414,7 +377,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         if args.json {
             out!(
                 "{}",
-                serde_json::to_string_pretty(&kinematic_json(&r, args.cable))
+                serde_json::to_string_pretty(&KinematicSummary::of(&r, cable_name(args.cable)))
                     .map_err(|e| e.to_string())?
             );
         } else {
@@ -464,37 +427,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         }
     };
     if args.json {
-        let mut o = serde_json::Map::new();
-        for s in &r.spreaders {
-            o.insert(
-                s.spreader.to_string(),
-                json!({
-                    "analytic_deg": s.analytic_deg,
-                    "emerged_down_deg": s.emerged_down_deg,
-                    "emerged_up_deg": s.emerged_up_deg,
-                    "diff_down_deg": s.diff_down_deg(),
-                    "diff_up_deg": s.diff_up_deg(),
-                    "changes_down": s.changes_down,
-                    "changes_up": s.changes_up,
-                    "max_length_diff_m": s.max_length_diff_m,
-                }),
-            );
-        }
-        o.insert("pulley_radius_m".into(), json!(pulley_radius));
-        o.insert("cable".into(), json!(cable_name(args.cable)));
-        o.insert("max_length_diff_a_m".into(), json!(r.max_length_diff_m[0]));
-        o.insert("max_length_diff_b_m".into(), json!(r.max_length_diff_m[1]));
-        o.insert(
-            "max_tracking_error_deg".into(),
-            json!(r.max_tracking_error_deg),
-        );
-        o.insert("min_tension_n".into(), json!(r.min_tension_n));
-        o.insert("slack_steps".into(), json!(r.slack_steps));
-        o.insert("sim_time_s".into(), json!(r.sim_time_s));
-        o.insert("steps".into(), json!(r.steps));
-        o.insert("physics_hz".into(), json!(r.physics_hz));
-        o.insert("ea_scale".into(), json!(args.ea_scale));
-        o.insert("damping_scale".into(), json!(args.damping_scale));
+        let o = ValidateSummary::of(&r, cable_name(args.cable), args.ea_scale, args.damping_scale);
         out!(
             "{}",
             serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?

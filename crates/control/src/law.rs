@@ -1,5 +1,6 @@
 //! The trajectory-tracking control law of Eq. (23), (24) and (27).
 
+use crate::readings::Readings;
 use crate::cables::{CableAConfig, CableBConfig};
 use crate::model::{AnalyticModel, CableState};
 use crate::sheave::SheaveModel;
@@ -138,7 +139,7 @@ impl Controller {
     }
 }
 
-/// A trajectory-tracking control law: sensed θ and the desired θ_d, θ̇_d in, motor speed commands
+/// A trajectory-tracking control law: the crane's [`Readings`] and the desired θ_d, θ̇_d in, motor speed commands
 /// ω_c out, with the analytic model it believes in. The paper's law (Eq. 23, 24, 27) is
 /// [`Controller`]; any user-written law flies the same plants through the same runner.
 pub trait ControlLaw {
@@ -153,11 +154,12 @@ pub trait ControlLaw {
     fn cables(&self) -> Cables {
         Cables::Point
     }
-    /// Motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s); the configurations in
-    /// the output are the ones the law believes (for the switch log).
+    /// Motor speed commands for the crane's `readings` (only what it senses), desired θ_d and θ̇_d
+    /// (rad, rad/s); the configurations in the output are the ones the law believes (for the switch
+    /// log).
     fn command(
         &mut self,
-        theta: &[f64; 3],
+        readings: &Readings,
         theta_d: &[f64; 3],
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput;
@@ -176,10 +178,10 @@ impl ControlLaw for Controller {
     #[inline]
     fn command(
         &mut self,
-        theta: &[f64; 3],
+        readings: &Readings,
         theta_d: &[f64; 3],
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
-        Controller::command(self, theta, theta_d, theta_d_dot)
+        Controller::command(self, &readings.theta, theta_d, theta_d_dot)
     }
 }

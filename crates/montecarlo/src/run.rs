@@ -7,15 +7,17 @@ use crate::draw::{dispersed_crane, draw, realized_epsilon, Draw, MOVED_POINTS};
 use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
 use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains, Joint, Pulley};
-use lsms_sim::feasibility::check_motor_limits;
-use lsms_model::belief::{nominal_controller, CableGeometry};
-use lsms_sim::profile::{twin_options, ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
-use lsms_sim::runner::{
-    error_stats, fly, switches, LoopOptions, Observer, Plant, Run, Tick, TwinPlant,
-};
-use lsms_sim::suite::{SuiteTest, PLANT_HZ};
+use lsms_model::belief::CableGeometry;
 use lsms_model::CraneModel;
+use lsms_sim::profile::{ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
+use lsms_sim::runner::{error_stats, switches, Observer, Plant, Run, Tick};
+use lsms_sim::spec::{
+    Belief, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
+};
+use lsms_sim::suite::SuiteTest;
+use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What a study flies: one of the paper's tests or a trajectory file.
@@ -52,13 +54,10 @@ pub const MAX_RUNS: u64 = 2_000_000;
 pub struct Study {
     /// The nominal crane (the URDF): what the controller believes, and what each run disperses.
     pub crane: CraneModel,
-    /// The paper's controller on the nominal model (Gains::PAPER), with point pulleys or the
-    /// nominal sheaves ([`CableGeometry`]).
-    pub controller: Controller,
-    /// The cable geometry the controller believes in.
-    pub cables: CableGeometry,
-    /// The trajectory flown by every run.
-    pub trajectory: Trajectory,
+    /// The nominal run: the paper's controller believing the nominal model (Gains::PAPER, point
+    /// pulleys or the nominal sheaves), the hardware twin of the nominal crane, the trajectory;
+    /// each run k is this specification on its dispersed crane ([`RunSpec::disperse`]).
+    spec: RunSpec,
     /// Where the trajectory came from.
     pub reference: StudyReference,
     /// The dispersions.
@@ -94,24 +93,50 @@ impl Study {
             )));
         }
         dispersions.check().map_err(|e| StudyError(e.0))?;
-        let controller = nominal_controller(&crane, 0.0, cables, Gains::PAPER)
+        let belief = Belief::new(&crane, 0.0, cables, Gains::PAPER)
             .map_err(|e| StudyError(format!("the controller's model: {e}")))?;
-        check_motor_limits(&crane, &controller, &trajectory).map_err(|e| {
-            StudyError(format!(
+        let shared = Arc::new(crane.clone());
+        let spec = RunSpec::builder(
+            shared,
+            ReferenceSpec::Trajectory {
+                name: reference.key(),
+                trajectory: Arc::new(trajectory),
+            },
+        )
+        .belief(belief)
+        .profile(ProfileKind::Hardware)
+        .plant(PlantKind::Twin(lsms_sim::spec::CableKind::Wrap))
+        .build()
+        .map_err(|e| match e {
+            SpecError::MotorLimits(e) => StudyError(format!(
                 "{}: the motors cannot fly this trajectory: {e}",
                 reference.key()
-            ))
+            )),
+            other => StudyError(format!("{}: {other}", reference.key())),
         })?;
         Ok(Study {
             crane,
-            controller,
-            cables,
-            trajectory,
+            spec,
             reference,
             dispersions,
             seed,
             runs,
         })
+    }
+
+    /// The paper's controller on the nominal model, as every run flies it.
+    pub fn controller(&self) -> &Controller {
+        self.spec.belief().controller()
+    }
+
+    /// The cable geometry the controller believes in.
+    pub fn cables(&self) -> CableGeometry {
+        self.spec.belief().cables()
+    }
+
+    /// The trajectory flown by every run.
+    pub fn trajectory(&self) -> &Trajectory {
+        self.spec.trajectory()
     }
 
     /// The draw of run k.
@@ -152,46 +177,45 @@ impl Study {
             }
         };
         let eps = realized_epsilon(
-            &self.controller.model,
+            &self.controller().model,
             &crane.analytic(),
             &self.crane.envelope,
         );
         row.values[col::EPSILON] = eps;
-        let t0 = self.trajectory.start_time();
-        let theta_d0 = self.trajectory.sample(t0).theta;
-        let theta0: [f64; 3] =
-            std::array::from_fn(|i| theta_d0[i] + d.initial_offset_deg[i].to_radians());
-        let opts = lsms_twin::TwinOptions {
-            physics_hz: PLANT_HZ,
-            payload_kg: d.payload_kg,
-            motors: MotorModel::FirstOrder {
+        let overrides = PlantOverrides {
+            motors: Some(MotorModel::FirstOrder {
                 tau: d.motor_lag_s,
                 speed_error: SpeedError {
                     bound: d.delta_bar,
                     period: 4.0,
                 },
-            },
-            seed: d.twin_seed,
-            ..twin_options(ProfileKind::Hardware, theta0)
+            }),
+            initial_offset: Some(d.initial_offset_deg.map(f64::to_radians)),
         };
-        let mut plant = match TwinPlant::new(&crane, opts) {
-            Ok(p) => p,
+        let crane = Arc::new(crane);
+        let spec = Scenario::new(d.payload_kg, LUNAR_GRAVITY, None).and_then(|scenario| {
+            self.spec
+                .disperse(Arc::clone(&crane), scenario, overrides, d.twin_seed)
+        });
+        let spec = match spec {
+            Ok(s) => s,
+            Err(e) => {
+                row.error = format!("the run of the dispersed crane: {e}");
+                return Flight::failed(row, start);
+            }
+        };
+        let mut law = self.controller().clone();
+        let mut watch = CableWatch::default();
+        let flown = {
+            let mut both = Both(&mut watch, observer);
+            spec.fly(&mut law, &mut both)
+        };
+        let run = match flown {
+            Ok(f) => f.run,
             Err(e) => {
                 row.error = format!("the twin of the dispersed crane: {e}");
                 return Flight::failed(row, start);
             }
-        };
-        let mut law = self.controller.clone();
-        let mut watch = CableWatch::default();
-        let run = {
-            let mut both = Both(&mut watch, observer);
-            fly(
-                &mut plant,
-                &mut law,
-                &self.trajectory,
-                &LoopOptions::default(),
-                &mut both,
-            )
         };
         self.fill(&mut row, &d, &run, &watch);
         if let Some(e) = &run.error {
@@ -222,7 +246,7 @@ impl Study {
 
     /// The figures of a flown run: Table III statistics, hold errors, Theorem 1–2 bounds, cables.
     fn fill(&self, row: &mut RunRow, d: &Draw, run: &Run, watch: &CableWatch) {
-        let t0 = self.trajectory.start_time();
+        let t0 = self.trajectory().start_time();
         let stats = error_stats(&run.ticks, t0);
         let v = &mut row.values;
         for j in 0..3 {
@@ -244,7 +268,7 @@ impl Study {
         // The initial error the plant actually started with (the drawn offset, plus the sag of the
         // twin's static start): the first tick's.
         let off = run.ticks.first().map(|t| t.e).unwrap_or([0.0; 3]);
-        let ctl = &self.controller;
+        let ctl = self.controller();
         let t1 = theorem1(
             ctl.model.act.i0,
             ctl.gains.kappa0,
@@ -292,7 +316,7 @@ pub struct Flight {
     /// The run's row.
     pub row: RunRow,
     /// The dispersed crane flown.
-    pub crane: Option<CraneModel>,
+    pub crane: Option<Arc<CraneModel>>,
     /// The log of every control tick.
     pub run: Option<Run>,
 }
@@ -543,6 +567,19 @@ pub struct RunRow {
     pub values: [f64; col::N],
 }
 
+impl serde::Serialize for RunRow {
+    /// The row as one object of its columns by name, in the table's order.
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let cols = self.named_values();
+        let mut m = s.serialize_map(Some(cols.len()))?;
+        for (k, v) in &cols {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
 impl PartialEq for RunRow {
     /// Bit equality of every column but the wall time.
     fn eq(&self, o: &RunRow) -> bool {
@@ -563,6 +600,30 @@ impl PartialEq for RunRow {
 }
 
 impl RunRow {
+    /// Every column of the row with its name ([`crate::table::columns`]), in the table's order, as
+    /// the table prints it (`null` for a value the run has not).
+    pub fn named_values(&self) -> Vec<(String, serde_json::Value)> {
+        let fixed = [
+            serde_json::Value::from(self.run),
+            self.twin_seed.into(),
+            self.error.clone().into(),
+            self.slack_steps.into(),
+            self.theorem1_met.into(),
+            self.theorem2_met.into(),
+            self.inside_bound.into(),
+        ];
+        let values = fixed.into_iter().chain(
+            self.values
+                .iter()
+                .map(|&v| serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)),
+        );
+        crate::table::columns()
+            .into_iter()
+            .map(|c| c.0)
+            .zip(values)
+            .collect()
+    }
+
     /// A row of run k that failed for `error` (every value NaN).
     pub fn failed(run: u64, error: String) -> RunRow {
         RunRow {

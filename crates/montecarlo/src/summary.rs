@@ -342,3 +342,28 @@ mod tests {
         assert_eq!(spearman(&x, &[1.0; 50]), 0.0);
     }
 }
+
+/// Schema of [`StudyReport`].
+pub const STUDY_SCHEMA: &str = "lsms.montecarlo-study/1";
+
+/// A study's report (`summary.json`, `lsms montecarlo --json`): what was studied and its summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyReport<'a> {
+    /// [`STUDY_SCHEMA`].
+    pub schema: &'static str,
+    /// The study.
+    pub study: &'a crate::table::StudyMeta,
+    /// Its summary.
+    pub summary: &'a Summary,
+}
+
+impl<'a> StudyReport<'a> {
+    /// The report of the study `study` summarized by `summary`.
+    pub fn new(study: &'a crate::table::StudyMeta, summary: &'a Summary) -> Self {
+        StudyReport {
+            schema: STUDY_SCHEMA,
+            study,
+            summary,
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! The bead-chain twin ([`lsms_twin::beads`]) as a plant the loop flies and the validation drives.
 
 use crate::runner::{Driven, Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};
+use lsms_control::Readings;
 use lsms_twin::beads::BeadTwin;
 use nalgebra::Point3;
 
@@ -27,7 +28,12 @@ impl Plant for BeadTwin {
         Observation {
             t: s.t,
             theta: s.theta,
-            theta_sensed: s.theta_sensed,
+            readings: Readings {
+                t: s.t,
+                theta: s.theta_sensed,
+                omega: s.omega,
+                tension: s.tension,
+            },
             omega: s.omega,
             tension: s.tension,
             path_length: s.path_length,

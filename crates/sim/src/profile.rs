@@ -14,6 +14,15 @@ pub enum ProfileKind {
 }
 
 impl ProfileKind {
+    /// The tolerance ε of Assumption 4 between the crane and the law's belief in it: 0 on the ideal
+    /// profile, [`HARDWARE_EPSILON`] on the hardware one.
+    pub fn epsilon(self) -> f64 {
+        match self {
+            ProfileKind::Ideal => 0.0,
+            ProfileKind::Hardware => HARDWARE_EPSILON,
+        }
+    }
+
     /// The profile's name on the command line.
     pub fn key(self) -> &'static str {
         match self {

@@ -8,7 +8,8 @@ use lsms_model::CraneModel;
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::trajectory::{Sample, Trajectory};
 use lsms_control::{
-    AnalyticModel, Cable, CableAConfig, CableBConfig, ControlLaw, CranePoints, Point, Pulley, Vec3,
+    AnalyticModel, Cable, CableAConfig, CableBConfig, ControlLaw, CranePoints, Point, Pulley,
+    Readings, Vec3,
 };
 use std::sync::Arc;
 
@@ -23,16 +24,17 @@ pub struct PulleyContact {
     pub measure: f64,
 }
 
-/// What the runner and its observers read from a plant: its state and the contact state of every
-/// pulley, as the plant's physics decided it.
+/// What the runner and its observers read from a plant: its true state, the contact state of every
+/// pulley as the plant's physics decided it, and apart from them what its sensors read (the only
+/// part the law and the supervisor are given).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Observation {
     /// Simulated time of the plant (s).
     pub t: f64,
     /// True joint angles θ (rad).
     pub theta: [f64; 3],
-    /// Joint angles as the sensors report them (rad): the controller's input.
-    pub theta_sensed: [f64; 3],
+    /// What the crane's sensors read: the law's and the supervisor's only input.
+    pub readings: Readings,
     /// Actual motor speeds ω (rad/s).
     pub omega: [f64; 3],
     /// Cable tensions (N) of A and B; NaN where the plant has none.
@@ -248,7 +250,12 @@ impl Plant for AnalyticPlant {
         Observation {
             t: self.t,
             theta: self.theta,
-            theta_sensed: self.theta,
+            readings: Readings {
+                t: self.t,
+                theta: self.theta,
+                omega: self.omega,
+                tension: [f64::NAN; 2],
+            },
             omega: self.omega,
             tension: [f64::NAN; 2],
             path_length: [c.a.length, c.b.length],
@@ -673,9 +680,9 @@ fn control_tick(
         Some(s) => s.desired(t, d),
         None => d,
     };
-    let mut out = law.command(&obs.theta_sensed, &target.theta, &target.theta_dot);
+    let mut out = law.command(&obs.readings, &target.theta, &target.theta_dot);
     if let Some(s) = supervisor {
-        if let Some(detection) = s.review(t, &obs, &d, &mut out.omega_c) {
+        if let Some(detection) = s.review(t, &obs.readings, &d, &mut out.omega_c) {
             let e = LoopEvent::Detected { t, detection };
             push_event(events, e);
             observer.event(&e, &*plant);
@@ -684,7 +691,7 @@ fn control_tick(
     let tick = Tick {
         t,
         theta: obs.theta,
-        theta_sensed: obs.theta_sensed,
+        theta_sensed: obs.readings.theta,
         theta_d: d.theta,
         theta_d_dot: d.theta_dot,
         e: [
@@ -705,7 +712,7 @@ fn control_tick(
 }
 
 /// Table III's statistics of |θ_i − θ_di| (deg) over a set of ticks.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ErrorStats {
     /// max |e_i| (deg).
     pub max_deg: [f64; 3],
@@ -871,7 +878,12 @@ impl Plant for TwinPlant {
         Observation {
             t: s.t,
             theta: s.theta,
-            theta_sensed: s.theta_sensed,
+            readings: Readings {
+                t: s.t,
+                theta: s.theta_sensed,
+                omega: s.omega,
+                tension: s.tension,
+            },
             omega: s.omega,
             tension: s.tension,
             path_length: s.path_length,

@@ -2,17 +2,16 @@
 //! Trajectories are smooth (C2), rest-to-rest between waypoints, held between moves, and checked
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
-use lsms_twin::beads::{BeadOptions, BeadTwin};
 use crate::faults::{FaultSchedule, ScheduledFault};
-use crate::feasibility::{check_motor_limits, MotorLimitError};
-use crate::profile::{theorem_bounds, twin_options as profile_options, ProfileKind};
-use crate::runner::{
-    error_stats, fly_guarded, steps_per_tick, switches, AnalyticPlant, ErrorStats, LoopOptions,
-    Observer, Plant, Run, RunError, Switch, TwinPlant,
+use crate::feasibility::MotorLimitError;
+use crate::profile::{theorem_bounds, ProfileKind};
+use crate::runner::{error_stats, switches, ErrorStats, LoopOptions, Observer, Run, RunError, Switch};
+use crate::spec::{
+    Belief, CableKind, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
 };
-use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
-use lsms_twin::twin::{TwinError, TwinOptions};
 use lsms_model::CraneModel;
+use lsms_twin::TwinError;
+use std::sync::Arc;
 use lsms_control::trajectory::{Blend, Limits, Trajectory, TrajectoryError, Waypoint};
 use lsms_control::{ControlLaw, Gains, Joint, SafeEnvelope};
 
@@ -155,104 +154,6 @@ pub fn held_joints(test: SuiteTest) -> [bool; 3] {
     }
 }
 
-/// The scenario of a run: the payload hanging at K and the gravity the crane works in.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Scenario {
-    /// Payload point mass at K (kg).
-    pub payload_kg: f64,
-    /// Gravity (m/s², +z of {G}).
-    pub gravity: f64,
-    /// Physics rate (Hz) of the plant (the analytic plant's RK4 step and the twin's step); `None` =
-    /// the plant's default ([`PLANT_HZ`]; the bead chains keep the twin's 2 kHz).
-    pub physics_hz: Option<f64>,
-}
-
-impl Default for Scenario {
-    /// The L35's rating: 35 kg in lunar gravity; each plant at its default physics rate.
-    fn default() -> Self {
-        Scenario {
-            payload_kg: 35.0,
-            gravity: lsms_twin::twin::LUNAR_GRAVITY,
-            physics_hz: None,
-        }
-    }
-}
-
-/// The cable model of the physics twin.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CableKind {
-    /// Massless elastic cables wrapping the pulleys ([`lsms_twin::cable`]).
-    Wrap,
-    /// Bead chains on Rapier joints over the pulley colliders ([`lsms_twin::beads`], experimental).
-    Beads,
-}
-
-/// Which plant the controller flies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlantKind {
-    /// The physics twin with a cable model.
-    Twin(CableKind),
-    /// The analytic joint-rate model of Eq. (18)–(20) (the controller's own model of the world).
-    Analytic,
-}
-
-impl PlantKind {
-    /// How the plant is named in reports.
-    pub fn describe(self) -> &'static str {
-        match self {
-            PlantKind::Twin(CableKind::Beads) => "twin (bead-chain cables)",
-            PlantKind::Twin(CableKind::Wrap) => "twin (wrap cables)",
-            PlantKind::Analytic => "analytic",
-        }
-    }
-}
-
-/// Default physics rate (Hz) of the plants the suite and `lsms run` fly: the lowest rate of the
-/// study in docs/physics_rate.md (400, 800, 1200, 2000 Hz against a 16 kHz run) that keeps every
-/// Table III figure of both profiles within 0.001° of the converged run: the control rate itself
-/// (400 Hz: 4.9·10⁻⁵° on the hardware profile, 3.5·10⁻⁵° on the ideal one).
-pub const PLANT_HZ: f64 = 400.0;
-
-/// The plant of a profile and scenario, at rest at θ0, stepping at `scenario.physics_hz` (or the
-/// plant's default).
-pub fn make_plant(
-    crane: &CraneModel,
-    profile: ProfileKind,
-    plant: PlantKind,
-    scenario: &Scenario,
-    theta0: [f64; 3],
-) -> Result<Box<dyn Plant>, TwinError> {
-    let default_hz = match plant {
-        PlantKind::Twin(CableKind::Beads) => TwinOptions::default().physics_hz,
-        _ => PLANT_HZ,
-    };
-    let hz = scenario.physics_hz.unwrap_or(default_hz);
-    let opts = TwinOptions {
-        payload_kg: scenario.payload_kg,
-        gravity: scenario.gravity,
-        physics_hz: hz,
-        ..profile_options(profile, theta0)
-    };
-    Ok(match plant {
-        PlantKind::Analytic => Box::new(AnalyticPlant::new(
-            crane.analytic(),
-            crane.geometry.points,
-            theta0,
-            1.0 / hz,
-        )),
-        PlantKind::Twin(CableKind::Beads) => {
-            Box::new(BeadTwin::new(crane, opts, BeadOptions::default())?)
-        }
-        PlantKind::Twin(CableKind::Wrap) => Box::new(TwinPlant::new(crane, opts)?),
-    })
-}
-
-/// Whether the plant's motors have the URDF's speed and acceleration limits (the twin on the
-/// hardware profile): then a trajectory is checked in actuator space before it is flown.
-pub fn motors_limited(profile: ProfileKind, plant: PlantKind) -> bool {
-    profile == ProfileKind::Hardware && matches!(plant, PlantKind::Twin(_))
-}
-
 /// Options of a suite run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SuiteOptions {
@@ -377,6 +278,14 @@ pub enum SuiteError {
         /// Which motor, when, and the figures.
         source: MotorLimitError,
     },
+    /// A test's run specification was refused (its faults, its length).
+    #[error("{test}: {source}", test = .test.key())]
+    Spec {
+        /// The test.
+        test: SuiteTest,
+        /// Why.
+        source: SpecError,
+    },
     /// An observer hook (recording, figures, files) failed.
     #[error("{0}")]
     Hook(String),
@@ -413,68 +322,66 @@ impl SuiteHooks for NoHooks {
 }
 
 /// Fly the paper's suite (Section IV) with `law` on the plant of `opts`: Table III rows, position-
-/// hold errors, switch logs and the bounds of Theorems 1–2 (from the law's own gains).
+/// hold errors, switch logs and the bounds of Theorems 1–2 (from the law's own gains). Each test is
+/// one [`RunSpec`] believing what `law` believes; every fault's time is checked against every test's
+/// run before the first test is flown.
 pub fn run_suite(
     crane: &CraneModel,
     opts: &SuiteOptions,
     law: &mut dyn ControlLaw,
     hooks: &mut dyn SuiteHooks,
 ) -> Result<SuiteReport, SuiteError> {
+    let belief = Belief::of_law(law, opts.profile);
+    let shared = Arc::new(crane.clone());
+    for &test in &opts.tests {
+        if let Ok(traj) = test.trajectory(opts.time_scale, &crane.envelope, &crane.limits) {
+            let (t0, t_end) = (traj.start_time(), traj.end_time());
+            FaultSchedule::new(opts.faults.clone())
+                .check_within(t0, t_end)
+                .map_err(|fault| SuiteError::Spec {
+                    test,
+                    source: SpecError::FaultTime { fault, t0, t_end },
+                })?;
+        }
+    }
     let mut tests = Vec::with_capacity(opts.tests.len());
     let mut control_hz = opts.control.control_hz;
     let mut physics_hz = f64::NAN;
     for &test in &opts.tests {
-        let traj = match test.trajectory(opts.time_scale, &crane.envelope, &crane.limits) {
-            Ok(t) => t,
-            Err(source) => {
+        let reference = ReferenceSpec::Test {
+            test,
+            time_scale: opts.time_scale,
+        };
+        let spec = RunSpec::builder(Arc::clone(&shared), reference)
+            .belief(belief.clone())
+            .profile(opts.profile)
+            .plant(opts.plant)
+            .scenario(opts.scenario)
+            .supervise(opts.supervise)
+            .faults(opts.faults.clone())
+            .control(opts.control)
+            .build();
+        let spec = match spec {
+            Ok(s) => s,
+            Err(SpecError::Trajectory(source)) => {
                 hooks.refused(test, &source).map_err(SuiteError::Hook)?;
                 return Err(SuiteError::Trajectory { test, source });
             }
+            Err(SpecError::MotorLimits(source)) => {
+                return Err(SuiteError::MotorLimits { test, source })
+            }
+            Err(source) => return Err(SuiteError::Spec { test, source }),
         };
-        if motors_limited(opts.profile, opts.plant) {
-            // The feedforward through the cable geometry the law believes in (gains do not enter
-            // it: the check evaluates the law on the desired path, at zero error).
-            let ctl = lsms_control::Controller {
-                model: *law.model(),
-                gains: Gains::PAPER,
-                cables: law.cables(),
-            };
-            check_motor_limits(crane, &ctl, &traj)
-                .map_err(|source| SuiteError::MotorLimits { test, source })?;
-        }
-        let mut plant = make_plant(
-            crane,
-            opts.profile,
-            opts.plant,
-            &opts.scenario,
-            traj.sample(traj.start_time()).theta,
-        )?;
-        control_hz =
-            1.0 / (steps_per_tick(opts.control.control_hz, plant.dt()) as f64 * plant.dt());
-        physics_hz = 1.0 / plant.dt();
+        let mut assembly = spec.assemble(law.model())?;
+        control_hz = assembly.control_hz;
+        physics_hz = assembly.physics_hz;
+        let traj = spec.trajectory();
         hooks
             .begin(test, traj.end_time())
             .map_err(SuiteError::Hook)?;
-        let mut faults = FaultSchedule::new(opts.faults.clone());
-        let mut supervisor = opts.supervise.then(|| {
-            Supervisor::new(SupervisorConfig::for_profile(
-                crane,
-                *law.model(),
-                opts.profile,
-                control_hz,
-            ))
-        });
-        let run = fly_guarded(
-            plant.as_mut(),
-            law,
-            &traj,
-            &opts.control,
-            hooks.observer(),
-            &mut faults,
-            supervisor.as_mut().map(|s| s as &mut dyn Supervise),
-        );
+        let run = assembly.fly(law, traj, hooks.observer());
         hooks.end(test, &run).map_err(SuiteError::Hook)?;
-        let mut report = test_report(crane, opts.profile, law, test, &traj, run);
+        let mut report = test_report(crane, opts.profile, law, test, traj, run);
         if let Some(source) = report.run.error.take() {
             return Err(SuiteError::Run { test, source });
         }

@@ -40,10 +40,9 @@
 
 use crate::faults::Motor;
 use crate::profile::{ProfileKind, HARDWARE_SPEED_ERROR};
-use crate::runner::Observation;
 use lsms_model::CraneModel;
 use lsms_control::trajectory::Sample;
-use lsms_control::{AnalyticModel, Cable, Joint};
+use lsms_control::{AnalyticModel, Cable, Joint, Readings};
 use std::fmt;
 
 /// A reading that moves by more than this (deg) beyond the motion the motors explain in one tick is
@@ -300,14 +299,14 @@ impl fmt::Display for Detection {
 
 /// A supervisor above a control law: it reviews the law's commands once per control tick.
 pub trait Supervise {
-    /// Review the law's commands `omega_c` at tick time `t` (s) with the plant's observation `obs`
-    /// and the desired state `desired`; it may replace them (to hold the crane), and returns a
-    /// detection when it newly detects a fault. Only sensed quantities of `obs` may be used
-    /// (θ_sensed, ω, the tension readings), never the true θ.
+    /// Review the law's commands `omega_c` at tick time `t` (s) with the crane's readings `obs`
+    /// (encoders, motor speeds, tension readings: the true state is not in them) and the desired
+    /// state `desired`; it may replace them (to hold the crane), and returns a detection when it
+    /// newly detects a fault.
     fn review(
         &mut self,
         t: f64,
-        obs: &Observation,
+        obs: &Readings,
         desired: &Sample,
         omega_c: &mut [f64; 3],
     ) -> Option<Detection>;
@@ -420,7 +419,7 @@ impl Supervisor {
     }
 
     /// Forget what the detectors saw (after a hold: the motors' expected speeds become the measured).
-    fn rearm(&mut self, obs: &Observation) {
+    fn rearm(&mut self, obs: &Readings) {
         self.prev = None;
         self.expected = obs.omega;
         self.stall_ticks = [0; 3];
@@ -431,7 +430,7 @@ impl Supervisor {
 
     /// Hold the crane: every motor at 0, a cable slack for [`SLACK_REEL_S`] reeled in (at most
     /// [`REEL_IN_MAX_M`]).
-    fn hold(&mut self, obs: &Observation, omega_c: &mut [f64; 3]) {
+    fn hold(&mut self, obs: &Readings, omega_c: &mut [f64; 3]) {
         *omega_c = [0.0; 3];
         let act = &self.cfg.model.act;
         let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
@@ -449,16 +448,16 @@ impl Supervisor {
 
     /// The blend back onto the trajectory from the sensed pose at `t`: long enough that its extra
     /// rate, 1.875 |θ_d − θ_r| / T at most, stays within half the joints' rate limits.
-    fn blend_from(&self, t: f64, obs: &Observation, desired: &Sample) -> RecoveryBlend {
+    fn blend_from(&self, t: f64, obs: &Readings, desired: &Sample) -> RecoveryBlend {
         let mut duration = BLEND_MIN_S;
         for j in 0..3 {
-            let gap = (desired.theta[j] - obs.theta_sensed[j]).abs();
+            let gap = (desired.theta[j] - obs.theta[j]).abs();
             duration = duration.max(1.875 * gap / (0.5 * self.cfg.rate_max[j]));
         }
         RecoveryBlend {
             t0: t,
             duration,
-            from: obs.theta_sensed,
+            from: obs.theta,
         }
     }
 
@@ -489,8 +488,8 @@ impl Supervisor {
     }
 
     /// Every detector on this tick, in the order of the module docs.
-    fn detect(&mut self, obs: &Observation, desired: &Sample) -> Option<Detection> {
-        let th = obs.theta_sensed;
+    fn detect(&mut self, obs: &Readings, desired: &Sample) -> Option<Detection> {
+        let th = obs.theta;
         let omega = obs.omega;
         self.predict_motors();
         let prev = self.prev.replace((th, omega, obs.tension));
@@ -587,7 +586,7 @@ impl Supervise for Supervisor {
     fn review(
         &mut self,
         t: f64,
-        obs: &Observation,
+        obs: &Readings,
         desired: &Sample,
         omega_c: &mut [f64; 3],
     ) -> Option<Detection> {

@@ -6,8 +6,11 @@
 //! sweep as prescribed motion instead, once with the wrap model and once with a bead chain whose
 //! contact comes from Rapier's narrow phase, and compares the two.
 
+use crate::profile::ProfileKind;
+use crate::spec::{Belief, CableKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
 use lsms_model::belief::CableGeometry;
+use std::sync::Arc;
 use crate::runner::{
     fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, Reference, RunError,
     Tick, TwinPlant,
@@ -358,7 +361,8 @@ pub fn run_kinematic_sweep(
         reference: sweep,
         tension: t_set,
     };
-    let wrap_report = validate_on(&mut wrap, model, opts, sweep, &mut |f| progress(0.03 * f))?;
+    let law = validation_law(model, opts)?;
+    let wrap_report = validate_on(&mut wrap, law, opts, sweep, &mut |f| progress(0.03 * f))?;
     let wall_wrap = clock.elapsed().as_secs_f64();
     // Margin of the fine stretches: three coarse segments past the extreme tangent points.
     for c in 0..2 {
@@ -374,7 +378,7 @@ pub fn run_kinematic_sweep(
         reference: sweep,
         tension: t_set,
     };
-    let chain_report = validate_on(&mut chain, model, opts, sweep, &mut |f| {
+    let chain_report = validate_on(&mut chain, law, opts, sweep, &mut |f| {
         progress(0.03 + 0.97 * f)
     })?;
     let wall_chain = clock.elapsed().as_secs_f64();
@@ -433,7 +437,8 @@ pub fn run_validation_beads(
     let sweep = Sweep::new(model, opts);
     let hz = TwinOptions::default().physics_hz;
     let mut plant = BeadTwin::new(model, twin_options(opts, sweep.start(), hz), beads)?;
-    validate_on(&mut plant, model, opts, &sweep, progress)
+    let ctrl = validation_law(model, opts)?;
+    validate_on(&mut plant, ctrl, opts, &sweep, progress)
 }
 
 /// Drive the paper's controller (Gains::PAPER, nominal = this model) down and up across Ω_s in the
@@ -448,7 +453,9 @@ pub fn run_validation(
 }
 
 /// [`run_validation`] of the twin of `model` with a controller, and a comparison, that believe in
-/// the crane `belief` (its URDF's points and, for the sheave model, its pulley radii).
+/// the crane `belief` (its URDF's points and, for the sheave model, its pulley radii). The run is a
+/// [`RunSpec`]: the ideal profile's twin with the validation's pulley radii, cable stiffness and
+/// damping, at [`QUASI_STATIC_HZ`] unless `opts` sets the rate, flying the [`Sweep`].
 pub fn run_validation_believing(
     model: &CraneModel,
     belief: &CraneModel,
@@ -457,8 +464,60 @@ pub fn run_validation_believing(
 ) -> Result<ValidateReport, TwinError> {
     check(opts)?;
     let sweep = Sweep::new(model, opts);
-    let mut plant = TwinPlant::new(model, twin_options(opts, sweep.start(), QUASI_STATIC_HZ))?;
-    validate_on(&mut plant, belief, opts, &sweep, progress)
+    let ctrl = validation_law(belief, opts)?;
+    let bad = |e: SpecError| match e {
+        SpecError::TooLong { duration_s, .. } => TwinError::BadOption {
+            name: "rate_deg_s",
+            value: opts.rate_deg_s,
+            reason: if duration_s.is_finite() {
+                "makes the sweep longer than a run may be (runner::MAX_TICKS)"
+            } else {
+                "makes the sweep endless"
+            },
+        },
+        other => TwinError::Model(format!("the validation's run: {other}")),
+    };
+    let scenario = Scenario::new(
+        opts.payload_kg,
+        opts.gravity,
+        Some(opts.physics_hz.unwrap_or(QUASI_STATIC_HZ)),
+    )
+    .map_err(bad)?;
+    let spec = RunSpec::builder(Arc::new(model.clone()), ReferenceSpec::Sweep(sweep))
+        .belief(Belief::of_law(&ctrl, ProfileKind::Ideal))
+        .profile(ProfileKind::Ideal)
+        .plant(PlantKind::Twin(CableKind::Wrap))
+        .scenario(scenario)
+        .control(LoopOptions {
+            control_hz: opts.control_hz,
+            t_end: None,
+        })
+        .overrides(PlantOverrides {
+            pulley_radius: Some(opts.pulley_radius),
+            ea_scale: Some(opts.ea_scale),
+            damping_scale: Some(opts.damping_scale),
+            ..PlantOverrides::default()
+        })
+        .build()
+        .map_err(bad)?;
+    let mut assembly = spec.assemble(ctrl.model())?;
+    validate_on(assembly.plant_mut(), ctrl, opts, &sweep, progress)
+}
+
+/// The controller of a validation: the paper's law on the exact model of `model`, with point
+/// pulleys or its sheaves (of the validation's pulley radius when it sets one).
+fn validation_law(model: &CraneModel, opts: &ValidateOptions) -> Result<Controller, TwinError> {
+    let analytic = model.analytic();
+    Ok(match opts.model {
+        CableGeometry::Point => Controller::new(analytic, Gains::PAPER),
+        CableGeometry::Sheave => {
+            let radii = opts.pulley_radius.map(PulleyRadii::uniform);
+            let sheave = model
+                .sheave(radii)
+                .map_err(|e| TwinError::Model(format!("sheave model of the validation: {e}")))?;
+            Controller::with_sheaves(analytic, sheave, Gains::PAPER)
+        }
+    })
 }
 
 /// Refuse validation options out of range, naming the option.
@@ -557,24 +616,13 @@ impl Observer for Validation<'_> {
 /// keeps the figures.
 fn validate_on(
     plant: &mut dyn Plant,
-    model: &CraneModel,
+    mut ctrl: Controller,
     opts: &ValidateOptions,
     sweep: &Sweep,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
-    let analytic = model.analytic();
-    let mut ctrl = match opts.model {
-        CableGeometry::Point => Controller::new(analytic, Gains::PAPER),
-        CableGeometry::Sheave => {
-            let radii = opts.pulley_radius.map(PulleyRadii::uniform);
-            let sheave = model
-                .sheave(radii)
-                .map_err(|e| TwinError::Model(format!("sheave model of the validation: {e}")))?;
-            Controller::with_sheaves(analytic, sheave, Gains::PAPER)
-        }
-    };
     let tr = match &ctrl.cables {
-        Cables::Point => analytic.tr,
+        Cables::Point => ctrl.model.tr,
         Cables::Sheave(m) => m.tr,
     };
     let dt = plant.dt();

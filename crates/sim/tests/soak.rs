@@ -17,7 +17,7 @@ use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind, THEOREM_MU};
 use lsms_sim::runner::{fly_guarded, LoopOptions, TwinPlant};
 use lsms_twin::sensor::SplitMix64;
-use lsms_sim::suite::PLANT_HZ;
+use lsms_sim::spec::PLANT_HZ;
 use lsms_sim::supervisor::{Supervisor, SupervisorConfig};
 use lsms_model::CraneModel;
 use lsms_twin::TwinOptions;

@@ -1,0 +1,727 @@
+//! [`RunSpec`]: everything that says how one run is flown (the plant's crane, the law's belief, the
+//! profile, the scenario, the reference, the supervisor, the faults and the seed), checked once when
+//! it is built against the documented ranges. [`RunSpec::assemble`] is the one place where a plant,
+//! a supervisor and a fault schedule are put together for a law; the suite, the command line and
+//! the Monte Carlo studies all fly their runs through it.
+
+use crate::faults::{FaultSchedule, ScheduledFault};
+use crate::feasibility::{check_motor_limits, MotorLimitError};
+use crate::profile::{twin_options, ProfileKind};
+use crate::runner::{
+    fly_guarded, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant,
+    Reference, Run, TwinPlant, MAX_TICKS,
+};
+use crate::validate::Sweep;
+use lsms_control::trajectory::Sample;
+use crate::suite::SuiteTest;
+use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
+use lsms_control::trajectory::{Trajectory, TrajectoryError};
+use lsms_control::{AnalyticModel, Cables, ControlLaw, Controller, Gains};
+use lsms_model::belief::{nominal_controller, CableGeometry};
+use lsms_model::{CraneModel, ModelError};
+use lsms_twin::beads::{BeadOptions, BeadTwin};
+use lsms_twin::twin::LUNAR_GRAVITY;
+use lsms_twin::{MotorModel, TwinError, TwinOptions};
+use std::sync::Arc;
+
+/// Largest payload at K (kg) a run takes.
+pub const MAX_PAYLOAD_KG: f64 = 1000.0;
+/// Largest gravity (m/s²) a run takes.
+pub const MAX_GRAVITY: f64 = 30.0;
+/// Lowest physics rate (Hz) of a dynamic run: the control rate.
+pub const MIN_PHYSICS_HZ: f64 = 400.0;
+/// Highest physics rate (Hz) of a dynamic run.
+pub const MAX_PHYSICS_HZ: f64 = 100_000.0;
+/// Smallest time compression of a suite test (the waist test in 0.15 s).
+pub const MIN_TIME_SCALE: f64 = 1e-3;
+
+/// Default physics rate (Hz) of the plants the suite and `lsms run` fly: the lowest rate of the
+/// study in docs/physics_rate.md (400, 800, 1200, 2000 Hz against a 16 kHz run) that keeps every
+/// Table III figure of both profiles within 0.001° of the converged run: the control rate itself
+/// (400 Hz: 4.9·10⁻⁵° on the hardware profile, 3.5·10⁻⁵° on the ideal one).
+pub const PLANT_HZ: f64 = 400.0;
+
+/// Why a run specification was refused: the value and the range it left, or the check it failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    /// The payload is outside [0, [`MAX_PAYLOAD_KG`]] kg.
+    #[error("payload {0} kg must be a mass in [0, {MAX_PAYLOAD_KG}] kg")]
+    Payload(f64),
+    /// The gravity is outside [0, [`MAX_GRAVITY`]] m/s².
+    #[error("gravity {0} m/s² must be in [0, {MAX_GRAVITY}] m/s²")]
+    Gravity(f64),
+    /// The physics rate is outside [[`MIN_PHYSICS_HZ`], [`MAX_PHYSICS_HZ`]] Hz.
+    #[error("physics rate {0} Hz must be in [{MIN_PHYSICS_HZ}, {MAX_PHYSICS_HZ}] Hz")]
+    PhysicsHz(f64),
+    /// The time compression of a suite test is outside [[`MIN_TIME_SCALE`], 1].
+    #[error("time scale {0} must be in [{MIN_TIME_SCALE}, 1]")]
+    TimeScale(f64),
+    /// The reference's trajectory was refused (Ω_s or the limits).
+    #[error(transparent)]
+    Trajectory(#[from] TrajectoryError),
+    /// The reference lasts longer than a run may log.
+    #[error("the trajectory lasts {duration_s} s; a run may last at most {max_s:.0} s ({MAX_TICKS} control ticks)")]
+    TooLong {
+        /// Its duration (s).
+        duration_s: f64,
+        /// The longest run at the control rate (s).
+        max_s: f64,
+    },
+    /// The motors cannot fly the reference (hardware profile on the twin).
+    #[error("the motors cannot fly this trajectory: {0}")]
+    MotorLimits(#[from] MotorLimitError),
+    /// A fault strikes outside the run.
+    #[error("fault {fault}: t = {} s is outside the run [{t0}, {t_end}] s", .fault.t)]
+    FaultTime {
+        /// The fault.
+        fault: ScheduledFault,
+        /// The run's start (s).
+        t0: f64,
+        /// The run's end (s).
+        t_end: f64,
+    },
+    /// Faults are injected only into the twin with wrap cables.
+    #[error("fault {0}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)")]
+    FaultPlant(ScheduledFault),
+    /// The belief's model could not be built.
+    #[error("the controller's model: {0}")]
+    Belief(#[from] ModelError),
+}
+
+/// The scenario of a run: the payload hanging at K, the gravity the crane works in, and the physics
+/// rate of the plant. Built only by [`Scenario::new`], which checks every value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scenario {
+    payload_kg: f64,
+    gravity: f64,
+    physics_hz: Option<f64>,
+}
+
+impl Scenario {
+    /// A scenario of `payload_kg` at K in `gravity` (m/s², +z of {G}) with the plant stepping at
+    /// `physics_hz` (`None` = the plant's default: [`PLANT_HZ`], the bead chains' 2 kHz), each value
+    /// checked against its range (a −0 is taken as 0).
+    pub fn new(payload_kg: f64, gravity: f64, physics_hz: Option<f64>) -> Result<Self, SpecError> {
+        if !(payload_kg.is_finite() && (0.0..=MAX_PAYLOAD_KG).contains(&payload_kg)) {
+            return Err(SpecError::Payload(payload_kg));
+        }
+        if !(gravity.is_finite() && (0.0..=MAX_GRAVITY).contains(&gravity)) {
+            return Err(SpecError::Gravity(gravity));
+        }
+        if let Some(hz) = physics_hz {
+            if !(MIN_PHYSICS_HZ..=MAX_PHYSICS_HZ).contains(&hz) {
+                return Err(SpecError::PhysicsHz(hz));
+            }
+        }
+        Ok(Scenario {
+            payload_kg: payload_kg + 0.0,
+            gravity: gravity + 0.0,
+            physics_hz,
+        })
+    }
+
+    /// Payload point mass at K (kg).
+    pub fn payload_kg(&self) -> f64 {
+        self.payload_kg
+    }
+
+    /// Gravity (m/s², +z of {G}).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
+    /// Physics rate (Hz) asked for; `None` = the plant's default.
+    pub fn physics_hz(&self) -> Option<f64> {
+        self.physics_hz
+    }
+}
+
+impl Default for Scenario {
+    /// The L35's rating: 35 kg in lunar gravity; each plant at its default physics rate.
+    fn default() -> Self {
+        Scenario {
+            payload_kg: 35.0,
+            gravity: LUNAR_GRAVITY,
+            physics_hz: None,
+        }
+    }
+}
+
+/// The cable model of the physics twin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CableKind {
+    /// Massless elastic cables wrapping the pulleys ([`lsms_twin::cable`]).
+    Wrap,
+    /// Bead chains on Rapier joints over the pulley colliders ([`lsms_twin::beads`], experimental).
+    Beads,
+}
+
+/// Which plant the law flies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantKind {
+    /// The physics twin with a cable model.
+    Twin(CableKind),
+    /// The analytic joint-rate model of Eq. (18)–(20) (the controller's own model of the world).
+    Analytic,
+}
+
+impl PlantKind {
+    /// How the plant is named in reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            PlantKind::Twin(CableKind::Beads) => "twin (bead-chain cables)",
+            PlantKind::Twin(CableKind::Wrap) => "twin (wrap cables)",
+            PlantKind::Analytic => "analytic",
+        }
+    }
+}
+
+/// Whether the plant's motors have the URDF's speed and acceleration limits (the twin on the
+/// hardware profile): then a trajectory is checked in actuator space before it is flown.
+pub fn motors_limited(profile: ProfileKind, plant: PlantKind) -> bool {
+    profile == ProfileKind::Hardware && matches!(plant, PlantKind::Twin(_))
+}
+
+/// What the law believes: the nominal model of a crane (its URDF's geometry perturbed by the
+/// tolerance ε of Assumption 4) with point pulleys or its sheaves, and the paper's law (Eq. 23, 24,
+/// 27) on that model.
+#[derive(Clone, Debug)]
+pub struct Belief {
+    cables: CableGeometry,
+    epsilon: f64,
+    controller: Controller,
+}
+
+impl Belief {
+    /// The belief in `crane` with tolerance `epsilon` and cable model `cables`, with the paper's law
+    /// at `gains`.
+    pub fn new(
+        crane: &CraneModel,
+        epsilon: f64,
+        cables: CableGeometry,
+        gains: Gains,
+    ) -> Result<Belief, ModelError> {
+        Ok(Belief {
+            cables,
+            epsilon,
+            controller: nominal_controller(crane, epsilon, cables, gains)?,
+        })
+    }
+
+    /// The belief of a profile in `crane`: exact on the ideal profile, ε = `HARDWARE_EPSILON` on the
+    /// hardware one ([`ProfileKind::epsilon`]); the paper's gains (Eq. 53).
+    pub fn of_profile(
+        crane: &CraneModel,
+        profile: ProfileKind,
+        cables: CableGeometry,
+    ) -> Result<Belief, ModelError> {
+        Belief::new(crane, profile.epsilon(), cables, Gains::PAPER)
+    }
+
+    /// The belief `law` carries (its own model and cable geometry; the paper's gains where it has
+    /// none), with the tolerance ε of `profile`.
+    pub fn of_law(law: &dyn ControlLaw, profile: ProfileKind) -> Belief {
+        let controller = Controller {
+            model: *law.model(),
+            gains: law.gains().unwrap_or(Gains::PAPER),
+            cables: law.cables(),
+        };
+        Belief {
+            cables: cables_of(&controller),
+            epsilon: profile.epsilon(),
+            controller,
+        }
+    }
+
+    /// The paper's law on this belief.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The cable model believed in.
+    pub fn cables(&self) -> CableGeometry {
+        self.cables
+    }
+
+    /// The tolerance ε of Assumption 4 between the believed and the nominal crane.
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+}
+
+/// What a run flies.
+#[derive(Clone, Debug)]
+pub enum ReferenceSpec {
+    /// One of the paper's tests (Section IV), time-compressed by `time_scale` (1 = the full test).
+    Test {
+        /// The test.
+        test: SuiteTest,
+        /// Time compression, in [[`MIN_TIME_SCALE`], 1].
+        time_scale: f64,
+    },
+    /// A trajectory (read from a file, or built by the caller), with its name for reports.
+    Trajectory {
+        /// Its name in reports.
+        name: String,
+        /// The trajectory, already checked against Ω_s and the limits.
+        trajectory: Arc<Trajectory>,
+    },
+    /// The validation's sweep of shoulder and elbow across Ω_s ([`crate::validate::Sweep`]).
+    Sweep(Sweep),
+}
+
+/// The reference of a built specification: a checked trajectory, or the validation's sweep.
+#[derive(Clone, Debug)]
+enum Path {
+    Trajectory(Arc<Trajectory>),
+    Sweep(Sweep),
+}
+
+impl Reference for Path {
+    fn start_time(&self) -> f64 {
+        match self {
+            Path::Trajectory(t) => t.start_time(),
+            Path::Sweep(s) => s.start_time(),
+        }
+    }
+    fn end_time(&self) -> f64 {
+        match self {
+            Path::Trajectory(t) => t.end_time(),
+            Path::Sweep(s) => s.end_time(),
+        }
+    }
+    fn sample(&self, t: f64) -> Sample {
+        match self {
+            Path::Trajectory(tr) => tr.sample(t),
+            Path::Sweep(s) => s.sample(t),
+        }
+    }
+}
+
+/// Changes to the profile's plant: a study's dispersed motors and initial offset, the validation's
+/// pulley radii and cable stiffness. `Default` changes nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantOverrides {
+    /// The motors instead of the profile's.
+    pub motors: Option<MotorModel>,
+    /// Offset (rad) of the plant's start from the reference's first pose.
+    pub initial_offset: Option<[f64; 3]>,
+    /// The pulley radius override instead of the profile's (`Some(None)`: the URDF's radii).
+    pub pulley_radius: Option<Option<f64>>,
+    /// The multiplier of the URDF's EA instead of the profile's.
+    pub ea_scale: Option<f64>,
+    /// The multiplier of the URDF's cable damping instead of the profile's.
+    pub damping_scale: Option<f64>,
+}
+
+/// Everything about one run, checked when built ([`RunSpecBuilder::build`]): the plant's crane, the
+/// belief, the profile, the plant, the scenario, the reference, the supervisor, the faults, the seed
+/// and the control options.
+#[derive(Clone, Debug)]
+pub struct RunSpec {
+    crane: Arc<CraneModel>,
+    belief: Belief,
+    profile: ProfileKind,
+    plant: PlantKind,
+    scenario: Scenario,
+    reference: ReferenceSpec,
+    path: Path,
+    supervise: bool,
+    faults: Vec<ScheduledFault>,
+    seed: u64,
+    control: LoopOptions,
+    overrides: PlantOverrides,
+}
+
+/// Builds a [`RunSpec`]; every setting has the paper's default: the hardware profile, the twin with
+/// wrap cables, the default scenario, the profile's point-pulley belief in the plant's crane, no
+/// supervisor, no faults, seed 0, control at 400 Hz.
+#[derive(Clone, Debug)]
+pub struct RunSpecBuilder {
+    crane: Arc<CraneModel>,
+    reference: ReferenceSpec,
+    belief: Option<Belief>,
+    profile: ProfileKind,
+    plant: PlantKind,
+    scenario: Scenario,
+    supervise: bool,
+    faults: Vec<ScheduledFault>,
+    seed: u64,
+    control: LoopOptions,
+    overrides: PlantOverrides,
+    check_motors: bool,
+}
+
+impl RunSpecBuilder {
+    /// The belief of the law (default: [`Belief::of_profile`] in the plant's crane, point pulleys).
+    pub fn belief(mut self, belief: Belief) -> Self {
+        self.belief = Some(belief);
+        self
+    }
+    /// The profile.
+    pub fn profile(mut self, profile: ProfileKind) -> Self {
+        self.profile = profile;
+        self
+    }
+    /// The plant.
+    pub fn plant(mut self, plant: PlantKind) -> Self {
+        self.plant = plant;
+        self
+    }
+    /// Payload, gravity and physics rate.
+    pub fn scenario(mut self, scenario: Scenario) -> Self {
+        self.scenario = scenario;
+        self
+    }
+    /// Whether the fault supervisor ([`crate::supervisor`]) watches above the law.
+    pub fn supervise(mut self, on: bool) -> Self {
+        self.supervise = on;
+        self
+    }
+    /// Faults injected into the twin, each at its time of the run.
+    pub fn faults(mut self, faults: Vec<ScheduledFault>) -> Self {
+        self.faults = faults;
+        self
+    }
+    /// Seed of the twin's sensor noise and motor speed-error phases.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+    /// Control rate and stop time.
+    pub fn control(mut self, control: LoopOptions) -> Self {
+        self.control = control;
+        self
+    }
+    /// Changes to the profile's plant.
+    pub fn overrides(mut self, overrides: PlantOverrides) -> Self {
+        self.overrides = overrides;
+        self
+    }
+    /// Skip the actuator-space check of the reference: for runs of a study whose nominal crane, with
+    /// the same motor limits and belief, was checked once ([`RunSpec::disperse`]).
+    fn motor_check(mut self, on: bool) -> Self {
+        self.check_motors = on;
+        self
+    }
+
+    /// Check everything and build the specification: the reference's trajectory (a suite test is
+    /// built and checked against Ω_s and the limits here), its length against [`MAX_TICKS`], the
+    /// faults' times and plant, and on the hardware twin the motors' speed and acceleration along it.
+    pub fn build(self) -> Result<RunSpec, SpecError> {
+        let crane = self.crane;
+        let path = match &self.reference {
+            ReferenceSpec::Test { test, time_scale } => {
+                let s = *time_scale;
+                if !(s.is_finite() && (MIN_TIME_SCALE..=1.0).contains(&s)) {
+                    return Err(SpecError::TimeScale(s));
+                }
+                Path::Trajectory(Arc::new(test.trajectory(s, &crane.envelope, &crane.limits)?))
+            }
+            ReferenceSpec::Trajectory { trajectory, .. } => Path::Trajectory(Arc::clone(trajectory)),
+            ReferenceSpec::Sweep(s) => Path::Sweep(*s),
+        };
+        let max_s = max_duration(self.control.control_hz);
+        let duration = path.end_time() - path.start_time();
+        if !(duration <= max_s) {
+            return Err(SpecError::TooLong {
+                duration_s: duration,
+                max_s,
+            });
+        }
+        let belief = match self.belief {
+            Some(b) => b,
+            None => Belief::of_profile(&crane, self.profile, CableGeometry::Point)?,
+        };
+        if let Some(f) = self.faults.first() {
+            if self.plant != PlantKind::Twin(CableKind::Wrap) {
+                return Err(SpecError::FaultPlant(*f));
+            }
+        }
+        let (t0, t_end) = (path.start_time(), path.end_time());
+        FaultSchedule::new(self.faults.clone())
+            .check_within(t0, t_end)
+            .map_err(|fault| SpecError::FaultTime { fault, t0, t_end })?;
+        if let (true, true, Path::Trajectory(tr)) = (
+            self.check_motors,
+            motors_limited(self.profile, self.plant),
+            &path,
+        ) {
+            check_motor_limits(&crane, &feedforward(belief.controller()), tr)?;
+        }
+        Ok(RunSpec {
+            crane,
+            belief,
+            profile: self.profile,
+            plant: self.plant,
+            scenario: self.scenario,
+            reference: self.reference,
+            path,
+            supervise: self.supervise,
+            faults: self.faults,
+            seed: self.seed,
+            control: self.control,
+            overrides: self.overrides,
+        })
+    }
+}
+
+/// The paper's law evaluated on the desired path at zero error, through the cable geometry `law`
+/// believes in: what the actuator-space check needs (the gains do not enter it).
+fn feedforward(law: &Controller) -> Controller {
+    Controller {
+        model: law.model,
+        gains: Gains::PAPER,
+        cables: law.cables.clone(),
+    }
+}
+
+impl RunSpec {
+    /// A builder for a run of `reference` on `crane`, every other setting at its default.
+    pub fn builder(crane: Arc<CraneModel>, reference: ReferenceSpec) -> RunSpecBuilder {
+        RunSpecBuilder {
+            crane,
+            reference,
+            belief: None,
+            profile: ProfileKind::Hardware,
+            plant: PlantKind::Twin(CableKind::Wrap),
+            scenario: Scenario::default(),
+            supervise: false,
+            faults: Vec::new(),
+            seed: 0,
+            control: LoopOptions::default(),
+            overrides: PlantOverrides::default(),
+            check_motors: true,
+        }
+    }
+
+    /// The same run on a dispersed `crane` (a study's run k) with its own scenario, plant changes and
+    /// seed. The actuator-space check of this (nominal) specification carries over when the
+    /// dispersed crane has the same motor limits; otherwise it is made again.
+    pub fn disperse(
+        &self,
+        crane: Arc<CraneModel>,
+        scenario: Scenario,
+        overrides: PlantOverrides,
+        seed: u64,
+    ) -> Result<RunSpec, SpecError> {
+        let same_motors = crane.motor_max_speeds() == self.crane.motor_max_speeds()
+            && crane.motor_max_accels() == self.crane.motor_max_accels();
+        RunSpec::builder(crane, self.reference.clone())
+            .belief(self.belief.clone())
+            .profile(self.profile)
+            .plant(self.plant)
+            .scenario(scenario)
+            .supervise(self.supervise)
+            .faults(self.faults.clone())
+            .seed(seed)
+            .control(self.control)
+            .overrides(overrides)
+            .motor_check(!same_motors)
+            .build()
+    }
+
+    /// The plant's crane.
+    pub fn crane(&self) -> &Arc<CraneModel> {
+        &self.crane
+    }
+    /// The law's belief.
+    pub fn belief(&self) -> &Belief {
+        &self.belief
+    }
+    /// The profile.
+    pub fn profile(&self) -> ProfileKind {
+        self.profile
+    }
+    /// The plant.
+    pub fn plant(&self) -> PlantKind {
+        self.plant
+    }
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// The reference as specified.
+    pub fn reference(&self) -> &ReferenceSpec {
+        &self.reference
+    }
+    /// The path flown: the trajectory, or the sweep.
+    pub fn path(&self) -> &dyn Reference {
+        &self.path
+    }
+    /// The trajectory flown, unless the reference is the validation's sweep.
+    pub fn trajectory(&self) -> Option<&Trajectory> {
+        match &self.path {
+            Path::Trajectory(t) => Some(t),
+            Path::Sweep(_) => None,
+        }
+    }
+    /// Whether the supervisor watches.
+    pub fn supervised(&self) -> bool {
+        self.supervise
+    }
+    /// The faults.
+    pub fn faults(&self) -> &[ScheduledFault] {
+        &self.faults
+    }
+    /// Control rate and stop time.
+    pub fn control(&self) -> &LoopOptions {
+        &self.control
+    }
+
+    /// The plant's physics rate (Hz): the scenario's, else the plant's default ([`PLANT_HZ`]; the
+    /// bead chains keep the twin's 2 kHz).
+    pub fn physics_hz(&self) -> f64 {
+        let default_hz = match self.plant {
+            PlantKind::Twin(CableKind::Beads) => TwinOptions::default().physics_hz,
+            _ => PLANT_HZ,
+        };
+        self.scenario.physics_hz.unwrap_or(default_hz)
+    }
+
+    /// The twin's options of this run: the profile's, with the scenario, the seed and the overrides,
+    /// starting at rest at the reference's first pose (plus the overrides' offset).
+    pub fn twin_options(&self) -> TwinOptions {
+        let mut theta0 = self.path.sample(self.path.start_time()).theta;
+        if let Some(off) = self.overrides.initial_offset {
+            theta0 = std::array::from_fn(|i| theta0[i] + off[i]);
+        }
+        let mut opts = TwinOptions {
+            payload_kg: self.scenario.payload_kg,
+            gravity: self.scenario.gravity,
+            physics_hz: self.physics_hz(),
+            seed: self.seed,
+            ..twin_options(self.profile, theta0)
+        };
+        let o = &self.overrides;
+        if let Some(m) = o.motors {
+            opts.motors = m;
+        }
+        if let Some(r) = o.pulley_radius {
+            opts.pulley_radius = r;
+        }
+        if let Some(x) = o.ea_scale {
+            opts.ea_scale = x;
+        }
+        if let Some(x) = o.damping_scale {
+            opts.damping_scale = x;
+        }
+        opts
+    }
+
+    /// Put the run together for a law whose model is `law_model`: the plant at rest at the start,
+    /// the fault schedule, and the supervisor (configured for the profile, the law's model and the
+    /// control rate the law actually runs at).
+    pub fn assemble(&self, law_model: &AnalyticModel) -> Result<Assembly, TwinError> {
+        let opts = self.twin_options();
+        let plant: Box<dyn Plant> = match self.plant {
+            PlantKind::Analytic => Box::new(AnalyticPlant::new(
+                self.crane.analytic(),
+                self.crane.geometry.points,
+                opts.initial_theta,
+                1.0 / opts.physics_hz,
+            )),
+            PlantKind::Twin(CableKind::Beads) => {
+                Box::new(BeadTwin::new(&self.crane, opts, BeadOptions::default())?)
+            }
+            PlantKind::Twin(CableKind::Wrap) => Box::new(TwinPlant::new(&self.crane, opts)?),
+        };
+        let dt = plant.dt();
+        let control_hz = 1.0 / (steps_per_tick(self.control.control_hz, dt) as f64 * dt);
+        let supervisor = self.supervise.then(|| {
+            Supervisor::new(SupervisorConfig::for_profile(
+                &self.crane,
+                *law_model,
+                self.profile,
+                control_hz,
+            ))
+        });
+        Ok(Assembly {
+            plant,
+            supervisor,
+            faults: FaultSchedule::new(self.faults.clone()),
+            control: self.control,
+            control_hz,
+            physics_hz: 1.0 / dt,
+        })
+    }
+
+    /// Assemble the run and fly it with `law`, `observer` watching.
+    pub fn fly(
+        &self,
+        law: &mut dyn ControlLaw,
+        observer: &mut dyn Observer,
+    ) -> Result<Flight, TwinError> {
+        let mut a = self.assemble(law.model())?;
+        let run = a.fly(law, &self.path, observer);
+        Ok(Flight {
+            run,
+            control_hz: a.control_hz,
+            physics_hz: a.physics_hz,
+        })
+    }
+}
+
+/// A run put together ([`RunSpec::assemble`]): the plant at its start, the supervisor and the fault
+/// schedule, ready to fly.
+pub struct Assembly {
+    plant: Box<dyn Plant>,
+    supervisor: Option<Supervisor>,
+    faults: FaultSchedule,
+    control: LoopOptions,
+    /// Control rate (Hz) the law runs at: the plant's step times the physics steps per tick.
+    pub control_hz: f64,
+    /// Physics rate (Hz) of the plant.
+    pub physics_hz: f64,
+}
+
+impl Assembly {
+    /// The plant, at its start until [`Assembly::fly`].
+    pub fn plant(&self) -> &dyn Plant {
+        &*self.plant
+    }
+
+    /// The plant, mutable: for a caller that drives it through the runner itself (the validation,
+    /// which has no supervisor and no faults).
+    pub fn plant_mut(&mut self) -> &mut dyn Plant {
+        &mut *self.plant
+    }
+
+    /// Fly `reference` (the specification's [`RunSpec::path`]) with `law` through the runner
+    /// ([`fly_guarded`]).
+    pub fn fly(
+        &mut self,
+        law: &mut dyn ControlLaw,
+        reference: &dyn Reference,
+        observer: &mut dyn Observer,
+    ) -> Run {
+        fly_guarded(
+            self.plant.as_mut(),
+            law,
+            reference,
+            &self.control,
+            observer,
+            &mut self.faults,
+            self.supervisor.as_mut().map(|s| s as &mut dyn Supervise),
+        )
+    }
+}
+
+/// A flown run: its log and events, and the rates it ran at.
+#[derive(Debug)]
+pub struct Flight {
+    /// The run.
+    pub run: Run,
+    /// Control rate (Hz) the law ran at.
+    pub control_hz: f64,
+    /// Physics rate (Hz) of the plant.
+    pub physics_hz: f64,
+}
+
+/// The cable model of a controller's cables, for reports.
+pub fn cables_of(law: &Controller) -> CableGeometry {
+    match law.cables {
+        Cables::Point => CableGeometry::Point,
+        Cables::Sheave(_) => CableGeometry::Sheave,
+    }
+}
