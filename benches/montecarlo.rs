@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_montecarlo::{run_many, Dispersions, Study, StudyReference};
 use lsms_sim::runner::TwinPlant;
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::{default_urdf_path, CraneModel};
 use lsms_twin::TwinOptions;
 use std::hint::black_box;

@@ -6,11 +6,12 @@
 //! cargo run --release --example belief_gap
 //! ```
 
-use lsms_control::{Cable, Controller, Gains};
-use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
-use lsms_sim::profile::ProfileKind;
-use lsms_sim::runner::{fly, switches, LoopOptions};
-use lsms_sim::suite::{make_plant, CableKind, PlantKind, Scenario, SuiteTest};
+use lsms_control::{Cable, Gains};
+use lsms_model::belief::{CableGeometry, HARDWARE_EPSILON};
+use lsms_sim::runner::switches;
+use lsms_sim::spec::{Belief, ReferenceSpec, RunSpec};
+use std::sync::Arc;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 
 /// The largest |θ_believed − θ_contact| (deg) over the switches of `cable`, pairing each contact

@@ -12,10 +12,9 @@
 
 use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains, Readings};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
-use lsms_sim::profile::ProfileKind;
 use lsms_sim::runner::{error_stats, ErrorStats, LoopOptions};
 use lsms_sim::spec::{ReferenceSpec, RunSpec};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use std::sync::Arc;
 use lsms_model::CraneModel;
 
@@ -114,7 +113,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(e) = run.error {
             return Err(e.into());
         }
-        Ok(error_stats(&run.ticks, spec.trajectory().start_time()))
+        Ok(error_stats(&run.ticks, spec.path().start_time()))
     };
     let mut pd = JacobianPd {
         model: nominal,

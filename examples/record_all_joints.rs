@@ -6,7 +6,7 @@ use lsms_control::{Controller, Gains};
 use lsms_record::figures::write_suite_figure;
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::runner::{fly, AnalyticPlant, LoopOptions};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 use std::path::PathBuf;
 

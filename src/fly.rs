@@ -14,7 +14,8 @@ use lsms_sim::spec::{
     Belief, CableKind, Flight, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
     MAX_GRAVITY, MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
 };
-use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport, SuiteTest};
+use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport};
+use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -506,7 +507,7 @@ fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Fli
         session,
         plots: None,
         csv: None,
-        progress: progress(label, spec.trajectory().end_time()),
+        progress: progress(label, spec.path().end_time()),
         recorder: None,
     };
     if let Some(ses) = session {
@@ -621,8 +622,8 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
     );
     out!(
         "scenario: payload {} kg, gravity {} m/s^2; the controller's cable model: {}",
-        r.scenario.payload_kg,
-        r.scenario.gravity,
+        r.scenario.payload_kg(),
+        r.scenario.gravity(),
         cables.key()
     );
     out!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
@@ -765,7 +766,7 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
     if let Some(path) = &a.csv {
         write_csv(path, &run.ticks)?;
     }
-    let st = error_stats(&run.ticks, spec.trajectory().start_time());
+    let st = error_stats(&run.ticks, spec.path().start_time());
     if a.fly.json {
         out!(
             "{}",

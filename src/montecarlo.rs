@@ -11,7 +11,7 @@ use lsms_montecarlo::{
 use lsms_record::study_figures::{write_histograms, write_scatter, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::runner::{Observer, Plant, Tick};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::{default_urdf_path, CraneModel};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -319,8 +319,8 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         ea_scale: args.ea_scale,
         damping_scale: args.damping_scale,
         rate_deg_s: args.rate,
-        payload_kg: scenario.payload_kg,
-        gravity: scenario.gravity,
+        payload_kg: scenario.payload_kg(),
+        gravity: scenario.gravity(),
         // Validation's own default (lsms_sim::validate::QUASI_STATIC_HZ for the wrap model, the
         // twin's 2 kHz for the bead chains) unless --physics-hz is given.
         physics_hz: args.scenario.physics_hz,

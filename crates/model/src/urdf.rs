@@ -190,7 +190,7 @@ fn joint_by_name<'a>(
 
 /// Largest deviation of a joint's origin rpy (rad) and axis from the frames of Eq. (1) that the
 /// crane model accepts (the twin holds its joint axes to it too).
-pub(crate) const FRAME_TOL: f64 = 1e-9;
+pub const FRAME_TOL: f64 = 1e-9;
 
 fn near(a: &[f64; 3], b: &[f64; 3]) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() < FRAME_TOL)

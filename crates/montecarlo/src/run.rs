@@ -10,11 +10,12 @@ use lsms_control::{Controller, Gains, Joint, Pulley};
 use lsms_model::belief::CableGeometry;
 use lsms_model::CraneModel;
 use lsms_sim::profile::{ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
+use lsms_sim::reference::Reference;
 use lsms_sim::runner::{error_stats, switches, Observer, Plant, Run, Tick};
 use lsms_sim::spec::{
     Belief, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
 };
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
 use std::sync::Arc;
@@ -135,8 +136,8 @@ impl Study {
     }
 
     /// The trajectory flown by every run.
-    pub fn trajectory(&self) -> &Trajectory {
-        self.spec.trajectory()
+    pub fn trajectory(&self) -> &dyn Reference {
+        self.spec.path()
     }
 
     /// The draw of run k.
@@ -191,6 +192,7 @@ impl Study {
                 },
             }),
             initial_offset: Some(d.initial_offset_deg.map(f64::to_radians)),
+            ..PlantOverrides::default()
         };
         let crane = Arc::new(crane);
         let spec = Scenario::new(d.payload_kg, LUNAR_GRAVITY, None).and_then(|scenario| {

@@ -6,7 +6,7 @@ use crate::RecordError;
 use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::CableBConfig;
 use lsms_sim::runner::Tick;
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

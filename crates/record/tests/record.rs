@@ -6,7 +6,7 @@ use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
 use lsms_sim::runner::{
     fly, AnalyticPlant, LoopOptions, Observation, Plant, PlantError, Run, Scene, Tick,
 };
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 use lsms_twin::TwinError;
 use std::collections::BTreeSet;

@@ -5,6 +5,7 @@ pub mod bead_plant;
 pub mod faults;
 pub mod feasibility;
 pub mod profile;
+pub mod reference;
 pub mod report;
 pub mod runner;
 pub mod spec;

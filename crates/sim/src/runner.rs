@@ -2,11 +2,11 @@
 //! motor commands ω_c → the plant at its own rate. Every control tick is logged.
 
 use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
+use crate::reference::Reference;
 use crate::supervisor::{Detection, Supervise};
 use lsms_twin::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
 use lsms_model::CraneModel;
 use lsms_control::geometry::forward_kinematics;
-use lsms_control::trajectory::{Sample, Trajectory};
 use lsms_control::{
     AnalyticModel, Cable, CableAConfig, CableBConfig, ControlLaw, CranePoints, Point, Pulley,
     Readings, Vec3,
@@ -148,29 +148,6 @@ impl<P: Driven> Plant for Prescribed<'_, P> {
     }
     fn scene(&self) -> Scene {
         self.plant.scene()
-    }
-}
-
-/// A desired trajectory θ_d(t) as the runner samples it: a [`Trajectory`] or any other reference
-/// (the validation's sweep).
-pub trait Reference {
-    /// First time of the reference (s).
-    fn start_time(&self) -> f64;
-    /// Last time of the reference (s).
-    fn end_time(&self) -> f64;
-    /// θ_d, θ̇_d, θ̈_d at `t`.
-    fn sample(&self, t: f64) -> Sample;
-}
-
-impl Reference for Trajectory {
-    fn start_time(&self) -> f64 {
-        Trajectory::start_time(self)
-    }
-    fn end_time(&self) -> f64 {
-        Trajectory::end_time(self)
-    }
-    fn sample(&self, t: f64) -> Sample {
-        Trajectory::sample(self, t)
     }
 }
 

@@ -7,13 +7,14 @@
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{twin_options, ProfileKind};
+use crate::reference::Reference;
 use crate::runner::{
-    fly_guarded, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant,
-    Reference, Run, TwinPlant, MAX_TICKS,
+    fly_guarded, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
+    TwinPlant, MAX_TICKS,
 };
-use crate::validate::Sweep;
+use crate::reference::Sweep;
 use lsms_control::trajectory::Sample;
-use crate::suite::SuiteTest;
+use crate::reference::SuiteTest;
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{AnalyticModel, Cables, ControlLaw, Controller, Gains};
@@ -266,7 +267,7 @@ pub enum ReferenceSpec {
         /// The trajectory, already checked against Ω_s and the limits.
         trajectory: Arc<Trajectory>,
     },
-    /// The validation's sweep of shoulder and elbow across Ω_s ([`crate::validate::Sweep`]).
+    /// The validation's sweep of shoulder and elbow across Ω_s ([`crate::reference::Sweep`]).
     Sweep(Sweep),
 }
 

@@ -11,16 +11,15 @@ use crate::spec::{Belief, CableKind, PlantKind, PlantOverrides, ReferenceSpec, R
 use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
 use lsms_model::belief::CableGeometry;
 use std::sync::Arc;
+use crate::reference::{Reference, Sweep};
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, Reference, RunError,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, RunError,
     Tick, TwinPlant,
 };
 use lsms_twin::twin::{TwinError, TwinOptions};
 use lsms_model::CraneModel;
 use lsms_control::sheave::PulleyRadii;
-use lsms_control::trajectory::Sample;
 use lsms_control::{Cables, Controller, Gains, Joint, Pulley};
-use std::f64::consts::TAU;
 
 /// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
 /// 2 kHz. The sweep moves at a few degrees per second, where the step size no longer matters: the
@@ -128,76 +127,6 @@ pub struct ValidateReport {
     pub steps: u64,
 }
 
-/// Cycloidal ramp from `a` to `b` over `T`: position and rate at `t` ∈ [0, T].
-fn cycloid(a: f64, b: f64, period: f64, t: f64) -> (f64, f64) {
-    let tau = (t / period).clamp(0.0, 1.0);
-    (
-        a + (b - a) * (tau - (TAU * tau).sin() / TAU),
-        (b - a) / period * (1.0 - (TAU * tau).cos()),
-    )
-}
-
-/// The validation's reference: shoulder and elbow together from the top of Ω_s (less the margin)
-/// to the bottom and back, each leg a cycloidal ramp of duration `period`; the waist at 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sweep {
-    /// Upper end (θ1, θ2) (rad).
-    pub hi: [f64; 2],
-    /// Lower end (θ1, θ2) (rad).
-    pub lo: [f64; 2],
-    /// Duration of each leg (s).
-    pub period: f64,
-}
-
-impl Sweep {
-    /// The sweep of `opts` over the envelope of `model`.
-    pub fn new(model: &CraneModel, opts: &ValidateOptions) -> Sweep {
-        let env = model.envelope;
-        let m = opts.margin_deg.to_radians();
-        let hi = [env.theta_max[1] - m, env.theta_max[2] - m];
-        let lo = [env.theta_min[1] + m, env.theta_min[2] + m];
-        let span = (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
-        Sweep {
-            hi,
-            lo,
-            period: span.to_degrees() / opts.rate_deg_s,
-        }
-    }
-
-    /// The start pose θ = (0, θ1, θ2) at the top.
-    pub fn start(&self) -> [f64; 3] {
-        [0.0, self.hi[0], self.hi[1]]
-    }
-}
-
-impl Reference for Sweep {
-    fn start_time(&self) -> f64 {
-        0.0
-    }
-    fn end_time(&self) -> f64 {
-        2.0 * self.period
-    }
-    fn sample(&self, t: f64) -> Sample {
-        let (down, tt) = if t < self.period {
-            (true, t)
-        } else {
-            (false, t - self.period)
-        };
-        let (a1, b1, a2, b2) = if down {
-            (self.hi[0], self.lo[0], self.hi[1], self.lo[1])
-        } else {
-            (self.lo[0], self.hi[0], self.lo[1], self.hi[1])
-        };
-        let (th1, w1) = cycloid(a1, b1, self.period, tt);
-        let (th2, w2) = cycloid(a2, b2, self.period, tt);
-        Sample {
-            theta: [0.0, th1, th2],
-            theta_dot: [0.0, w1, w2],
-            theta_ddot: [0.0; 3],
-        }
-    }
-}
-
 /// The validation twin's options from the validation options, starting at θ, at `default_hz` unless
 /// `opts` sets the physics rate.
 fn twin_options(opts: &ValidateOptions, theta: [f64; 3], default_hz: f64) -> TwinOptions {
@@ -256,7 +185,7 @@ pub fn run_kinematic_validation(
     progress: &mut dyn FnMut(f64),
 ) -> Result<KinematicReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
     run_kinematic_sweep(model, opts, beads, tension, &sweep, progress)
 }
 
@@ -434,7 +363,7 @@ pub fn run_validation_beads(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
     let hz = TwinOptions::default().physics_hz;
     let mut plant = BeadTwin::new(model, twin_options(opts, sweep.start(), hz), beads)?;
     let ctrl = validation_law(model, opts)?;
@@ -463,7 +392,7 @@ pub fn run_validation_believing(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
     let ctrl = validation_law(belief, opts)?;
     let bad = |e: SpecError| match e {
         SpecError::TooLong { duration_s, .. } => TwinError::BadOption {
@@ -500,7 +429,7 @@ pub fn run_validation_believing(
         })
         .build()
         .map_err(bad)?;
-    let mut assembly = spec.assemble(ctrl.model())?;
+    let mut assembly = spec.assemble(&ctrl.model)?;
     validate_on(assembly.plant_mut(), ctrl, opts, &sweep, progress)
 }
 

@@ -1,7 +1,7 @@
 //! The closed loop of crates/twin/src/runner.rs with the paper's suite trajectories.
 use lsms_control::{Controller, Gains};
 use lsms_sim::runner::{error_stats, fly, switches, AnalyticPlant, LoopOptions};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 
 fn crane() -> CraneModel {

@@ -5,7 +5,7 @@ use lsms_control::{Cable, Controller, Gains};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind};
 use lsms_sim::runner::{error_stats, fly, switches, LoopOptions, Run, TwinPlant};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::EARTH_GRAVITY;
 use lsms_model::CraneModel;
 use lsms_twin::TwinOptions;

@@ -5,7 +5,7 @@ use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains};
 use lsms_model::belief::nominal_model;
 use lsms_sim::profile::{twin_options, ProfileKind};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::TwinModel;
 use lsms_twin::{step, Stepper, Twin, TwinOptions};
 use lsms_model::CraneModel;

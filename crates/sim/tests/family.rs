@@ -7,7 +7,8 @@ use lsms_model::family::scale_urdf_text;
 use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
 use lsms_sim::profile::ProfileKind;
 use lsms_sim::runner::LoopEvent;
-use lsms_sim::suite::{run_suite, NoHooks, SuiteError, SuiteOptions, SuiteTest};
+use lsms_sim::suite::{run_suite, NoHooks, SuiteError, SuiteOptions};
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 
 /// The shoulder test (at a time scale of 0.25, 40 simulated seconds) on the hardware twin of

@@ -10,7 +10,7 @@ use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_sim::profile::{twin_options, ProfileKind};
 use lsms_sim::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
 use lsms_sim::spec::PLANT_HZ;
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::supervisor::{Detection, Supervisor, SupervisorConfig};
 use lsms_model::CraneModel;
 use lsms_twin::TwinOptions;

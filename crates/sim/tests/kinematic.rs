@@ -7,7 +7,8 @@
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_twin::twin::twin_cable_lengths_at;
-use lsms_sim::validate::{run_kinematic_sweep, KinematicReport, Sweep, ValidateOptions};
+use lsms_sim::reference::Sweep;
+use lsms_sim::validate::{run_kinematic_sweep, KinematicReport, ValidateOptions};
 use lsms_model::CraneModel;
 use lsms_twin::{Twin, TwinOptions};
 

@@ -11,7 +11,7 @@ use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
 use lsms_sim::profile::{twin_options, ProfileKind};
 use lsms_sim::runner::{fly, LoopOptions, TwinPlant};
 use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
 use lsms_twin::{Stepper, TwinOptions};
 

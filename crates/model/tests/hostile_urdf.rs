@@ -1,0 +1,53 @@
+//! The hostile-URDF corpus (`tests/corpus`) through the model crate itself: every hostile case is
+//! refused by [`CraneModel::from_urdf_str`] with one line that names the fault, without a panic,
+//! and every mutation the loader must accept loads. The command line's test (the workspace's
+//! `tests/hostile_urdf.rs`) runs the same corpus through `lsms geometry --urdf FILE`.
+
+mod corpus;
+use lsms_model::CraneModel;
+use std::collections::BTreeMap;
+
+/// The corpus's default seed (the same as the command line's test).
+const DEFAULT_SEED: u64 = 0x1157_2011;
+
+#[test]
+fn hostile_urdfs_are_refused_by_the_model_crate_naming_the_fault() {
+    let seed = corpus::rng::seed("HOSTILE_URDF_SEED", DEFAULT_SEED);
+    println!("hostile URDF seed: {seed} (set HOSTILE_URDF_SEED to replay another)");
+    let reference = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
+    let (cases, accepted) = corpus::cases(&reference, seed);
+    let mut failures = Vec::new();
+    let mut per_class: BTreeMap<&str, usize> = BTreeMap::new();
+    for case in &cases {
+        *per_class.entry(case.class).or_default() += 1;
+        let loaded = std::panic::catch_unwind(|| CraneModel::from_urdf_str(&case.text));
+        match loaded {
+            Err(_) => failures.push(format!("[{}] {}: panicked", case.class, case.label)),
+            Ok(Ok(_)) => failures.push(format!("[{}] {}: accepted", case.class, case.label)),
+            Ok(Err(e)) => {
+                let msg = e.to_string();
+                let missing: Vec<&String> =
+                    case.needles.iter().filter(|n| !msg.contains(n.as_str())).collect();
+                if msg.lines().count() != 1 || !missing.is_empty() {
+                    failures.push(format!(
+                        "[{}] {}: missing {missing:?} or not one line: {msg}",
+                        case.class, case.label
+                    ));
+                }
+            }
+        }
+    }
+    for case in &accepted {
+        if let Err(e) = CraneModel::from_urdf_str(&case.text) {
+            failures.push(format!("[{}] {}: should load: {e}", case.class, case.label));
+        }
+    }
+    println!("hostile URDF cases by class, refused by the model crate: {per_class:?}");
+    assert!(
+        failures.is_empty(),
+        "{} failure(s):\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    assert!(cases.len() >= 200, "at least 200 hostile cases (have {})", cases.len());
+}
