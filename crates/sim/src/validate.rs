@@ -6,18 +6,20 @@
 //! sweep as prescribed motion instead, once with the wrap model and once with a bead chain whose
 //! contact comes from Rapier's narrow phase, and compares the two.
 
+use crate::profile::ProfileKind;
+use crate::spec::{Belief, CableKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
 use lsms_model::belief::CableGeometry;
+use std::sync::Arc;
+use crate::reference::{Reference, Sweep};
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, Reference, RunError,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, RunError,
     Tick, TwinPlant,
 };
 use lsms_twin::twin::{TwinError, TwinOptions};
 use lsms_model::CraneModel;
 use lsms_control::sheave::PulleyRadii;
-use lsms_control::trajectory::Sample;
 use lsms_control::{Cables, Controller, Gains, Joint, Pulley};
-use std::f64::consts::TAU;
 
 /// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
 /// 2 kHz. The sweep moves at a few degrees per second, where the step size no longer matters: the
@@ -125,76 +127,6 @@ pub struct ValidateReport {
     pub steps: u64,
 }
 
-/// Cycloidal ramp from `a` to `b` over `T`: position and rate at `t` ∈ [0, T].
-fn cycloid(a: f64, b: f64, period: f64, t: f64) -> (f64, f64) {
-    let tau = (t / period).clamp(0.0, 1.0);
-    (
-        a + (b - a) * (tau - (TAU * tau).sin() / TAU),
-        (b - a) / period * (1.0 - (TAU * tau).cos()),
-    )
-}
-
-/// The validation's reference: shoulder and elbow together from the top of Ω_s (less the margin)
-/// to the bottom and back, each leg a cycloidal ramp of duration `period`; the waist at 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sweep {
-    /// Upper end (θ1, θ2) (rad).
-    pub hi: [f64; 2],
-    /// Lower end (θ1, θ2) (rad).
-    pub lo: [f64; 2],
-    /// Duration of each leg (s).
-    pub period: f64,
-}
-
-impl Sweep {
-    /// The sweep of `opts` over the envelope of `model`.
-    pub fn new(model: &CraneModel, opts: &ValidateOptions) -> Sweep {
-        let env = model.envelope;
-        let m = opts.margin_deg.to_radians();
-        let hi = [env.theta_max[1] - m, env.theta_max[2] - m];
-        let lo = [env.theta_min[1] + m, env.theta_min[2] + m];
-        let span = (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
-        Sweep {
-            hi,
-            lo,
-            period: span.to_degrees() / opts.rate_deg_s,
-        }
-    }
-
-    /// The start pose θ = (0, θ1, θ2) at the top.
-    pub fn start(&self) -> [f64; 3] {
-        [0.0, self.hi[0], self.hi[1]]
-    }
-}
-
-impl Reference for Sweep {
-    fn start_time(&self) -> f64 {
-        0.0
-    }
-    fn end_time(&self) -> f64 {
-        2.0 * self.period
-    }
-    fn sample(&self, t: f64) -> Sample {
-        let (down, tt) = if t < self.period {
-            (true, t)
-        } else {
-            (false, t - self.period)
-        };
-        let (a1, b1, a2, b2) = if down {
-            (self.hi[0], self.lo[0], self.hi[1], self.lo[1])
-        } else {
-            (self.lo[0], self.hi[0], self.lo[1], self.hi[1])
-        };
-        let (th1, w1) = cycloid(a1, b1, self.period, tt);
-        let (th2, w2) = cycloid(a2, b2, self.period, tt);
-        Sample {
-            theta: [0.0, th1, th2],
-            theta_dot: [0.0, w1, w2],
-            theta_ddot: [0.0; 3],
-        }
-    }
-}
-
 /// The validation twin's options from the validation options, starting at θ, at `default_hz` unless
 /// `opts` sets the physics rate.
 fn twin_options(opts: &ValidateOptions, theta: [f64; 3], default_hz: f64) -> TwinOptions {
@@ -253,7 +185,7 @@ pub fn run_kinematic_validation(
     progress: &mut dyn FnMut(f64),
 ) -> Result<KinematicReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
     run_kinematic_sweep(model, opts, beads, tension, &sweep, progress)
 }
 
@@ -358,7 +290,8 @@ pub fn run_kinematic_sweep(
         reference: sweep,
         tension: t_set,
     };
-    let wrap_report = validate_on(&mut wrap, model, opts, sweep, &mut |f| progress(0.03 * f))?;
+    let law = validation_law(model, opts)?;
+    let wrap_report = validate_on(&mut wrap, law, opts, sweep, &mut |f| progress(0.03 * f))?;
     let wall_wrap = clock.elapsed().as_secs_f64();
     // Margin of the fine stretches: three coarse segments past the extreme tangent points.
     for c in 0..2 {
@@ -374,7 +307,7 @@ pub fn run_kinematic_sweep(
         reference: sweep,
         tension: t_set,
     };
-    let chain_report = validate_on(&mut chain, model, opts, sweep, &mut |f| {
+    let chain_report = validate_on(&mut chain, law, opts, sweep, &mut |f| {
         progress(0.03 + 0.97 * f)
     })?;
     let wall_chain = clock.elapsed().as_secs_f64();
@@ -430,10 +363,11 @@ pub fn run_validation_beads(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
     let hz = TwinOptions::default().physics_hz;
     let mut plant = BeadTwin::new(model, twin_options(opts, sweep.start(), hz), beads)?;
-    validate_on(&mut plant, model, opts, &sweep, progress)
+    let ctrl = validation_law(model, opts)?;
+    validate_on(&mut plant, ctrl, opts, &sweep, progress)
 }
 
 /// Drive the paper's controller (Gains::PAPER, nominal = this model) down and up across Ω_s in the
@@ -448,7 +382,9 @@ pub fn run_validation(
 }
 
 /// [`run_validation`] of the twin of `model` with a controller, and a comparison, that believe in
-/// the crane `belief` (its URDF's points and, for the sheave model, its pulley radii).
+/// the crane `belief` (its URDF's points and, for the sheave model, its pulley radii). The run is a
+/// [`RunSpec`]: the ideal profile's twin with the validation's pulley radii, cable stiffness and
+/// damping, at [`QUASI_STATIC_HZ`] unless `opts` sets the rate, flying the [`Sweep`].
 pub fn run_validation_believing(
     model: &CraneModel,
     belief: &CraneModel,
@@ -456,9 +392,61 @@ pub fn run_validation_believing(
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
     check(opts)?;
-    let sweep = Sweep::new(model, opts);
-    let mut plant = TwinPlant::new(model, twin_options(opts, sweep.start(), QUASI_STATIC_HZ))?;
-    validate_on(&mut plant, belief, opts, &sweep, progress)
+    let sweep = Sweep::new(model, opts.rate_deg_s, opts.margin_deg);
+    let ctrl = validation_law(belief, opts)?;
+    let bad = |e: SpecError| match e {
+        SpecError::TooLong { duration_s, .. } => TwinError::BadOption {
+            name: "rate_deg_s",
+            value: opts.rate_deg_s,
+            reason: if duration_s.is_finite() {
+                "makes the sweep longer than a run may be (runner::MAX_TICKS)"
+            } else {
+                "makes the sweep endless"
+            },
+        },
+        other => TwinError::Model(format!("the validation's run: {other}")),
+    };
+    let scenario = Scenario::new(
+        opts.payload_kg,
+        opts.gravity,
+        Some(opts.physics_hz.unwrap_or(QUASI_STATIC_HZ)),
+    )
+    .map_err(bad)?;
+    let spec = RunSpec::builder(Arc::new(model.clone()), ReferenceSpec::Sweep(sweep))
+        .belief(Belief::of_law(&ctrl, ProfileKind::Ideal))
+        .profile(ProfileKind::Ideal)
+        .plant(PlantKind::Twin(CableKind::Wrap))
+        .scenario(scenario)
+        .control(LoopOptions {
+            control_hz: opts.control_hz,
+            t_end: None,
+        })
+        .overrides(PlantOverrides {
+            pulley_radius: Some(opts.pulley_radius),
+            ea_scale: Some(opts.ea_scale),
+            damping_scale: Some(opts.damping_scale),
+            ..PlantOverrides::default()
+        })
+        .build()
+        .map_err(bad)?;
+    let mut assembly = spec.assemble(&ctrl.model)?;
+    validate_on(assembly.plant_mut(), ctrl, opts, &sweep, progress)
+}
+
+/// The controller of a validation: the paper's law on the exact model of `model`, with point
+/// pulleys or its sheaves (of the validation's pulley radius when it sets one).
+fn validation_law(model: &CraneModel, opts: &ValidateOptions) -> Result<Controller, TwinError> {
+    let analytic = model.analytic();
+    Ok(match opts.model {
+        CableGeometry::Point => Controller::new(analytic, Gains::PAPER),
+        CableGeometry::Sheave => {
+            let radii = opts.pulley_radius.map(PulleyRadii::uniform);
+            let sheave = model
+                .sheave(radii)
+                .map_err(|e| TwinError::Model(format!("sheave model of the validation: {e}")))?;
+            Controller::with_sheaves(analytic, sheave, Gains::PAPER)
+        }
+    })
 }
 
 /// Refuse validation options out of range, naming the option.
@@ -557,24 +545,13 @@ impl Observer for Validation<'_> {
 /// keeps the figures.
 fn validate_on(
     plant: &mut dyn Plant,
-    model: &CraneModel,
+    mut ctrl: Controller,
     opts: &ValidateOptions,
     sweep: &Sweep,
     progress: &mut dyn FnMut(f64),
 ) -> Result<ValidateReport, TwinError> {
-    let analytic = model.analytic();
-    let mut ctrl = match opts.model {
-        CableGeometry::Point => Controller::new(analytic, Gains::PAPER),
-        CableGeometry::Sheave => {
-            let radii = opts.pulley_radius.map(PulleyRadii::uniform);
-            let sheave = model
-                .sheave(radii)
-                .map_err(|e| TwinError::Model(format!("sheave model of the validation: {e}")))?;
-            Controller::with_sheaves(analytic, sheave, Gains::PAPER)
-        }
-    };
     let tr = match &ctrl.cables {
-        Cables::Point => analytic.tr,
+        Cables::Point => ctrl.model.tr,
         Cables::Sheave(m) => m.tr,
     };
     let dt = plant.dt();

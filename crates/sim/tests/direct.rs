@@ -6,7 +6,7 @@ use lsms_control::{Controller, Gains};
 use lsms_model::belief::nominal_model;
 use lsms_model::CraneModel;
 use lsms_sim::profile::{twin_options, ProfileKind};
-use lsms_sim::suite::SuiteTest;
+use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::TwinModel;
 use lsms_twin::{step, StepPathCounts, Stepper, Twin, TwinOptions};
 use nalgebra::{Matrix3, Vector3};
