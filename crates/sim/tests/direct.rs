@@ -81,15 +81,18 @@ fn direct_and_rapier_pipelines_agree_step_by_step() {
             "{hz} Hz: {n} steps, max |dtheta_dot| {worst_v:.3e} rad/s, max |dtheta| {worst_q:.3e} rad, \
              probe paths {probe_paths:?}"
         );
-        // The comparison is one of steppers only if each took its own path: the probe steps the
-        // direct one (Rapier's pipeline only where a joint limit comes within reach), every step of
-        // the reference Rapier's pipeline.
+        // The comparison is one of steppers only if each took its own path: every probe step the
+        // direct one (no joint limit comes within reach in this test), every step of the reference
+        // Rapier's pipeline.
         let n = n as u64;
-        assert!(
-            probe_paths.direct > 0,
-            "{hz} Hz: no direct step was compared"
+        assert_eq!(
+            probe_paths,
+            StepPathCounts {
+                direct: n,
+                pipeline: 0
+            },
+            "{hz} Hz: the direct twin's steps"
         );
-        assert_eq!(probe_paths.direct + probe_paths.pipeline, n);
         assert_eq!(
             d.step_paths(),
             StepPathCounts {
@@ -137,11 +140,14 @@ fn a_closed_loop_run_is_the_same_on_both_steppers() {
     };
     let ((a, n, direct_paths), (b, _, pipeline_paths)) =
         (fly(Stepper::Direct), fly(Stepper::RapierPipeline));
-    // Each run took its own path: the direct twin the direct step (Rapier's pipeline only where a
-    // joint limit comes within reach), the other Rapier's pipeline at every step.
-    eprintln!("paths: direct stepper {direct_paths:?}, pipeline stepper {pipeline_paths:?}");
-    assert!(direct_paths.direct > 0, "no direct step was flown");
-    assert_eq!(direct_paths.direct + direct_paths.pipeline, n);
+    // Each run took its own path at every step (no joint limit comes within reach in this test).
+    assert_eq!(
+        direct_paths,
+        StepPathCounts {
+            direct: n,
+            pipeline: 0
+        }
+    );
     assert_eq!(
         pipeline_paths,
         StepPathCounts {
