@@ -84,6 +84,17 @@ impl From<ModelArg> for CableGeometry {
     }
 }
 
+/// The cable model of `--cable`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CableArg {
+    /// Massless elastic cables over the pulleys (the wrap model of lsms_twin::cable).
+    Wrap,
+    /// Chains of rigid beads linked by Rapier rope joints over the pulley colliders.
+    Beads,
+    /// Rapier's soft-body rope over the pulley colliders (kinematic validation only).
+    Rope,
+}
+
 /// Options shared by `suite` and `run`.
 #[derive(clap::Args)]
 pub struct FlyArgs {
@@ -98,7 +109,7 @@ pub struct FlyArgs {
     pub plant: PlantArg,
     /// Cable model of the twin plant: the wrap model, or bead chains over pulley colliders.
     #[arg(long, value_enum, default_value = "wrap")]
-    pub cable: crate::validate::CableArg,
+    pub cable: CableArg,
     /// URDF of the crane (default: the built-in assets/lsms.urdf).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
@@ -309,9 +320,9 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     };
     let plant = match (a.plant, a.cable) {
         (PlantArg::Analytic, _) => PlantKind::Analytic,
-        (PlantArg::Twin, crate::validate::CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
-        (PlantArg::Twin, crate::validate::CableArg::Wrap) => PlantKind::Twin(CableKind::Wrap),
-        (PlantArg::Twin, crate::validate::CableArg::Rope) => {
+        (PlantArg::Twin, CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
+        (PlantArg::Twin, CableArg::Wrap) => PlantKind::Twin(CableKind::Wrap),
+        (PlantArg::Twin, CableArg::Rope) => {
             return Err(Failure(
                 "--cable rope: Rapier's rope chain runs only the kinematic validation \
 (lsms validate --cable rope); fly it with --cable wrap or beads"
@@ -670,6 +681,14 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
         out!("\nFaults and the supervisor:");
         for t in &r.tests {
             print_events(t.test.title(), &t.run.events);
+        }
+    }
+    if r.tests.iter().any(|t| t.run.step_paths.is_some()) {
+        out!("\nPhysics steps by path of the twin's multibody stage (direct / Rapier pipeline):");
+        for t in &r.tests {
+            if let Some(p) = t.run.step_paths {
+                out!("  {:<14} {:>8} / {}", t.test.title(), p.direct, p.pipeline);
+            }
         }
     }
     out!("\nSwitch log (Table IV in time): believed by the controller vs. contact in the plant");

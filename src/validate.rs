@@ -3,6 +3,7 @@
 //! with `--cable beads`, move the crane along the same sweep as prescribed motion and compare the
 //! bead chains' narrow-phase contact with the wrap model's (issue 15).
 
+use crate::fly::CableArg;
 use lsms_control::Pulley;
 use lsms_twin::beads::BeadOptions;
 use lsms_sim::validate::{
@@ -77,16 +78,6 @@ pub const MIN_SPOOL_TENSION: f64 = 1.0;
 /// Most `--beads` of the longer cable (lsms_twin::beads refuses more).
 pub const MAX_BEADS: usize = 10_000;
 
-/// The cable model of `--cable`.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CableArg {
-    /// Massless elastic cables over the pulleys (the wrap model of lsms_twin::cable).
-    Wrap,
-    /// Chains of rigid beads linked by Rapier rope joints over the pulley colliders.
-    Beads,
-    /// Rapier's soft-body rope over the pulley colliders (kinematic validation only).
-    Rope,
-}
 
 fn opt(v: Option<f64>) -> String {
     v.map_or("-".to_string(), |x| format!("{x:>+11.5}"))

@@ -280,3 +280,44 @@ pub fn csv(rows: &[RunRow]) -> String {
     }
     s
 }
+
+impl RunRow {
+    /// Every column of the row with its name ([`columns`]), in the table's order, as
+    /// the table prints it (`null` for a value the run has not).
+    pub fn named_values(&self) -> Vec<(String, serde_json::Value)> {
+        let fixed = [
+            serde_json::Value::from(self.run),
+            self.twin_seed.into(),
+            self.error.clone().into(),
+            self.slack_steps.into(),
+            self.theorem1_met.into(),
+            self.theorem2_met.into(),
+            self.inside_bound.into(),
+        ];
+        let values = fixed.into_iter().chain(
+            self.values
+                .iter()
+                .map(|&v| serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)),
+        );
+        columns()
+            .into_iter()
+            .map(|c| c.0)
+            .zip(values)
+            .collect()
+    }
+
+}
+
+impl serde::Serialize for RunRow {
+    /// The row as one object of its columns by name, in the table's order.
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let cols = self.named_values();
+        let mut m = s.serialize_map(Some(cols.len()))?;
+        for (k, v) in &cols {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+

@@ -118,6 +118,25 @@ impl From<&Switch> for SwitchSummary {
     }
 }
 
+/// How many physics steps of a run took each path of the twin's multibody stage: the direct
+/// joint-space step, and Rapier's pipeline (a joint limit within reach, or `--stepper pipeline`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepPathSummary {
+    /// Steps taken by the direct step.
+    pub direct: u64,
+    /// Steps taken by Rapier's pipeline.
+    pub pipeline: u64,
+}
+
+impl From<lsms_twin::StepPathCounts> for StepPathSummary {
+    fn from(c: lsms_twin::StepPathCounts) -> Self {
+        StepPathSummary {
+            direct: c.direct,
+            pipeline: c.pipeline,
+        }
+    }
+}
+
 /// Theorems 1–2 (Eq. 38, 41) of one test: the ultimate bounds next to the measured maxima (deg).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TheoremSummary {
@@ -161,6 +180,9 @@ pub struct TestSummary {
     /// Theorems 1–2, when the law is the paper's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theorems: Option<TheoremSummary>,
+    /// The physics steps of each path of the twin's multibody stage (the twin with wrap cables).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_paths: Option<StepPathSummary>,
 }
 
 impl From<&TestReport> for TestSummary {
@@ -175,6 +197,7 @@ impl From<&TestReport> for TestSummary {
                 .collect(),
             events: events(&t.run.events),
             theorems: t.theorems.as_ref().map(TheoremSummary::from),
+            step_paths: t.run.step_paths.map(StepPathSummary::from),
         }
     }
 }
@@ -251,6 +274,9 @@ pub struct RunSummary {
     pub control_hz: f64,
     /// Physics rate of the plant (Hz).
     pub physics_hz: f64,
+    /// The physics steps of each path of the twin's multibody stage (the twin with wrap cables).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_paths: Option<StepPathSummary>,
 }
 
 impl RunSummary {
@@ -262,6 +288,7 @@ impl RunSummary {
             events: events(&flight.run.events),
             control_hz: flight.control_hz,
             physics_hz: flight.physics_hz,
+            step_paths: flight.run.step_paths.map(StepPathSummary::from),
         }
     }
 }

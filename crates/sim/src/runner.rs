@@ -4,7 +4,7 @@
 use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
 use crate::reference::Reference;
 use crate::supervisor::{Detection, Supervise};
-use lsms_twin::twin::{Twin, TwinError, TwinModel, TwinOptions, TwinState};
+use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions, TwinState};
 use lsms_model::CraneModel;
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::{
@@ -105,6 +105,11 @@ pub trait Plant {
     }
     /// The speeds (rad/s) at which the plant's motors saturate, if they do.
     fn motor_speed_limits(&self) -> Option<[f64; 3]> {
+        None
+    }
+    /// How many steps so far took each path of the twin's multibody stage (the direct joint-space
+    /// step, Rapier's pipeline); `None` for a plant without that stage.
+    fn step_paths(&self) -> Option<StepPathCounts> {
         None
     }
 }
@@ -448,6 +453,8 @@ pub struct Run {
     pub error: Option<RunError>,
     /// Faults injected and the supervisor's detections, in time order.
     pub events: Vec<LoopEvent>,
+    /// The steps of each path of the twin's multibody stage over the run, where the plant has it.
+    pub step_paths: Option<StepPathCounts>,
 }
 
 impl Run {
@@ -553,12 +560,14 @@ pub fn fly_guarded(
                 ticks: n_ticks,
             }),
             events: Vec::new(),
+            step_paths: None,
         };
     }
     let n_steps = steps as usize;
     let mut ticks = Vec::with_capacity(n_steps / sub + 1);
     let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS + MAX_SATURATIONS);
     let limits = plant.motor_speed_limits();
+    let start_paths = plant.step_paths();
     let mut saturated = [false; 3];
     let mut omega_c = [0.0; 3];
     let mut tick_t = t0;
@@ -571,6 +580,7 @@ pub fn fly_guarded(
                         ticks,
                         error: Some(RunError::Plant { t: tick_t, source }),
                         events,
+                        step_paths: paths_since(&*plant, start_paths),
                     };
                 }
                 let e = LoopEvent::FaultInjected {
@@ -616,6 +626,7 @@ pub fn fly_guarded(
                 ticks,
                 error: Some(RunError::Plant { t: tick_t, source }),
                 events,
+                step_paths: paths_since(&*plant, start_paths),
             };
         }
         observer.step(&*plant);
@@ -624,7 +635,17 @@ pub fn fly_guarded(
         ticks,
         error: None,
         events,
+        step_paths: paths_since(&*plant, start_paths),
     }
+}
+
+/// The plant's step-path counts since `start` (the counts when the run began).
+fn paths_since(plant: &dyn Plant, start: Option<StepPathCounts>) -> Option<StepPathCounts> {
+    let (now, start) = (plant.step_paths()?, start?);
+    Some(StepPathCounts {
+        direct: now.direct - start.direct,
+        pipeline: now.pipeline - start.pipeline,
+    })
 }
 
 /// Keep `e` in the run's event log if its capacity (sized before the loop) allows: no allocation.
@@ -846,6 +867,9 @@ impl Plant for TwinPlant {
     }
     fn motor_speed_limits(&self) -> Option<[f64; 3]> {
         self.twin.motor_speed_limits()
+    }
+    fn step_paths(&self) -> Option<StepPathCounts> {
+        Some(self.twin.step_paths())
     }
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(self.twin.step(omega_c)?)
