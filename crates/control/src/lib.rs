@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod ids;
 pub mod law;
 pub mod model;
+pub mod planar;
 pub mod sheave;
 pub mod statics;
 pub mod transitions;
