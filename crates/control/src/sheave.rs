@@ -20,11 +20,13 @@
 //! - **Spans.** Between consecutive nodes the straight span is the line tangent to both with each
 //!   centre at signed distance s·r from it (outer tangent for equal sides, crossed for opposite);
 //!   a wrapped pulley adds the arc r·w, w = s·atan2(u_in × u_out, u_in · u_out) the angle the travel
-//!   direction turns on it (branch (−π, π] for D, H, I; (−π/2, 3π/2] for F, as in the twin).
+//!   direction turns on it (branch (−π, π] for D, H, I; (−π/2, 3π/2] for F, as in the twin). Spans,
+//!   clearances and wraps are those of [`crate::planar`], the kernel of the twin's wrap solver.
 //! - **Configuration from the geometry.** A span that would cut into a pulley rests on it: cable A
-//!   is in (b) iff D cuts into the span A → E (clearance σ_D < r_D, σ the twin's clearance); cable B
-//!   is in (a) unless I cuts into the span F → J, then in (b) unless H cuts into the span F → I,
-//!   then in (c). No stored angle is compared; the transition angles are where a clearance is zero.
+//!   is in (b) iff D cuts into the span A → E (clearance σ_D < r_D, [`crate::planar::clearance`]);
+//!   cable B is in (a) unless I cuts into the span F → J, then in (b) unless H cuts into the span
+//!   F → I, then in (c). No stored angle is compared; the transition angles are where a clearance
+//!   is zero.
 //! - **Rates.** Moving a joint rotates every node beyond it rigidly; the tangent points slide, but
 //!   the length is stationary in them (arc + span), and the arcs' radius terms cancel pulley by
 //!   pulley. So ∂ℓ/∂θ is the moment about the joint axis of the span that crosses the joint:
@@ -43,13 +45,13 @@ use crate::envelope::SafeEnvelope;
 use crate::geometry::{Actuation, CranePoints, Geometry, StructuralParams, Vec3};
 use crate::ids::{Joint, Point, Pulley};
 use crate::model::CableState;
+use crate::planar::{clearance, cross, perp, wrap_always, wrap_optional, Circle, Span};
 use crate::transitions::{wrap_pi, Spreader, Transitions};
-use nalgebra::Vector2;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::TAU;
 use std::ops::Index;
 
 /// A vector in the crane's plane (m), f64: the 2D coordinates of the module doc (Eq. 1's plane).
-pub type Vec2 = Vector2<f64>;
+pub use crate::planar::Vec2;
 
 /// Pulley radii r_D, r_F, r_H, r_I (m) of the finite-radius Tables I–II; 0 is the paper's point pulley.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -212,41 +214,6 @@ pub enum SheaveError {
     },
 }
 
-/// A circle of the plane: centre, radius, side (points are circles of radius 0 and side +1).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Circle {
-    c: Vec2,
-    r: f64,
-    s: f64,
-}
-
-impl Circle {
-    const fn point(c: Vec2) -> Self {
-        Circle { c, r: 0.0, s: 1.0 }
-    }
-}
-
-/// A straight tangent span: start a, end b, unit travel direction d, length len.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Span {
-    a: Vec2,
-    b: Vec2,
-    d: Vec2,
-    len: f64,
-}
-
-/// perp(x, y) = (−y, x), the vector turned by +90°.
-#[inline]
-fn perp(v: &Vec2) -> Vec2 {
-    Vec2::new(-v.y, v.x)
-}
-
-/// The plane cross product a × b = a.x b.y − a.y b.x.
-#[inline]
-fn cross(a: &Vec2, b: &Vec2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
 /// R(θ) v for (sin θ, cos θ).
 #[inline]
 fn rot(sc: (f64, f64), v: &Vec2) -> Vec2 {
@@ -259,78 +226,6 @@ fn rot(sc: (f64, f64), v: &Vec2) -> Vec2 {
 fn rot_back(sc: (f64, f64), v: &Vec2) -> Vec2 {
     let (s, c) = sc;
     Vec2::new(c * v.x + s * v.y, -s * v.x + c * v.y)
-}
-
-/// The span leaving circle `a` and reaching circle `b`, each centre at its signed offset s·r:
-/// with D = c_b − c_a, L = |D|, Δ = s_b r_b − s_a r_a, the direction is cos α D̂ + sin α perp(D̂),
-/// sin α = −Δ/L, and the length √(L² − Δ²) (clamped at 0 where no tangent exists).
-#[inline]
-fn tangent(a: &Circle, b: &Circle) -> Span {
-    let dv = b.c - a.c;
-    let l = dv.norm();
-    if l == 0.0 {
-        return Span {
-            a: a.c,
-            b: b.c,
-            d: Vec2::zeros(),
-            len: 0.0,
-        };
-    }
-    let delta = b.s * b.r - a.s * a.r;
-    let h = if delta == 0.0 {
-        l
-    } else {
-        ((l - delta) * (l + delta)).max(0.0).sqrt()
-    };
-    let inv = 1.0 / l;
-    let dhat = dv * inv;
-    let d = dhat * (h * inv) + perp(&dhat) * (-delta * inv);
-    let pd = perp(&d);
-    Span {
-        a: a.c - pd * (a.s * a.r),
-        b: b.c - pd * (b.s * b.r),
-        d,
-        len: h,
-    }
-}
-
-/// The twin's clearance σ − r of circle `c` from `span`: the signed distance of the centre from the
-/// span toward the side it belongs on where it projects inside the span, the distance to the
-/// nearest end otherwise; < 0 iff the span cuts into the pulley.
-#[inline]
-fn clearance(span: &Span, c: &Circle) -> f64 {
-    let w = c.c - span.a;
-    let t = w.dot(&span.d);
-    let sigma = if t <= 0.0 {
-        w.norm()
-    } else if t >= span.len {
-        (c.c - span.b).norm()
-    } else {
-        c.s * cross(&span.d, &w)
-    };
-    sigma - c.r
-}
-
-/// Wrap angle on an optional pulley (D, H, I), branch (−π, π].
-#[inline]
-fn wrap_optional(s: f64, din: &Vec2, dout: &Vec2) -> f64 {
-    let w = s * cross(din, dout).atan2(din.dot(dout));
-    if w <= -PI {
-        PI
-    } else {
-        w
-    }
-}
-
-/// Wrap angle on the always-wrapped pulley F, branch (−π/2, 3π/2].
-#[inline]
-fn wrap_always(s: f64, din: &Vec2, dout: &Vec2) -> f64 {
-    let w = s * cross(din, dout).atan2(din.dot(dout));
-    if w <= -FRAC_PI_2 {
-        w + TAU
-    } else {
-        w
-    }
 }
 
 /// The crane's plane geometry of the model: nodes in their link's plane coordinates, the fixed spans.
@@ -560,9 +455,9 @@ impl Plane {
                 radii: radii.h + radii.i,
             });
         }
-        let de = tangent(&dc, &Circle::point(e));
-        let hi = tangent(&hc, &ic);
-        let ij = tangent(&ic, &Circle::point(j));
+        let de = Span::tangent(&dc, &Circle::point(e));
+        let hi = Span::tangent(&hc, &ic);
+        let ij = Span::tangent(&ic, &Circle::point(j));
         Ok(Plane {
             a0,
             b0,
@@ -584,7 +479,7 @@ impl Plane {
     #[inline]
     fn cable_a(&self, sc1: (f64, f64), config: Option<CableAConfig>) -> SheaveCableA {
         let a1 = rot_back(sc1, &self.a0);
-        let ae = tangent(&Circle::point(a1), &Circle::point(self.e));
+        let ae = Span::tangent(&Circle::point(a1), &Circle::point(self.e));
         let clearance_d = clearance(&ae, &self.d);
         let config = config.unwrap_or(if clearance_d >= 0.0 {
             CableAConfig::A
@@ -601,7 +496,7 @@ impl Plane {
                 dl_dtheta1: cross(&a1, &ae.d),
             },
             CableAConfig::B => {
-                let ad = tangent(&Circle::point(a1), &self.d);
+                let ad = Span::tangent(&Circle::point(a1), &self.d);
                 let w = wrap_optional(self.d.s, &ad.d, &self.de.d);
                 SheaveCableA {
                     config,
@@ -624,14 +519,14 @@ impl Plane {
         config: Option<CableBConfig>,
     ) -> SheaveCableB {
         let b1 = rot_back(sc1, &self.b0);
-        let bf = tangent(&Circle::point(b1), &self.f);
+        let bf = Span::tangent(&Circle::point(b1), &self.f);
         let f2 = Circle {
             c: rot_back(sc2, &self.fg),
             ..self.f
         };
-        let fj = tangent(&f2, &Circle::point(self.j));
+        let fj = Span::tangent(&f2, &Circle::point(self.j));
         let clearance_i = clearance(&fj, &self.i);
-        let fi = tangent(&f2, &self.i);
+        let fi = Span::tangent(&f2, &self.i);
         let clearance_h = clearance(&fi, &self.h);
         let config = config.unwrap_or(if clearance_i >= 0.0 {
             CableBConfig::A
@@ -647,7 +542,7 @@ impl Plane {
                 (fi, self.i.r * wi + self.ij.len, 0.0, wi)
             }
             CableBConfig::C => {
-                let fh = tangent(&f2, &self.h);
+                let fh = Span::tangent(&f2, &self.h);
                 let wh = wrap_optional(self.h.s, &fh.d, &self.hi.d);
                 let wi = self.wrap_i_c;
                 let rest = self.h.r * wh + self.hi.len + self.i.r * wi + self.ij.len;
