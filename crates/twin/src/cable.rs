@@ -11,7 +11,9 @@
 //! `n`; every input point is projected orthogonally onto that plane. In-plane
 //! 2D coordinates `(x, y)` use an orthonormal basis `e1, e2` with
 //! `e1 × e2 = n`, so the 2D cross product `a × b = a.x b.y − a.y b.x` equals
-//! `(A × B)·n` in 3D ("left" = positive, seen looking against `n`).
+//! `(A × B)·n` in 3D ("left" = positive, seen looking against `n`). The plane
+//! geometry below (circles, tangent spans, clearance, wrap angles) is the
+//! planar kernel `lsms_control::planar`, shared with the sheave model.
 //!
 //! * **Side.** `side = +1` means the pulley centre lies to the LEFT of the
 //!   travel direction (start → end) of the cable where it touches the pulley;
@@ -65,13 +67,11 @@
 //!   the warm start decides (hysteresis). Arcs are not tested against other
 //!   pulleys, only straight spans.
 
-use core::f64::consts::{FRAC_PI_2, PI};
 use core::fmt;
 
+use lsms_control::planar::{self, clearance_sigma, Circle, Span};
 use nalgebra::{Vector2, Vector3};
-use parry3d_f64::math::Vector as ParryVector;
-use parry3d_f64::query::PointQueryWithLocation;
-use parry3d_f64::shape::{Cylinder, Segment, SegmentPointLocation};
+use parry3d_f64::shape::Cylinder;
 
 /// Maximum number of pulleys in one cable routing list.
 pub const MAX_PULLEYS: usize = 4;
@@ -88,8 +88,9 @@ pub const CLEARANCE_TOL: f64 = 1e-10;
 /// Largest accepted coordinate / radius magnitude (m); beyond it squared distances could overflow.
 const MAX_COORD: f64 = 1e100;
 
-/// Geometric tolerance (m) for "anchor inside pulley", "pulleys overlap" and tangent existence.
-const GEOM_TOL: f64 = 1e-12;
+/// Geometric tolerance (m) for "anchor inside pulley", "pulleys overlap" and tangent existence
+/// (the planar kernel's, [`planar::GEOM_TOL`], which [`Span::tangent`] applies).
+const GEOM_TOL: f64 = planar::GEOM_TOL;
 
 type V2 = Vector2<f64>;
 type V3 = Vector3<f64>;
@@ -530,106 +531,6 @@ pub fn solve_path(
     Ok(())
 }
 
-/// A circle in plane coordinates: centre, radius and side (anchors have radius 0).
-#[derive(Clone, Copy, Debug)]
-struct Circle {
-    c: V2,
-    r: f64,
-    s: f64,
-}
-
-impl Circle {
-    /// Signed offset `s·r` of the centre from a tangent line (left positive).
-    fn offset(&self) -> f64 {
-        self.s * self.r
-    }
-}
-
-/// Rotates a plane vector by +90°: `perp(x, y) = (−y, x)`.
-#[inline]
-fn perp(v: &V2) -> V2 {
-    V2::new(-v.y, v.x)
-}
-
-/// Plane cross product `a × b = a.x b.y − a.y b.x` (the `n` component of the 3D cross product).
-#[inline]
-fn cross(a: &V2, b: &V2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
-/// Straight tangent span from circle A to circle B.
-#[derive(Clone, Copy, Debug)]
-struct Span {
-    /// Exit tangent point on A (start of the span).
-    a: V2,
-    /// Entry tangent point on B (end of the span).
-    b: V2,
-    /// Unit travel direction (zero for a zero-length span between coincident point circles).
-    d: V2,
-    /// Span length.
-    len: f64,
-    /// Whether the tangent exists (the circles do not overlap improperly).
-    exists: bool,
-}
-
-impl Span {
-    /// The entries of [`Candidate::spans`] past the last span: all bits zero, so that an empty
-    /// candidate is set up by zeroing memory rather than by copying a constant.
-    const UNUSED: Span = Span {
-        a: V2::new(0.0, 0.0),
-        b: V2::new(0.0, 0.0),
-        d: V2::new(0.0, 0.0),
-        len: 0.0,
-        exists: false,
-    };
-
-    /// The tangent span leaving A and arriving at B with the prescribed sides.
-    ///
-    /// With `D = c_B − c_A`, `L = |D|` and `Δ = s_B r_B − s_A r_A`, the direction
-    /// `d = cos α D̂ + sin α perp(D̂)` with `sin α = −Δ/L` satisfies
-    /// `cross(d, D) = Δ`, i.e. both centres sit at their signed offsets from the
-    /// line; the span length is `h = √(L² − Δ²)`, so `d = (h D − Δ perp(D)) / L²`
-    /// (one square root and one division on the direction's path; a proper tangent, h² > 0, exists).
-    fn tangent(a: &Circle, b: &Circle) -> Span {
-        let dv = b.c - a.c;
-        let l2 = dv.norm_squared();
-        let delta = b.offset() - a.offset();
-        if l2 <= GEOM_TOL * GEOM_TOL {
-            // Coincident centres: only a degenerate zero-length span.
-            return Span {
-                a: a.c,
-                b: b.c,
-                d: V2::zeros(),
-                len: 0.0,
-                exists: delta.abs() <= GEOM_TOL,
-            };
-        }
-        let h2 = l2 - delta * delta;
-        let (d, h, exists) = if h2 > 0.0 {
-            // |Δ| < L: the tangent exists.
-            let h = h2.sqrt();
-            ((dv * h - perp(&dv) * delta) * (1.0 / l2), h, true)
-        } else {
-            // |Δ| ≥ L: no proper tangent (unless |Δ| = L within the tolerance); the limiting
-            // direction sin α = ∓1.
-            let l = l2.sqrt();
-            (
-                perp(&dv) * (-delta.signum() / l),
-                0.0,
-                delta.abs() - l <= GEOM_TOL,
-            )
-        };
-        let pd = perp(&d);
-        Span {
-            a: a.c - pd * a.offset(),
-            b: b.c - pd * b.offset(),
-            d,
-            len: h,
-            exists,
-        }
-    }
-}
-
 /// One evaluated candidate contact set.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {
@@ -767,11 +668,7 @@ impl Problem {
             e2,
             start: V2::zeros(),
             end: to2(end),
-            circles: [Circle {
-                c: V2::zeros(),
-                r: 0.0,
-                s: 1.0,
-            }; MAX_PULLEYS],
+            circles: [Circle::point(V2::zeros()); MAX_PULLEYS],
             n: pulleys.len(),
             always_mask: 0,
             out_of_plane: (end - origin).dot(nhat).abs(),
@@ -780,11 +677,7 @@ impl Problem {
             problem.out_of_plane = problem
                 .out_of_plane
                 .max((p.centre - origin).dot(nhat).abs());
-            problem.circles[i] = Circle {
-                c: to2(&p.centre),
-                r: p.radius,
-                s: p.side,
-            };
+            problem.circles[i] = Circle::new(to2(&p.centre), p.radius, p.side);
             if p.always {
                 problem.always_mask |= 1 << i;
             }
@@ -849,11 +742,7 @@ impl Problem {
                 cand.nw += 1;
             }
         }
-        let anchor_end = Circle {
-            c: self.end,
-            r: 0.0,
-            s: 1.0,
-        };
+        let anchor_end = Circle::point(self.end);
 
         // The spans node to node (start, the wrapped pulleys, end), and each wrapped pulley's wrap
         // angle from the spans either side of it as soon as both are known.
@@ -862,11 +751,7 @@ impl Problem {
         let mut length = 0.0f64;
         cand.wrap = [0.0; MAX_PULLEYS];
         cand.clearance = [0.0; MAX_PULLEYS];
-        let mut from = Circle {
-            c: self.start,
-            r: 0.0,
-            s: 1.0,
-        };
+        let mut from = Circle::point(self.start);
         for j in 0..=cand.nw {
             let to = if j < cand.nw {
                 self.circles[cand.wrapped[j]]
@@ -884,20 +769,9 @@ impl Problem {
                 // `from` is the wrapped pulley between span j − 1 and span j.
                 let i = cand.wrapped[j - 1];
                 let din = cand.spans[j - 1].d;
-                let raw = from.s * atan2(cross(&din, &span.d), din.dot(&span.d));
                 let always = self.always_mask & (1 << i) != 0;
-                let wrap = if always {
-                    // Threaded pulley: branch (−π/2, 3π/2] keeps large wraps (cable reversal) continuous.
-                    if raw <= -FRAC_PI_2 {
-                        raw + 2.0 * PI
-                    } else {
-                        raw
-                    }
-                } else if raw <= -PI {
-                    PI
-                } else {
-                    raw
-                };
+                // Threaded pulley: branch (−π/2, 3π/2] keeps large wraps (cable reversal) continuous.
+                let wrap = planar::wrap_angle(from.s, &din, &span.d, always);
                 if !always && wrap < -WRAP_TOL {
                     violations += 1;
                     violation += -wrap;
@@ -996,53 +870,6 @@ fn plane_basis(n: &V3) -> (V3, V3) {
     )
 }
 
-/// Clearance σ of circle `c` from `span` (see module docs) and the span point closest to its centre.
-///
-/// The closest point comes from a parry segment projection; inside the span σ is
-/// the signed distance toward the side where the centre belongs, outside it the
-/// distance to the nearest endpoint.
-fn clearance_sigma(span: &Span, c: &Circle) -> (f64, V2) {
-    let seg = Segment::new(
-        ParryVector::new(span.a.x, span.a.y, 0.0),
-        ParryVector::new(span.b.x, span.b.y, 0.0),
-    );
-    let (proj, loc) =
-        seg.project_local_point_and_get_location(ParryVector::new(c.c.x, c.c.y, 0.0), true);
-    let closest = V2::new(proj.point.x, proj.point.y);
-    let sigma = match loc {
-        SegmentPointLocation::OnEdge(_) => c.s * cross(&span.d, &(c.c - span.a)),
-        SegmentPointLocation::OnVertex(_) => (c.c - closest).norm(),
-    };
-    (sigma, closest)
-}
-
-/// The angle of (x, y) in (−π, π], as `f64::atan2`, from `atan` of the ratio of the smaller to the
-/// larger component (within 1 ulp of `atan2` over the circle, `atan2_matches_the_library`; about
-/// 60 % of its time here, and a wrap angle per wrapped pulley is taken every step).
-#[inline]
-fn atan2(y: f64, x: f64) -> f64 {
-    if !(x.is_finite() && y.is_finite()) || (x == 0.0 && y == 0.0) {
-        return y.atan2(x);
-    }
-    if x.abs() >= y.abs() {
-        let a = (y / x).atan();
-        if x > 0.0 {
-            a
-        } else if y.is_sign_negative() {
-            a - PI
-        } else {
-            a + PI
-        }
-    } else {
-        let a = (x / y).atan();
-        if y > 0.0 {
-            FRAC_PI_2 - a
-        } else {
-            -FRAC_PI_2 - a
-        }
-    }
-}
-
 /// Whether all components are finite and at most [`MAX_COORD`] in magnitude (a NaN or an infinity
 /// fails the comparison).
 #[inline]
@@ -1053,47 +880,11 @@ fn is_finite3(v: &V3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn atan2_matches_the_library() {
-        // Unit vectors all round the circle (as the wrap angle sees them), scaled ones, the axes
-        // and signed zeros: within 2 ulp of the angle.
-        let mut worst: f64 = 0.0;
-        for k in 0..200_001 {
-            let t = -PI + 2.0 * PI * k as f64 / 200_000.0;
-            for scale in [1.0, 1e-9, 3.7e6] {
-                let (y, x) = (t.sin() * scale, t.cos() * scale);
-                let (lib, ours) = (y.atan2(x), atan2(y, x));
-                let err = (lib - ours).abs() / (f64::EPSILON * lib.abs().max(f64::MIN_POSITIVE));
-                worst = worst.max(err);
-            }
-        }
-        assert!(worst <= 2.0, "worst {worst} ulp");
-        for (y, x) in [
-            (0.0, 1.0),
-            (-0.0, 1.0),
-            (0.0, -1.0),
-            (-0.0, -1.0),
-            (1.0, 0.0),
-            (-1.0, 0.0),
-            (1.0, 1.0),
-            (-1.0, -1.0),
-            (0.0, 0.0),
-            (-0.0, -0.0),
-        ] {
-            let (lib, ours) = (f64::atan2(y, x), atan2(y, x));
-            assert!(
-                (lib - ours).abs() <= 4.0 * f64::EPSILON,
-                "({y}, {x}): {lib} vs {ours}"
-            );
-            assert_eq!(
-                lib.is_sign_negative(),
-                ours.is_sign_negative(),
-                "({y}, {x})"
-            );
-        }
-        assert!(atan2(f64::NAN, 1.0).is_nan());
-    }
+    use core::f64::consts::PI;
+    use lsms_control::planar::{cross, perp};
+    use parry3d_f64::math::Vector as ParryVector;
+    use parry3d_f64::query::PointQueryWithLocation;
+    use parry3d_f64::shape::{Segment, SegmentPointLocation};
 
     /// Deterministic splitmix64 generator for reproducible random configurations.
     struct Rng(u64);
@@ -1209,6 +1000,58 @@ mod tests {
                 pulley.side * d.cross(&(pulley.centre - p)).dot(&n.normalize())
             }
             SegmentPointLocation::OnVertex(_) => (pulley.centre - closest).norm(),
+        }
+    }
+
+    /// The solver's clearance before the planar kernel: parry's projection of the centre onto the
+    /// span (z = 0), σ the signed distance inside, the distance to the nearest end outside.
+    fn clearance_sigma_parry(span: &Span, c: &Circle) -> (f64, V2) {
+        let seg = Segment::new(
+            ParryVector::new(span.a.x, span.a.y, 0.0),
+            ParryVector::new(span.b.x, span.b.y, 0.0),
+        );
+        let (proj, loc) =
+            seg.project_local_point_and_get_location(ParryVector::new(c.c.x, c.c.y, 0.0), true);
+        let closest = V2::new(proj.point.x, proj.point.y);
+        let sigma = match loc {
+            SegmentPointLocation::OnEdge(_) => c.s * cross(&span.d, &(c.c - span.a)),
+            SegmentPointLocation::OnVertex(_) => (c.c - closest).norm(),
+        };
+        (sigma, closest)
+    }
+
+    /// The kernel's clearance is parry's segment projection bit for bit (σ and closest point), on
+    /// random spans and centres, centres near the ends (where the region changes) and zero spans.
+    #[test]
+    fn kernel_clearance_is_parry_projection_bit_for_bit() {
+        let mut rng = Rng(0x5EED_C1EA);
+        let bits = |(s, p): (f64, V2)| (s.to_bits(), p.x.to_bits(), p.y.to_bits());
+        for k in 0..200_000 {
+            let circle = |rng: &mut Rng, scale: f64| {
+                Circle::new(
+                    V2::new(rng.uniform(-scale, scale), rng.uniform(-scale, scale)),
+                    rng.uniform(0.0, 0.1 * scale),
+                    rng.sign(),
+                )
+            };
+            let scale = [1.0, 1e-6, 1e3][k % 3];
+            let (a, b) = (circle(&mut rng, scale), circle(&mut rng, scale));
+            let span = if k % 97 == 0 {
+                Span::tangent(&a, &a)
+            } else {
+                Span::tangent(&a, &b)
+            };
+            let mut c = circle(&mut rng, scale);
+            if k % 5 == 1 {
+                // Just beside an end, across the line of the end's Voronoi boundary.
+                let end = if k % 2 == 0 { span.a } else { span.b };
+                c.c = end + perp(&span.d) * rng.uniform(-scale, scale) + span.d * (1e-16 * scale);
+            }
+            assert_eq!(
+                bits(clearance_sigma(&span, &c)),
+                bits(clearance_sigma_parry(&span, &c)),
+                "{span:?} {c:?}"
+            );
         }
     }
 
