@@ -5,9 +5,9 @@
 //! ≤ 3.4 ms per step).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use lsms_model::{default_urdf_path, CraneModel};
 use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_twin::twin::TwinOptions;
-use lsms_model::{default_urdf_path, CraneModel};
 use std::hint::black_box;
 
 fn step(c: &mut Criterion) {

@@ -4,10 +4,10 @@
 //! 2 threads over 8 such runs (runs per minute = 8 × 60 / median seconds).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use lsms_montecarlo::{run_many, Dispersions, Study, StudyReference};
-use lsms_sim::runner::TwinPlant;
-use lsms_sim::reference::SuiteTest;
 use lsms_model::{default_urdf_path, CraneModel};
+use lsms_montecarlo::{run_many, Dispersions, Study, StudyReference};
+use lsms_sim::reference::SuiteTest;
+use lsms_sim::runner::TwinPlant;
 use lsms_twin::TwinOptions;
 use std::hint::black_box;
 

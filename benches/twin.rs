@@ -7,9 +7,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use lsms_control::{Controller, Gains};
-use lsms_twin::twin::{Twin, TwinModel, TwinOptions};
-use lsms_sim::validate::QUASI_STATIC_HZ;
 use lsms_model::{default_urdf_path, CraneModel};
+use lsms_sim::validate::QUASI_STATIC_HZ;
+use lsms_twin::twin::{Twin, TwinModel, TwinOptions};
 use lsms_twin::Stepper;
 use std::hint::black_box;
 

@@ -5,8 +5,8 @@
 //! cargo run --release --example bead_studies -- n|solver|substep
 //! ```
 
-use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_model::CraneModel;
+use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {

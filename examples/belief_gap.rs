@@ -8,11 +8,11 @@
 
 use lsms_control::{Cable, Gains};
 use lsms_model::belief::{CableGeometry, HARDWARE_EPSILON};
+use lsms_model::CraneModel;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::switches;
 use lsms_sim::spec::{Belief, ReferenceSpec, RunSpec};
 use std::sync::Arc;
-use lsms_sim::reference::SuiteTest;
-use lsms_model::CraneModel;
 
 /// The largest |θ_believed − θ_contact| (deg) over the switches of `cable`, pairing each contact
 /// change with the nearest believed change of the same kind.
@@ -45,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let spec = RunSpec::builder(Arc::clone(&crane), reference)
                     .belief(belief.clone())
                     .build()?;
-                let mut ctl = belief.controller().clone();
+                let mut ctl = *belief.controller();
                 let run = spec.fly(&mut ctl, &mut ())?.run;
                 if let Some(e) = run.error {
                     return Err(e.into());

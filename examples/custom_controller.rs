@@ -12,11 +12,11 @@
 
 use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains, Readings};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_model::CraneModel;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{error_stats, ErrorStats, LoopOptions};
 use lsms_sim::spec::{ReferenceSpec, RunSpec};
-use lsms_sim::reference::SuiteTest;
 use std::sync::Arc;
-use lsms_model::CraneModel;
 
 /// Joint-space PD through the cable Jacobian of the analytic model.
 struct JacobianPd {

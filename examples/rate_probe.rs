@@ -10,10 +10,10 @@
 
 use lsms_control::Gains;
 use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
-use lsms_sim::profile::{twin_options, ProfileKind};
-use lsms_sim::runner::{error_stats, fly, LoopOptions, TwinPlant};
-use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
+use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::reference::SuiteTest;
+use lsms_sim::runner::{error_stats, fly, LoopOptions, TwinPlant};
 use lsms_twin::{MotorModel, SensorModel, SpeedError, TwinOptions};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -3,11 +3,11 @@
 //! `cargo run --release --example record_all_joints -- [OUT.rrd] [TIME_SCALE]`
 //! (defaults: `target/all_joints.rrd`, 1.0); then `rerun target/all_joints.rrd`.
 use lsms_control::{Controller, Gains};
+use lsms_model::CraneModel;
 use lsms_record::figures::write_suite_figure;
 use lsms_record::{RecordOptions, Session};
-use lsms_sim::runner::{fly, AnalyticPlant, LoopOptions};
 use lsms_sim::reference::SuiteTest;
-use lsms_model::CraneModel;
+use lsms_sim::runner::{fly, AnalyticPlant, LoopOptions};
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -9,8 +9,8 @@
 //! ```
 
 use lsms_control::{Controller, Gains};
-use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
 use lsms_model::CraneModel;
+use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
 use lsms_twin::Stepper;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -8,14 +8,16 @@ use lsms_model::{default_urdf_path, CraneModel};
 use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_sim::faults::ScheduledFault;
 use lsms_sim::profile::{ProfileKind, THEOREM_MU};
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::report::{RunSummary, SuiteSummary};
-use lsms_sim::runner::{error_stats, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick};
+use lsms_sim::runner::{
+    error_stats, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
+};
 use lsms_sim::spec::{
-    Belief, CableKind, Flight, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
-    MAX_GRAVITY, MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
+    Belief, CableKind, Flight, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError, MAX_GRAVITY,
+    MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
 };
 use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport};
-use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -179,7 +181,10 @@ impl ScenarioArgs {
             let n = lsms_control::short_num;
             Failure(match e {
                 SpecError::Payload(v) => {
-                    format!("--payload {} must be a mass in [0, {MAX_PAYLOAD_KG}] kg", n(v))
+                    format!(
+                        "--payload {} must be a mass in [0, {MAX_PAYLOAD_KG}] kg",
+                        n(v)
+                    )
                 }
                 SpecError::Gravity(_) => format!(
                     "--gravity {}: expected lunar, mars, earth or m/s² in [0, {MAX_GRAVITY}]",
@@ -524,7 +529,7 @@ fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Fli
     if let Some(ses) = session {
         hooks.recorder = Some(ses.recorder(label, model)?);
     }
-    let mut law = spec.belief().controller().clone();
+    let mut law = *spec.belief().controller();
     let flight = spec.fly(&mut law, &mut hooks)?;
     finish(&hooks.progress);
     if let Some(r) = hooks.recorder.take() {
@@ -586,7 +591,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         progress: progress("", 0.0),
         recorder: None,
     };
-    let mut law = s.belief.controller().clone();
+    let mut law = *s.belief.controller();
     let report = match run_suite(&s.model, &opts, &mut law, &mut hooks) {
         Ok(r) => r,
         Err(e) => {

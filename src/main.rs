@@ -429,7 +429,7 @@ fn calibrate(
     targets_deg: [f64; 3],
     from_flags: bool,
     model: fly::ModelArg,
-    out: &PathBuf,
+    out: &std::path::Path,
     urdf: &Option<PathBuf>,
 ) -> Result<(), Failure> {
     let path = urdf.clone().unwrap_or_else(default_urdf_path);

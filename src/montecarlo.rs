@@ -3,6 +3,7 @@
 
 use crate::fly::{finish, progress, read_trajectory, TestArg};
 use crate::Failure;
+use lsms_model::{default_urdf_path, CraneModel};
 use lsms_montecarlo::run::col;
 use lsms_montecarlo::table::{csv, write_parquet, StudyMeta, FORMAT};
 use lsms_montecarlo::{
@@ -10,9 +11,8 @@ use lsms_montecarlo::{
 };
 use lsms_record::study_figures::{write_histograms, write_scatter, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
-use lsms_sim::runner::{Observer, Plant, Tick};
 use lsms_sim::reference::SuiteTest;
-use lsms_model::{default_urdf_path, CraneModel};
+use lsms_sim::runner::{Observer, Plant, Tick};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 

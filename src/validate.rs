@@ -5,13 +5,13 @@
 
 use crate::fly::CableArg;
 use lsms_control::Pulley;
-use lsms_twin::beads::BeadOptions;
+use lsms_model::{default_urdf_path, CraneModel};
+use lsms_sim::report::{KinematicSummary, ValidateSummary};
 use lsms_sim::validate::{
     run_kinematic_validation, run_validation, run_validation_beads, run_validation_believing,
     KinematicReport, ValidateOptions, ValidateReport, MAX_SPOOL_TENSION,
 };
-use lsms_model::{default_urdf_path, CraneModel};
-use lsms_sim::report::{KinematicSummary, ValidateSummary};
+use lsms_twin::beads::BeadOptions;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,7 +77,6 @@ pub const MIN_SPOOL_TENSION: f64 = 1.0;
 
 /// Most `--beads` of the longer cable (lsms_twin::beads refuses more).
 pub const MAX_BEADS: usize = 10_000;
-
 
 fn opt(v: Option<f64>) -> String {
     v.map_or("-".to_string(), |x| format!("{x:>+11.5}"))
@@ -418,7 +417,12 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         }
     };
     if args.json {
-        let o = ValidateSummary::of(&r, cable_name(args.cable), args.ea_scale, args.damping_scale);
+        let o = ValidateSummary::of(
+            &r,
+            cable_name(args.cable),
+            args.ea_scale,
+            args.damping_scale,
+        );
         out!(
             "{}",
             serde_json::to_string_pretty(&o).map_err(|e| e.to_string())?

@@ -66,8 +66,8 @@ fn calibrate_recovers_the_reference_spreaders() {
 #[test]
 fn calibrating_the_sheave_model_to_the_twins_transitions_recovers_the_struts() {
     use lsms_control::Pulley;
-    use lsms_model::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
     use lsms_model::belief::CableGeometry;
+    use lsms_model::calibrate::{calibrate_urdf_text, rotate_strut_in_text};
     use lsms_sim::validate::{run_validation, ValidateOptions};
     let text = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
     let turns = [(Pulley::D, 1.5f64), (Pulley::I, -1.0), (Pulley::H, 0.8)];

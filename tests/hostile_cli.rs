@@ -1360,6 +1360,9 @@ struct Tally {
     example: String,
 }
 
+/// The verdict on one hostile case: its description, or what went wrong (which tally, message).
+type Verdict = Result<String, (&'static str, String)>;
+
 /// What went wrong with one hostile case, if anything: (which tally, message).
 fn judge(
     case: &Case,
@@ -1449,7 +1452,7 @@ fn hostile_files_and_flags_are_refused_with_one_line_and_leave_outputs_alone() {
     println!("program: {}", bin.display());
     let started = Instant::now();
     let workers = std::thread::available_parallelism().map_or(2, |n| n.get().clamp(2, 8));
-    let results: Vec<(usize, Result<String, (&'static str, String)>)> = std::thread::scope(|s| {
+    let results: Vec<(usize, Verdict)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let (cases, root, bin) = (&cases, &root, &bin);

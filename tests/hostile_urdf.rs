@@ -7,6 +7,7 @@
 //! with `HOSTILE_URDF_VERBOSE=1` every case and its error line).
 
 mod common;
+use common::rng;
 #[path = "../crates/model/tests/corpus/mod.rs"]
 mod corpus;
 use common::run_bounded;
@@ -20,7 +21,6 @@ use std::time::{Duration, Instant};
 const TIMEOUT: Duration = Duration::from_secs(5);
 /// The default seed of the random mutations.
 const DEFAULT_SEED: u64 = 0x1157_2011;
-
 
 #[derive(Default)]
 struct Outcome {
@@ -40,7 +40,6 @@ fn run_case(bin: &Path, file: &Path, err_file: &Path) -> RunResult {
     cmd.args(["geometry", "--urdf"]).arg(file);
     run_bounded(&mut cmd, err_file, TIMEOUT).map(|e| (e.code.unwrap_or(-1), e.stderr))
 }
-
 
 #[test]
 fn hostile_urdfs_are_refused_with_one_line_naming_the_fault() {

@@ -71,6 +71,6 @@ pub fn run_bounded(cmd: &mut Command, err_file: &Path, timeout: Duration) -> Res
 }
 
 #[path = "../../crates/model/tests/corpus/rng.rs"]
-mod rng;
+pub mod rng;
 #[allow(unused_imports)]
 pub use rng::{seed, Rng};

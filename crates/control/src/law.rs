@@ -1,8 +1,8 @@
 //! The trajectory-tracking control law of Eq. (23), (24) and (27).
 
-use crate::readings::Readings;
 use crate::cables::{CableAConfig, CableBConfig};
 use crate::model::{AnalyticModel, CableState};
+use crate::readings::Readings;
 use crate::sheave::SheaveModel;
 
 /// Control gains κ0, κ1, κ2 of Eq. (23)–(27) (1/s).
@@ -46,6 +46,10 @@ pub struct ControlOutput {
 /// The cable geometry the controller believes in: the paper's point pulleys, or sheaves of finite
 /// radius ([`crate::sheave`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "the law is Copy and evaluated in place every tick; boxing the sheave model would add an indirection"
+)]
 pub enum Cables {
     /// Point pulleys (Section II, Tables I–II): the paper's model.
     Point,

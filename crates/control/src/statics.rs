@@ -31,6 +31,10 @@ fn moment(o: &Vec3, p: &Vec3, f: &Vec3) -> f64 {
 /// Solve the moment balance of the forearm about G and of arm + forearm about C in gravity `g`
 /// (m/s², along +z of {G}), with `payload` (kg) at K and each cable in the configuration the model
 /// assigns at (θ1, θ2). Point pulleys: the cable's force on a link acts along its straight segments.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the statics of Eq. (2) take the crane's parts and the pose as the paper names them"
+)]
 pub fn static_tensions(
     points: &CranePoints,
     model: &AnalyticModel,

@@ -101,4 +101,3 @@ pub fn nominal_sheave(
         &model.envelope,
     )
 }
-

@@ -4,6 +4,8 @@
 //! `tests/hostile_urdf.rs`) runs the same corpus through `lsms geometry --urdf FILE`.
 
 mod corpus;
+#[path = "corpus/rng.rs"]
+mod rng;
 use lsms_model::CraneModel;
 use std::collections::BTreeMap;
 
@@ -12,7 +14,7 @@ const DEFAULT_SEED: u64 = 0x1157_2011;
 
 #[test]
 fn hostile_urdfs_are_refused_by_the_model_crate_naming_the_fault() {
-    let seed = corpus::rng::seed("HOSTILE_URDF_SEED", DEFAULT_SEED);
+    let seed = rng::seed("HOSTILE_URDF_SEED", DEFAULT_SEED);
     println!("hostile URDF seed: {seed} (set HOSTILE_URDF_SEED to replay another)");
     let reference = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
     let (cases, accepted) = corpus::cases(&reference, seed);
@@ -26,8 +28,11 @@ fn hostile_urdfs_are_refused_by_the_model_crate_naming_the_fault() {
             Ok(Ok(_)) => failures.push(format!("[{}] {}: accepted", case.class, case.label)),
             Ok(Err(e)) => {
                 let msg = e.to_string();
-                let missing: Vec<&String> =
-                    case.needles.iter().filter(|n| !msg.contains(n.as_str())).collect();
+                let missing: Vec<&String> = case
+                    .needles
+                    .iter()
+                    .filter(|n| !msg.contains(n.as_str()))
+                    .collect();
                 if msg.lines().count() != 1 || !missing.is_empty() {
                     failures.push(format!(
                         "[{}] {}: missing {missing:?} or not one line: {msg}",
@@ -49,5 +54,9 @@ fn hostile_urdfs_are_refused_by_the_model_crate_naming_the_fault() {
         failures.len(),
         failures.join("\n")
     );
-    assert!(cases.len() >= 200, "at least 200 hostile cases (have {})", cases.len());
+    assert!(
+        cases.len() >= 200,
+        "at least 200 hostile cases (have {})",
+        cases.len()
+    );
 }

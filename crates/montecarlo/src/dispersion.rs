@@ -80,7 +80,7 @@ impl Distribution {
     pub fn support(&self) -> [f64; 2] {
         match *self {
             Distribution::Uniform(r) => r,
-            Distribution::Normal { std, mean } if std == 0.0 => [mean, mean],
+            Distribution::Normal { std: 0.0, mean } => [mean, mean],
             Distribution::Normal { .. } => [f64::NEG_INFINITY, f64::INFINITY],
             Distribution::TruncatedNormal { min, max, .. } => [min, max],
             Distribution::Fixed(v) => [v, v],

@@ -4,8 +4,8 @@
 use crate::dispersion::{Dispersions, Distribution};
 use lsms_control::cables::{cable_a_in, cable_b_in};
 use lsms_control::{AnalyticModel, Cable, Point, Pulley, SafeEnvelope, Vec3};
-use lsms_twin::sensor::SplitMix64;
 use lsms_model::CraneModel;
+use lsms_twin::sensor::SplitMix64;
 
 /// The crane points a study moves: A, B (in {0}, relative to C), D, E, F (in {1}), H, I, J (in {2}).
 /// C and G are joint origins; K is where the payload hangs.

@@ -11,11 +11,11 @@ use lsms_model::belief::CableGeometry;
 use lsms_model::CraneModel;
 use lsms_sim::profile::{ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
 use lsms_sim::reference::Reference;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{error_stats, switches, Observer, Plant, Run, Tick};
 use lsms_sim::spec::{
     Belief, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
 };
-use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
 use std::sync::Arc;
@@ -206,7 +206,7 @@ impl Study {
                 return Flight::failed(row, start);
             }
         };
-        let mut law = self.controller().clone();
+        let mut law = *self.controller();
         let mut watch = CableWatch::default();
         let flown = {
             let mut both = Both(&mut watch, observer);

@@ -218,7 +218,7 @@ pub fn read_parquet(path: &Path) -> Result<(StudyMeta, Vec<RunRow>), TableError>
 }
 
 fn rows_of(b: &RecordBatch) -> Result<Vec<RunRow>, String> {
-    fn get<'a, T: 'static>(b: &'a RecordBatch, i: usize) -> Result<&'a T, String> {
+    fn get<T: 'static>(b: &RecordBatch, i: usize) -> Result<&T, String> {
         b.column(i)
             .as_any()
             .downcast_ref::<T>()
@@ -294,18 +294,12 @@ impl RunRow {
             self.theorem2_met.into(),
             self.inside_bound.into(),
         ];
-        let values = fixed.into_iter().chain(
-            self.values
-                .iter()
-                .map(|&v| serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)),
-        );
-        columns()
-            .into_iter()
-            .map(|c| c.0)
-            .zip(values)
-            .collect()
+        let values =
+            fixed.into_iter().chain(self.values.iter().map(|&v| {
+                serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)
+            }));
+        columns().into_iter().map(|c| c.0).zip(values).collect()
     }
-
 }
 
 impl serde::Serialize for RunRow {
@@ -320,4 +314,3 @@ impl serde::Serialize for RunRow {
         m.end()
     }
 }
-

@@ -5,8 +5,8 @@
 use crate::RecordError;
 use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::CableBConfig;
-use lsms_sim::runner::Tick;
 use lsms_sim::reference::SuiteTest;
+use lsms_sim::runner::Tick;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -1,13 +1,13 @@
 //! Rerun recordings read back in Rust, and the PNG figures.
 use lsms_control::{CableBConfig, Controller, Gains};
+use lsms_model::CraneModel;
 use lsms_record::figures::{read_png, write_png, FIGURE_SIZE};
 use lsms_record::inspect::{read_rrd, RecordingContents};
 use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{
     fly, AnalyticPlant, LoopOptions, Observation, Plant, PlantError, Run, Scene, Tick,
 };
-use lsms_sim::reference::SuiteTest;
-use lsms_model::CraneModel;
 use lsms_twin::TwinError;
 use std::collections::BTreeSet;
 use std::path::PathBuf;

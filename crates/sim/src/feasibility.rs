@@ -3,9 +3,9 @@
 //! (Ω_s, joint rates and accelerations) cannot see them: a crane scaled up in length with the same
 //! motors keeps its transitions and joint limits but needs faster motors for the same joint rates.
 
-use lsms_model::CraneModel;
 use lsms_control::trajectory::Trajectory;
 use lsms_control::Controller;
+use lsms_model::CraneModel;
 
 /// Sampling step (s) of the check.
 const CHECK_DT: f64 = 0.01;

@@ -240,4 +240,3 @@ impl Reference for Sweep {
         }
     }
 }
-

@@ -4,13 +4,13 @@
 use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
 use crate::reference::Reference;
 use crate::supervisor::{Detection, Supervise};
-use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions, TwinState};
-use lsms_model::CraneModel;
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::{
     AnalyticModel, Cable, CableAConfig, CableBConfig, ControlLaw, CranePoints, Point, Pulley,
     Readings, Vec3,
 };
+use lsms_model::CraneModel;
+use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions, TwinState};
 use std::sync::Arc;
 
 /// Contact of one pulley in a plant's observation.

@@ -8,14 +8,14 @@ use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{twin_options, ProfileKind};
 use crate::reference::Reference;
+use crate::reference::SuiteTest;
+use crate::reference::Sweep;
 use crate::runner::{
     fly_guarded, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
     TwinPlant, MAX_TICKS,
 };
-use crate::reference::Sweep;
-use lsms_control::trajectory::Sample;
-use crate::reference::SuiteTest;
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
+use lsms_control::trajectory::Sample;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{AnalyticModel, Cables, ControlLaw, Controller, Gains};
 use lsms_model::belief::{nominal_controller, CableGeometry};
@@ -82,7 +82,9 @@ pub enum SpecError {
         t_end: f64,
     },
     /// Faults are injected only into the twin with wrap cables.
-    #[error("fault {0}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)")]
+    #[error(
+        "fault {0}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
+    )]
     FaultPlant(ScheduledFault),
     /// The belief's model could not be built.
     #[error("the controller's model: {0}")]
@@ -417,9 +419,15 @@ impl RunSpecBuilder {
                 if !(s.is_finite() && (MIN_TIME_SCALE..=1.0).contains(&s)) {
                     return Err(SpecError::TimeScale(s));
                 }
-                Path::Trajectory(Arc::new(test.trajectory(s, &crane.envelope, &crane.limits)?))
+                Path::Trajectory(Arc::new(test.trajectory(
+                    s,
+                    &crane.envelope,
+                    &crane.limits,
+                )?))
             }
-            ReferenceSpec::Trajectory { trajectory, .. } => Path::Trajectory(Arc::clone(trajectory)),
+            ReferenceSpec::Trajectory { trajectory, .. } => {
+                Path::Trajectory(Arc::clone(trajectory))
+            }
             ReferenceSpec::Sweep(s) => Path::Sweep(*s),
         };
         let max_s = max_duration(self.control.control_hz);
@@ -473,7 +481,7 @@ fn feedforward(law: &Controller) -> Controller {
     Controller {
         model: law.model,
         gains: Gains::PAPER,
-        cables: law.cables.clone(),
+        cables: law.cables,
     }
 }
 

@@ -5,9 +5,9 @@
 //! control ticks measure the step's truncation error (`examples/step_error.rs`, the physics-rate
 //! tests).
 
+use lsms_control::Controller;
 use lsms_model::CraneModel;
 use lsms_twin::{Stepper, Twin, TwinError, TwinOptions};
-use lsms_control::Controller;
 use std::time::Instant;
 
 /// Length of the sweep (s).

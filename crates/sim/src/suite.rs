@@ -5,16 +5,16 @@
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::MotorLimitError;
 use crate::profile::{theorem_bounds, ProfileKind};
-use crate::runner::{error_stats, switches, ErrorStats, LoopOptions, Observer, Run, RunError, Switch};
-use crate::spec::{
-    Belief, CableKind, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
+use crate::reference::{held_joints, SuiteTest};
+use crate::runner::{
+    error_stats, switches, ErrorStats, LoopOptions, Observer, Run, RunError, Switch,
 };
+use crate::spec::{Belief, CableKind, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError};
+use lsms_control::trajectory::TrajectoryError;
+use lsms_control::{ControlLaw, Gains, Joint};
 use lsms_model::CraneModel;
 use lsms_twin::TwinError;
 use std::sync::Arc;
-use crate::reference::{held_joints, SuiteTest};
-use lsms_control::trajectory::TrajectoryError;
-use lsms_control::{ControlLaw, Gains, Joint};
 
 /// Options of a suite run.
 #[derive(Clone, Debug, PartialEq)]

@@ -40,9 +40,9 @@
 
 use crate::faults::Motor;
 use crate::profile::{ProfileKind, HARDWARE_SPEED_ERROR};
-use lsms_model::CraneModel;
 use lsms_control::trajectory::Sample;
 use lsms_control::{AnalyticModel, Cable, Joint, Readings};
+use lsms_model::CraneModel;
 use std::fmt;
 
 /// A reading that moves by more than this (deg) beyond the motion the motors explain in one tick is

@@ -7,19 +7,21 @@
 //! contact comes from Rapier's narrow phase, and compares the two.
 
 use crate::profile::ProfileKind;
-use crate::spec::{Belief, CableKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
-use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
-use lsms_model::belief::CableGeometry;
-use std::sync::Arc;
 use crate::reference::{Reference, Sweep};
 use crate::runner::{
-    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, RunError,
-    Tick, TwinPlant,
+    fly, LoopOptions, Observation, Observer, Plant, PlantError, Prescribed, RunError, Tick,
+    TwinPlant,
 };
-use lsms_twin::twin::{TwinError, TwinOptions};
-use lsms_model::CraneModel;
+use crate::spec::{
+    Belief, CableKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
+};
 use lsms_control::sheave::PulleyRadii;
 use lsms_control::{Cables, Controller, Gains, Joint, Pulley};
+use lsms_model::belief::CableGeometry;
+use lsms_model::CraneModel;
+use lsms_twin::beads::{BeadOptions, BeadTwin, ChainStats};
+use lsms_twin::twin::{TwinError, TwinOptions};
+use std::sync::Arc;
 
 /// Physics rate (Hz) of the quasi-static validation sweep with the wrap model: half the twin's default
 /// 2 kHz. The sweep moves at a few degrees per second, where the step size no longer matters: the
@@ -200,8 +202,9 @@ pub fn run_kinematic_sweep(
     progress: &mut dyn FnMut(f64),
 ) -> Result<KinematicReport, TwinError> {
     check(opts)?;
-    if !(sweep.period.is_finite() && sweep.period > 0.0)
-        || !sweep.hi.iter().chain(&sweep.lo).all(|x| x.is_finite())
+    if !(sweep.period.is_finite()
+        && sweep.period > 0.0
+        && sweep.hi.iter().chain(&sweep.lo).all(|x| x.is_finite()))
     {
         return Err(TwinError::BadOption {
             name: "sweep",

@@ -6,9 +6,9 @@
 //! docs/beads.md are `examples/bead_studies.rs`.
 
 use lsms_control::Pulley;
-use lsms_twin::beads::{BeadOptions, BeadTwin};
-use lsms_sim::runner::Plant;
 use lsms_model::CraneModel;
+use lsms_sim::runner::Plant;
+use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {

@@ -1,8 +1,8 @@
 //! The closed loop of crates/twin/src/runner.rs with the paper's suite trajectories.
 use lsms_control::{Controller, Gains};
-use lsms_sim::runner::{error_stats, fly, switches, AnalyticPlant, LoopOptions};
-use lsms_sim::reference::SuiteTest;
 use lsms_model::CraneModel;
+use lsms_sim::reference::SuiteTest;
+use lsms_sim::runner::{error_stats, fly, switches, AnalyticPlant, LoopOptions};
 
 fn crane() -> CraneModel {
     CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()

@@ -3,11 +3,11 @@
 use lsms_control::trajectory::{Row, Trajectory};
 use lsms_control::{Cable, Controller, Gains};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
-use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind};
-use lsms_sim::runner::{error_stats, fly, switches, LoopOptions, Run, TwinPlant};
-use lsms_sim::reference::SuiteTest;
-use lsms_twin::twin::EARTH_GRAVITY;
 use lsms_model::CraneModel;
+use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind};
+use lsms_sim::reference::SuiteTest;
+use lsms_sim::runner::{error_stats, fly, switches, LoopOptions, Run, TwinPlant};
+use lsms_twin::twin::EARTH_GRAVITY;
 use lsms_twin::TwinOptions;
 
 fn crane() -> CraneModel {
@@ -152,7 +152,7 @@ fn theorem_bounds_hold_on_the_hardware_twin() {
         .trajectory(1.0, &c.envelope, &c.limits)
         .unwrap();
     let nominal = nominal_model(&c, HARDWARE_EPSILON).unwrap();
-    let mut ctl = Controller::new(nominal.clone(), Gains::PAPER);
+    let mut ctl = Controller::new(nominal, Gains::PAPER);
     let mut plant = TwinPlant::new(
         &c,
         twin_options(ProfileKind::Hardware, traj.sample(0.0).theta),

@@ -3,13 +3,13 @@
 //! L35 does; the same lengths with the L35's spools are refused before the run, naming the motor:
 //! its cables would need three times the motor speed.
 use lsms_control::Gains;
-use lsms_model::family::scale_urdf_text;
 use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_model::family::scale_urdf_text;
+use lsms_model::CraneModel;
 use lsms_sim::profile::ProfileKind;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::LoopEvent;
 use lsms_sim::suite::{run_suite, NoHooks, SuiteError, SuiteOptions};
-use lsms_sim::reference::SuiteTest;
-use lsms_model::CraneModel;
 
 /// The shoulder test (at a time scale of 0.25, 40 simulated seconds) on the hardware twin of
 /// `crane`: Table III's max |e| per joint (deg), or the suite's error.

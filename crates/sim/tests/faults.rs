@@ -9,9 +9,9 @@ use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_model::CraneModel;
 use lsms_sim::faults::{Fault, FaultSchedule, Motor, ScheduledFault};
 use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{fly, fly_guarded, LoopEvent, LoopOptions, Run, TwinPlant};
 use lsms_sim::spec::PLANT_HZ;
-use lsms_sim::reference::SuiteTest;
 use lsms_sim::supervisor::{Detection, Supervisor, SupervisorConfig};
 use lsms_twin::TwinOptions;
 

@@ -5,11 +5,11 @@
 //! are `lsms validate --cable beads` (docs/beads.md).
 
 use lsms_control::Pulley;
-use lsms_twin::beads::BeadOptions;
-use lsms_twin::twin::twin_cable_lengths_at;
+use lsms_model::CraneModel;
 use lsms_sim::reference::Sweep;
 use lsms_sim::validate::{run_kinematic_sweep, KinematicReport, ValidateOptions};
-use lsms_model::CraneModel;
+use lsms_twin::beads::BeadOptions;
+use lsms_twin::twin::twin_cable_lengths_at;
 use lsms_twin::{Twin, TwinOptions};
 
 fn model() -> CraneModel {

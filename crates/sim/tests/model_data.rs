@@ -1,9 +1,9 @@
 //! The model/data split of the twin: one immutable `TwinModel`, many cheap `TwinData`; a snapshot
 //! restored mid-run continues bit-identically; data from one shared model run on several threads.
 
+use lsms_model::{default_urdf_path, CraneModel};
 use lsms_sim::profile::{twin_options, ProfileKind};
 use lsms_twin::twin::{step, TwinData, TwinModel, TwinState};
-use lsms_model::{default_urdf_path, CraneModel};
 use lsms_twin::Twin;
 use std::sync::Arc;
 

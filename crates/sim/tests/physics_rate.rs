@@ -8,11 +8,11 @@
 //! step's own first-order error while the velocity changes.
 use lsms_control::{Controller, Gains};
 use lsms_model::belief::{nominal_controller, CableGeometry, HARDWARE_EPSILON};
+use lsms_model::CraneModel;
 use lsms_sim::profile::{twin_options, ProfileKind};
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{fly, LoopOptions, TwinPlant};
 use lsms_sim::step_study::{largest_difference, sweep, CONTROL_HZ};
-use lsms_sim::reference::SuiteTest;
-use lsms_model::CraneModel;
 use lsms_twin::{Stepper, TwinOptions};
 
 /// |e_j| (deg) at every control tick of the first `seconds` of `test` on the hardware twin at `hz`.

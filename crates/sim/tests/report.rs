@@ -4,9 +4,9 @@ use lsms_control::Gains;
 use lsms_model::belief::{nominal_controller, CableGeometry};
 use lsms_model::CraneModel;
 use lsms_sim::profile::ProfileKind;
+use lsms_sim::reference::SuiteTest;
 use lsms_sim::report::{SuiteSummary, ValidateSummary, SUITE_SCHEMA, VALIDATE_SCHEMA};
 use lsms_sim::suite::{run_suite, NoHooks, SuiteOptions};
-use lsms_sim::reference::SuiteTest;
 use lsms_sim::validate::{run_validation, ValidateOptions};
 
 fn crane() -> CraneModel {

@@ -11,15 +11,15 @@
 use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
 use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
 use lsms_control::{Controller, Gains};
+use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
+use lsms_model::CraneModel;
 use lsms_sim::faults::FaultSchedule;
 use lsms_sim::feasibility::check_motor_limits;
-use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
 use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind, THEOREM_MU};
 use lsms_sim::runner::{fly_guarded, LoopOptions, TwinPlant};
-use lsms_twin::sensor::SplitMix64;
 use lsms_sim::spec::PLANT_HZ;
 use lsms_sim::supervisor::{Supervisor, SupervisorConfig};
-use lsms_model::CraneModel;
+use lsms_twin::sensor::SplitMix64;
 use lsms_twin::TwinOptions;
 
 /// Runs of the soak (the issue asks for 200).

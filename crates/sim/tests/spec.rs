@@ -33,7 +33,10 @@ fn a_scenario_holds_only_values_inside_the_documented_ranges() {
     }
     let bad = [
         (Scenario::new(-0.001, 1.62, None), "payload"),
-        (Scenario::new(MAX_PAYLOAD_KG * 1.0001, 1.62, None), "payload"),
+        (
+            Scenario::new(MAX_PAYLOAD_KG * 1.0001, 1.62, None),
+            "payload",
+        ),
         (Scenario::new(f64::NAN, 1.62, None), "payload"),
         (Scenario::new(35.0, -1.0, None), "gravity"),
         (Scenario::new(35.0, f64::INFINITY, None), "gravity"),
@@ -93,7 +96,7 @@ fn the_suite_and_a_specification_fly_the_same_run() {
         .belief(belief.clone())
         .build()
         .unwrap();
-    let mut law = belief.controller().clone();
+    let mut law = *belief.controller();
     let flight = spec.fly(&mut law, &mut ()).unwrap();
     assert!(flight.run.error.is_none());
     let opts = SuiteOptions {
@@ -101,7 +104,7 @@ fn the_suite_and_a_specification_fly_the_same_run() {
         time_scale: 0.25,
         ..SuiteOptions::default()
     };
-    let mut law = belief.controller().clone();
+    let mut law = *belief.controller();
     let report = run_suite(&crane, &opts, &mut law, &mut NoHooks::default()).unwrap();
     let suite_ticks = &report.tests[0].run.ticks;
     assert_eq!(suite_ticks.len(), flight.run.ticks.len());
@@ -111,14 +114,9 @@ fn the_suite_and_a_specification_fly_the_same_run() {
     // The same specification on the same crane through `disperse` (a study's run) with the
     // profile's motors and seed: the same run again.
     let again = spec
-        .disperse(
-            crane,
-            Scenario::default(),
-            PlantOverrides::default(),
-            0,
-        )
+        .disperse(crane, Scenario::default(), PlantOverrides::default(), 0)
         .unwrap();
-    let mut law = belief.controller().clone();
+    let mut law = *belief.controller();
     let second = again.fly(&mut law, &mut ()).unwrap();
     assert!(second.run.ticks == flight.run.ticks, "bit-identical ticks");
     // A different seed is a different run (sensor noise).
@@ -130,10 +128,9 @@ fn the_suite_and_a_specification_fly_the_same_run() {
             7,
         )
         .unwrap();
-    let mut law = Belief::new(spec.crane(), 0.005, CableGeometry::Point, Gains::PAPER)
+    let mut law = *Belief::new(spec.crane(), 0.005, CableGeometry::Point, Gains::PAPER)
         .unwrap()
-        .controller()
-        .clone();
+        .controller();
     let third = other.fly(&mut law, &mut ()).unwrap();
     assert!(third.run.ticks != flight.run.ticks);
 }

@@ -2,11 +2,11 @@
 //! colliders, spools (Eq. 13), motors, waist (Eq. 18), faults, validation against the analytic model.
 
 use lsms_control::{Cable, Joint, Pulley};
+use lsms_model::{default_urdf_path, CraneModel};
+use lsms_sim::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
 use lsms_twin::motor::{MotorModel, SpeedError};
 use lsms_twin::sensor::SensorModel;
 use lsms_twin::twin::{Twin, TwinEvent, TwinOptions, WaistFriction};
-use lsms_sim::validate::{run_validation, ValidateOptions, QUASI_STATIC_HZ};
-use lsms_model::{default_urdf_path, CraneModel};
 use nalgebra::Vector3;
 
 fn model() -> CraneModel {

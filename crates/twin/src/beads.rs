@@ -32,8 +32,8 @@
 
 use crate::convert::{from_rapier_vec, to_rapier_vec};
 use crate::twin::{stages, RigPulley, Twin, TwinError, TwinOptions};
-use lsms_model::urdf::CraneModel;
 use lsms_control::{Cable, Point, Pulley};
+use lsms_model::urdf::CraneModel;
 use nalgebra::{Point3, Vector3};
 use rapier3d_f64::dynamics::{
     ImpulseJointHandle, RigidBodyBuilder, RigidBodyHandle, RopeJointBuilder, SphericalJointBuilder,
@@ -177,6 +177,10 @@ pub struct BeadPulley {
     /// plane (negative = the bead centre inside r).
     pub gap: f64,
 }
+
+/// One narrow-phase contact of a bead ([`BeadTwin::bead_contacts`]): the pulley, the bead's index
+/// (spool end 0), the normal on the bead in {G}, the force (N) and the contact point in {G}.
+pub type BeadContact = (Pulley, usize, Vector3<f64>, f64, Vector3<f64>);
 
 /// The bead twin's state after a step (SI units, {G}).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -950,7 +954,7 @@ impl BeadTwin {
     /// manifold's normal on the bead in {G}, its force (N, Σ impulse / dt) and its first contact
     /// point on the pulley side (its local point placed with the collider's stored pose) in {G}.
     /// Diagnostic; allocates.
-    pub fn bead_contacts(&self, c: usize) -> Vec<(Pulley, usize, Vector3<f64>, f64, Vector3<f64>)> {
+    pub fn bead_contacts(&self, c: usize) -> Vec<BeadContact> {
         let w = self.twin.world();
         let ch = &self.chains[c];
         let dt = self.twin.dt();

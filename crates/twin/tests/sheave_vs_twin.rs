@@ -4,8 +4,8 @@
 //! alone; the sheave model decides it in closed form: two independent computations.
 
 use lsms_control::sheave::PulleyRadii;
-use lsms_twin::sensor::SplitMix64;
 use lsms_model::{default_urdf_path, CraneModel};
+use lsms_twin::sensor::SplitMix64;
 use lsms_twin::twin_cable_lengths_at;
 
 #[test]

@@ -235,6 +235,47 @@ impl Trajectory {
     }
 }
 
+/// A trajectory file's text: a sampled table (first column `t`) or a waypoint list (time-scaled to
+/// `limits` when untimed). Every row is checked against Ω_s first, so that an error names the
+/// file's line; then the trajectory through the rows is checked against Ω_s and the limits.
+pub fn load(
+    text: &str,
+    envelope: &SafeEnvelope,
+    limits: &Limits,
+) -> Result<Trajectory, TrajectoryError> {
+    let header = content_lines(text).next().map_or("", |(_, l)| l);
+    let in_envelope = |angles: &mut dyn Iterator<Item = [f64; 3]>| {
+        let lines = content_lines(text).skip(1).map(|(n, _)| n);
+        for (theta, line) in angles.zip(lines) {
+            if let Some(j) = envelope.violation(&theta) {
+                let i = j.index();
+                return Err(TrajectoryError::RowOutsideEnvelope {
+                    line,
+                    joint: j,
+                    value_deg: theta[i].to_degrees(),
+                    min_deg: envelope.theta_min[i].to_degrees(),
+                    max_deg: envelope.theta_max[i].to_degrees(),
+                });
+            }
+        }
+        Ok(())
+    };
+    let traj = if header.to_ascii_lowercase().starts_with("t,") {
+        let rows = parse_csv(text)?;
+        in_envelope(&mut rows.iter().map(|r| r.theta))?;
+        Trajectory::from_rows(&rows)?
+    } else {
+        let set = parse_waypoints_csv(text)?;
+        match &set {
+            WaypointSet::Timed(w) => in_envelope(&mut w.iter().map(|w| w.theta))?,
+            WaypointSet::Untimed(p) => in_envelope(&mut p.iter().copied())?,
+        }
+        set.build(limits, Blend::Stop, 0.0)?
+    };
+    traj.check(envelope, limits)?;
+    Ok(traj)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::fixtures::*;
@@ -469,45 +510,4 @@ mod tests {
             }
         );
     }
-}
-
-/// A trajectory file's text: a sampled table (first column `t`) or a waypoint list (time-scaled to
-/// `limits` when untimed). Every row is checked against Ω_s first, so that an error names the
-/// file's line; then the trajectory through the rows is checked against Ω_s and the limits.
-pub fn load(
-    text: &str,
-    envelope: &SafeEnvelope,
-    limits: &Limits,
-) -> Result<Trajectory, TrajectoryError> {
-    let header = content_lines(text).next().map_or("", |(_, l)| l);
-    let in_envelope = |angles: &mut dyn Iterator<Item = [f64; 3]>| {
-        let lines = content_lines(text).skip(1).map(|(n, _)| n);
-        for (theta, line) in angles.zip(lines) {
-            if let Some(j) = envelope.violation(&theta) {
-                let i = j.index();
-                return Err(TrajectoryError::RowOutsideEnvelope {
-                    line,
-                    joint: j,
-                    value_deg: theta[i].to_degrees(),
-                    min_deg: envelope.theta_min[i].to_degrees(),
-                    max_deg: envelope.theta_max[i].to_degrees(),
-                });
-            }
-        }
-        Ok(())
-    };
-    let traj = if header.to_ascii_lowercase().starts_with("t,") {
-        let rows = parse_csv(text)?;
-        in_envelope(&mut rows.iter().map(|r| r.theta))?;
-        Trajectory::from_rows(&rows)?
-    } else {
-        let set = parse_waypoints_csv(text)?;
-        match &set {
-            WaypointSet::Timed(w) => in_envelope(&mut w.iter().map(|w| w.theta))?,
-            WaypointSet::Untimed(p) => in_envelope(&mut p.iter().copied())?,
-        }
-        set.build(limits, Blend::Stop, 0.0)?
-    };
-    traj.check(envelope, limits)?;
-    Ok(traj)
 }

@@ -4,8 +4,7 @@
 //! command line's (`lsms geometry --urdf FILE`).
 #![allow(dead_code)]
 
-pub mod rng;
-use rng::Rng;
+use crate::rng::Rng;
 use std::ops::Range;
 
 // ---------------------------------------------------------------------------------------------
@@ -1195,7 +1194,6 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
         });
     }
 }
-
 
 /// The corpus of `reference` (the text of `assets/lsms.urdf`) for `seed`: the hostile cases, and
 /// the cases that must load (the unmodified reference first).
