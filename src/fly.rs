@@ -218,10 +218,10 @@ pub struct SuiteArgs {
     /// Run only this test (default: all four).
     #[arg(long, value_enum)]
     pub test: Option<TestArg>,
-    /// Write each test's control-tick log to DIR/<test>.csv.
+    /// Write each test's control-tick log to `DIR/<test>.csv`.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Write PNG figures shaped like Figs. 5–8 to DIR/fig<N>_<test>.png.
+    /// Write PNG figures shaped like Figs. 5–8 to `DIR/fig<N>_<test>.png`.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
     /// Compress the tests' time by this factor (0.001 to 1; 1 = the full tests of a few minutes each).

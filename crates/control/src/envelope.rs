@@ -1,6 +1,6 @@
 //! The safe envelope Ω_s of Assumption 1 and the angle bounds of Eq. (29)–(31).
 
-/// Ω_s as a box of joint angles (rad): θ_i ∈ [theta_min[i], theta_max[i]], i = 0, 1, 2 (Assumption 1).
+/// Ω_s as a box of joint angles (rad): θ_i ∈ `[theta_min[i], theta_max[i]]`, i = 0, 1, 2 (Assumption 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SafeEnvelope {

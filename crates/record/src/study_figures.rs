@@ -14,7 +14,7 @@ pub const SCATTER_SIZE: (u32, u32) = (900, 650);
 /// One histogram panel: a title, the values, and a bound to draw as a vertical line (the smallest
 /// bound over the runs and the median, as the bound varies from run to run).
 pub struct HistogramPanel<'a> {
-    /// Panel title, e.g. "max |e1| [deg]".
+    /// Panel title, e.g. `max |e1| [deg]`.
     pub title: String,
     /// The values (NaN ignored).
     pub values: &'a [f64],

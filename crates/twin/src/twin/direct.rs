@@ -4,22 +4,22 @@
 //! joint dynamics, the cables, the waist servo and the waist bearing can act (no joint limit within
 //! reach: [`super::stages::choose_step_path`] hands those steps to Rapier).
 //!
-//! The step ([`advance`]), as Rapier's multibody solver takes it:
+//! The step (`advance`), as Rapier's multibody solver takes it:
 //! 1. A = M(θ) + dt·diag(b) (b the joints' viscous damping, implicit), and the free velocity
 //!    v_f = v + dt A⁻¹ (Q_g − Σ_c T_c ∇ℓ_c − h(θ, θ̇) − b∘v), h the Coriolis, centrifugal and
 //!    gyroscopic forces ([`super::dynamics`]; Rapier treats h semi-implicitly, here it is explicit,
 //!    a difference of O(dt² ‖∂h/∂θ̇‖ ‖θ̈‖) per step, `direct_and_rapier_pipelines_agree_step_by_step`);
 //! 2. the waist servo (Rapier's force-based velocity motor: λ_m = clamp((θ̇0 − θ̇0*) dt G, ±τ_max dt))
 //!    and the waist bearing's Coulomb friction (Rapier's soft friction constraint: λ_f =
-//!    clamp(θ̇0 / cfm_f, ±τ_c dt)) solved together exactly ([`solve_waist_rows`]): v⁺ = v_f − (λ_m +
+//!    clamp(θ̇0 / cfm_f, ±τ_c dt)) solved together exactly (`solve_waist_rows`): v⁺ = v_f − (λ_m +
 //!    λ_f) w, w = A⁻¹ e0 — the solution Rapier's projected Gauss–Seidel converges to with enough
 //!    sweeps. The stiff servo carries the bearing's friction, as a real velocity servo would, up to
 //!    its effort limit. A single sweep (friction after servo) instead leaves θ̇0 short by τ_c dt w0
 //!    every step, a rate error proportional to dt (docs/physics_rate.md);
 //! 3. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate); the links' poses follow from θ⁺
-//!    ([`super::kinematics::link_frames`], Rapier's revolute-joint kinematics) in the cable-path
+//!    (`kinematics::link_frames`, Rapier's revolute-joint kinematics) in the cable-path
 //!    stage, and Rapier's own multibody is brought up to date only when something needs it
-//!    ([`super::stages::sync_bodies`]).
+//!    (`stages::sync_bodies`).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 

@@ -1,7 +1,7 @@
-//! The crane's joint-space dynamics: the links' mass properties ([`LinkMasses`], a payload point
-//! mass added by [`with_payload`]) and, at a pose and rates, the mass matrix M(θ), the Coriolis,
+//! The crane's joint-space dynamics: the links' mass properties (`LinkMasses`, a payload point
+//! mass added by `with_payload`) and, at a pose and rates, the mass matrix M(θ), the Coriolis,
 //! centrifugal and gyroscopic forces h(θ, θ̇) and the generalized gravity forces Q_g
-//! ([`JointSpace`], [`joint_space`]), shared by the implicit cable tensions and the direct step.
+//! (`JointSpace`, `joint_space`), shared by the implicit cable tensions and the direct step.
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 
@@ -20,7 +20,7 @@ pub(crate) struct LinkMasses {
     pub inertia_local: [Matrix3<f64>; 3],
 }
 
-/// The joint-space quantities of the current state, computed once per step ([`joint_space`]) and
+/// The joint-space quantities of the current state, computed once per step (`joint_space`) and
 /// used by the implicit cable tensions and by the direct multibody step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointSpace {

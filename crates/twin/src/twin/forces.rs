@@ -1,5 +1,5 @@
 //! The cables' forces on the twin at the current pose: the force nodes of each cable's path on the
-//! bodies ([`for_each_node`], [`TwinData::cable_forces`]), and in joint space the generalized
+//! bodies (`for_each_node`, [`TwinData::cable_forces`]), and in joint space the generalized
 //! gravity, the mass matrix, the static tensions and the linearly implicit cable tensions of the
 //! coming step.
 

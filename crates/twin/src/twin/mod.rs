@@ -336,7 +336,7 @@ impl Twin {
         self.model.options()
     }
 
-    /// The motors' speed limits (rad/s), where the motor model has them ([`Motors::speed_limits`]).
+    /// The motors' speed limits (rad/s), where the motor model has them (`Motors::speed_limits`).
     pub fn motor_speed_limits(&self) -> Option<[f64; 3]> {
         self.data.motors.speed_limits()
     }

@@ -55,7 +55,7 @@ pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep 
 /// Stage 2: which path the multibody stage takes in the coming step (stored by [`step`] in the
 /// data for stages 3 and 4): the [`super::direct`] joint-space step, unless the options ask for
 /// Rapier's pipeline at every step or a joint limit is within reach of the step (twice its travel at
-/// the current rate plus [`LIMIT_ARM_MARGIN`]), which hands the step to Rapier's pipeline and its
+/// the current rate plus `LIMIT_ARM_MARGIN`), which hands the step to Rapier's pipeline and its
 /// joint-limit constraints.
 pub fn choose_step_path(m: &TwinModel, d: &TwinData) -> StepPath {
     if m.opts.stepper == Stepper::Direct && !limits_near(m, d).contains(&true) {
@@ -67,7 +67,7 @@ pub fn choose_step_path(m: &TwinModel, d: &TwinData) -> StepPath {
 
 /// Stage 3: the joint-space quantities of the pose ([`super::dynamics::JointSpace`]) and the cable
 /// tensions of the coming step (linearly implicit in the end velocity, the damper averaged over the
-/// half steps either side of the step's start, [`super::forces::implicit_tensions`]). On the
+/// half steps either side of the step's start, `forces::implicit_tensions`). On the
 /// pipeline path (stage 2) they are applied at spools, pulley tangent points and attachments, summed
 /// per body as a force and a torque about the body's centre of mass (Rapier's own world centre of
 /// mass is stale until its first step, so torques are not left to `add_force_at_point`); the direct
@@ -109,7 +109,7 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
 }
 
 /// Stage 4: the multibody advances by dt on the path stage 2 chose, counted in the data's
-/// [`TwinData::step_paths`]: by the direct step ([`direct::advance`]), or by Rapier's pipeline with
+/// [`TwinData::step_paths`]: by the direct step (`direct::advance`), or by Rapier's pipeline with
 /// the joint-limit constraints that can act in this step.
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     match d.path {
@@ -662,7 +662,7 @@ fn arm_limits(m: &TwinModel, d: &mut TwinData) {
 }
 
 /// Whether each joint can reach its limit in the coming step: the reach in one step at the current
-/// rate, doubled, plus [`LIMIT_ARM_MARGIN`] for the rate's change.
+/// rate, doubled, plus `LIMIT_ARM_MARGIN` for the rate's change.
 fn limits_near(m: &TwinModel, d: &TwinData) -> [bool; 3] {
     let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
     [0, 1, 2].map(|k| {
