@@ -71,7 +71,7 @@ pub struct LinkInertia {
 
 /// Whether a pulley always carries its cable or only when the taut path would cut into it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PulleyContact {
+pub enum PulleyRouting {
     /// Threaded: always in the path (F).
     Always,
     /// A spreader: in the path only while the cable rests on it (D, H, I).
@@ -86,7 +86,7 @@ pub struct PulleySpec {
     /// Radius of the pulley's collision cylinder (m).
     pub radius: f64,
     /// Always or optional contact.
-    pub contact: PulleyContact,
+    pub contact: PulleyRouting,
 }
 
 /// A cable from the `<lsms>` extension: spool, routing, and material.
@@ -615,8 +615,8 @@ fn parse_extension(
                 "pulley" => {
                     let p = attr_point(n, "link", &format!("{what} <pulley>"))?;
                     let contact = match n.attribute("contact") {
-                        Some("always") => PulleyContact::Always,
-                        Some("optional") | None => PulleyContact::Optional,
+                        Some("always") => PulleyRouting::Always,
+                        Some("optional") | None => PulleyRouting::Optional,
                         Some(other) => {
                             return Err(ModelError::Invalid {
                                 element: format!("{what} <pulley link=\"point_{p}\">"),

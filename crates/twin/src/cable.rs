@@ -97,7 +97,7 @@ type V3 = Vector3<f64>;
 
 /// One pulley of a routing list: a circle in the cable plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pulley {
+pub struct RoutePulley {
     /// Centre of the pulley (on its axis), world frame (m).
     pub centre: Vector3<f64>,
     /// Radius at which the cable bears on the pulley (m), `>= 0`; 0 is a point pulley.
@@ -108,7 +108,7 @@ pub struct Pulley {
     pub always: bool,
 }
 
-impl Pulley {
+impl RoutePulley {
     /// A pulley from centre, radius, side (`±1.0`) and the `always` flag.
     pub fn new(centre: Vector3<f64>, radius: f64, side: f64, always: bool) -> Self {
         Self {
@@ -180,7 +180,7 @@ const FULL_MASK: u8 = ((1u16 << MAX_PULLEYS) - 1) as u8;
 
 /// Contact state of one pulley of the routing list after an evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PulleyContact {
+pub struct PulleyWrap {
     /// Whether the cable wraps this pulley.
     pub in_contact: bool,
     /// Wrap angle (rad) in the pulley's circulation sense; 0 when not in contact.
@@ -197,8 +197,8 @@ pub struct PulleyContact {
     pub clearance: f64,
 }
 
-impl PulleyContact {
-    const ZERO: PulleyContact = PulleyContact {
+impl PulleyWrap {
+    const ZERO: PulleyWrap = PulleyWrap {
         in_contact: false,
         wrap_angle: 0.0,
         entry: V3::new(0.0, 0.0, 0.0),
@@ -228,7 +228,7 @@ pub struct CablePath {
     /// Number of valid entries in `points`.
     pub n_points: usize,
     /// Per routing-list pulley contact state.
-    pub pulleys: [PulleyContact; MAX_PULLEYS],
+    pub pulleys: [PulleyWrap; MAX_PULLEYS],
     /// Number of valid entries in `pulleys` (length of the routing list).
     pub n_pulleys: usize,
     /// The set of wrapped pulleys (always pulleys included); feed back as the next warm start.
@@ -251,7 +251,7 @@ impl Default for CablePath {
             length: 0.0,
             points: [V3::zeros(); MAX_PATH_POINTS],
             n_points: 0,
-            pulleys: [PulleyContact::ZERO; MAX_PULLEYS],
+            pulleys: [PulleyWrap::ZERO; MAX_PULLEYS],
             n_pulleys: 0,
             contact_set: ContactSet::EMPTY,
             u_start: V3::zeros(),
@@ -270,7 +270,7 @@ impl CablePath {
     }
 
     /// The contact state of every pulley of the routing list.
-    pub fn pulleys(&self) -> &[PulleyContact] {
+    pub fn pulleys(&self) -> &[PulleyWrap] {
         &self.pulleys[..self.n_pulleys]
     }
 
@@ -399,7 +399,7 @@ impl std::error::Error for CableError {}
 /// A cable's routing (fixed-capacity pulley list and plane normal) plus its warm-start contact set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CableRoute {
-    pulleys: [Pulley; MAX_PULLEYS],
+    pulleys: [RoutePulley; MAX_PULLEYS],
     count: usize,
     normal: Vector3<f64>,
     warm: Option<ContactSet>,
@@ -407,13 +407,13 @@ pub struct CableRoute {
 
 impl CableRoute {
     /// A route over `pulleys` (in travel order) in the plane with normal `normal`.
-    pub fn new(pulleys: &[Pulley], normal: Vector3<f64>) -> Result<Self, CableError> {
+    pub fn new(pulleys: &[RoutePulley], normal: Vector3<f64>) -> Result<Self, CableError> {
         if pulleys.len() > MAX_PULLEYS {
             return Err(CableError::TooManyPulleys {
                 count: pulleys.len(),
             });
         }
-        let mut arr = [Pulley::new(V3::zeros(), 0.0, 1.0, true); MAX_PULLEYS];
+        let mut arr = [RoutePulley::new(V3::zeros(), 0.0, 1.0, true); MAX_PULLEYS];
         arr[..pulleys.len()].copy_from_slice(pulleys);
         Ok(Self {
             pulleys: arr,
@@ -424,12 +424,12 @@ impl CableRoute {
     }
 
     /// The pulleys of the routing list.
-    pub fn pulleys(&self) -> &[Pulley] {
+    pub fn pulleys(&self) -> &[RoutePulley] {
         &self.pulleys[..self.count]
     }
 
     /// Mutable access to the pulleys (e.g. to move centres with their bodies each step).
-    pub fn pulleys_mut(&mut self) -> &mut [Pulley] {
+    pub fn pulleys_mut(&mut self) -> &mut [RoutePulley] {
         &mut self.pulleys[..self.count]
     }
 
@@ -479,7 +479,7 @@ impl CableRoute {
 pub fn solve_path(
     start: &Vector3<f64>,
     end: &Vector3<f64>,
-    pulleys: &[Pulley],
+    pulleys: &[RoutePulley],
     normal: &Vector3<f64>,
     warm: Option<&ContactSet>,
     out: &mut CablePath,
@@ -610,7 +610,7 @@ impl Problem {
     fn check_inputs(
         start: &V3,
         end: &V3,
-        pulleys: &[Pulley],
+        pulleys: &[RoutePulley],
         normal: &V3,
     ) -> Result<V3, CableError> {
         let n = pulleys.len();
@@ -655,7 +655,7 @@ impl Problem {
     /// coordinates through the start anchor. Every coordinate is at most MAX_COORD in magnitude,
     /// so the projections and their squared distances stay finite.
     #[inline]
-    fn project(start: &V3, end: &V3, pulleys: &[Pulley], nhat: &V3) -> Problem {
+    fn project(start: &V3, end: &V3, pulleys: &[RoutePulley], nhat: &V3) -> Problem {
         let (e1, e2) = plane_basis(nhat);
         let origin = *start;
         let to2 = |p: &V3| {
@@ -821,7 +821,7 @@ impl Problem {
             out.pulleys[i] = if cand.mask & (1 << i) != 0 {
                 // The tangent points are the path points just written (entry 1 + 2m, exit 2 + 2m).
                 let (sin, sout) = (&cand.spans[m], &cand.spans[m + 1]);
-                let contact = PulleyContact {
+                let contact = PulleyWrap {
                     in_contact: true,
                     wrap_angle: cand.wrap[i],
                     entry: out.points[1 + 2 * m],
@@ -835,7 +835,7 @@ impl Problem {
             } else {
                 let p = self.to3(&cand.closest[i]);
                 let u = self.dir3(&cand.spans[cand.passing[i]].d);
-                PulleyContact {
+                PulleyWrap {
                     in_contact: false,
                     wrap_angle: 0.0,
                     entry: p,
@@ -846,7 +846,7 @@ impl Problem {
                 }
             };
         }
-        out.pulleys[self.n..].fill(PulleyContact::ZERO);
+        out.pulleys[self.n..].fill(PulleyWrap::ZERO);
         out.contact_set = ContactSet(cand.mask);
         out.u_start = self.dir3(&cand.spans[0].d);
         out.u_end = -self.dir3(&cand.spans[nw].d);
@@ -953,7 +953,7 @@ mod tests {
     fn solve(
         start: &V3,
         end: &V3,
-        pulleys: &[Pulley],
+        pulleys: &[RoutePulley],
         n: &V3,
         warm: Option<&ContactSet>,
     ) -> CablePath {
@@ -986,7 +986,7 @@ mod tests {
     }
 
     /// Independent σ: parry projection of the centre onto the segment p→q plus own side test.
-    fn sigma_independent(p: &V3, q: &V3, pulley: &Pulley, n: &V3) -> f64 {
+    fn sigma_independent(p: &V3, q: &V3, pulley: &RoutePulley, n: &V3) -> f64 {
         let seg = Segment::new(
             ParryVector::new(p.x, p.y, p.z),
             ParryVector::new(q.x, q.y, q.z),
@@ -1073,7 +1073,7 @@ mod tests {
     }
 
     /// Checks all geometric invariants of a solved path; returns the max force-balance residual.
-    fn check_invariants(path: &CablePath, pulleys: &[Pulley], n: &V3) {
+    fn check_invariants(path: &CablePath, pulleys: &[RoutePulley], n: &V3) {
         assert_finite(path);
         assert!(path.consistent, "no consistent contact set: {path:?}");
         // Force balance for a few tensions.
@@ -1174,7 +1174,7 @@ mod tests {
             let c2 = s2 + (e2 - s2) * t + perp(&dir) * off;
             let side = rng.sign();
             let (s, e, c) = (fr.p(s2.x, s2.y), fr.p(e2.x, e2.y), fr.p(c2.x, c2.y));
-            let pulley = [Pulley::new(c, 0.0, side, false)];
+            let pulley = [RoutePulley::new(c, 0.0, side, false)];
             let path = solve(&s, &e, &pulley, &n, None);
             check_invariants(&path, &pulley, &n);
             // Centre is on the wrong side iff side·cross(e−s, c−s)·n < 0, i.e. side·off < 0.
@@ -1201,7 +1201,7 @@ mod tests {
             solve(
                 &s,
                 &e,
-                &[Pulley::new(fr.p(c.x, c.y), 0.0, 1.0, false)],
+                &[RoutePulley::new(fr.p(c.x, c.y), 0.0, 1.0, false)],
                 &n,
                 None,
             )
@@ -1280,7 +1280,7 @@ mod tests {
             let at = |sigma: f64| {
                 // σ = side·y for a centre at (x, y).
                 let c = V2::new(1.7, side * sigma);
-                let p = [Pulley::new(fr.p(c.x, c.y), r, side, false)];
+                let p = [RoutePulley::new(fr.p(c.x, c.y), r, side, false)];
                 (solve(&s, &e, &p, &n, None), p)
             };
             let mut prev_len = f64::INFINITY;
@@ -1346,7 +1346,7 @@ mod tests {
             if (c - s).norm() < r + 0.05 || (c - e).norm() < r + 0.05 {
                 continue;
             }
-            let p = [Pulley::new(c, r, side, false)];
+            let p = [RoutePulley::new(c, r, side, false)];
             let path = solve(&s, &e, &p, &n, None);
             check_invariants(&path, &p, &n);
             if !path.pulleys[0].in_contact || path.pulleys[0].wrap_angle < 1e-6 {
@@ -1376,7 +1376,7 @@ mod tests {
     /// around it (positive wrap, as the threading guarantees on the crane); H and I lie near
     /// the span F → J, in routing order along it, with random offsets, radii and sides, so
     /// every combination of H/I contact occurs.
-    fn cable_b_config(rng: &mut Rng) -> Option<(V3, V3, [Pulley; 3], V3)> {
+    fn cable_b_config(rng: &mut Rng) -> Option<(V3, V3, [RoutePulley; 3], V3)> {
         let fr = Frame::random(rng);
         let n = fr.normal();
         let b = V2::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
@@ -1388,9 +1388,9 @@ mod tests {
         let i = near_span(rng.uniform(0.55, 0.8), rng.uniform(-0.6, 0.6));
         let f_side = cross(&(f - b), &(j - f)).signum();
         let pulleys = [
-            Pulley::new(fr.p(f.x, f.y), rng.uniform(0.0, 0.3), f_side, true),
-            Pulley::new(fr.p(h.x, h.y), rng.uniform(0.0, 0.3), rng.sign(), false),
-            Pulley::new(fr.p(i.x, i.y), rng.uniform(0.0, 0.3), rng.sign(), false),
+            RoutePulley::new(fr.p(f.x, f.y), rng.uniform(0.0, 0.3), f_side, true),
+            RoutePulley::new(fr.p(h.x, h.y), rng.uniform(0.0, 0.3), rng.sign(), false),
+            RoutePulley::new(fr.p(i.x, i.y), rng.uniform(0.0, 0.3), rng.sign(), false),
         ];
         let (s, e) = (fr.p(b.x, b.y), fr.p(j.x, j.y));
         let mut out = CablePath::default();
@@ -1623,13 +1623,13 @@ mod tests {
         let n = V3::z();
         let s = V3::new(0.0, 0.0, 0.0);
         let e = V3::new(4.0, 0.0, 0.0);
-        let good = Pulley::new(V3::new(2.0, 0.1, 0.0), 0.3, 1.0, false);
+        let good = RoutePulley::new(V3::new(2.0, 0.1, 0.0), 0.3, 1.0, false);
         let mut out = CablePath::default();
         solve_path(&s, &e, &[good], &n, None, &mut out).unwrap();
         let before = out;
         let nan = f64::NAN;
         let inf = f64::INFINITY;
-        let cases: Vec<(V3, V3, Vec<Pulley>, V3, CableError)> = vec![
+        let cases: Vec<(V3, V3, Vec<RoutePulley>, V3, CableError)> = vec![
             (
                 V3::new(nan, 0.0, 0.0),
                 e,
@@ -1657,7 +1657,7 @@ mod tests {
                 e,
                 vec![
                     good,
-                    Pulley {
+                    RoutePulley {
                         centre: V3::new(3.0, nan, 0.0),
                         ..good
                     },
@@ -1668,7 +1668,7 @@ mod tests {
             (
                 s,
                 e,
-                vec![Pulley {
+                vec![RoutePulley {
                     radius: inf,
                     ..good
                 }],
@@ -1678,7 +1678,7 @@ mod tests {
             (
                 s,
                 e,
-                vec![Pulley {
+                vec![RoutePulley {
                     radius: -0.1,
                     ..good
                 }],
@@ -1691,7 +1691,7 @@ mod tests {
             (
                 s,
                 e,
-                vec![Pulley { side: 0.0, ..good }],
+                vec![RoutePulley { side: 0.0, ..good }],
                 n,
                 CableError::InvalidSide {
                     pulley: 0,
@@ -1730,7 +1730,7 @@ mod tests {
                 e,
                 vec![
                     good,
-                    Pulley {
+                    RoutePulley {
                         centre: V3::new(2.4, 0.1, 0.0),
                         ..good
                     },
@@ -1767,9 +1767,9 @@ mod tests {
             };
             let (s, e, nrm) = (v(), v(), v());
             let c = [v(), v(), v(), v()];
-            let mut pulleys = [Pulley::new(V3::zeros(), 0.0, 1.0, false); 4];
+            let mut pulleys = [RoutePulley::new(V3::zeros(), 0.0, 1.0, false); 4];
             for (k, p) in pulleys.iter_mut().enumerate() {
-                *p = Pulley::new(
+                *p = RoutePulley::new(
                     c[k],
                     rng.uniform(0.0, 0.3) * scale,
                     rng.sign(),
@@ -1786,7 +1786,7 @@ mod tests {
         }
         assert!(solved > 5_000, "only {solved} random inputs were accepted");
         // Anchors exactly on a pulley rim (zero-length tangent span) are accepted and finite.
-        let p = [Pulley::new(V3::new(1.0, 0.5, 0.0), 0.5, 1.0, false)];
+        let p = [RoutePulley::new(V3::new(1.0, 0.5, 0.0), 0.5, 1.0, false)];
         solve_path(
             &V3::zeros(),
             &V3::new(1.0, 1.0, 0.0),
@@ -1799,7 +1799,7 @@ mod tests {
         assert_finite(&out);
         check_invariants(&out, &p, &V3::z());
         // Coincident anchors and a point pulley on an anchor are finite too.
-        let p = [Pulley::new(V3::zeros(), 0.0, 1.0, true)];
+        let p = [RoutePulley::new(V3::zeros(), 0.0, 1.0, true)];
         solve_path(&V3::zeros(), &V3::zeros(), &p, &V3::z(), None, &mut out).unwrap();
         assert_finite(&out);
         assert_eq!(out.length, 0.0);
@@ -1808,7 +1808,7 @@ mod tests {
     #[test]
     fn cylinder_constructor_reads_radius() {
         let cyl = Cylinder::new(0.05, 0.2);
-        let p = Pulley::from_cylinder(V3::new(1.0, 2.0, 3.0), &cyl, -1.0, true);
+        let p = RoutePulley::from_cylinder(V3::new(1.0, 2.0, 3.0), &cyl, -1.0, true);
         assert_eq!(p.radius, 0.2);
         assert_eq!(p.side, -1.0);
         assert!(p.always);

@@ -6,13 +6,13 @@ use super::data::{CableData, StepPath, StepPathCounts, TwinData, World};
 use super::dynamics::{with_payload, JointSpace, LinkMasses};
 use super::events::EventBuffer;
 use super::kinematics::{LinkFrames, Transform};
-use super::model::{CableSpec, TwinModel, WAIST_SERVO_GAIN};
+use super::model::{CableRig, TwinModel, WAIST_SERVO_GAIN};
 use super::{stages, PulleyState, TwinError, TwinOptions, TwinState};
-use crate::cable::{CablePath, CableRoute, Pulley as RoutePulley, MAX_PULLEYS};
+use crate::cable::{CablePath, CableRoute, RoutePulley, MAX_PULLEYS};
 use crate::convert::{to_rapier_mat, to_rapier_pose, to_rapier_vec};
 use crate::motor::{MotorModel, Motors};
 use lsms_control::{Joint, Point, Pulley};
-use lsms_model::urdf::{point_link, CraneModel, LinkInertia, PulleyContact};
+use lsms_model::urdf::{point_link, CraneModel, LinkInertia, PulleyRouting};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{
     GenericJointBuilder, JointAxesMask, JointAxis, MassProperties, MultibodyJointHandle,
@@ -389,7 +389,7 @@ fn build_cables(
     crane: &CraneModel,
     handles: &[RigidBodyHandle; 3],
     opts: &TwinOptions,
-) -> Result<([CableSpec; 2], [CableRoute; 2]), TwinError> {
+) -> Result<([CableRig; 2], [CableRoute; 2]), TwinError> {
     let robot = &crane.robot;
     let mut specs = Vec::with_capacity(2);
     let mut routes = Vec::with_capacity(2);
@@ -402,7 +402,7 @@ fn build_cables(
                 spec.name, n
             )));
         }
-        let mut rig = CableSpec {
+        let mut rig = CableRig {
             name: spec.name,
             spool_local: Point3::from(crane.point(spec.spool)),
             end_body: spec.attach.frame().index(),
@@ -450,7 +450,7 @@ fn build_cables(
             rig.pulley[k] = p.point;
             seen += 1;
             pulleys[k] =
-                RoutePulley::new(Vector3::zeros(), r, 1.0, p.contact == PulleyContact::Always);
+                RoutePulley::new(Vector3::zeros(), r, 1.0, p.contact == PulleyRouting::Always);
         }
         let route =
             CableRoute::new(&pulleys[..n], Vector3::y()).map_err(|source| TwinError::Cable {
@@ -466,13 +466,13 @@ fn build_cables(
             "the routing has {seen} pulleys; the twin expects D, F, H, I"
         )));
     }
-    let specs: [CableSpec; 2] = specs.try_into().expect("two cables");
+    let specs: [CableRig; 2] = specs.try_into().expect("two cables");
     let routes: [CableRoute; 2] = routes.try_into().expect("two cables");
     Ok((specs, routes))
 }
 
 /// The state before the first placement: zeros, the pulleys named.
-fn initial_state(cables: &[CableSpec; 2]) -> TwinState {
+fn initial_state(cables: &[CableRig; 2]) -> TwinState {
     let mut pulleys = Pulley::ALL.map(PulleyState::empty);
     for rig in cables {
         for &p in &rig.pulley[..rig.n] {

@@ -5,7 +5,7 @@
 
 use super::data::TwinData;
 use super::dynamics::{self, JointSpace};
-use super::model::{CableSpec, TwinModel};
+use super::model::{CableRig, TwinModel};
 use super::{AppliedForce, MAX_NODES};
 use crate::motor::MotorStep;
 use lsms_control::Cable;
@@ -41,7 +41,7 @@ impl TwinData {
 /// attachment (back along the last span).
 #[inline]
 pub(crate) fn for_each_node(
-    rig: &CableSpec,
+    rig: &CableRig,
     d: &TwinData,
     c: usize,
     mut f: impl FnMut(usize, &Vector3<f64>, Vector3<f64>),
@@ -103,7 +103,7 @@ const DAMPER_MARGIN: f64 = 0.5;
 /// λ the largest eigenvalue of K^½ G M⁻¹ Gᵀ K^½ (K = diag EA/ℓ0), needs it to stay within
 /// [`DAMPER_MARGIN`] of its stability limit dt² λ < 4 + 2 (2w − 1) (c/EA) dt λ; a light, stiff mode
 /// gets w = 1, which is stable for dt ≤ 2c/EA. The spring is explicit (α = 0) there and implicit in
-/// part beyond, with w = 1 ([`CableSpec::spring_implicitness`]).
+/// part beyond, with w = 1 ([`CableRig::spring_implicitness`]).
 pub(crate) fn implicit_tensions(
     m: &TwinModel,
     d: &TwinData,
@@ -127,7 +127,7 @@ pub(crate) fn implicit_tensions(
         let per_length = 1.0 / l0;
         k[c] = rig.ea * per_length;
         dm[c] = rig.damping * per_length;
-        // The spring's stretch at s + α dt ṡ⁺ (α of `CableSpec::spring_implicitness`), predicted
+        // The spring's stretch at s + α dt ṡ⁺ (α of `CableRig::spring_implicitness`), predicted
         // here with v⁺ = v.
         let alpha = rig.spring_implicitness;
         s_pred[c] = d.state.paths[c].length - l0

@@ -16,7 +16,7 @@ pub(crate) const WAIST_SERVO_GAIN: f64 = 1.0e7;
 
 /// The fixed part of one cable's rig: anchors, routing pulleys, material, spool.
 #[derive(Clone, Debug)]
-pub(crate) struct CableSpec {
+pub(crate) struct CableRig {
     pub name: Cable,
     pub spool_local: Point3<f64>,
     /// Body (joint index of its frame) that carries the attachment point.
@@ -49,7 +49,7 @@ pub(crate) struct CableSpec {
     pub tau: f64,
 }
 
-impl CableSpec {
+impl CableRig {
     /// "F, H, I": the routing pulleys (error messages only).
     pub fn pulley_list(&self) -> String {
         self.pulley[..self.n]
@@ -86,7 +86,7 @@ pub struct TwinModel {
     pub(crate) forearm_bare: (f64, Point3<f64>, Matrix3<f64>),
     /// K in the forearm frame {2}, where the payload hangs.
     pub(crate) payload_local: Point3<f64>,
-    pub(crate) cables: [CableSpec; 2],
+    pub(crate) cables: [CableRig; 2],
     /// The data [`TwinModel::make_data`] clones: at rest at the initial pose, no step taken.
     pub(super) template: TwinData,
 }
@@ -142,7 +142,7 @@ impl TwinModel {
     }
 
     /// Cable `c`'s fixed rig.
-    pub(crate) fn cable(&self, c: Cable) -> &CableSpec {
+    pub(crate) fn cable(&self, c: Cable) -> &CableRig {
         &self.cables[c.index()]
     }
 }
