@@ -1,7 +1,6 @@
 //! The bead-chain twin ([`lsms_twin::beads`]) as a plant the loop flies and the validation drives.
 
 use crate::runner::{Driven, Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};
-use lsms_control::Readings;
 use lsms_twin::beads::BeadTwin;
 use nalgebra::Point3;
 
@@ -25,24 +24,19 @@ impl Plant for BeadTwin {
     }
     fn observe(&self) -> Observation {
         let s = self.state();
-        Observation {
-            t: s.t,
-            theta: s.theta,
-            readings: Readings {
-                t: s.t,
-                theta: s.theta_sensed,
-                omega: s.omega,
-                tension: s.tension,
-            },
-            omega: s.omega,
-            tension: s.tension,
-            path_length: s.path_length,
+        Observation::of_twin(
+            s.t,
+            s.theta,
+            s.theta_sensed,
+            s.omega,
+            s.tension,
+            s.path_length,
             // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
-            pulleys: s.pulleys.map(|p| PulleyContact {
+            s.pulleys.map(|p| PulleyContact {
                 in_contact: p.in_contact,
                 measure: -p.gap,
             }),
-        }
+        )
     }
     fn scene(&self) -> Scene {
         let s = self.state();

@@ -46,6 +46,34 @@ pub struct Observation {
 }
 
 impl Observation {
+    /// The observation of a twin's state at `t` (wrap cables or bead chains): the true angles,
+    /// motor speeds, tensions, path lengths and pulley contacts, and the readings of its sensors
+    /// (the encoders' `theta_sensed`, the motor speeds and the spool tensions, read exactly).
+    pub fn of_twin(
+        t: f64,
+        theta: [f64; 3],
+        theta_sensed: [f64; 3],
+        omega: [f64; 3],
+        tension: [f64; 2],
+        path_length: [f64; 2],
+        pulleys: [PulleyContact; 4],
+    ) -> Self {
+        Observation {
+            t,
+            theta,
+            readings: Readings {
+                t,
+                theta: theta_sensed,
+                omega,
+                tension,
+            },
+            omega,
+            tension,
+            path_length,
+            pulleys,
+        }
+    }
+
     /// Physical contact of the spreaders D, H, I (index by [`Pulley::spreader_index`]).
     pub fn spreader_contact(&self) -> [bool; 3] {
         Pulley::SPREADERS.map(|p| self.pulleys[p.index()].in_contact)
@@ -876,23 +904,18 @@ impl Plant for TwinPlant {
     }
     fn observe(&self) -> Observation {
         let s = self.twin.state();
-        Observation {
-            t: s.t,
-            theta: s.theta,
-            readings: Readings {
-                t: s.t,
-                theta: s.theta_sensed,
-                omega: s.omega,
-                tension: s.tension,
-            },
-            omega: s.omega,
-            tension: s.tension,
-            path_length: s.path_length,
-            pulleys: Pulley::ALL.map(|p| PulleyContact {
+        Observation::of_twin(
+            s.t,
+            s.theta,
+            s.theta_sensed,
+            s.omega,
+            s.tension,
+            s.path_length,
+            Pulley::ALL.map(|p| PulleyContact {
                 in_contact: s.pulley(p).in_contact,
                 measure: contact_measure(s, p),
             }),
-        }
+        )
     }
     fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
         match *fault {
