@@ -3,8 +3,9 @@
 //! `cargo run --release --example record_all_joints -- [OUT.rrd] [TIME_SCALE]`
 //! (defaults: `target/all_joints.rrd`, 1.0); then `rerun target/all_joints.rrd`.
 use lsms_control::{Controller, Gains};
+use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
-use lsms_record::figures::write_suite_figure;
+use lsms_record::figures::suite_figure;
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{fly, AnalyticPlant, LoopOptions};
@@ -27,6 +28,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         traj.sample(traj.start_time()).theta,
         1.0 / 2000.0,
     );
+    // Both outputs are checked before the run and put in place together at its end.
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+    let figures = Output::dir(dir.unwrap_or(std::path::Path::new(".")))?;
     let opts = RecordOptions {
         rrd: Some(out.clone()),
         ..RecordOptions::default()
@@ -41,12 +45,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &mut recorder,
     );
     let summary = recorder.finish(Some(&run))?;
-    session.close()?;
-    let png = write_suite_figure(
-        out.parent().unwrap_or(std::path::Path::new(".")),
-        SuiteTest::All,
-        &run.ticks,
-    )?;
+    let mut outputs = Outputs::new();
+    session.close_into(&mut outputs)?;
+    let (name, png) = suite_figure(SuiteTest::All, &run.ticks)?;
+    outputs.write_in(&figures, &name, &png)?;
+    outputs.commit()?;
+    let png = figures.path().join(name);
     println!(
         "{}: {} control ticks, {} 3D frames, {} events; figure {}",
         out.display(),

@@ -14,12 +14,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t1: f64 = args.get(1).map_or(Ok(-30.0), |s| s.parse())?;
     let t2: f64 = args.get(2).map_or(Ok(-38.0), |s| s.parse())?;
     let crane = lsms_model::CraneModel::from_file(lsms_model::default_urdf_path())?;
-    lsms_record::geometry_figure::write_geometry_figure(
-        std::path::Path::new(&out),
+    let png = lsms_record::geometry_figure::geometry_figure_png(
         &crane,
         [0.0, t1.to_radians(), t2.to_radians()],
         None,
     )?;
+    lsms_model::files::write_whole(std::path::Path::new(&out), &png)?;
     println!("wrote {out}");
     Ok(())
 }

@@ -4,6 +4,7 @@ use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::Gains;
 use lsms_model::belief::CableGeometry;
+use lsms_model::files::{Output, Outputs};
 use lsms_model::{default_urdf_path, CraneModel};
 use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_sim::faults::ScheduledFault;
@@ -179,7 +180,7 @@ impl ScenarioArgs {
         };
         Scenario::new(self.payload, gravity, self.physics_hz).map_err(|e| {
             let n = lsms_control::short_num;
-            Failure(match e {
+            Failure::usage(match e {
                 SpecError::Payload(v) => {
                     format!(
                         "--payload {} must be a mass in [0, {MAX_PAYLOAD_KG}] kg",
@@ -250,7 +251,7 @@ pub(crate) fn time_scale(v: f64) -> Result<f64, Failure> {
     if v.is_finite() && (MIN_TIME_SCALE..=1.0).contains(&v) {
         Ok(v)
     } else {
-        Err(Failure(format!(
+        Err(Failure::usage(format!(
             "--time-scale {} must be in [{MIN_TIME_SCALE}, 1]",
             lsms_control::short_num(v)
         )))
@@ -259,11 +260,11 @@ pub(crate) fn time_scale(v: f64) -> Result<f64, Failure> {
 
 /// The one error line of a command that failed with `session` open: what it recorded is kept in
 /// `<stem>.failed.rrd` (the target is left as it was), and the line names that file.
-pub(crate) fn fail(session: Option<Session>, msg: String) -> Failure {
+pub(crate) fn fail(session: Option<Session>, f: Failure) -> Failure {
     match session.map(Session::abandon) {
-        Some(Ok(Some(p))) => Failure(format!("{msg} (its recording is in {})", p.display())),
-        Some(Err(e)) => Failure(format!("{msg} (and keeping its recording failed: {e})")),
-        _ => Failure(msg),
+        Some(Ok(Some(p))) => f.map(|m| format!("{m} (its recording is in {})", p.display())),
+        Some(Err(e)) => f.map(|m| format!("{m} (and keeping its recording failed: {e})")),
+        _ => f,
     }
 }
 
@@ -302,7 +303,7 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
         .iter()
         .map(|v| {
             v.parse::<ScheduledFault>()
-                .map_err(|e| Failure(format!("--fault {v}: {e}")))
+                .map_err(|e| Failure::usage(format!("--fault {v}: {e}")))
         })
         .collect()
 }
@@ -311,12 +312,13 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
     let faults = parse_faults(a)?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
-    let model =
-        CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+    let model = CraneModel::from_file(&path)
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     let kind: ProfileKind = a.profile.into();
     let belief = match &a.controller_urdf {
         Some(p) => Belief::new(
-            &CraneModel::from_file(p).map_err(|e| Failure(format!("{}: {e}", p.display())))?,
+            &CraneModel::from_file(p)
+                .map_err(|e| Failure::usage(format!("{}: {e}", p.display())))?,
             kind.epsilon(),
             a.model.into(),
             Gains::PAPER,
@@ -328,7 +330,7 @@ fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
         (PlantArg::Twin, CableArg::Beads) => PlantKind::Twin(CableKind::Beads),
         (PlantArg::Twin, CableArg::Wrap) => PlantKind::Twin(CableKind::Wrap),
         (PlantArg::Twin, CableArg::Rope) => {
-            return Err(Failure(
+            return Err(Failure::usage(
                 "--cable rope: Rapier's rope chain runs only the kinematic validation \
 (lsms validate --cable rope); fly it with --cable wrap or beads"
                     .into(),
@@ -343,7 +345,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
     }
     let wrap = plant == PlantKind::Twin(CableKind::Wrap);
     if let (Some(f), false) = (a.fault.first(), wrap) {
-        return Err(Failure(format!(
+        return Err(Failure::usage(format!(
             "--fault {f}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
         )));
     }
@@ -395,34 +397,31 @@ pub(crate) fn finish(p: &Progress) {
     }
 }
 
-/// Write the control-tick log as CSV, whole or not at all ([`lsms_model::files::write_whole`]).
-pub fn write_csv(path: &Path, ticks: &[Tick]) -> Result<(), Failure> {
+/// The control-tick log as CSV text.
+pub fn tick_csv(ticks: &[Tick]) -> String {
     use std::fmt::Write as _;
     let mut w = String::with_capacity(200 * (ticks.len() + 1));
-    let io = |e: std::fmt::Error| Failure(format!("{}: {e}", path.display()));
-    writeln!(
+    // Writing into a String cannot fail.
+    let _ = writeln!(
         w,
         "t,theta0_deg,theta1_deg,theta2_deg,theta_d0_deg,theta_d1_deg,theta_d2_deg,\
 theta_d_dot0_deg_s,theta_d_dot1_deg_s,theta_d_dot2_deg_s,e0_deg,e1_deg,e2_deg,\
 omega_c0,omega_ca,omega_cb,omega0,omega_a,omega_b,tension_a_n,tension_b_n,\
 config_a,config_b,contact_d,contact_h,contact_i"
-    )
-    .map_err(io)?;
+    );
     for t in ticks {
         let d = |x: [f64; 3]| x.map(f64::to_degrees);
         let (th, td, tdd, e) = (d(t.theta), d(t.theta_d), d(t.theta_d_dot), d(t.e));
-        writeln!(
+        let _ = writeln!(
             w,
             "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{},{},{},{},{}",
             t.t, th[0], th[1], th[2], td[0], td[1], td[2], tdd[0], tdd[1], tdd[2], e[0], e[1], e[2],
             t.omega_c[0], t.omega_c[1], t.omega_c[2], t.omega[0], t.omega[1], t.omega[2],
             t.tension[0], t.tension[1], t.config_a, t.config_b,
             t.contact[0] as u8, t.contact[1] as u8, t.contact[2] as u8
-        )
-        .map_err(io)?;
+        );
     }
-    lsms_model::files::write_whole(path, w.as_bytes())
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))
+    w
 }
 
 fn stats_row(title: &str, s: &ErrorStats) -> String {
@@ -447,8 +446,10 @@ const TABLE_HEADER: &str = "test           max|e_i| [deg]            mean|e_i| [
 struct CliHooks<'a> {
     model: &'a CraneModel,
     session: Option<&'a Session>,
-    plots: Option<&'a Path>,
-    csv: Option<&'a Path>,
+    /// The figure and log directories (checked before the run), staged into `outputs`.
+    plots: Option<&'a Output>,
+    csv: Option<&'a Output>,
+    outputs: Outputs,
     progress: Progress,
     recorder: Option<Recorder>,
 }
@@ -473,13 +474,20 @@ impl SuiteHooks for CliHooks<'_> {
         if let Some(r) = self.recorder.take() {
             r.finish(Some(run)).map_err(|e| e.to_string())?;
         }
-        // A test that stopped on an error writes no figure and no log (the command fails).
+        // A test that stopped on an error stages no figure and no log (the command fails and
+        // commits nothing).
         if let (Some(dir), None) = (self.plots, &run.error) {
-            lsms_record::figures::write_suite_figure(dir, test, &run.ticks)
+            let (name, png) =
+                lsms_record::figures::suite_figure(test, &run.ticks).map_err(|e| e.to_string())?;
+            self.outputs
+                .write_in(dir, &name, &png)
                 .map_err(|e| e.to_string())?;
         }
         if let (Some(dir), None) = (self.csv, &run.error) {
-            write_csv(&dir.join(format!("{}.csv", test.key())), &run.ticks).map_err(|e| e.0)?;
+            let name = format!("{}.csv", test.key());
+            self.outputs
+                .write_in(dir, &name, tick_csv(&run.ticks).as_bytes())
+                .map_err(|e| e.to_string())?;
         }
         Ok(())
     }
@@ -523,17 +531,18 @@ fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Fli
         session,
         plots: None,
         csv: None,
+        outputs: Outputs::new(),
         progress: progress(label, spec.path().end_time()),
         recorder: None,
     };
     if let Some(ses) = session {
-        hooks.recorder = Some(ses.recorder(label, model)?);
+        hooks.recorder = Some(ses.recorder(label, model).map_err(crate::runtime)?);
     }
     let mut law = *spec.belief().controller();
     let flight = spec.fly(&mut law, &mut hooks)?;
     finish(&hooks.progress);
     if let Some(r) = hooks.recorder.take() {
-        r.finish(Some(&flight.run))?;
+        r.finish(Some(&flight.run)).map_err(crate::runtime)?;
     }
     Ok(flight)
 }
@@ -541,15 +550,15 @@ fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Fli
 /// The one error line of a refused run specification, naming the flag or the file.
 fn spec_failure(e: SpecError, file: Option<&Path>, what: &str) -> Failure {
     let at = |m: String| match file {
-        Some(p) => Failure(format!("{}: {m}", p.display())),
-        None => Failure(m),
+        Some(p) => Failure::usage(format!("{}: {m}", p.display())),
+        None => Failure::usage(m),
     };
     match e {
-        SpecError::FaultTime { fault, t0, t_end } => Failure(format!(
+        SpecError::FaultTime { fault, t0, t_end } => Failure::usage(format!(
             "--fault {fault}: t = {} s is outside {what} [{t0}, {t_end}] s",
             fault.t
         )),
-        SpecError::FaultPlant(f) => Failure(format!(
+        SpecError::FaultPlant(f) => Failure::usage(format!(
             "--fault {f}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
         )),
         other => at(other.to_string()),
@@ -560,9 +569,10 @@ fn spec_failure(e: SpecError, file: Option<&Path>, what: &str) -> Failure {
 pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     time_scale(a.time_scale)?;
     let s = setup(&a.fly)?;
-    if let Some(dir) = &a.csv {
-        std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
-    }
+    // Every output is checked before the run (the recording's when the session opens, last) and
+    // all are put in place together at the end, or none.
+    let csv = a.csv.as_deref().map(Output::dir).transpose()?;
+    let plots = a.plots.as_deref().map(Output::dir).transpose()?;
     let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {
         None => SuiteTest::ALL.to_vec(),
@@ -586,8 +596,9 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     let mut hooks = CliHooks {
         model: &s.model,
         session: session.as_ref(),
-        plots: a.plots.as_deref(),
-        csv: a.csv.as_deref(),
+        plots: plots.as_ref(),
+        csv: csv.as_ref(),
+        outputs: Outputs::new(),
         progress: progress("", 0.0),
         recorder: None,
     };
@@ -595,21 +606,24 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     let report = match run_suite(&s.model, &opts, &mut law, &mut hooks) {
         Ok(r) => r,
         Err(e) => {
-            let msg = match e {
+            let f = match e {
                 // A refused trajectory is reported as the trajectory's own error.
-                SuiteError::Trajectory { source, .. } => source.to_string(),
+                SuiteError::Trajectory { source, .. } => Failure::usage(source.to_string()),
                 SuiteError::Spec { test, source } => {
-                    spec_failure(source, None, &format!("test {}'s run", test.key())).0
+                    spec_failure(source, None, &format!("test {}'s run", test.key()))
                 }
-                other => other.to_string(),
+                other => Failure::runtime(other.to_string()),
             };
             drop(hooks);
-            return Err(fail(session, msg));
+            return Err(fail(session, f));
         }
     };
+    let mut outputs = std::mem::take(&mut hooks.outputs);
+    drop(hooks);
     if let Some(ses) = session {
-        ses.close()?;
+        ses.close_into(&mut outputs).map_err(crate::runtime)?;
     }
+    outputs.commit()?;
     let cables = s.belief.cables();
     if a.fly.json {
         let summary = SuiteSummary::of(&report, cables);
@@ -725,14 +739,14 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
 /// Read a trajectory file ([`lsms_control::trajectory::load`]); errors name the file.
 pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
     let text = lsms_model::files::read_input(path)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     let traj = lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     // A run logs every control tick: refuse one longer than the runner allows before it starts.
     let max = lsms_sim::runner::max_duration(LoopOptions::default().control_hz);
     if !(traj.duration() <= max) {
         let n = lsms_control::short_num;
-        return Err(Failure(format!(
+        return Err(Failure::usage(format!(
             "{}: the trajectory lasts {} s (t = {} to {} s); a run may last at most {max:.0} s ({} control ticks)",
             path.display(),
             n(traj.duration()),
@@ -747,22 +761,25 @@ pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Traject
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
     let s = setup(&a.fly)?;
+    // Every output is checked before the run (the recording's when the session opens, last) and
+    // both are put in place together at the end, or neither.
+    let csv = a.csv.as_deref().map(Output::file).transpose()?;
     let session = Session::open(&a.fly.record_options())?;
     // A refused trajectory is logged as an event of its own recording (kept in <stem>.failed.rrd).
-    let refuse = |session: Option<Session>, model: &CraneModel, msg: String| {
+    let refuse = |session: Option<Session>, model: &CraneModel, f: Failure| {
         if let Some(ses) = &session {
-            if let Err(e) = ses.refused("run", model, &msg) {
+            if let Err(e) = ses.refused("run", model, &f.msg) {
                 return fail(
                     session,
-                    format!("{msg} (and recording the refusal failed: {e})"),
+                    f.map(|m| format!("{m} (and recording the refusal failed: {e})")),
                 );
             }
         }
-        fail(session, msg)
+        fail(session, f)
     };
     let traj = match read_trajectory(&a.trajectory, &s.model) {
         Ok(t) => t,
-        Err(e) => return Err(refuse(session, &s.model, e.0)),
+        Err(e) => return Err(refuse(session, &s.model, e)),
     };
     let reference = ReferenceSpec::Trajectory {
         name: a.trajectory.display().to_string(),
@@ -771,25 +788,28 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
     let spec = match s.spec(reference) {
         Ok(spec) => spec,
         Err(e) => {
-            let msg = spec_failure(e, Some(&a.trajectory), "the run").0;
-            return Err(refuse(session, &s.model, msg));
+            let f = spec_failure(e, Some(&a.trajectory), "the run");
+            return Err(refuse(session, &s.model, f));
         }
     };
     let flight = match fly_one(&spec, "run", session.as_ref()) {
         Ok(r) => r,
-        Err(e) => return Err(fail(session, e.0)),
+        Err(e) => return Err(fail(session, e)),
     };
     let run = &flight.run;
     // A run that stopped on an error writes no log and replaces no recording: the command fails.
     if let Some(e) = &run.error {
-        return Err(fail(session, format!("{}: {e}", a.trajectory.display())));
+        let f = Failure::runtime(format!("{}: {e}", a.trajectory.display()));
+        return Err(fail(session, f));
+    }
+    let mut outputs = Outputs::new();
+    if let Some(out) = &csv {
+        outputs.write(out, tick_csv(&run.ticks).as_bytes())?;
     }
     if let Some(ses) = session {
-        ses.close()?;
+        ses.close_into(&mut outputs).map_err(crate::runtime)?;
     }
-    if let Some(path) = &a.csv {
-        write_csv(path, &run.ticks)?;
-    }
+    outputs.commit()?;
     let st = error_stats(&run.ticks, spec.path().start_time());
     if a.fly.json {
         out!(

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 
 /// `println!` for the command's output on stdout: a closed pipe (`lsms sweep … | head -1`) ends the
 /// program quietly with exit code 0, any other write error (a full device) with one line on stderr
-/// and exit code 2.
+/// and exit code 1.
 macro_rules! out {
     ($($arg:tt)*) => {
         $crate::emit(format_args!($($arg)*))
@@ -30,7 +30,7 @@ pub(crate) fn emit(line: std::fmt::Arguments) {
             std::process::exit(0);
         }
         eprintln!("error: writing the output: {e}");
-        std::process::exit(2);
+        std::process::exit(i32::from(EXIT_RUNTIME));
     }
 }
 
@@ -157,25 +157,104 @@ enum Cmd {
     },
 }
 
-/// A command-line failure: printed as one line, exit code 2.
-pub(crate) struct Failure(pub(crate) String);
+/// A command-line failure: printed as one line on stderr, with its exit code.
+pub(crate) struct Failure {
+    /// The one line (without `error: `).
+    pub(crate) msg: String,
+    /// The exit code: [`EXIT_USAGE`] or [`EXIT_RUNTIME`].
+    pub(crate) code: u8,
+}
 
-impl<E: std::fmt::Display> From<E> for Failure {
-    fn from(e: E) -> Self {
-        Failure(e.to_string())
+/// Exit code of a usage error or bad input (a flag, a file, an output path refused before work).
+pub(crate) const EXIT_USAGE: u8 = 2;
+/// Exit code of a failure while working (a run the twin stopped, an output that could not be
+/// written).
+pub(crate) const EXIT_RUNTIME: u8 = 1;
+
+impl Failure {
+    /// A usage error or bad input: exit code 2.
+    pub(crate) fn usage(msg: String) -> Self {
+        Failure {
+            msg,
+            code: EXIT_USAGE,
+        }
+    }
+    /// A failure while working: exit code 1.
+    pub(crate) fn runtime(msg: String) -> Self {
+        Failure {
+            msg,
+            code: EXIT_RUNTIME,
+        }
+    }
+    /// The same failure with `f` applied to its line.
+    pub(crate) fn map(self, f: impl FnOnce(String) -> String) -> Self {
+        Failure {
+            msg: f(self.msg),
+            code: self.code,
+        }
+    }
+}
+
+/// An output error: a path refused before the work is bad input (2), a failed write is a runtime
+/// failure (1).
+pub(crate) fn output_failure(e: lsms_model::files::OutputError) -> Failure {
+    match e.fault {
+        lsms_model::files::OutputFault::Argument => Failure::usage(e.to_string()),
+        lsms_model::files::OutputFault::Write => Failure::runtime(e.to_string()),
+    }
+}
+
+impl From<lsms_model::files::OutputError> for Failure {
+    fn from(e: lsms_model::files::OutputError) -> Self {
+        output_failure(e)
+    }
+}
+
+/// A failure while working, of any error: exit code 1 (`.map_err(runtime)`).
+pub(crate) fn runtime<E: std::fmt::Display>(e: E) -> Failure {
+    Failure::runtime(e.to_string())
+}
+
+macro_rules! usage_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Self {
+                Failure::usage(e.to_string())
+            }
+        }
+    )*};
+}
+// Errors of the inputs (a URDF, a crane without transitions, a Monte Carlo table or study): bad input.
+usage_from!(
+    String,
+    lsms_control::SheaveError,
+    lsms_model::ModelError,
+    lsms_twin::TwinError,
+    lsms_montecarlo::table::TableError,
+    lsms_montecarlo::MergeError,
+    // A recording that cannot be opened (its --rrd path, --connect, --spawn); a recording that fails
+    // while the command works is mapped with `runtime`.
+    lsms_record::RecordError,
+    lsms_montecarlo::run::StudyError
+);
+
+impl From<serde_json::Error> for Failure {
+    /// A report that could not be serialized.
+    fn from(e: serde_json::Error) -> Self {
+        Failure::runtime(e.to_string())
     }
 }
 
 fn load(urdf: &Option<PathBuf>) -> Result<CraneModel, Failure> {
     let path = urdf.clone().unwrap_or_else(default_urdf_path);
-    CraneModel::from_file(&path).map_err(|e| Failure(format!("{}: {e}", path.display())))
+    CraneModel::from_file(&path).map_err(|e| Failure::usage(format!("{}: {e}", path.display())))
 }
 
 fn finite_arg(name: &str, v: f64) -> Result<f64, Failure> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Failure(format!(
+        Err(Failure::usage(format!(
             "--{name} {} is not a finite number",
             lsms_control::short_num(v)
         )))
@@ -191,7 +270,7 @@ fn in_envelope(model: &CraneModel, joint: usize, name: &str, deg: f64) -> Result
     );
     let joint_name = ["waist", "shoulder", "elbow"][joint];
     if deg < lo - 1e-9 || deg > hi + 1e-9 {
-        return Err(Failure(format!(
+        return Err(Failure::usage(format!(
             "--{name} {} deg: the {joint_name} angle is outside the safe envelope [{lo:.2}, {hi:.2}] deg",
             lsms_control::short_num(deg)
         )));
@@ -303,10 +382,13 @@ fn sweep(
     finite_arg("step", step)?;
     let n = lsms_control::short_num;
     if step <= 0.0 {
-        return Err(Failure(format!("--step {} must be positive", n(step))));
+        return Err(Failure::usage(format!(
+            "--step {} must be positive",
+            n(step)
+        )));
     }
     if (to - from).abs() / step > MAX_SWEEP_ROWS {
-        return Err(Failure(format!(
+        return Err(Failure::usage(format!(
             "--step {}: {} rows; a sweep prints at most {MAX_SWEEP_ROWS} (use a larger step)",
             n(step),
             n(((to - from).abs() / step).round())
@@ -317,7 +399,7 @@ fn sweep(
     let max_r = validate::MAX_PULLEY_RADIUS;
     if let Some(r) = pulley_radius {
         if !(r.is_finite() && (0.0..=max_r).contains(&r)) {
-            return Err(Failure(format!(
+            return Err(Failure::usage(format!(
                 "--pulley-radius {} must be a length in [0, {max_r}] m",
                 n(r)
             )));
@@ -336,8 +418,8 @@ fn sweep(
         },
     )
     .map_err(|e| match pulley_radius {
-        Some(r) => Failure(format!("--pulley-radius {} m: {e}", n(r))),
-        None => Failure(e.to_string()),
+        Some(r) => Failure::usage(format!("--pulley-radius {} m: {e}", n(r))),
+        None => Failure::usage(e.to_string()),
     })?;
     let n = ((to - from).abs() / step + 1e-9).floor() as usize;
     let dir = if to >= from { 1.0 } else { -1.0 };
@@ -408,12 +490,12 @@ fn calibrate_targets(
             .zip(flags)
             .zip(&mut t)
         {
-            let v = v.ok_or_else(|| Failure(format!("--{name} is required")))?;
+            let v = v.ok_or_else(|| Failure::usage(format!("--{name} is required")))?;
             *slot = finite_arg(name, v)?;
         }
         return Ok(t);
     };
-    let at = |m: String| Failure(format!("{}: {m}", path.display()));
+    let at = |m: String| Failure::usage(format!("{}: {m}", path.display()));
     let text = lsms_model::files::read_input(path).map_err(|e| at(e.to_string()))?;
     let report: lsms_sim::report::ValidateSummary =
         serde_json::from_str(&text).map_err(|e| at(format!("not a validate report: {e}")))?;
@@ -434,10 +516,10 @@ fn calibrate(
 ) -> Result<(), Failure> {
     let path = urdf.clone().unwrap_or_else(default_urdf_path);
     let text = lsms_model::files::read_input(&path)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     if from_flags {
         let crane = CraneModel::from_urdf_str(&text)
-            .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+            .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
         let targets = [
             ("theta1-star", "theta1*", 1),
             ("theta2-star", "theta2*", 2),
@@ -450,7 +532,7 @@ fn calibrate(
             );
             let v = targets_deg[k];
             if !(v >= lo - 1e-9 && v <= hi + 1e-9) {
-                return Err(Failure(format!(
+                return Err(Failure::usage(format!(
                     "--{flag} {} deg: the target {symbol} is outside the {} angle's safe envelope [{lo:.2}, {hi:.2}] deg",
                     lsms_control::short_num(v),
                     ["waist", "shoulder", "elbow"][joint]
@@ -470,8 +552,7 @@ fn calibrate(
         fly::ModelArg::Point => crane.analytic().tr,
         fly::ModelArg::Sheave => crane.sheave(None)?.tr,
     };
-    lsms_model::files::write_whole(out, new_text.as_bytes())
-        .map_err(|e| Failure(format!("{}: {e}", out.display())))?;
+    lsms_model::files::write_whole(out, new_text.as_bytes())?;
     out!(
         "turned strut D by {:+.4} deg, I by {:+.4} deg, H by {:+.4} deg; wrote {}",
         cal.phi_d.to_degrees(),
@@ -526,7 +607,7 @@ fn main() -> ExitCode {
     let result = match &cli.cmd {
         Cmd::Suite(a) => fly::suite(a),
         Cmd::Run(a) => fly::run(a),
-        Cmd::Validate(a) => validate::run_validate(a).map_err(Failure),
+        Cmd::Validate(a) => validate::run_validate(a).map_err(Failure::usage),
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::Transitions { urdf, json, model } => transitions(urdf, *json, *model),
@@ -566,9 +647,9 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure(msg)) => {
+        Err(Failure { msg, code }) => {
             eprintln!("error: {msg}");
-            ExitCode::from(2)
+            ExitCode::from(code)
         }
     }
 }

@@ -3,13 +3,14 @@
 
 use crate::fly::{finish, progress, read_trajectory, TestArg};
 use crate::Failure;
+use lsms_model::files::{Output, Outputs};
 use lsms_model::{default_urdf_path, CraneModel};
 use lsms_montecarlo::run::col;
-use lsms_montecarlo::table::{csv, write_parquet, StudyMeta, FORMAT};
+use lsms_montecarlo::table::{csv, parquet_bytes, StudyMeta, FORMAT};
 use lsms_montecarlo::{
     merge, run_many, summarize, Dispersions, RunRow, Shard, Study, StudyReference,
 };
-use lsms_record::study_figures::{write_histograms, write_scatter, HistogramPanel};
+use lsms_record::study_figures::{histograms_png, scatter_png, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{Observer, Plant, Tick};
@@ -128,21 +129,22 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
     let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
     let text = lsms_model::files::read_input(&path)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     let crane = CraneModel::from_urdf_str(&text)
-        .map_err(|e| Failure(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     let dispersions = match &a.dispersions {
         Some(p) => {
             let t = lsms_model::files::read_input(p)
-                .map_err(|e| Failure(format!("{}: {e}", p.display())))?;
-            Dispersions::from_toml(&t).map_err(|e| Failure(format!("{}: {e}", p.display())))?
+                .map_err(|e| Failure::usage(format!("{}: {e}", p.display())))?;
+            Dispersions::from_toml(&t)
+                .map_err(|e| Failure::usage(format!("{}: {e}", p.display())))?
         }
         None => Dispersions::default(),
     };
     let (trajectory, reference) = match (&a.trajectory, a.test) {
         (Some(p), _) => {
             if a.time_scale != 1.0 {
-                return Err(Failure("--time-scale applies to --test only".into()));
+                return Err(Failure::usage("--time-scale applies to --test only".into()));
             }
             let name = p
                 .file_name()
@@ -154,7 +156,7 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
             let test = suite_test(t.unwrap_or(TestArg::All));
             let traj = test
                 .trajectory(a.time_scale, &crane.envelope, &crane.limits)
-                .map_err(|e| Failure(format!("{}: {e}", test.key())))?;
+                .map_err(|e| Failure::usage(format!("{}: {e}", test.key())))?;
             (
                 traj,
                 StudyReference::Test {
@@ -216,16 +218,6 @@ fn shard_command(a: &StudyArgs, count: u64) -> String {
     c + &format!(" --out {} --shard {{I}}/{count}", q(&a.out))
 }
 
-/// Create the output directory (a clear error if it cannot be written).
-fn out_dir(dir: &Path) -> Result<(), Failure> {
-    std::fs::create_dir_all(dir).map_err(|e| Failure(format!("{}: {e}", dir.display())))?;
-    let probe = dir.join(format!(".lsms-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .map_err(|e| Failure(format!("{}: cannot write there: {e}", dir.display())))?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
-}
-
 /// A progress bar with rate and ETA on a terminal; nothing otherwise.
 fn bar(total: u64, label: &str) -> indicatif::ProgressBar {
     if !std::io::stderr().is_terminal() {
@@ -245,18 +237,19 @@ fn bar(total: u64, label: &str) -> indicatif::ProgressBar {
 /// `lsms montecarlo`.
 pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
     if let Some(MonteCarloCmd::Merge { dir, json }) = &a.cmd {
+        let out = Output::dir(dir)?;
         let (meta, rows) = merge(dir)?;
-        return finish_study(dir, &meta, &rows, *json);
+        return finish_study(&out, &meta, &rows, *json);
     }
     if let Some(MonteCarloCmd::Summary { dir, json }) = &a.cmd {
         let (meta, rows) = lsms_montecarlo::table::read_parquet(&dir.join("runs.parquet"))?;
         if meta.shard.is_some() {
-            return Err(Failure(format!(
+            return Err(Failure::usage(format!(
                 "{}: runs.parquet is a shard's part; merge the parts first",
                 dir.display()
             )));
         }
-        return finish_study(dir, &meta, &rows, *json);
+        return finish_study(&Output::dir(dir)?, &meta, &rows, *json);
     }
     let a = &a.study;
     let jobs = a.jobs.unwrap_or_else(|| {
@@ -265,7 +258,9 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
             .unwrap_or(1)
     });
     if jobs == 0 || jobs > MAX_JOBS {
-        return Err(Failure(format!("--jobs {jobs} must be in [1, {MAX_JOBS}]")));
+        return Err(Failure::usage(format!(
+            "--jobs {jobs} must be in [1, {MAX_JOBS}]"
+        )));
     }
     let shard = a
         .shard
@@ -274,24 +269,39 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
         .transpose()?;
     let max_runs = lsms_montecarlo::run::MAX_RUNS;
     if a.runs == 0 || a.runs > max_runs {
-        return Err(Failure(format!(
+        return Err(Failure::usage(format!(
             "--runs {} must be in [1, {max_runs}]",
             a.runs
         )));
     }
     if let Some(k) = a.rerun {
         if k >= a.runs {
-            return Err(Failure(format!(
+            return Err(Failure::usage(format!(
                 "--rerun {k}: the study has runs 0 to {}",
                 a.runs - 1
             )));
         }
     }
+    // The outputs are checked before any work: the study's directory, or --rerun's figure
+    // directory (its recording when its session opens).
+    let out = match a.rerun {
+        None => Some(Output::dir(&a.out)?),
+        Some(_) => None,
+    };
+    let plots = match (&a.plots, &a.trajectory) {
+        (None, _) => None,
+        (Some(dir), None) => Some(Output::dir(dir)?),
+        (Some(_), Some(_)) => {
+            return Err(Failure::usage(
+                "--plots draws the figure of a --test only".into(),
+            ))
+        }
+    };
     let (study, mut meta) = study(a)?;
-    if let Some(k) = a.rerun {
-        return rerun(a, &study, k);
-    }
-    out_dir(&a.out)?;
+    let Some(out) = out else {
+        let k = a.rerun.unwrap_or_default();
+        return rerun(a, &study, k, plots.as_ref());
+    };
     let ids = match shard {
         Some(s) => s.runs(a.runs),
         None => 0..a.runs,
@@ -317,32 +327,42 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
         Some(s) => {
             meta.shard = Some([s.index, s.count]);
             meta.shard_command = Some(shard_command(a, s.count));
-            let path = lsms_montecarlo::shard::part_path(&a.out, s.index);
-            write_parquet(&path, &rows, &meta)?;
-            out!("{}", path.display());
+            let name = lsms_montecarlo::shard::part_name(s.index);
+            let bytes = parquet_bytes(&rows, &meta).map_err(Failure::runtime)?;
+            let mut outputs = Outputs::new();
+            outputs.write_in(&out, &name, &bytes)?;
+            outputs.commit()?;
+            out!("{}", a.out.join(name).display());
             Ok(())
         }
-        None => finish_study(&a.out, &meta, &rows, a.json),
+        None => finish_study(&out, &meta, &rows, a.json),
     }
 }
 
-/// Write the study's outputs (table, CSV, summary, figures) into `dir` and print the summary.
-fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Result<(), Failure> {
-    out_dir(dir)?;
+/// Write the study's outputs (table, CSV, summary, figures) into `out`, all or none, and print the
+/// summary.
+fn finish_study(
+    out: &Output,
+    meta: &StudyMeta,
+    rows: &[RunRow],
+    json: bool,
+) -> Result<(), Failure> {
+    let dir = out.path();
     let summary = summarize(rows);
-    write_parquet(&dir.join("runs.parquet"), rows, meta)?;
-    let file = |name: &str, bytes: &[u8]| {
-        let p = dir.join(name);
-        lsms_model::files::write_whole(&p, bytes)
-            .map_err(|e| Failure(format!("{}: {e}", p.display())))
-    };
-    file("runs.csv", csv(rows).as_bytes())?;
+    let mut outputs = Outputs::new();
+    let parquet = parquet_bytes(rows, meta).map_err(Failure::runtime)?;
+    outputs.write_in(out, "runs.parquet", &parquet)?;
+    outputs.write_in(out, "runs.csv", csv(rows).as_bytes())?;
     let doc = lsms_montecarlo::summary::StudyReport::new(meta, &summary);
-    file(
+    outputs.write_in(
+        out,
         "summary.json",
         serde_json::to_string_pretty(&doc)?.as_bytes(),
     )?;
-    figures(dir, meta, rows, &summary)?;
+    for (name, png) in figures(meta, rows, &summary)? {
+        outputs.write_in(out, name, &png)?;
+    }
+    outputs.commit()?;
     if json {
         out!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
@@ -363,13 +383,12 @@ fn finish_study(dir: &Path, meta: &StudyMeta, rows: &[RunRow], json: bool) -> Re
 }
 
 /// hist.png (max |e_i| per joint with the bounds) and scatter.png (max ‖(e1, e2)‖ against the most
-/// influential dispersed parameter).
+/// influential dispersed parameter): their file names and PNG bytes.
 fn figures(
-    dir: &Path,
     meta: &StudyMeta,
     rows: &[RunRow],
     s: &lsms_montecarlo::Summary,
-) -> Result<(), Failure> {
+) -> Result<[(&'static str, Vec<u8>); 2], Failure> {
     let flown: Vec<&RunRow> = rows.iter().filter(|r| r.ok()).collect();
     let column = |i: usize| -> Vec<f64> { flown.iter().map(|r| r.values[i]).collect() };
     let e: Vec<Vec<f64>> = (0..3).map(|j| column(col::MAX_E + j)).collect();
@@ -415,7 +434,7 @@ fn figures(
         "Monte Carlo: {} runs of '{}' (seed {}), {} flew",
         meta.runs, meta.reference, meta.seed, s.flown
     );
-    write_histograms(&dir.join("hist.png"), &title, &panels)?;
+    let hist = histograms_png(&title, &panels)?;
     let names = lsms_montecarlo::run::value_columns();
     let top = s
         .influence
@@ -423,8 +442,7 @@ fn figures(
         .and_then(|i| names.iter().position(|n| n.0 == i.parameter))
         .unwrap_or(col::PAYLOAD);
     let rho = s.influence.first().map(|i| i.rho_e12).unwrap_or(0.0);
-    write_scatter(
-        &dir.join("scatter.png"),
+    let scatter = scatter_png(
         &format!(
             "max ‖(e1, e2)‖ against {} (Spearman ρ = {rho:+.3})",
             names[top].0
@@ -435,7 +453,7 @@ fn figures(
         &column(col::MEASURED_E12),
         Some(&column(col::BOUND_E12)),
     )?;
-    Ok(())
+    Ok([("hist.png", hist), ("scatter.png", scatter)])
 }
 
 /// The run's progress line and recording, fed the same ticks.
@@ -453,8 +471,13 @@ impl Observer for RerunObserver {
     }
 }
 
-/// `--rerun K`: fly run k alone with its recording and figure, print its row.
-fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
+/// `--rerun K`: fly run k alone with its recording and its figure in `plots` (checked), print its
+/// row. Both outputs are put in place together after the run, or neither.
+fn rerun(a: &StudyArgs, study: &Study, k: u64, plots: Option<&Output>) -> Result<(), Failure> {
+    let plots = match &study.reference {
+        StudyReference::Test { test, .. } => plots.map(|d| (d, *test)),
+        StudyReference::File(_) => None,
+    };
     let session = Session::open(&RecordOptions {
         rrd: a.rrd.clone(),
         ..RecordOptions::default()
@@ -466,37 +489,33 @@ fn rerun(a: &StudyArgs, study: &Study, k: u64) -> Result<(), Failure> {
         recorder: None,
     };
     if let (Some(ses), Ok(c)) = (&session, &crane) {
-        obs.recorder = Some(ses.recorder(&label, c)?);
+        obs.recorder = Some(ses.recorder(&label, c).map_err(crate::runtime)?);
     }
     let flight = study.fly(k, &mut obs);
     finish(&obs.progress);
     if let Some(r) = obs.recorder.take() {
         if let Err(e) = r.finish(flight.run.as_ref()) {
-            return Err(crate::fly::fail(session, e.to_string()));
+            return Err(crate::fly::fail(session, crate::runtime(e)));
         }
     }
     // A failed run writes no figure and replaces no recording (what it recorded is kept apart).
     let failed = if flight.row.error.is_empty() {
-        if let Some(ses) = session {
-            ses.close()?;
+        let mut outputs = Outputs::new();
+        if let (Some((dir, test)), Some(run)) = (&plots, &flight.run) {
+            let (name, png) = lsms_record::figures::suite_figure(*test, &run.ticks)?;
+            outputs.write_in(dir, &name, &png)?;
         }
+        if let Some(ses) = session {
+            ses.close_into(&mut outputs).map_err(crate::runtime)?;
+        }
+        outputs.commit()?;
         None
     } else {
         Some(crate::fly::fail(
             session,
-            format!("run {k} failed: {}", flight.row.error),
+            Failure::runtime(format!("run {k} failed: {}", flight.row.error)),
         ))
     };
-    if let (Some(dir), Some(run), None) = (&a.plots, &flight.run, &failed) {
-        match &study.reference {
-            StudyReference::Test { test, .. } => {
-                lsms_record::figures::write_suite_figure(dir, *test, &run.ticks)?;
-            }
-            StudyReference::File(_) => {
-                return Err(Failure("--plots draws the figure of a --test only".into()))
-            }
-        }
-    }
     let row = &flight.row;
     if a.json {
         out!("{}", serde_json::to_string_pretty(row)?);

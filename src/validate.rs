@@ -221,7 +221,7 @@ fn print_kinematic(r: &KinematicReport, cable: CableArg) {
 pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
     let model = CraneModel::from_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let scenario = args.scenario.scenario().map_err(|e| e.0)?;
+    let scenario = args.scenario.scenario().map_err(|e| e.msg)?;
     let n = lsms_control::short_num;
     for (name, v) in [
         ("ea-scale", args.ea_scale),

@@ -47,9 +47,14 @@ impl Shard {
     }
 }
 
+/// The file name of part I in a study directory.
+pub fn part_name(index: u64) -> String {
+    format!("part-{index}.parquet")
+}
+
 /// The file of part I in a study directory.
 pub fn part_path(dir: &Path, index: u64) -> PathBuf {
-    dir.join(format!("part-{index}.parquet"))
+    dir.join(part_name(index))
 }
 
 /// Why parts could not be merged.

@@ -382,33 +382,23 @@ pub(crate) fn encode_png(buf: &[u8], size: (u32, u32)) -> Result<Vec<u8>, image:
     Ok(png)
 }
 
-/// Write a figure of `ticks` to the PNG file `path`.
-pub fn write_png(
-    path: &Path,
+/// A figure of `ticks` as PNG bytes of `size` (px).
+pub fn png(
     title: &str,
     ticks: &[Tick],
     joints: [bool; 3],
     size: (u32, u32),
-) -> Result<(), RecordError> {
+) -> Result<Vec<u8>, RecordError> {
     let buf = render_rgb(title, ticks, joints, size)?;
-    let png =
-        encode_png(&buf, size).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
-    lsms_model::files::write_whole(path, &png)
-        .map_err(|e| RecordError(format!("{}: {e}", path.display())))
+    encode_png(&buf, size).map_err(|e| RecordError(format!("figure: {e}")))
 }
 
-/// Write the figure of a suite test as `dir/fig<N>_<test>.png`; returns the path.
-pub fn write_suite_figure(
-    dir: &Path,
-    test: SuiteTest,
-    ticks: &[Tick],
-) -> Result<std::path::PathBuf, RecordError> {
-    std::fs::create_dir_all(dir).map_err(|e| RecordError(format!("{}: {e}", dir.display())))?;
+/// The figure of a suite test (Figs. 5–8): its file name `fig<N>_<test>.png` and its PNG bytes.
+pub fn suite_figure(test: SuiteTest, ticks: &[Tick]) -> Result<(String, Vec<u8>), RecordError> {
     let n = figure_number(test);
-    let path = dir.join(format!("fig{n}_{}.png", test.key()));
+    let name = format!("fig{n}_{}.png", test.key());
     let title = format!("Fig. {n}: {} (LSMS-L35 twin)", test.title());
-    write_png(&path, &title, ticks, figure_joints(test), FIGURE_SIZE)?;
-    Ok(path)
+    Ok((name, png(&title, ticks, figure_joints(test), FIGURE_SIZE)?))
 }
 
 /// Read a PNG back as (width, height, RGB bytes), for checks.

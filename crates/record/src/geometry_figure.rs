@@ -10,7 +10,6 @@ use lsms_control::{Point, Pulley, Vec3};
 use lsms_model::CraneModel;
 use lsms_twin::{Twin, TwinOptions};
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Size (px) of the geometry figure.
 pub const GEOMETRY_FIGURE_SIZE: (u32, u32) = (1500, 800);
@@ -88,13 +87,12 @@ fn cable_polyline(points: &[Vec3], centres: &[(Vec3, f64)]) -> Vec<(f64, f64)> {
 }
 
 /// Draw the cables of the wrap model at θ (rad) with all pulley radii `radius` (m; `None` = the
-/// URDF's), and write the figure to `path` whole.
-pub fn write_geometry_figure(
-    path: &Path,
+/// URDF's), as PNG bytes.
+pub fn geometry_figure_png(
     crane: &CraneModel,
     theta: [f64; 3],
     radius: Option<f64>,
-) -> Result<(), RecordError> {
+) -> Result<Vec<u8>, RecordError> {
     register_font();
     let twin = Twin::new(
         crane,
@@ -254,9 +252,7 @@ pub fn write_geometry_figure(
         }
         root.present().map_err(err)?;
     }
-    let png = encode_png(&buf, (w, h)).map_err(err)?;
-    lsms_model::files::write_whole(path, &png)
-        .map_err(|e| RecordError(format!("{}: {e}", path.display())))
+    encode_png(&buf, (w, h)).map_err(err)
 }
 
 #[cfg(test)]

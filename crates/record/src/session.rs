@@ -2,6 +2,7 @@
 //! a running viewer), and [`RecordError`].
 
 use crate::Recorder;
+use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
 use rerun::sink::{FileSink, GrpcSink, LogSink, SinkFlushError};
 use rerun::{RecordingStreamBuilder, TextLog};
@@ -100,8 +101,8 @@ impl LogSink for SharedFile {
 /// recorded (a refused trajectory, a run that stopped) is kept in `<stem>.failed.rrd` instead.
 pub struct Session {
     file: Option<Arc<FileSink>>,
-    path: Option<PathBuf>,
-    tmp: Option<PathBuf>,
+    /// The checked `.rrd` output and the temporary file the sink writes.
+    path: Option<(Output, PathBuf)>,
     grpc: Option<String>,
     scene_hz: f64,
 }
@@ -142,16 +143,6 @@ fn check_scene_hz(scene_hz: f64) -> Result<(), RecordError> {
     }
 }
 
-/// Create the `.rrd` file at `p` (and its directory).
-/// The temporary file beside `p` that a session records into until it is closed.
-fn temp_beside(p: &Path) -> PathBuf {
-    let name = p
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "recording.rrd".into());
-    p.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
 /// Where the recording of a failed command goes: `<stem>.failed.rrd` beside the target.
 pub fn failed_path(p: &Path) -> PathBuf {
     let stem = p
@@ -161,18 +152,14 @@ pub fn failed_path(p: &Path) -> PathBuf {
     p.with_file_name(format!("{stem}.failed.rrd"))
 }
 
-/// Open the temporary file of target `p`; returns the sink and the temporary path.
-fn open_file(p: &Path) -> Result<(Arc<FileSink>, PathBuf), RecordError> {
-    if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| RecordError(format!("{}: {e}", dir.display())))?;
-    }
-    if p.is_dir() {
-        return Err(RecordError(format!("{}: is a directory", p.display())));
-    }
-    let tmp = temp_beside(p);
+/// Check the `.rrd` output `p` ([`Output::file`]: its directory must exist; a link is followed, a
+/// device or FIFO is written through at the close) and open the sink on its temporary file.
+fn open_file(p: &Path) -> Result<(Arc<FileSink>, Output, PathBuf), RecordError> {
+    let out = Output::file(p).map_err(|e| RecordError(e.to_string()))?;
+    let tmp = out.temp_path();
     let sink =
         FileSink::new(tmp.clone()).map_err(|e| RecordError(format!("{}: {e}", p.display())))?;
-    Ok((Arc::new(sink), tmp))
+    Ok((Arc::new(sink), out, tmp))
 }
 
 /// The socket addresses of `host` (a name, an IPv4 address or a bracketed IPv6 address), resolved
@@ -372,8 +359,8 @@ impl Session {
             }
         }
         // Opened last, so that a refused viewer leaves no temporary file behind.
-        let (file, tmp) = match opts.rrd.as_deref().map(open_file).transpose()? {
-            Some((f, t)) => (Some(f), Some(t)),
+        let (file, path) = match opts.rrd.as_deref().map(open_file).transpose()? {
+            Some((f, out, tmp)) => (Some(f), Some((out, tmp))),
             None => (None, None),
         };
         if file.is_none() && grpc.is_none() {
@@ -381,8 +368,7 @@ impl Session {
         }
         Ok(Some(Session {
             file,
-            path: opts.rrd.clone(),
-            tmp,
+            path,
             grpc,
             scene_hz: opts.scene_hz,
         }))
@@ -390,7 +376,7 @@ impl Session {
 
     /// The `.rrd` path of this session, if it writes one.
     pub fn rrd_path(&self) -> Option<&Path> {
-        self.path.as_deref()
+        self.path.as_ref().map(|(out, _)| out.path())
     }
 
     /// A recorder for one run called `name` of `model` (the plant's URDF model), as a new recording.
@@ -420,30 +406,55 @@ impl Session {
     }
 
     /// Flush everything, write the file's footer and put the `.rrd` in place (recorders must have
+    /// finished): the one output of a command that writes nothing else.
+    pub fn close(self) -> Result<(), RecordError> {
+        let mut outputs = Outputs::new();
+        self.close_into(&mut outputs)?;
+        outputs.commit().map_err(|e| RecordError(e.to_string()))
+    }
+
+    /// Flush everything and write the file's footer, and hand the finished `.rrd` to `outputs`,
+    /// which puts it in place with the command's other outputs at its commit (recorders must have
     /// finished).
-    pub fn close(mut self) -> Result<(), RecordError> {
-        match (self.path.take(), self.tmp.take()) {
-            (Some(path), Some(tmp)) => self.finish_file(&tmp, &path),
-            _ => Ok(()),
-        }
+    pub fn close_into(mut self, outputs: &mut Outputs) -> Result<(), RecordError> {
+        let Some((out, tmp)) = self.path.take() else {
+            return Ok(());
+        };
+        self.flush_file(&tmp)?;
+        outputs
+            .adopt(&out, tmp)
+            .map_err(|e| RecordError(e.to_string()))
     }
 
-    /// End the session of a command that failed: what it recorded is kept in `<stem>.failed.rrd`
-    /// beside the target (returned), the target is left as it was, and nothing is printed (the
-    /// caller names the file in its one error line).
+    /// End the session of a command that failed: the target is left as it was, and what was
+    /// recorded is kept in `<stem>.failed.rrd` beside a regular-file target (returned; nothing is
+    /// kept for a device or FIFO target). Nothing is printed (the caller names the file in its one
+    /// error line).
     pub fn abandon(mut self) -> Result<Option<PathBuf>, RecordError> {
-        match (self.path.take(), self.tmp.take()) {
-            (Some(path), Some(tmp)) => {
-                let failed = failed_path(&path);
-                self.finish_file(&tmp, &failed)?;
-                Ok(Some(failed))
-            }
-            _ => Ok(None),
-        }
+        self.keep_failed()
     }
 
-    /// Flush and close the file sink, then rename the temporary file `tmp` to `to`.
-    fn finish_file(&mut self, tmp: &Path, to: &Path) -> Result<(), RecordError> {
+    /// Flush and close the sink, then keep the temporary file as `<stem>.failed.rrd` beside a
+    /// regular-file target, or remove it.
+    fn keep_failed(&mut self) -> Result<Option<PathBuf>, RecordError> {
+        let Some((out, tmp)) = self.path.take() else {
+            return Ok(None);
+        };
+        self.flush_file(&tmp)?;
+        let Some(target) = out.regular_path() else {
+            let _ = std::fs::remove_file(&tmp);
+            return Ok(None);
+        };
+        let failed = failed_path(target);
+        std::fs::rename(&tmp, &failed).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            RecordError(format!("{}: {e}", failed.display()))
+        })?;
+        Ok(Some(failed))
+    }
+
+    /// Flush and close the file sink writing `tmp` (removed if the flush fails).
+    fn flush_file(&mut self, tmp: &Path) -> Result<(), RecordError> {
         if let Some(f) = self.file.take() {
             let flushed = LogSink::flush_blocking(&*f, Duration::from_secs(60))
                 .map_err(|e| RecordError(format!("flushing the .rrd: {e}")));
@@ -453,10 +464,7 @@ impl Session {
                 return Err(e);
             }
         }
-        std::fs::rename(tmp, to).map_err(|e| {
-            let _ = std::fs::remove_file(tmp);
-            RecordError(format!("{}: {e}", to.display()))
-        })
+        Ok(())
     }
 }
 
@@ -464,15 +472,13 @@ impl Drop for Session {
     /// A session dropped without [`Session::close`] belongs to a command that failed: its
     /// recording goes to `<stem>.failed.rrd`, and the target is left as it was.
     fn drop(&mut self) {
-        if let (Some(path), Some(tmp)) = (self.path.take(), self.tmp.take()) {
-            let failed = failed_path(&path);
-            match self.finish_file(&tmp, &failed) {
-                Ok(()) => eprintln!(
-                    "the recording of the failed command is in {}",
-                    failed.display()
-                ),
-                Err(e) => eprintln!("error: keeping the recording of the failed command: {e}"),
-            }
+        match self.keep_failed() {
+            Ok(Some(failed)) => eprintln!(
+                "the recording of the failed command is in {}",
+                failed.display()
+            ),
+            Ok(None) => {}
+            Err(e) => eprintln!("error: keeping the recording of the failed command: {e}"),
         }
     }
 }

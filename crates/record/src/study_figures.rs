@@ -4,7 +4,6 @@
 use crate::figures::{encode_png, register_font};
 use crate::RecordError;
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Size (px) of the histogram figure (three panels side by side).
 pub const HISTOGRAM_SIZE: (u32, u32) = (1500, 550);
@@ -26,10 +25,8 @@ fn err<E: std::fmt::Display>(e: E) -> RecordError {
     RecordError(format!("study figure: {e}"))
 }
 
-fn save(path: &Path, buf: &[u8], size: (u32, u32)) -> Result<(), RecordError> {
-    let png = encode_png(buf, size).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
-    lsms_model::files::write_whole(path, &png)
-        .map_err(|e| RecordError(format!("{}: {e}", path.display())))
+fn save(buf: &[u8], size: (u32, u32)) -> Result<Vec<u8>, RecordError> {
+    encode_png(buf, size).map_err(err)
 }
 
 /// Number of bins of a histogram of n values (√n, at least 10, at most 60).
@@ -37,12 +34,8 @@ fn bins(n: usize) -> usize {
     ((n as f64).sqrt().ceil() as usize).clamp(10, 60)
 }
 
-/// Write histograms of the panels side by side to `path` (PNG, whole or not at all).
-pub fn write_histograms(
-    path: &Path,
-    title: &str,
-    panels: &[HistogramPanel],
-) -> Result<(), RecordError> {
+/// Histograms of the panels side by side, as PNG bytes.
+pub fn histograms_png(title: &str, panels: &[HistogramPanel]) -> Result<Vec<u8>, RecordError> {
     register_font();
     let size = HISTOGRAM_SIZE;
     let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
@@ -120,20 +113,19 @@ pub fn write_histograms(
         }
         root.present().map_err(err)?;
     }
-    save(path, &buf, size)
+    save(&buf, size)
 }
 
-/// Write a scatter of `ys` against `xs` (NaN pairs ignored) with an optional second series (e.g. the
-/// run's own bound) to `path`.
-pub fn write_scatter(
-    path: &Path,
+/// A scatter of `ys` against `xs` (NaN pairs ignored) with an optional second series (e.g. the
+/// run's own bound), as PNG bytes.
+pub fn scatter_png(
     title: &str,
     x_label: &str,
     y_label: &str,
     xs: &[f64],
     ys: &[f64],
     bounds: Option<&[f64]>,
-) -> Result<(), RecordError> {
+) -> Result<Vec<u8>, RecordError> {
     register_font();
     let size = SCATTER_SIZE;
     let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
@@ -209,5 +201,5 @@ pub fn write_scatter(
             .map_err(err)?;
         root.present().map_err(err)?;
     }
-    save(path, &buf, size)
+    save(&buf, size)
 }

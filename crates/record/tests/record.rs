@@ -1,7 +1,7 @@
 //! Rerun recordings read back in Rust, and the PNG figures.
 use lsms_control::{CableBConfig, Controller, Gains};
 use lsms_model::CraneModel;
-use lsms_record::figures::{read_png, write_png, FIGURE_SIZE};
+use lsms_record::figures::{png, read_png, FIGURE_SIZE};
 use lsms_record::inspect::{read_rrd, RecordingContents};
 use lsms_record::{RecordOptions, Session, ENTITY_PATHS};
 use lsms_sim::reference::SuiteTest;
@@ -206,14 +206,14 @@ fn a_figure_renders_to_a_png_of_its_size_that_is_not_blank() {
     );
     let d = scratch("png");
     let path = d.join("fig7.png");
-    write_png(
-        &path,
+    let bytes = png(
         "Fig. 7: Elbow only",
         &run.ticks,
         [false, true, true],
         FIGURE_SIZE,
     )
     .unwrap();
+    lsms_model::files::write_whole(&path, &bytes).unwrap();
     let (w, h, px) = read_png(&path).unwrap();
     assert_eq!((w, h), FIGURE_SIZE);
     let n = (w * h) as usize;
