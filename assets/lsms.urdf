@@ -6,7 +6,7 @@
   shoulder and elbow joints hang from point_C and point_G so that C and G are written once.
   Point links of pulleys and spreaders have their x axis along the strut, from its root outward.
 -->
-<robot name="lsms_l35" version="1.2">
+<robot name="lsms_l35" version="1.0">
   <material name="structure"><color rgba="0.75 0.75 0.78 1"/></material>
   <material name="strut"><color rgba="0.35 0.35 0.40 1"/></material>
   <material name="pulley"><color rgba="0.95 0.65 0.15 1"/></material>
@@ -155,7 +155,7 @@
     <child link="kingpost"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="200" velocity="0.6" acceleration="0.5"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="200" velocity="0.6"/>
   </joint>
   <joint name="fix_A" type="fixed">
     <parent link="kingpost"/><child link="point_A"/>
@@ -175,7 +175,7 @@
     <child link="arm"/>
     <origin xyz="0 0 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.6981317007977318" upper="0.6981317007977318" effort="2000" velocity="0.12" acceleration="0.3"/>
+    <limit lower="-0.6981317007977318" upper="0.6981317007977318" effort="2000" velocity="0.12"/>
   </joint>
   <joint name="fix_D" type="fixed">
     <parent link="arm"/><child link="point_D"/>
@@ -198,7 +198,7 @@
     <child link="forearm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1000" velocity="0.12" acceleration="0.3"/>
+    <limit lower="-0.7853981633974483" upper="0.7853981633974483" effort="1000" velocity="0.12"/>
   </joint>
   <joint name="fix_H" type="fixed">
     <parent link="forearm"/><child link="point_H"/>
@@ -222,8 +222,13 @@
     actuation of Eq. (13) and (18), cable routing, and cable properties.
     gear_ratio: output rad per motor rad. ea: axial rigidity E*A (N). damping: axial damping
     coefficient per unit strain rate (N s). mass_per_length: kg/m. Motor limits in rad/s, rad/s^2.
+    joint_limit: the joints' acceleration limits (rad/s^2) for trajectories; URDF 1.0 has no
+    <limit acceleration> (URDF 1.2's is still read from files that declare version="1.2").
   -->
   <lsms model="LSMS-L35">
+    <joint_limit joint="waist" acceleration="0.5"/>
+    <joint_limit joint="shoulder" acceleration="0.3"/>
+    <joint_limit joint="elbow" acceleration="0.3"/>
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>
     <cable name="A" spool="point_A" spool_radius="0.025" gear_ratio="0.01"
            ea="2.0e6" damping="3.0e4" mass_per_length="0.03"

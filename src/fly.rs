@@ -5,7 +5,7 @@ use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::Gains;
 use lsms_model::belief::CableGeometry;
 use lsms_model::files::{Output, Outputs};
-use lsms_model::{default_urdf_path, CraneModel};
+use lsms_model::CraneModel;
 use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_sim::faults::ScheduledFault;
 use lsms_sim::profile::{ProfileKind, THEOREM_MU};
@@ -113,7 +113,7 @@ pub struct FlyArgs {
     /// Cable model of the twin plant: the wrap model, or bead chains over pulley colliders.
     #[arg(long, value_enum, default_value = "wrap")]
     pub cable: CableArg,
-    /// URDF of the crane (default: the built-in assets/lsms.urdf).
+    /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
     /// URDF of the crane the controller believes in (default: the plant's, --urdf); the hardware
@@ -311,9 +311,7 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
     let faults = parse_faults(a)?;
-    let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
-    let model = CraneModel::from_file(&path)
-        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
+    let model = crate::load(&a.urdf)?;
     let kind: ProfileKind = a.profile.into();
     let belief = match &a.controller_urdf {
         Some(p) => Belief::new(
@@ -612,7 +610,12 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
                 SuiteError::Spec { test, source } => {
                     spec_failure(source, None, &format!("test {}'s run", test.key()))
                 }
-                other => Failure::runtime(other.to_string()),
+                // A run the plant stopped, or a hook (figure, log, recording) that failed.
+                e @ (SuiteError::Run { .. } | SuiteError::Hook(..)) => {
+                    Failure::runtime(e.to_string())
+                }
+                // Refused before flying: the motor limits, the plant of these flags.
+                other => Failure::usage(other.to_string()),
             };
             drop(hooks);
             return Err(fail(session, f));

@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use lsms_control::sheave::PulleyRadii;
 use lsms_control::{AnalyticModel, Transitions};
 use lsms_model::calibrate::calibrate_urdf_text;
-use lsms_model::{default_urdf_path, CraneModel};
+use lsms_model::CraneModel;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -38,7 +38,13 @@ pub(crate) fn emit(line: std::fmt::Arguments) {
 #[command(
     name = "lsms",
     version,
-    about = "Digital twin of the LSMS cable-driven cranes and their trajectory-tracking controller"
+    about = "Digital twin of the LSMS cable-driven cranes and their trajectory-tracking controller",
+    after_help = "Exit codes: 0 success; 2 a usage error or bad input (a flag, a file, an output \
+path refused before the work starts); 1 a failure while working (a run the twin stopped, an output \
+that could not be written, e.g. no space on the device).\n\
+Outputs: every output is checked before the work and all are put in place together at the end, or \
+none; a regular file is replaced whole, a symbolic link is followed, a device or FIFO is written \
+through and never replaced."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -63,7 +69,7 @@ enum Cmd {
     Montecarlo(montecarlo::MonteCarloArgs),
     /// Print the derived parameters d_XY, θ_Z, i, r of Assumption 2 and Eq. (13).
     Geometry {
-        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
         #[arg(long)]
         urdf: Option<PathBuf>,
         /// Machine-readable JSON instead of a table.
@@ -72,7 +78,7 @@ enum Cmd {
     },
     /// Print the transition angles θ1*, θ2*, θ2** (Eq. 4–12) in degrees.
     Transitions {
-        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
         #[arg(long)]
         urdf: Option<PathBuf>,
         /// Machine-readable JSON instead of a table.
@@ -102,7 +108,7 @@ enum Cmd {
         /// Elbow angle held while the shoulder is swept (deg).
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         theta2: f64,
-        /// URDF of the crane (default: the built-in assets/lsms.urdf).
+        /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
         #[arg(long)]
         urdf: Option<PathBuf>,
         /// Pulley radius (m) of the twin's columns instead of the URDF's (0 = point pulleys).
@@ -116,6 +122,11 @@ enum Cmd {
         /// twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i (the twin's cable paths, contact as 0/1).
         #[arg(long)]
         csv: bool,
+    },
+    /// Write the built-in crane's URDF (the LSMS-L35 this program carries) to FILE.
+    ExportUrdf {
+        /// Where to write it (a file; `-` for stdout).
+        file: PathBuf,
     },
     /// Turn spreader struts D, I, H so that the transitions of the controller's model hit measured
     /// angles (given, or from `lsms validate --json`); write a new URDF.
@@ -151,7 +162,7 @@ enum Cmd {
         /// Where to write the calibrated URDF.
         #[arg(long)]
         out: PathBuf,
-        /// URDF to start from (default: the built-in assets/lsms.urdf).
+        /// URDF to start from (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
         #[arg(long)]
         urdf: Option<PathBuf>,
     },
@@ -245,9 +256,26 @@ impl From<serde_json::Error> for Failure {
     }
 }
 
-fn load(urdf: &Option<PathBuf>) -> Result<CraneModel, Failure> {
-    let path = urdf.clone().unwrap_or_else(default_urdf_path);
-    CraneModel::from_file(&path).map_err(|e| Failure::usage(format!("{}: {e}", path.display())))
+/// The crane of `--urdf FILE`, or the built-in crane ([`lsms_model::BUILTIN_URDF`]).
+pub(crate) fn load(urdf: &Option<PathBuf>) -> Result<CraneModel, Failure> {
+    match urdf {
+        Some(path) => CraneModel::from_file(path)
+            .map_err(|e| Failure::usage(format!("{}: {e}", path.display()))),
+        None => Ok(CraneModel::builtin()),
+    }
+}
+
+/// The text of `--urdf FILE`, or the built-in crane's, with the name error lines give it.
+pub(crate) fn urdf_text(urdf: &Option<PathBuf>) -> Result<(String, String), Failure> {
+    match urdf {
+        Some(p) => lsms_model::files::read_input(p)
+            .map(|t| (p.display().to_string(), t))
+            .map_err(|e| Failure::usage(format!("{}: {e}", p.display()))),
+        None => Ok((
+            "the built-in crane".into(),
+            lsms_model::BUILTIN_URDF.to_string(),
+        )),
+    }
 }
 
 fn finite_arg(name: &str, v: f64) -> Result<f64, Failure> {
@@ -514,12 +542,10 @@ fn calibrate(
     out: &std::path::Path,
     urdf: &Option<PathBuf>,
 ) -> Result<(), Failure> {
-    let path = urdf.clone().unwrap_or_else(default_urdf_path);
-    let text = lsms_model::files::read_input(&path)
-        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
+    let (label, text) = urdf_text(urdf)?;
     if from_flags {
         let crane = CraneModel::from_urdf_str(&text)
-            .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
+            .map_err(|e| Failure::usage(format!("{label}: {e}")))?;
         let targets = [
             ("theta1-star", "theta1*", 1),
             ("theta2-star", "theta2*", 2),
@@ -570,6 +596,17 @@ fn calibrate(
     Ok(())
 }
 
+/// `lsms export-urdf FILE`: the built-in crane's URDF, whole (or on stdout for `-`).
+fn export_urdf(file: &std::path::Path) -> Result<(), Failure> {
+    if file == std::path::Path::new("-") {
+        out!("{}", lsms_model::BUILTIN_URDF.trim_end());
+        return Ok(());
+    }
+    lsms_model::files::write_whole(file, lsms_model::BUILTIN_URDF.as_bytes())?;
+    eprintln!("wrote the built-in crane to {}", file.display());
+    Ok(())
+}
+
 /// Parse the command line; a usage error is one line on stderr and exit code 2 (help and version
 /// are printed as clap prints them).
 fn parse_cli() -> Result<Cli, ExitCode> {
@@ -610,6 +647,7 @@ fn main() -> ExitCode {
         Cmd::Validate(a) => validate::run_validate(a).map_err(Failure::usage),
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
+        Cmd::ExportUrdf { file } => export_urdf(file),
         Cmd::Transitions { urdf, json, model } => transitions(urdf, *json, *model),
         Cmd::Sweep {
             joint,

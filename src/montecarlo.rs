@@ -4,7 +4,7 @@
 use crate::fly::{finish, progress, read_trajectory, TestArg};
 use crate::Failure;
 use lsms_model::files::{Output, Outputs};
-use lsms_model::{default_urdf_path, CraneModel};
+use lsms_model::CraneModel;
 use lsms_montecarlo::run::col;
 use lsms_montecarlo::table::{csv, parquet_bytes, StudyMeta, FORMAT};
 use lsms_montecarlo::{
@@ -97,7 +97,7 @@ pub struct StudyArgs {
     /// With --rerun: write the run's figure (as `lsms suite --plots`) to DIR.
     #[arg(long, value_name = "DIR", requires = "rerun")]
     pub plots: Option<PathBuf>,
-    /// URDF of the nominal crane (default: the built-in assets/lsms.urdf).
+    /// URDF of the nominal crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
     /// Print the summary (or the rerun's row) as JSON instead of tables.
@@ -127,11 +127,9 @@ fn fnv(bytes: &[u8]) -> u64 {
 /// The study the flags describe, every input checked, and its metadata.
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
-    let path = a.urdf.clone().unwrap_or_else(default_urdf_path);
-    let text = lsms_model::files::read_input(&path)
-        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
-    let crane = CraneModel::from_urdf_str(&text)
-        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
+    let (label, text) = crate::urdf_text(&a.urdf)?;
+    let crane =
+        CraneModel::from_urdf_str(&text).map_err(|e| Failure::usage(format!("{label}: {e}")))?;
     let dispersions = match &a.dispersions {
         Some(p) => {
             let t = lsms_model::files::read_input(p)

@@ -5,7 +5,7 @@
 
 use crate::fly::CableArg;
 use lsms_control::Pulley;
-use lsms_model::{default_urdf_path, CraneModel};
+use lsms_model::CraneModel;
 use lsms_sim::report::{KinematicSummary, ValidateSummary};
 use lsms_sim::validate::{
     run_kinematic_validation, run_validation, run_validation_beads, run_validation_believing,
@@ -25,7 +25,7 @@ pub struct ValidateArgs {
     /// Machine-readable JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// URDF of the crane (default: the built-in assets/lsms.urdf).
+    /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
     /// Multiplier of the URDF's cable EA (0.01 to 10000; 100 = the stiff-cable profile).
@@ -219,8 +219,7 @@ fn print_kinematic(r: &KinematicReport, cable: CableArg) {
 
 /// Run `lsms validate`.
 pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
-    let path = args.urdf.clone().unwrap_or_else(default_urdf_path);
-    let model = CraneModel::from_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let model = crate::load(&args.urdf).map_err(|e| e.msg)?;
     let scenario = args.scenario.scenario().map_err(|e| e.msg)?;
     let n = lsms_control::short_num;
     for (name, v) in [

@@ -6,4 +6,4 @@ pub mod calibrate;
 pub mod family;
 pub mod files;
 pub mod urdf;
-pub use urdf::{default_urdf_path, CraneModel, ModelError};
+pub use urdf::{default_urdf_path, CraneModel, ModelError, BUILTIN_URDF};

@@ -201,7 +201,9 @@ pub const MAX_JOINT_LIMIT: f64 = 1e4;
 
 /// Check a revolute joint's form: parent, child, origin and axis (the frames of Eq. 1), and its
 /// limits: position within ±`bound` rad (±2π for the waist, ±π/2 for shoulder and elbow), lower
-/// below upper, velocity, acceleration and effort positive and at most [`MAX_JOINT_LIMIT`].
+/// below upper, velocity, acceleration and effort positive and at most [`MAX_JOINT_LIMIT`]. The
+/// acceleration limit is `<lsms><joint_limit acceleration>` (`ext_accel`, the URDF 1.0 form) or
+/// URDF 1.2's `<limit acceleration>`; both may be given if they agree.
 fn check_revolute(
     robot: &urdf_rs::Robot,
     name: &str,
@@ -209,6 +211,7 @@ fn check_revolute(
     child: &str,
     rpy: [f64; 3],
     bound: f64,
+    ext_accel: Option<f64>,
 ) -> Result<[f64; 4], ModelError> {
     let j = joint_by_name(robot, name)?;
     let el = format!("joint '{name}'");
@@ -253,15 +256,27 @@ fn check_revolute(
         });
     }
     let rate = finite(format!("{el} limit velocity"), j.limit.velocity)?;
-    let accel = j.limit.acceleration;
-    if !accel.is_finite() {
-        return Err(ModelError::Invalid {
-            element: format!("{el} limit acceleration"),
-            message: format!(
-                "is {accel}: the limit must be given (URDF 1.2 <limit acceleration>, read only with <robot version=\"1.2\">)"
-            ),
-        });
-    }
+    // urdf-rs gives infinity for an omitted limit and for any limit of a URDF before 1.2.
+    let urdf_accel = Some(j.limit.acceleration).filter(|a| a.is_finite());
+    let accel = match (ext_accel, urdf_accel) {
+        (Some(e), Some(u)) if e != u => {
+            return Err(ModelError::Invalid {
+                element: format!("{el} limit acceleration"),
+                message: format!(
+                    "is {u} here and {e} in <lsms><joint_limit joint=\"{name}\">: give it once"
+                ),
+            })
+        }
+        (Some(a), _) | (None, Some(a)) => a,
+        (None, None) => {
+            return Err(ModelError::Invalid {
+                element: format!("{el} limit acceleration"),
+                message: format!(
+                    "must be given: <lsms><joint_limit joint=\"{name}\" acceleration=\"…\"/> (or URDF 1.2's <limit acceleration> with <robot version=\"1.2\">)"
+                ),
+            })
+        }
+    };
     for (what, v, unit) in [
         ("velocity", rate, "rad/s"),
         ("acceleration", accel, "rad/s²"),
@@ -475,9 +490,25 @@ pub const MAX_MODEL_NAME_CHARS: usize = 64;
 fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     let mut waist: Option<Node> = None;
     let mut cables: [Option<Node>; 2] = [None, None];
+    let mut joint_limits: [Option<Node>; 3] = [None, None, None];
     for n in elements(ext) {
         let slot = match (n.tag_name().name(), n.attribute("name")) {
             ("waist", _) => &mut waist,
+            ("joint_limit", _) => match n.attribute("joint") {
+                Some("waist") => &mut joint_limits[0],
+                Some("shoulder") => &mut joint_limits[1],
+                Some("elbow") => &mut joint_limits[2],
+                other => {
+                    return Err(invalid(
+                        n,
+                        Some("joint"),
+                        format!(
+                            "'{}' is not a joint of the crane (waist, shoulder or elbow)",
+                            show(other.unwrap_or(""))
+                        ),
+                    ))
+                }
+            },
             ("cable", Some("A")) => &mut cables[0],
             ("cable", Some("B")) => &mut cables[1],
             ("cable", other) => {
@@ -495,9 +526,9 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                     n,
                     None,
                     format!(
-                        "unknown element <{}> in <lsms> (expected <waist> and <cable>)",
-                        show(tag)
-                    ),
+                    "unknown element <{}> in <lsms> (expected <waist>, <cable> and <joint_limit>)",
+                    show(tag)
+                ),
                 ))
             }
         };
@@ -573,14 +604,39 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     Ok(())
 }
 
-fn parse_extension(
-    doc: &roxmltree::Document,
-    robot: &urdf_rs::Robot,
-) -> Result<(String, WaistSpec, [CableSpec; 2]), ModelError> {
+/// The `<lsms>` extension element of `doc`, its structure checked.
+fn extension<'a, 'i>(doc: &'a roxmltree::Document<'i>) -> Result<Node<'a, 'i>, ModelError> {
     let ext = elements(doc.root_element())
         .find(|n| n.has_tag_name("lsms") && n.tag_name().namespace().is_none())
         .ok_or_else(|| ModelError::Missing("the <lsms> extension element".into()))?;
     check_extension_structure(ext)?;
+    Ok(ext)
+}
+
+/// The joint acceleration limits of `<lsms><joint_limit joint acceleration>` (rad/s²) of waist,
+/// shoulder and elbow, where given: URDF 1.0 has no `<limit acceleration>`, so a crane that ROS
+/// tools load declares them here.
+fn extension_accels(ext: Node) -> Result<[Option<f64>; 3], ModelError> {
+    let mut out = [None; 3];
+    for n in elements(ext).filter(|n| n.has_tag_name("joint_limit")) {
+        let k = match n.attribute("joint") {
+            Some("waist") => 0,
+            Some("shoulder") => 1,
+            _ => 2,
+        };
+        let what = format!(
+            "<joint_limit joint=\"{}\">",
+            ["waist", "shoulder", "elbow"][k]
+        );
+        out[k] = Some(attr_f64(n, "acceleration", &what)?);
+    }
+    Ok(out)
+}
+
+fn parse_extension(
+    ext: Node,
+    robot: &urdf_rs::Robot,
+) -> Result<(String, WaistSpec, [CableSpec; 2]), ModelError> {
     let name = ext.attribute("model").unwrap_or("LSMS").to_string();
     let w = ext
         .children()
@@ -1500,6 +1556,11 @@ impl CraneModel {
         Ok(m)
     }
 
+    /// The built-in crane ([`BUILTIN_URDF`], the LSMS-L35).
+    pub fn builtin() -> Self {
+        Self::from_urdf_str(BUILTIN_URDF).expect("the built-in URDF is a valid crane (tested)")
+    }
+
     /// Load a crane from URDF text.
     pub fn from_urdf_str(text: &str) -> Result<Self, ModelError> {
         // The document as written first (depth, duplicates, tree, number tokens): urdf-rs would
@@ -1535,8 +1596,10 @@ impl CraneModel {
             check_point_placement(*p, &el, &pts[k])?;
         }
         use std::f64::consts::{FRAC_PI_2, TAU};
+        let ext = extension(&doc)?;
+        let accel = extension_accels(ext)?;
         let limits = [
-            check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU)?,
+            check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU, accel[0])?,
             check_revolute(
                 &robot,
                 "shoulder",
@@ -1544,8 +1607,11 @@ impl CraneModel {
                 "arm",
                 [-FRAC_PI_2, 0.0, 0.0],
                 FRAC_PI_2,
+                accel[1],
             )?,
-            check_revolute(&robot, "elbow", "point_G", "forearm", [0.0; 3], FRAC_PI_2)?,
+            check_revolute(
+                &robot, "elbow", "point_G", "forearm", [0.0; 3], FRAC_PI_2, accel[2],
+            )?,
         ];
         let envelope = SafeEnvelope {
             theta_min: [limits[0][0], limits[1][0], limits[2][0]],
@@ -1560,7 +1626,7 @@ impl CraneModel {
             link_inertia(&robot, "arm")?,
             link_inertia(&robot, "forearm")?,
         ];
-        let (name, waist, cables) = parse_extension(&doc, &robot)?;
+        let (name, waist, cables) = parse_extension(ext, &robot)?;
         let points = CranePoints {
             a: pts[0],
             b: pts[1],
@@ -1647,7 +1713,12 @@ impl CraneModel {
     }
 }
 
-/// The built-in model: `assets/lsms.urdf`, searched upward from the working directory, then at the
+/// The built-in crane, the LSMS-L35 of `assets/lsms.urdf`, compiled into the program: a binary
+/// copied to another machine or into a container carries it (`lsms export-urdf` writes it out).
+pub const BUILTIN_URDF: &str = include_str!("../../../assets/lsms.urdf");
+
+/// The file `assets/lsms.urdf` of a checkout (for tools that want the file itself; the program's
+/// default crane is [`BUILTIN_URDF`]): searched upward from the working directory, then at the
 /// path of this checkout.
 pub fn default_urdf_path() -> PathBuf {
     if let Ok(mut dir) = std::env::current_dir() {
@@ -1673,7 +1744,17 @@ mod tests {
     use super::*;
 
     fn reference() -> String {
-        std::fs::read_to_string(default_urdf_path()).unwrap()
+        BUILTIN_URDF.to_string()
+    }
+
+    /// The compiled-in crane is the checkout's `assets/lsms.urdf`, and it loads.
+    #[test]
+    fn the_builtin_crane_is_the_assets_file_and_loads() {
+        let file = std::fs::read_to_string(default_urdf_path()).unwrap();
+        assert_eq!(BUILTIN_URDF, file);
+        let c = CraneModel::builtin();
+        assert_eq!(c.name, "LSMS-L35");
+        assert!(c.source.is_none());
     }
 
     /// The depth checks (the text scan, and the walk over the parsed nodes behind it) do not

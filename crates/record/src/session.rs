@@ -96,9 +96,11 @@ impl LogSink for SharedFile {
 
 /// The open sinks of one command: every run of it becomes one recording in them.
 ///
-/// The `.rrd` is written to a temporary file beside its target and renamed onto the target by
-/// [`Session::close`], so a command that fails leaves an existing file untouched; what it had
-/// recorded (a refused trajectory, a run that stopped) is kept in `<stem>.failed.rrd` instead.
+/// The `.rrd` target is checked when the session opens ([`Output::file`]) and recorded into a
+/// temporary file, which [`Session::close`] (or [`Session::close_into`], with the command's other
+/// outputs) puts in place: renamed onto a regular file, written through into a device or FIFO. A
+/// command that fails leaves the target untouched; what it had recorded (a refused trajectory, a
+/// run that stopped) is kept in `<stem>.failed.rrd` beside a regular-file target instead.
 pub struct Session {
     file: Option<Arc<FileSink>>,
     /// The checked `.rrd` output and the temporary file the sink writes.

@@ -1126,7 +1126,7 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
         out.push(Case {
             class: c,
             label: format!("version {v}"),
-            text: text.replacen("version=\"1.2\"", &format!("version=\"{v}\""), 1),
+            text: text.replacen("version=\"1.0\">", &format!("version=\"{v}\">"), 1),
             needles: vec!["version".into(), v.into()],
         });
     }
@@ -1154,7 +1154,7 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
     out.push(Case {
         class: c,
         label: "version junk".into(),
-        text: text.replacen("version=\"1.2\"", "version=\"1.2 junk\"", 1),
+        text: text.replacen("version=\"1.0\">", "version=\"1.0 junk\">", 1),
         needles: vec!["version".into()],
     });
     out.push(Case {
@@ -1195,6 +1195,110 @@ fn structure(text: &str, s: &Scan, rng: &mut Rng, out: &mut Vec<Case>) {
     }
 }
 
+/// The acceleration limits of the reference's `<lsms><joint_limit joint acceleration>`: (joint, the
+/// element's text, its value).
+fn extension_accels(reference: &str) -> Vec<(String, String, String)> {
+    let mut out = Vec::new();
+    let mut rest = reference;
+    while let Some(k) = rest.find("<joint_limit ") {
+        let end = k + rest[k..].find("/>").unwrap() + 2;
+        let el = &rest[k..end];
+        let get = |name: &str| {
+            let a = el.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+            el[a..a + el[a..].find('"').unwrap()].to_string()
+        };
+        out.push((get("joint"), el.to_string(), get("acceleration")));
+        rest = &rest[end..];
+    }
+    assert_eq!(
+        out.len(),
+        3,
+        "the reference declares three joint acceleration limits"
+    );
+    out
+}
+
+/// The reference as a user's URDF 1.2 file writes it: version 1.2, the acceleration limits in each
+/// joint's `<limit acceleration>`, none in `<lsms>`.
+pub fn as_urdf_12(reference: &str) -> String {
+    // The robot's version (the XML declaration's `version="1.0"?>` comes first).
+    let mut t = reference.replacen("version=\"1.0\">", "version=\"1.2\">", 1);
+    for (joint, el, v) in extension_accels(reference) {
+        t = t.replacen(&el, "", 1);
+        let j = t.find(&format!("<joint name=\"{joint}\"")).unwrap();
+        let l = j + t[j..].find("<limit ").unwrap();
+        let close = l + t[l..].find("/>").unwrap();
+        t.insert_str(close, &format!(" acceleration=\"{v}\""));
+    }
+    t
+}
+
+/// The acceleration limits in `<lsms><joint_limit>` (URDF 1.0) and beside URDF 1.2's: missing,
+/// repeated, of an unknown joint, not a number, and given twice with different values are refused;
+/// the user's 1.2 form and both forms agreeing load.
+fn joint_limits(reference: &str, v12: &str, out: &mut Vec<Case>) -> Vec<Case> {
+    let c = "joint limits";
+    let mut accepted = Vec::new();
+    for (joint, el, v) in extension_accels(reference) {
+        let jn = format!("joint '{joint}'");
+        out.push(Case {
+            class: c,
+            label: format!("<joint_limit joint=\"{joint}\"> missing in URDF 1.0"),
+            text: reference.replacen(&el, "", 1),
+            needles: vec![jn.clone(), "acceleration".into(), "joint_limit".into()],
+        });
+        out.push(Case {
+            class: c,
+            label: format!("<joint_limit joint=\"{joint}\"> twice"),
+            text: reference.replacen(&el, &format!("{el}{el}"), 1),
+            needles: vec!["joint_limit".into(), "twice".into()],
+        });
+        out.push(Case {
+            class: c,
+            label: format!("<joint_limit joint=\"{joint}\"> not a number"),
+            text: reference.replacen(&el, &el.replace(&format!("\"{v}\""), "\"fast\""), 1),
+            needles: vec!["joint_limit".into(), "fast".into()],
+        });
+        // Both forms: they must agree.
+        let lsms = v12.find("<lsms ").unwrap();
+        let open = lsms + v12[lsms..].find('>').unwrap() + 1;
+        let other = format!("{}", v.parse::<f64>().unwrap() * 2.0);
+        out.push(Case {
+            class: c,
+            label: format!("{jn} acceleration given twice, differently"),
+            text: splice(
+                v12,
+                open..open,
+                &el.replace(&format!("\"{v}\""), &format!("\"{other}\"")),
+            ),
+            needles: vec![jn.clone(), "acceleration".into(), "once".into()],
+        });
+        accepted.push(Case {
+            class: c,
+            label: format!("{jn} acceleration given in both forms, equal"),
+            text: splice(v12, open..open, &el),
+            needles: vec![],
+        });
+    }
+    out.push(Case {
+        class: c,
+        label: "<joint_limit> of an unknown joint".into(),
+        text: reference.replacen(
+            "<joint_limit joint=\"elbow\"",
+            "<joint_limit joint=\"knee\"",
+            1,
+        ),
+        needles: vec!["joint_limit".into(), "knee".into()],
+    });
+    accepted.push(Case {
+        class: c,
+        label: "the reference as a user's URDF 1.2 file (<limit acceleration>)".into(),
+        text: v12.to_string(),
+        needles: vec![],
+    });
+    accepted
+}
+
 /// The corpus of `reference` (the text of `assets/lsms.urdf`) for `seed`: the hostile cases, and
 /// the cases that must load (the unmodified reference first).
 pub fn cases(reference: &str, seed: u64) -> (Vec<Case>, Vec<Case>) {
@@ -1208,7 +1312,11 @@ pub fn cases(reference: &str, seed: u64) -> (Vec<Case>, Vec<Case>) {
     tree(reference, &s, &mut rng, &mut cases);
     junk_tokens(reference, &nums, &mut rng, &mut cases);
     let mut accepted = plane(reference, &s, &mut rng, &mut cases);
-    accepted.extend(limits(reference, &s, &mut rng, &mut cases));
+    // The joint limits as a user's URDF 1.2 file gives them (<limit acceleration>), and the
+    // reference's URDF 1.0 form (<lsms><joint_limit acceleration>).
+    let v12 = as_urdf_12(reference);
+    accepted.extend(limits(&v12, &scan(&v12), &mut rng, &mut cases));
+    accepted.extend(joint_limits(reference, &v12, &mut cases));
     depth(reference, &s, &mut rng, &mut cases);
     non_finite(reference, &nums, &mut rng, &mut cases);
     masses(reference, &s, &mut rng, &mut cases);
