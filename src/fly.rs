@@ -20,7 +20,7 @@ use lsms_sim::spec::{
 };
 use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport};
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
-use std::io::{IsTerminal, Write};
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -358,41 +358,36 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
     })
 }
 
-/// A progress line on stderr while a long run goes, only when stderr is a terminal.
+/// The progress of a run on stderr ([`crate::progress::bar`], in simulated seconds), fed by the
+/// run's ticks.
 pub(crate) struct Progress {
-    label: String,
-    t_end: f64,
+    bar: indicatif::ProgressBar,
+    /// The next simulated time to update the bar at (50 updates a run).
     next: f64,
-    on: bool,
+    step: f64,
 }
 
 impl Observer for Progress {
     fn tick(&mut self, tick: &Tick, _plant: &dyn Plant) {
-        if self.on && tick.t >= self.next {
-            self.next += self.t_end / 50.0;
-            let pct = (100.0 * tick.t / self.t_end).min(100.0);
-            eprint!(
-                "\r{}: {:5.1}% of {:.0} s simulated",
-                self.label, pct, self.t_end
-            );
-            let _ = std::io::stderr().flush();
+        if tick.t >= self.next {
+            self.next += self.step;
+            self.bar.set_position(tick.t.max(0.0) as u64);
         }
     }
 }
 
+/// The progress of a run of `t_end` simulated seconds labelled `label`.
 pub(crate) fn progress(label: &str, t_end: f64) -> Progress {
     Progress {
-        label: label.to_string(),
-        t_end,
+        bar: crate::progress::bar(t_end.max(0.0).ceil() as u64, label, "s simulated"),
         next: 0.0,
-        on: std::io::stderr().is_terminal(),
+        step: t_end / 50.0,
     }
 }
 
+/// End a run's progress line.
 pub(crate) fn finish(p: &Progress) {
-    if p.on {
-        eprintln!("\r{}: done{:40}", p.label, "");
-    }
+    p.bar.finish_and_clear();
 }
 
 /// The control-tick log as CSV text.

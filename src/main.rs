@@ -19,6 +19,7 @@ macro_rules! out {
 
 mod fly;
 mod montecarlo;
+mod progress;
 mod validate;
 
 /// Write one line of output to stdout; see [`out!`].

@@ -14,7 +14,6 @@ use lsms_record::study_figures::{histograms_png, scatter_png, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{Observer, Plant, Tick};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// `lsms montecarlo` arguments.
@@ -216,22 +215,6 @@ fn shard_command(a: &StudyArgs, count: u64) -> String {
     c + &format!(" --out {} --shard {{I}}/{count}", q(&a.out))
 }
 
-/// A progress bar with rate and ETA on a terminal; nothing otherwise.
-fn bar(total: u64, label: &str) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new(total);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{elapsed_precise}] {bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    b.set_message(label.to_string());
-    b
-}
-
 /// `lsms montecarlo`.
 pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
     if let Some(MonteCarloCmd::Merge { dir, json }) = &a.cmd {
@@ -308,7 +291,7 @@ pub fn montecarlo(a: &MonteCarloArgs) -> Result<(), Failure> {
         Some(s) => format!("shard {}/{}", s.index, s.count),
         None => "montecarlo".into(),
     };
-    let pb = bar(ids.end - ids.start, &label);
+    let pb = crate::progress::bar(ids.end - ids.start, &label, "runs");
     let start = std::time::Instant::now();
     let rows = run_many(&study, ids.clone(), jobs, &|done| pb.set_position(done))?;
     pb.finish_and_clear();

@@ -12,9 +12,7 @@ use lsms_sim::validate::{
     KinematicReport, ValidateOptions, ValidateReport, MAX_SPOOL_TENSION,
 };
 use lsms_twin::beads::BeadOptions;
-use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `lsms validate`.
 #[derive(clap::Args, Debug, Clone)]
@@ -316,26 +314,8 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         model: args.model.into(),
         ..ValidateOptions::default()
     };
-    let start = Instant::now();
-    let mut shown = false;
-    let mut last = 0.0;
-    let terminal = std::io::stderr().is_terminal();
-    let mut progress = |f: f64| {
-        if terminal && start.elapsed().as_secs_f64() > 1.0 && f - last >= 0.01 - 1e-9 {
-            let bar = (40.0 * f).round() as usize;
-            let eta = start.elapsed().as_secs_f64() * (1.0 - f) / f.max(1e-9);
-            eprint!(
-                "\rvalidate [{}{}] {:3.0} %, {:.0} s left ",
-                "#".repeat(bar),
-                ".".repeat(40 - bar.min(40)),
-                100.0 * f,
-                eta
-            );
-            let _ = std::io::stderr().flush();
-            last = f;
-            shown = true;
-        }
-    };
+    let bar = crate::progress::fraction_bar("validate");
+    let mut progress = |f: f64| bar.set_position((1000.0 * f.clamp(0.0, 1.0)) as u64);
     if args.cable != CableArg::Wrap && !args.closed_loop {
         let mut b = if args.cable == CableArg::Rope {
             BeadOptions::rope()
@@ -356,13 +336,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
             &mut progress,
         )
         .map_err(|e| e.to_string())?;
-        if shown {
-            eprintln!(
-                "\rvalidate: done in {:.1} s{:50}",
-                start.elapsed().as_secs_f64(),
-                ""
-            );
-        }
+        bar.finish_and_clear();
         if args.json {
             out!(
                 "{}",
@@ -397,9 +371,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         }
     }
     .map_err(|e| e.to_string())?;
-    if shown {
-        eprintln!("\rvalidate: done in {:.1} s", start.elapsed().as_secs_f64());
-    }
+    bar.finish_and_clear();
     let radius = match pulley_radius {
         Some(x) => format!("{x} m (override)"),
         None => {

@@ -5,8 +5,9 @@
 #   kubectl wait --for=condition=complete job/lsms-montecarlo --timeout=24h
 #   then apply the second document (the merge Job) on its own, e.g. with yq or a copy of it
 #
-# The image must hold the `lsms` binary (cargo build --release); the PVC `lsms-study` must be
-# ReadWriteMany. A failed index is retried (backoffLimitPerIndex) and reproduces its part bit for bit.
+# The image is the one deploy/Containerfile builds (`docker build -f deploy/Containerfile -t
+# lsms:0.1.0 .`, then push it where the cluster pulls from and prefix the name with that registry);
+# the PVC `lsms-study` must be ReadWriteMany. A failed index is retried (backoffLimitPerIndex) and reproduces its part bit for bit.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -19,9 +20,11 @@ spec:
   template:
     spec:
       restartPolicy: Never
+      # The image runs as user 10001 (deploy/Containerfile): the volume is made writable for it.
+      securityContext: { fsGroup: 10001 }
       containers:
         - name: shard
-          image: lsms:latest
+          image: lsms:0.1.0
           resources:
             requests: { cpu: "1", memory: 512Mi }
           env:
@@ -49,9 +52,10 @@ spec:
   template:
     spec:
       restartPolicy: Never
+      securityContext: { fsGroup: 10001 }
       containers:
         - name: merge
-          image: lsms:latest
+          image: lsms:0.1.0
           command: ["lsms", "montecarlo", "merge", "/study"]
           volumeMounts:
             - { name: study, mountPath: /study }

@@ -24,6 +24,9 @@
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+/// A temporary file that removes itself when dropped ([`Output::temp_file`]; tempfile's).
+pub use tempfile::TempPath;
+use tempfile::{NamedTempFile, TempDir};
 
 /// Largest input file the program reads (bytes): a URDF or trajectory file is kilobytes; anything
 /// near this is not one.
@@ -331,20 +334,31 @@ impl Output {
         matches!(self.target, Target::Regular(_))
     }
 
-    /// A new temporary path for the content of this file output, that [`Outputs::adopt`] puts in
-    /// place: beside a regular file (so that the rename stays in its directory), in the system's
-    /// temporary directory for a node (never beside it: that would put files into `/dev`).
-    pub fn temp_path(&self) -> PathBuf {
+    /// A new, empty temporary file for the content of this file output, that [`Outputs::adopt`]
+    /// puts in place (it is removed when dropped): beside a regular file (so that the rename stays
+    /// in its directory), in the system's temporary directory for a node (never beside it: that
+    /// would put files into `/dev`).
+    pub fn temp_file(&self) -> Result<TempPath, OutputError> {
         let name = |p: &Path| {
             p.file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "out".into())
         };
-        match &self.target {
-            Target::Regular(to) => temp_in(&parent_of(to), &name(to)),
-            Target::Node(to) => temp_in(&std::env::temp_dir(), &format!("lsms-{}", name(to))),
-            Target::Dir(d) | Target::NewDir { path: d, .. } => temp_in(&parent_of(d), &name(d)),
-        }
+        let (dir, name) = match &self.target {
+            Target::Regular(to) => (parent_of(to), name(to)),
+            Target::Node(to) => (std::env::temp_dir(), format!("lsms-{}", name(to))),
+            Target::Dir(_) | Target::NewDir { .. } => {
+                return Err(OutputError::argument(
+                    &self.given,
+                    "is a directory; a file is expected here",
+                ))
+            }
+        };
+        tempfile::Builder::new()
+            .prefix(&format!(".{name}.tmp-"))
+            .tempfile_in(&dir)
+            .map(NamedTempFile::into_temp_path)
+            .map_err(|e| OutputError::write(&self.given, e))
     }
 
     /// The regular file this output resolves to, when it is one (symbolic links followed).
@@ -356,24 +370,25 @@ impl Output {
     }
 }
 
-/// One staged output of an [`Outputs`] transaction.
+/// One staged output of an [`Outputs`] transaction; a temporary file or directory removes
+/// itself when dropped.
 #[derive(Debug)]
 enum Staged {
     /// A written temporary file to rename onto its target.
     Rename {
-        tmp: PathBuf,
+        tmp: TempPath,
         to: PathBuf,
         given: PathBuf,
     },
-    /// A written temporary file to copy into a node, then remove.
+    /// A written temporary file to copy into a node.
     Through {
-        tmp: PathBuf,
+        tmp: TempPath,
         to: PathBuf,
         given: PathBuf,
     },
     /// A staged new directory to rename onto its target (after creating its parents).
     NewDir {
-        tmp: PathBuf,
+        tmp: TempDir,
         to: PathBuf,
         given: PathBuf,
     },
@@ -387,19 +402,8 @@ pub struct Outputs {
     staged: Vec<Staged>,
 }
 
-/// A temporary path in `dir` for the target file name `name`, unique within this process.
-fn temp_in(dir: &Path, name: &str) -> PathBuf {
-    static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let k = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    dir.join(format!(".{name}.tmp-{}-{k}", std::process::id()))
-}
-
-/// Write `bytes` to a new file `tmp`, flushed and synced.
-fn write_new(tmp: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut f = std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(tmp)?;
+/// Write `bytes` to the open file `f`, flushed and synced.
+fn write_synced(mut f: &std::fs::File, bytes: &[u8]) -> std::io::Result<()> {
     f.write_all(bytes)?;
     f.flush()?;
     f.sync_all()
@@ -411,10 +415,10 @@ impl Outputs {
         Self::default()
     }
 
-    /// Take over `tmp`, a temporary file of [`Output::temp_path`] that the caller wrote (for
+    /// Take over `tmp`, a temporary file of [`Output::temp_file`] that the caller wrote (for
     /// example a recording streamed while the command worked): it is put in place at the commit,
     /// or removed if the transaction is dropped.
-    pub fn adopt(&mut self, out: &Output, tmp: PathBuf) -> Result<(), OutputError> {
+    pub fn adopt(&mut self, out: &Output, tmp: TempPath) -> Result<(), OutputError> {
         let given = out.given.clone();
         let staged = match &out.target {
             Target::Regular(to) => Staged::Rename {
@@ -428,7 +432,6 @@ impl Outputs {
                 given,
             },
             Target::Dir(_) | Target::NewDir { .. } => {
-                let _ = std::fs::remove_file(&tmp);
                 return Err(OutputError::argument(
                     &out.given,
                     "is a directory; a file is expected here",
@@ -441,11 +444,12 @@ impl Outputs {
 
     /// Stage `bytes` as the whole content of the file output `out`.
     pub fn write(&mut self, out: &Output, bytes: &[u8]) -> Result<(), OutputError> {
-        let tmp = out.temp_path();
-        if let Err(e) = write_new(&tmp, bytes) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(OutputError::write(&out.given, e));
-        }
+        let tmp = out.temp_file()?;
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&tmp)
+            .map_err(|e| OutputError::write(&out.given, e))?;
+        write_synced(&f, bytes).map_err(|e| OutputError::write(&out.given, e))?;
         self.adopt(out, tmp)
     }
 
@@ -463,8 +467,13 @@ impl Outputs {
             }
             Target::NewDir { path, base } => {
                 let staged_dir = self.new_dir(dir, path, base)?;
-                let file = staged_dir.join(name);
-                write_new(&file, bytes).map_err(|e| OutputError::write(&dir.given.join(name), e))
+                let at = dir.given.join(name);
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(staged_dir.join(name))
+                    .map_err(|e| OutputError::write(&at, e))?;
+                write_synced(&f, bytes).map_err(|e| OutputError::write(&at, e))
             }
             Target::Regular(_) | Target::Node(_) => Err(OutputError::argument(
                 &dir.given,
@@ -476,7 +485,7 @@ impl Outputs {
     /// The staged directory of the new directory output `path`, made on first use in `base`.
     fn new_dir(&mut self, dir: &Output, path: &Path, base: &Path) -> Result<PathBuf, OutputError> {
         if let Some(tmp) = self.staged.iter().find_map(|s| match s {
-            Staged::NewDir { tmp, to, .. } if to == path => Some(tmp.clone()),
+            Staged::NewDir { tmp, to, .. } if to == path => Some(tmp.path().to_path_buf()),
             _ => None,
         }) {
             return Ok(tmp);
@@ -485,22 +494,24 @@ impl Outputs {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        let tmp = temp_in(base, &name);
-        std::fs::create_dir(&tmp).map_err(|e| OutputError::write(&dir.given, e))?;
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!(".{name}.tmp-"))
+            .tempdir_in(base)
+            .map_err(|e| OutputError::write(&dir.given, e))?;
+        let at = tmp.path().to_path_buf();
         self.staged.push(Staged::NewDir {
-            tmp: tmp.clone(),
+            tmp,
             to: path.to_path_buf(),
             given: dir.given.clone(),
         });
-        Ok(tmp)
+        Ok(at)
     }
 
     /// Put every staged output in place: the nodes are written through first (a failure there
     /// replaces no file), then the files and new directories are renamed onto their targets.
     pub fn commit(mut self) -> Result<(), OutputError> {
-        let staged = std::mem::take(&mut self.staged);
         // Nodes first: open without creating or truncating, copy, and keep the node.
-        for s in &staged {
+        for s in &self.staged {
             if let Staged::Through { tmp, to, given } = s {
                 let through = (|| {
                     let mut node = std::fs::OpenOptions::new().write(true).open(to)?;
@@ -508,55 +519,39 @@ impl Outputs {
                     std::io::copy(&mut from, &mut node)?;
                     node.flush()
                 })();
-                if let Err(e) = through {
-                    let e = OutputError::write(given, e);
-                    self.staged = staged;
-                    return Err(e);
-                }
+                through.map_err(|e| OutputError::write(given, e))?;
             }
         }
         let mut result = Ok(());
-        for s in staged {
-            let done = match &s {
-                Staged::Rename { tmp, to, given } => {
-                    std::fs::rename(tmp, to).map_err(|e| OutputError::write(given, e))
+        for s in std::mem::take(&mut self.staged) {
+            let done = match s {
+                Staged::Rename { tmp, to, given } => tmp
+                    .persist(&to)
+                    .map(|_| ())
+                    .map_err(|e| OutputError::write(&given, e.error)),
+                Staged::NewDir { tmp, to, given } => {
+                    let made = to
+                        .parent()
+                        .filter(|p| !p.as_os_str().is_empty())
+                        .map_or(Ok(()), std::fs::create_dir_all)
+                        .and_then(|()| std::fs::rename(tmp.path(), &to));
+                    match made {
+                        // Renamed: the directory is the target's now, not the stage's to remove.
+                        Ok(()) => {
+                            let _ = tmp.keep();
+                            Ok(())
+                        }
+                        Err(e) => Err(OutputError::write(&given, e)),
+                    }
                 }
-                Staged::NewDir { tmp, to, given } => to
-                    .parent()
-                    .filter(|p| !p.as_os_str().is_empty())
-                    .map_or(Ok(()), std::fs::create_dir_all)
-                    .and_then(|()| std::fs::rename(tmp, to))
-                    .map_err(|e| OutputError::write(given, e)),
-                Staged::Through { tmp, .. } => {
-                    let _ = std::fs::remove_file(tmp);
-                    Ok(())
-                }
+                // Written through above; the temporary file goes with it.
+                Staged::Through { .. } => Ok(()),
             };
-            // What could not be put in place stays staged, and the drop removes it.
-            if let Err(e) = done {
-                self.staged.push(s);
-                if result.is_ok() {
-                    result = Err(e);
-                }
+            if result.is_ok() {
+                result = done;
             }
         }
         result
-    }
-}
-
-impl Drop for Outputs {
-    /// Remove whatever is still staged: temporary files and staged directories.
-    fn drop(&mut self) {
-        for s in self.staged.drain(..) {
-            match s {
-                Staged::Rename { tmp, .. } | Staged::Through { tmp, .. } => {
-                    let _ = std::fs::remove_file(tmp);
-                }
-                Staged::NewDir { tmp, .. } => {
-                    let _ = std::fs::remove_dir_all(tmp);
-                }
-            }
-        }
     }
 }
 

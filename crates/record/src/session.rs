@@ -2,6 +2,7 @@
 //! a running viewer), and [`RecordError`].
 
 use crate::Recorder;
+use lsms_model::files::TempPath;
 use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
 use rerun::sink::{FileSink, GrpcSink, LogSink, SinkFlushError};
@@ -104,7 +105,7 @@ impl LogSink for SharedFile {
 pub struct Session {
     file: Option<Arc<FileSink>>,
     /// The checked `.rrd` output and the temporary file the sink writes.
-    path: Option<(Output, PathBuf)>,
+    path: Option<(Output, TempPath)>,
     grpc: Option<String>,
     scene_hz: f64,
 }
@@ -156,11 +157,11 @@ pub fn failed_path(p: &Path) -> PathBuf {
 
 /// Check the `.rrd` output `p` ([`Output::file`]: its directory must exist; a link is followed, a
 /// device or FIFO is written through at the close) and open the sink on its temporary file.
-fn open_file(p: &Path) -> Result<(Arc<FileSink>, Output, PathBuf), RecordError> {
+fn open_file(p: &Path) -> Result<(Arc<FileSink>, Output, TempPath), RecordError> {
     let out = Output::file(p).map_err(|e| RecordError(e.to_string()))?;
-    let tmp = out.temp_path();
-    let sink =
-        FileSink::new(tmp.clone()).map_err(|e| RecordError(format!("{}: {e}", p.display())))?;
+    let tmp = out.temp_file().map_err(|e| RecordError(e.to_string()))?;
+    let sink = FileSink::new(tmp.to_path_buf())
+        .map_err(|e| RecordError(format!("{}: {e}", p.display())))?;
     Ok((Arc::new(sink), out, tmp))
 }
 
@@ -422,7 +423,7 @@ impl Session {
         let Some((out, tmp)) = self.path.take() else {
             return Ok(());
         };
-        self.flush_file(&tmp)?;
+        self.flush_file()?;
         outputs
             .adopt(&out, tmp)
             .map_err(|e| RecordError(e.to_string()))
@@ -442,29 +443,25 @@ impl Session {
         let Some((out, tmp)) = self.path.take() else {
             return Ok(None);
         };
-        self.flush_file(&tmp)?;
+        self.flush_file()?;
+        // A device or FIFO target keeps nothing (the temporary file goes when dropped).
         let Some(target) = out.regular_path() else {
-            let _ = std::fs::remove_file(&tmp);
             return Ok(None);
         };
         let failed = failed_path(target);
-        std::fs::rename(&tmp, &failed).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            RecordError(format!("{}: {e}", failed.display()))
-        })?;
+        tmp.persist(&failed)
+            .map_err(|e| RecordError(format!("{}: {}", failed.display(), e.error)))?;
         Ok(Some(failed))
     }
 
-    /// Flush and close the file sink writing `tmp` (removed if the flush fails).
-    fn flush_file(&mut self, tmp: &Path) -> Result<(), RecordError> {
+    /// Flush and close the file sink (its temporary file is removed when dropped, if the flush
+    /// failed).
+    fn flush_file(&mut self) -> Result<(), RecordError> {
         if let Some(f) = self.file.take() {
             let flushed = LogSink::flush_blocking(&*f, Duration::from_secs(60))
                 .map_err(|e| RecordError(format!("flushing the .rrd: {e}")));
             drop(f);
-            if let Err(e) = flushed {
-                let _ = std::fs::remove_file(tmp);
-                return Err(e);
-            }
+            flushed?;
         }
         Ok(())
     }
