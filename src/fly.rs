@@ -220,8 +220,8 @@ pub struct SuiteArgs {
     #[arg(long, value_enum)]
     pub test: Option<TestArg>,
     /// Write each test's control-tick log to `DIR/<test>.csv`.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
+    #[arg(long = "csv-dir", value_name = "DIR")]
+    pub csv_dir: Option<PathBuf>,
     /// Write PNG figures shaped like Figs. 5–8 to `DIR/fig<N>_<test>.png`.
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
@@ -239,8 +239,8 @@ pub struct RunArgs {
     /// `theta0_deg,theta1_deg,theta2_deg` (time-scaled to the URDF's limits) with an optional `t` column.
     #[arg(long)]
     pub trajectory: PathBuf,
-    /// Write the control-tick log to FILE.
-    #[arg(long)]
+    /// Write the control-tick log to FILE (CSV).
+    #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     #[command(flatten)]
     pub fly: FlyArgs,
@@ -564,7 +564,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     let s = setup(&a.fly)?;
     // Every output is checked before the run (the recording's when the session opens, last) and
     // all are put in place together at the end, or none.
-    let csv = a.csv.as_deref().map(Output::dir).transpose()?;
+    let csv = a.csv_dir.as_deref().map(Output::dir).transpose()?;
     let plots = a.plots.as_deref().map(Output::dir).transpose()?;
     let session = Session::open(&a.fly.record_options())?;
     let tests: Vec<SuiteTest> = match a.test {

@@ -52,6 +52,15 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// How a command prints its rows on stdout.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Format {
+    /// Aligned columns for a person.
+    Table,
+    /// Comma-separated values with a header row.
+    Csv,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Joint {
     Shoulder,
@@ -119,10 +128,11 @@ enum Cmd {
         /// (of --pulley-radius when given).
         #[arg(long, value_enum, default_value = "point")]
         model: fly::ModelArg,
-        /// CSV output: theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b (analytic model), then
-        /// twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i (the twin's cable paths, contact as 0/1).
-        #[arg(long)]
-        csv: bool,
+        /// Output format on stdout: a table, or CSV: theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,
+        /// config_b (analytic model), then twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i (the
+        /// twin's cable paths, contact as 0/1).
+        #[arg(long, value_enum, default_value = "table")]
+        format: Format,
     },
     /// Write the built-in crane's URDF (the LSMS-L35 this program carries) to FILE.
     ExportUrdf {
@@ -660,7 +670,7 @@ fn main() -> ExitCode {
             urdf,
             pulley_radius,
             model,
-            csv,
+            format,
         } => sweep(
             *joint,
             [*from, *to, *step],
@@ -668,7 +678,7 @@ fn main() -> ExitCode {
             urdf,
             *pulley_radius,
             *model,
-            *csv,
+            *format == Format::Csv,
         ),
         Cmd::Calibrate {
             theta1_star,

@@ -30,7 +30,8 @@ fn transitions_json_has_the_table_iv_keys() {
 #[test]
 fn sweep_csv_switches_configuration_at_the_transition() {
     let (code, out, err) = lsms(&[
-        "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "1", "--csv",
+        "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "1", "--format",
+        "csv",
     ]);
     assert_eq!(code, 0, "{err}");
     let mut lines = out.lines();
@@ -103,7 +104,8 @@ fn urdf_whose_geometry_has_no_transition_is_refused() {
 fn command_line_angle_outside_omega_s_is_refused() {
     assert_bad(
         &[
-            "sweep", "--joint", "shoulder", "--from", "-60", "--to", "0", "--step", "1", "--csv",
+            "sweep", "--joint", "shoulder", "--from", "-60", "--to", "0", "--step", "1",
+            "--format", "csv",
         ],
         "-60",
     );
@@ -254,7 +256,8 @@ fn sweep_twin_columns_agree_with_the_analytic_model_for_point_pulleys() {
             "5",
             "--pulley-radius",
             "0",
-            "--csv",
+            "--format",
+            "csv",
         ]);
         assert_eq!(code, 0, "{err}");
         for l in out.lines().skip(1) {
@@ -280,7 +283,8 @@ fn sweep_twin_columns_agree_with_the_analytic_model_for_point_pulleys() {
 #[test]
 fn sweep_twin_columns_show_the_finite_pulley_shift() {
     let (code, out, err) = lsms(&[
-        "sweep", "--joint", "shoulder", "--from", "-40", "--to", "0", "--step", "0.25", "--csv",
+        "sweep", "--joint", "shoulder", "--from", "-40", "--to", "0", "--step", "0.25", "--format",
+        "csv",
     ]);
     assert_eq!(code, 0, "{err}");
     let first_free = out
@@ -303,7 +307,8 @@ fn a_closed_output_pipe_ends_quietly_and_a_full_device_is_an_error() {
     // `lsms sweep … | head -1`: the reader goes away after one line.
     let mut child = Command::new(env!("CARGO_BIN_EXE_lsms"))
         .args([
-            "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "0.01", "--csv",
+            "sweep", "--joint", "elbow", "--from", "-45", "--to", "45", "--step", "0.01",
+            "--format", "csv",
         ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -770,7 +770,7 @@ const SUITE: &[&str] = &[
     "waist",
     "--plant",
     "analytic",
-    "--csv",
+    "--csv-dir",
     "{out}/csvdir",
     "--plots",
     "{out}/plots",

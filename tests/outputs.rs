@@ -292,7 +292,7 @@ fn device_nodes_are_written_through_and_never_replaced() {
     // A directory output holding a device under the file's name: written through there too.
     std::fs::create_dir(s.p("logs")).unwrap();
     mknod(&s.p("logs/waist.csv"), 1, 3);
-    case(&s, &with(SUITE, &["--csv", "logs"]), 0, &[], &[]);
+    case(&s, &with(SUITE, &["--csv-dir", "logs"]), 0, &[], &[]);
     assert_eq!(entry(&s.p("logs/waist.csv")), Entry::Char(rdev(1, 3)));
     tally.add("character device 1,3");
     tally.print("devices");
@@ -404,7 +404,13 @@ fn symbolic_links_are_followed_and_never_replaced() {
         tally.add("looping symlink");
     }
     // A directory output through a link to a directory: its files land in the real directory.
-    case(&s, &with(SUITE, &["--csv", "dirlink"]), 0, &[], &["real"]);
+    case(
+        &s,
+        &with(SUITE, &["--csv-dir", "dirlink"]),
+        0,
+        &[],
+        &["real"],
+    );
     assert!(s.p("real/waist.csv").is_file());
     assert_eq!(entry(&s.p("dirlink")), Entry::Link("real".into()));
     tally.add("symlink to a directory");
@@ -475,7 +481,7 @@ fn unwritable_and_wrong_kind_targets_are_refused_before_the_run() {
         (with(RUN, &["--rrd", "adir"]), ["adir", "directory"]),
         (with(CALIBRATE, &["--out", "adir"]), ["adir", "directory"]),
         (
-            with(SUITE, &["--csv", "afile"]),
+            with(SUITE, &["--csv-dir", "afile"]),
             ["afile", "directory is expected"],
         ),
         (
@@ -551,19 +557,22 @@ fn several_outputs_are_committed_together_or_not_at_all() {
         (
             with(
                 SUITE,
-                &["--csv", "logs", "--plots", "afile", "--rrd", "s.rrd"],
+                &["--csv-dir", "logs", "--plots", "afile", "--rrd", "s.rrd"],
             ),
             "afile",
         ),
         (
             with(
                 SUITE,
-                &["--csv", "afile", "--plots", "figs", "--rrd", "s.rrd"],
+                &["--csv-dir", "afile", "--plots", "figs", "--rrd", "s.rrd"],
             ),
             "afile",
         ),
         (
-            with(SUITE, &["--csv", "logs", "--plots", "figs", "--rrd", "d"]),
+            with(
+                SUITE,
+                &["--csv-dir", "logs", "--plots", "figs", "--rrd", "d"],
+            ),
             "d",
         ),
     ] {
@@ -606,7 +615,7 @@ fn several_outputs_are_committed_together_or_not_at_all() {
         &s,
         &with(
             SUITE,
-            &["--csv", "logs", "--plots", "figs/new", "--rrd", "s.rrd"],
+            &["--csv-dir", "logs", "--plots", "figs/new", "--rrd", "s.rrd"],
         ),
         0,
         &[],

@@ -2,12 +2,14 @@
 # Guard outputs of binary $1 into directory $2.
 set -u
 B=$(realpath "$1"); mkdir -p "$2"; O=$(realpath "$2"); cd "$(dirname "$0")"
+# CSV on stdout: `sweep --format csv` (binaries before 2026-12-21: `sweep --csv`).
+if $B sweep --help | grep -q -- --format; then CSV="--format csv"; else CSV="--csv"; fi
 $B transitions --json > $O/transitions.json
 $B transitions --json --model sheave > $O/transitions_sheave.json
 $B geometry --json > $O/geometry.json
-$B sweep --joint elbow --from -45 --to 45 --step 1 --csv > $O/sweep_elbow.csv
-$B sweep --joint shoulder --from -40 --to 40 --step 1 --csv > $O/sweep_shoulder.csv
-$B sweep --joint shoulder --from -40 --to 40 --step 1 --csv --pulley-radius 0.02 --model sheave > $O/sweep_shoulder_sheave.csv
+$B sweep --joint elbow --from -45 --to 45 --step 1 $CSV > $O/sweep_elbow.csv
+$B sweep --joint shoulder --from -40 --to 40 --step 1 $CSV > $O/sweep_shoulder.csv
+$B sweep --joint shoulder --from -40 --to 40 --step 1 $CSV --pulley-radius 0.02 --model sheave > $O/sweep_shoulder_sheave.csv
 $B suite --json > $O/suite_hw.json
 $B suite --json --profile ideal > $O/suite_ideal.json
 $B suite --json --model sheave > $O/suite_sheave.json

@@ -517,11 +517,11 @@ def validate(model: Analytic, crane) -> dict:
     for t2 in (-10.0, -25.0, -40.0):
         rows += list(csv.DictReader(io.StringIO(run_lsms(
             "sweep", "--joint", "shoulder", "--from", "5", "--to", "-40", "--step", "0.25",
-            "--theta2", str(t2), "--pulley-radius", "0", "--csv"))))
+            "--theta2", str(t2), "--pulley-radius", "0", "--format", "csv"))))
     for t1 in (0.0, -20.0, -35.0):
         rows += list(csv.DictReader(io.StringIO(run_lsms(
             "sweep", "--joint", "elbow", "--from", "5", "--to", "-45", "--step", "0.25",
-            "--theta1", str(t1), "--pulley-radius", "0", "--csv"))))
+            "--theta1", str(t1), "--pulley-radius", "0", "--format", "csv"))))
     dl, cfg_bad, contact_bad, twin_dl = 0.0, 0, 0, 0.0
     contacts = Contacts(model)
     for r in rows:

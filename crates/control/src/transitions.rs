@@ -39,9 +39,10 @@ impl fmt::Display for Spreader {
 }
 
 /// Why a transition angle has no solution.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum TransitionError {
     /// |c| > √(a² + b²) in Eq. (6): the three points are never colinear.
+    #[error("{spreader}: the geometry has no transition (|c|/sqrt(a^2+b^2) = {:.6} > 1 in Eq. 6)", ratio.abs())]
     NoRealSolution {
         /// The spreader.
         spreader: Spreader,
@@ -49,45 +50,24 @@ pub enum TransitionError {
         ratio: f64,
     },
     /// Colinear at some angle, but at neither root does the pulley lie between its neighbours (Eq. 4, 9).
+    #[error("{spreader}: the points become colinear but the pulley never lies between its neighbours (Eq. 4/9)")]
     NotBetween {
         /// The spreader.
         spreader: Spreader,
     },
     /// Both roots satisfy the betweenness condition: the transition is ambiguous.
+    #[error("{spreader}: both roots of Eq. 8/11 satisfy the betweenness condition")]
     Ambiguous {
         /// The spreader.
         spreader: Spreader,
     },
     /// Degenerate geometry (a = b = 0 or a non-finite coefficient).
+    #[error("{spreader}: degenerate geometry (a = b = 0 or non-finite coefficients)")]
     Degenerate {
         /// The spreader.
         spreader: Spreader,
     },
 }
-
-impl fmt::Display for TransitionError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            TransitionError::NoRealSolution { spreader, ratio } => write!(
-                f,
-                "{spreader}: the geometry has no transition (|c|/sqrt(a^2+b^2) = {:.6} > 1 in Eq. 6)",
-                ratio.abs()
-            ),
-            TransitionError::NotBetween { spreader } => write!(
-                f,
-                "{spreader}: the points become colinear but the pulley never lies between its neighbours (Eq. 4/9)"
-            ),
-            TransitionError::Ambiguous { spreader } => {
-                write!(f, "{spreader}: both roots of Eq. 8/11 satisfy the betweenness condition")
-            }
-            TransitionError::Degenerate { spreader } => {
-                write!(f, "{spreader}: degenerate geometry (a = b = 0 or non-finite coefficients)")
-            }
-        }
-    }
-}
-
-impl std::error::Error for TransitionError {}
 
 /// Coefficients (a, b, c) of a colinearity condition a cos θ + b sin θ = c (Eq. 6).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,7 +7,6 @@ use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
 use rerun::sink::{FileSink, GrpcSink, LogSink, SinkFlushError};
 use rerun::{RecordingStreamBuilder, TextLog};
-use std::fmt;
 use std::io::{Read, Write};
 use std::net::{IpAddr, SocketAddr, TcpStream, ToSocketAddrs};
 use std::path::{Path, PathBuf};
@@ -22,16 +21,9 @@ pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 pub const SPAWN_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// An error while opening, writing or reading a recording.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
 pub struct RecordError(pub String);
-
-impl fmt::Display for RecordError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for RecordError {}
 
 macro_rules! record_error_from {
     ($($t:ty),*) => {$(
