@@ -740,19 +740,7 @@ pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Traject
         .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
     let traj = lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
         .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
-    // A run logs every control tick: refuse one longer than the runner allows before it starts.
-    let max = lsms_sim::runner::max_duration(LoopOptions::default().control_hz);
-    if !(traj.duration() <= max) {
-        let n = lsms_control::short_num;
-        return Err(Failure::usage(format!(
-            "{}: the trajectory lasts {} s (t = {} to {} s); a run may last at most {max:.0} s ({} control ticks)",
-            path.display(),
-            n(traj.duration()),
-            n(traj.start_time()),
-            n(traj.end_time()),
-            lsms_sim::runner::MAX_TICKS
-        )));
-    }
+    // Its length is checked once, by the run specification (lsms_sim::spec::SpecError::TooLong).
     Ok(traj)
 }
 

@@ -17,7 +17,7 @@ use crate::runner::{
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
-use lsms_control::{AnalyticModel, Cables, ControlLaw, Controller, Gains};
+use lsms_control::{short_num, AnalyticModel, Cables, ControlLaw, Controller, Gains};
 use lsms_model::belief::{nominal_controller, CableGeometry};
 use lsms_model::{CraneModel, ModelError};
 use lsms_twin::beads::{BeadOptions, BeadTwin};
@@ -61,10 +61,19 @@ pub enum SpecError {
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
     /// The reference lasts longer than a run may log.
-    #[error("the trajectory lasts {duration_s} s; a run may last at most {max_s:.0} s ({MAX_TICKS} control ticks)")]
+    #[error(
+        "the trajectory lasts {} s (t = {} to {} s); a run may last at most {max_s:.0} s ({MAX_TICKS} control ticks)",
+        short_num(*duration_s),
+        short_num(*start_s),
+        short_num(*end_s)
+    )]
     TooLong {
         /// Its duration (s).
         duration_s: f64,
+        /// Its first time (s).
+        start_s: f64,
+        /// Its last time (s).
+        end_s: f64,
         /// The longest run at the control rate (s).
         max_s: f64,
     },
@@ -435,6 +444,8 @@ impl RunSpecBuilder {
         if !(duration <= max_s) {
             return Err(SpecError::TooLong {
                 duration_s: duration,
+                start_s: path.start_time(),
+                end_s: path.end_time(),
                 max_s,
             });
         }
