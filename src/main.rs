@@ -134,6 +134,25 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
+    /// The inverse kinematics of the end effector K: both solutions for a target in {G} (m), in
+    /// degrees, each marked inside or outside Ω_s.
+    Ik {
+        /// Target x in {G} (m, north).
+        #[arg(allow_hyphen_values = true)]
+        x: f64,
+        /// Target y in {G} (m, east).
+        #[arg(allow_hyphen_values = true)]
+        y: f64,
+        /// Target z in {G} (m, down: a point below the base has z > 0).
+        #[arg(allow_hyphen_values = true)]
+        z: f64,
+        /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Machine-readable JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write the built-in crane's URDF (the LSMS-L35 this program carries) to FILE.
     ExportUrdf {
         /// Where to write it (a file; `-` for stdout).
@@ -607,6 +626,61 @@ fn calibrate(
     Ok(())
 }
 
+/// `lsms ik X Y Z`: both solutions of the end effector's inverse kinematics.
+fn ik(target: [f64; 3], urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Failure> {
+    for (name, v) in ["x", "y", "z"].into_iter().zip(target) {
+        if !v.is_finite() {
+            return Err(Failure::usage(format!(
+                "{name} = {} is not a finite number",
+                lsms_control::short_num(v)
+            )));
+        }
+    }
+    let crane = load(urdf)?;
+    let p = nalgebra::Vector3::from(target);
+    let sols = lsms_control::ik::inverse_kinematics(&crane.geometry.points, &crane.envelope, p)
+        .map_err(|e| {
+            Failure::usage(format!(
+                "target ({}, {}, {}) m: {e}",
+                target[0], target[1], target[2]
+            ))
+        })?;
+    if as_json {
+        let o = lsms_sim::report::IkSummary::of(target, &sols);
+        out!("{}", serde_json::to_string_pretty(&o)?);
+    } else {
+        out!(
+            "end effector K at ({}, {}, {}) m in {{G}}:",
+            target[0],
+            target[1],
+            target[2]
+        );
+        out!(
+            "{:<7} {:>10} {:>10} {:>10}  {:>11}  inside Ω_s",
+            "branch",
+            "theta0",
+            "theta1",
+            "theta2",
+            "residual"
+        );
+        for s in &sols {
+            let d = s.theta.map(f64::to_degrees);
+            out!(
+                "{:<7} {:>10.4} {:>10.4} {:>10.4}  {:>9.1e} m  {}",
+                format!("{:?}", s.branch).to_lowercase(),
+                d[0],
+                d[1],
+                d[2],
+                s.residual_m,
+                s.outside
+                    .as_deref()
+                    .map_or("yes".to_string(), |w| format!("no: {w}"))
+            );
+        }
+    }
+    Ok(())
+}
+
 /// `lsms export-urdf FILE`: the built-in crane's URDF, whole (or on stdout for `-`).
 fn export_urdf(file: &std::path::Path) -> Result<(), Failure> {
     if file == std::path::Path::new("-") {
@@ -659,6 +733,13 @@ fn main() -> ExitCode {
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::ExportUrdf { file } => export_urdf(file),
+        Cmd::Ik {
+            x,
+            y,
+            z,
+            urdf,
+            json,
+        } => ik([*x, *y, *z], urdf, *json),
         Cmd::Transitions { urdf, json, model } => transitions(urdf, *json, *model),
         Cmd::Sweep {
             joint,

@@ -9,6 +9,7 @@ pub mod cables;
 pub mod envelope;
 pub mod geometry;
 pub mod ids;
+pub mod ik;
 pub mod law;
 pub mod model;
 pub mod planar;

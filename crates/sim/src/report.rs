@@ -534,6 +534,8 @@ impl KinematicSummary {
 pub const GEOMETRY_SCHEMA: &str = "lsms.geometry/1";
 /// Schema of [`TransitionsSummary`].
 pub const TRANSITIONS_SCHEMA: &str = "lsms.transitions/1";
+/// Schema of [`IkSummary`].
+pub const IK_SCHEMA: &str = "lsms.ik/1";
 
 /// The derived parameters of Assumption 2 and Eq. (13) (`lsms geometry --json`): distances d_XY (m),
 /// structural angles θ_Z (Eq. 3, deg), gear ratios and spool radii.
@@ -632,6 +634,56 @@ impl TransitionsSummary {
             theta1_star_deg: t.theta1_star.to_degrees(),
             theta2_star_deg: t.theta2_star.to_degrees(),
             theta2_star2_deg: t.theta2_star2.to_degrees(),
+        }
+    }
+}
+
+/// One inverse-kinematics solution in degrees (`lsms ik --json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IkSolutionSummary {
+    /// The root it comes from: "plus" or "minus" (`lsms_control::ik::Branch`).
+    pub branch: String,
+    /// θ0, θ1, θ2 (deg).
+    pub theta_deg: [f64; 3],
+    /// Whether it lies inside Ω_s (the joint limits).
+    pub feasible: bool,
+    /// Why it is outside Ω_s, if it is.
+    pub reason: Option<String>,
+    /// |FK(θ) − target| (m).
+    pub residual_m: f64,
+}
+
+/// Both inverse-kinematics solutions of the end effector K for a target in {G} (`lsms ik --json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IkSummary {
+    /// [`IK_SCHEMA`].
+    pub schema: String,
+    /// The target (m, in {G}).
+    pub target: [f64; 3],
+    /// The two solutions, feasible or not.
+    pub solutions: Vec<IkSolutionSummary>,
+}
+
+impl IkSummary {
+    /// The solutions `sols` for `target` (m) in degrees.
+    pub fn of(target: [f64; 3], sols: &[lsms_control::ik::IkSolution]) -> Self {
+        IkSummary {
+            schema: IK_SCHEMA.to_string(),
+            target,
+            solutions: sols
+                .iter()
+                .map(|s| IkSolutionSummary {
+                    branch: match s.branch {
+                        lsms_control::ik::Branch::Plus => "plus",
+                        lsms_control::ik::Branch::Minus => "minus",
+                    }
+                    .into(),
+                    theta_deg: s.theta.map(f64::to_degrees),
+                    feasible: s.feasible(),
+                    reason: s.outside.clone(),
+                    residual_m: s.residual_m,
+                })
+                .collect(),
         }
     }
 }

@@ -1,0 +1,86 @@
+//! The end effector's inverse kinematics on the built-in LSMS-L35: both closed-form solutions
+//! reach the target to 10⁻⁹ m over Ω_s, the pose a target came from is one of them and inside Ω_s,
+//! and `lsms ik --json` keeps its keys for scripts.
+mod common;
+use common::lsms;
+use lsms_control::ik::{end_effector, inverse_kinematics, manipulability};
+use lsms_model::CraneModel;
+
+#[test]
+fn fk_of_ik_is_the_identity_over_the_safe_envelope() {
+    let crane = CraneModel::builtin();
+    let (p, env) = (&crane.geometry.points, &crane.envelope);
+    let mut worst = 0.0f64;
+    let n = 12;
+    for i0 in 0..=n {
+        for i1 in 0..=n {
+            for i2 in 0..=n {
+                let f = |i: usize, k: usize| {
+                    env.theta_min[i] + (env.theta_max[i] - env.theta_min[i]) * k as f64 / n as f64
+                };
+                // The waist inside (−π, π): ±π are one angle.
+                let theta = [f(0, i0).clamp(-3.1, 3.1), f(1, i1), f(2, i2)];
+                let target = end_effector(p, &theta);
+                let sols = inverse_kinematics(p, env, target).unwrap();
+                for s in &sols {
+                    worst = worst.max(s.residual_m);
+                }
+                let back = sols
+                    .iter()
+                    .find(|s| (0..3).all(|j| (s.theta[j] - theta[j]).abs() < 1e-7));
+                let back = back.unwrap_or_else(|| panic!("{theta:?} not among {sols:?}"));
+                assert!(back.feasible(), "{theta:?}: {back:?}");
+            }
+        }
+    }
+    assert!(worst <= 1e-9, "largest FK∘IK residual {worst} m");
+    // K's singular pose: the forearm in line with the arm (the elbow at θ2s, where the two
+    // solutions meet); it lies inside the L35's Ω_s, and K's Jacobian is regular away from it.
+    let straight = p.g.y.atan2(p.g.x) - p.k.y.atan2(p.k.x);
+    assert!(
+        env.theta_min[2] < straight && straight < env.theta_max[2],
+        "{straight}"
+    );
+    let at = |t2: f64| manipulability(p, &[0.4, -0.1, t2]);
+    assert!(at(straight) < 1e-9, "{}", at(straight));
+    assert!(at(straight + 0.3) > 0.05 && at(straight - 0.3) > 0.05);
+    let target = end_effector(p, &[0.4, -0.1, straight]);
+    let [a, b] = inverse_kinematics(p, env, target).unwrap();
+    assert!(
+        (0..3).all(|j| (a.theta[j] - b.theta[j]).abs() < 1e-6),
+        "{a:?} {b:?}"
+    );
+}
+
+#[test]
+fn ik_json_lists_both_solutions_with_their_feasibility() {
+    let crane = CraneModel::builtin();
+    let k = end_effector(&crane.geometry.points, &[0.3, -0.2, 0.4]);
+    let (x, y, z) = (k.x.to_string(), k.y.to_string(), k.z.to_string());
+    let (code, out, err) = lsms(&["ik", &x, &y, &z, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["target"].as_array().unwrap().len(), 3);
+    let sols = v["solutions"].as_array().unwrap();
+    assert_eq!(sols.len(), 2);
+    let mut found = false;
+    for s in sols {
+        let th: Vec<f64> = s["theta_deg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_f64().unwrap())
+            .collect();
+        assert!(s["residual_m"].as_f64().unwrap() < 1e-9);
+        let feasible = s["feasible"].as_bool().unwrap();
+        assert_eq!(feasible, s["reason"].is_null(), "{s}");
+        let want = [0.3f64, -0.2, 0.4].map(f64::to_degrees);
+        if (0..3).all(|j| (th[j] - want[j]).abs() < 1e-6) {
+            found = feasible;
+        }
+    }
+    assert!(found, "the pose the target came from, feasible: {out}");
+    // Out of reach: one line, exit 2.
+    common::assert_bad(&["ik", "30", "0", "0"], "reaches");
+    common::assert_bad(&["ik", "NaN", "0", "0"], "finite");
+}
