@@ -153,6 +153,22 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// The workspace of the end effector K inside Ω_s, in the arm's plane: a grid of poses with
+    /// their inverse-kinematics branch, as a table of its extent, JSON, or a PNG figure.
+    Workspace {
+        /// Samples per joint (2 to 1000; the grid is N × N over θ1 and θ2).
+        #[arg(long, default_value_t = 61)]
+        n: usize,
+        /// Write the figure to FILE (PNG).
+        #[arg(long, value_name = "FILE")]
+        png: Option<PathBuf>,
+        /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+        /// Machine-readable JSON (every sample) instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write the built-in crane's URDF (the LSMS-L35 this program carries) to FILE.
     ExportUrdf {
         /// Where to write it (a file; `-` for stdout).
@@ -681,6 +697,85 @@ fn ik(target: [f64; 3], urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Fai
     Ok(())
 }
 
+/// `lsms workspace`: the set K reaches inside Ω_s, with its branches.
+fn workspace(
+    n: usize,
+    png: Option<&std::path::Path>,
+    urdf: &Option<PathBuf>,
+    as_json: bool,
+) -> Result<(), Failure> {
+    use lsms_control::ik;
+    if !(2..=1000).contains(&n) {
+        return Err(Failure::usage(format!("--n {n} must be in [2, 1000]")));
+    }
+    let png = png.map(lsms_model::files::Output::file).transpose()?;
+    let crane = load(urdf)?;
+    let (p, env) = (&crane.geometry.points, &crane.envelope);
+    let pts = ik::workspace(p, env, n);
+    let straight = ik::straight_elbow(p);
+    let summary = lsms_sim::report::WorkspaceSummary::of(n, straight, &pts);
+    if let Some(out) = &png {
+        // The image of Ω_s's boundary, and the singular curve where it crosses Ω_s.
+        let k = |t1: f64, t2: f64| {
+            let q = ik::end_effector(p, &[0.0, t1, t2]);
+            (q.x.hypot(q.y), -q.z)
+        };
+        let (lo, hi) = (
+            [env.theta_min[1], env.theta_min[2]],
+            [env.theta_max[1], env.theta_max[2]],
+        );
+        let m = 200;
+        let s = |a: f64, b: f64, j: usize| a + (b - a) * j as f64 / m as f64;
+        let mut boundary = Vec::new();
+        boundary.extend((0..=m).map(|j| k(s(lo[0], hi[0], j), lo[1])));
+        boundary.extend((0..=m).map(|j| k(hi[0], s(lo[1], hi[1], j))));
+        boundary.extend((0..=m).map(|j| k(s(hi[0], lo[0], j), hi[1])));
+        boundary.extend((0..=m).map(|j| k(lo[0], s(hi[1], lo[1], j))));
+        let singular: Vec<(f64, f64)> = if (lo[1]..=hi[1]).contains(&straight) {
+            (0..=m).map(|j| k(s(lo[0], hi[0], j), straight)).collect()
+        } else {
+            Vec::new()
+        };
+        let xy: Vec<(f64, f64)> = pts.iter().map(|q| (q.reach_m, q.height_m)).collect();
+        let plus: Vec<bool> = pts.iter().map(|q| q.branch == ik::Branch::Plus).collect();
+        let title = format!("{}: where K reaches inside Ω_s (θ0 = 0)", crane.name);
+        let bytes =
+            lsms_record::study_figures::workspace_png(&title, &xy, &plus, &boundary, &singular)
+                .map_err(runtime)?;
+        let mut outputs = lsms_model::files::Outputs::new();
+        outputs.write(out, &bytes)?;
+        outputs.commit()?;
+    }
+    if as_json {
+        out!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        out!(
+            "{} end effector K inside Ω_s (arm plane, {n} × {n} poses):",
+            crane.name
+        );
+        out!(
+            "  reach  {:.4} to {:.4} m from the waist axis",
+            summary.reach_range_m[0],
+            summary.reach_range_m[1]
+        );
+        out!(
+            "  height {:.4} to {:.4} m above the base",
+            summary.height_range_m[0],
+            summary.height_range_m[1]
+        );
+        let plus = pts.iter().filter(|q| q.branch == ik::Branch::Plus).count();
+        out!(
+            "  branches: plus {plus}, minus {} poses; singular (forearm in line with the arm) at theta2 = {:.4} deg",
+            pts.len() - plus,
+            straight.to_degrees()
+        );
+        if let Some(out) = &png {
+            out!("  figure: {}", out.path().display());
+        }
+    }
+    Ok(())
+}
+
 /// `lsms export-urdf FILE`: the built-in crane's URDF, whole (or on stdout for `-`).
 fn export_urdf(file: &std::path::Path) -> Result<(), Failure> {
     if file == std::path::Path::new("-") {
@@ -733,6 +828,7 @@ fn main() -> ExitCode {
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::ExportUrdf { file } => export_urdf(file),
+        Cmd::Workspace { n, png, urdf, json } => workspace(*n, png.as_deref(), urdf, *json),
         Cmd::Ik {
             x,
             y,

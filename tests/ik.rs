@@ -84,3 +84,40 @@ fn ik_json_lists_both_solutions_with_their_feasibility() {
     common::assert_bad(&["ik", "30", "0", "0"], "reaches");
     common::assert_bad(&["ik", "NaN", "0", "0"], "finite");
 }
+
+#[test]
+fn workspace_gives_the_grid_its_extent_and_a_figure() {
+    let d = std::env::temp_dir().join(format!("lsms-ik-ws-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let png = d.join("ws.png");
+    let (code, out, err) = lsms(&[
+        "workspace",
+        "--n",
+        "9",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 81);
+    // The arm stretches out straight inside Ω_s: the largest reach is |G| + |K| in the plane
+    // (sampled on a 9-point grid, so to within the grid's spacing).
+    let crane = CraneModel::builtin();
+    let p = &crane.geometry.points;
+    let full = p.g.x.hypot(p.g.y) + p.k.x.hypot(p.k.y);
+    let max = v["reach_range_m"][1].as_f64().unwrap();
+    assert!(max <= full + 1e-9 && max > full - 0.05, "{max} vs {full}");
+    for q in pts {
+        let th = q["theta_deg"].as_array().unwrap();
+        let t2 = th[1].as_f64().unwrap().to_radians();
+        let want = lsms_sim::report::branch_key(lsms_control::ik::branch_of(p, t2));
+        assert_eq!(q["branch"], want);
+    }
+    let (w, h, _) = lsms_record::figures::read_png(&png).unwrap();
+    assert_eq!((w, h), lsms_record::study_figures::WORKSPACE_SIZE);
+    common::assert_bad(&["workspace", "--n", "1"], "--n");
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -634,6 +634,18 @@ fn several_outputs_are_committed_together_or_not_at_all() {
     assert!(std::fs::read_to_string(s.p("old.csv"))
         .unwrap()
         .starts_with("t,theta0_deg"));
+    // Written with the mode the shell's `>` gives a new file (0666 less the umask).
+    std::fs::write(s.p("plain"), "x").unwrap();
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().mode() & 0o777;
+    for f in [
+        "old.csv",
+        "old.rrd",
+        "s.rrd",
+        "logs/waist.csv",
+        "figs/new/fig5_waist.png",
+    ] {
+        assert_eq!(mode(&s.p(f)), mode(&s.p("plain")), "{f}");
+    }
     tally.add("all outputs good");
     tally.add("all outputs good");
     tally.print("all-or-none");

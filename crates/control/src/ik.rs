@@ -187,6 +187,60 @@ pub fn inverse_kinematics(
     Ok([solve(Branch::Plus), solve(Branch::Minus)])
 }
 
+/// The branch whose root gives the elbow angle `theta2`: which side of the line of the arm the
+/// forearm bends (θ2 − atan2(b, a) in (0, π] is [`Branch::Plus`]).
+pub fn branch_of(p: &CranePoints, theta2: f64) -> Branch {
+    let (a, b) = (p.g.x * p.k.x + p.g.y * p.k.y, p.g.y * p.k.x - p.g.x * p.k.y);
+    if wrap(theta2 - b.atan2(a)) > 0.0 {
+        Branch::Plus
+    } else {
+        Branch::Minus
+    }
+}
+
+/// The elbow angle at which K is singular (the forearm in line with the arm: the two branches
+/// meet), in (−π, π].
+pub fn straight_elbow(p: &CranePoints) -> f64 {
+    wrap(p.g.y.atan2(p.g.x) - p.k.y.atan2(p.k.x))
+}
+
+/// One sample of K's workspace in the arm's plane (θ0 = 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorkspacePoint {
+    /// θ1, θ2 (rad), inside Ω_s.
+    pub theta: [f64; 2],
+    /// K's horizontal distance from the waist axis (m), in the arm's plane.
+    pub reach_m: f64,
+    /// K's height above the base (m; −z of {G}).
+    pub height_m: f64,
+    /// The inverse-kinematics branch this pose is.
+    pub branch: Branch,
+}
+
+/// The set K reaches inside Ω_s, in the arm's plane: K at an n × n grid of (θ1, θ2) over Ω_s (n
+/// between 2 and 1000), with the branch of each pose.
+pub fn workspace(p: &CranePoints, envelope: &SafeEnvelope, n: usize) -> Vec<WorkspacePoint> {
+    let n = n.clamp(2, 1000);
+    let at = |i: usize, k: usize| {
+        envelope.theta_min[i]
+            + (envelope.theta_max[i] - envelope.theta_min[i]) * k as f64 / (n - 1) as f64
+    };
+    let mut out = Vec::with_capacity(n * n);
+    for k1 in 0..n {
+        for k2 in 0..n {
+            let theta = [0.0, at(1, k1), at(2, k2)];
+            let kp = end_effector(p, &theta);
+            out.push(WorkspacePoint {
+                theta: [theta[1], theta[2]],
+                reach_m: kp.x.hypot(kp.y),
+                height_m: -kp.z,
+                branch: branch_of(p, theta[2]),
+            });
+        }
+    }
+    out
+}
+
 /// The smallest singular value of K's Jacobian at θ (m/rad): zero at a singular configuration,
 /// where K cannot move in some direction (the arm stretched out or folded, K on the waist axis).
 pub fn manipulability(p: &CranePoints, theta: &[f64; 3]) -> f64 {
@@ -249,6 +303,22 @@ mod tests {
             }
         }
         assert!(worst < 1e-9, "{worst}");
+    }
+
+    /// `branch_of` names the root that gives the pose back.
+    #[test]
+    fn branch_of_names_the_root_of_the_pose() {
+        let p = crane();
+        for t2 in [-0.7, -0.3, 0.2, 0.6] {
+            let theta = [0.1, 0.2, t2];
+            let sols = inverse_kinematics(&p, &envelope(), end_effector(&p, &theta)).unwrap();
+            let own = sols
+                .iter()
+                .find(|s| (s.theta[2] - t2).abs() < 1e-9)
+                .unwrap();
+            assert_eq!(own.branch, branch_of(&p, t2), "{t2}");
+        }
+        assert!(manipulability(&p, &[0.0, 0.1, straight_elbow(&p)]) < 1e-9);
     }
 
     /// The analytic Jacobian agrees with central differences of the forward kinematics.

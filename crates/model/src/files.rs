@@ -354,8 +354,12 @@ impl Output {
                 ))
             }
         };
+        // The mode of a file the shell's `>` would create (0666 less the umask), not tempfile's
+        // private 0600: the output is the user's file.
+        use std::os::unix::fs::PermissionsExt;
         tempfile::Builder::new()
             .prefix(&format!(".{name}.tmp-"))
+            .permissions(std::fs::Permissions::from_mode(0o666))
             .tempfile_in(&dir)
             .map(NamedTempFile::into_temp_path)
             .map_err(|e| OutputError::write(&self.given, e))

@@ -203,3 +203,105 @@ pub fn scatter_png(
     }
     save(&buf, size)
 }
+
+/// Size (px) of the workspace figure.
+pub const WORKSPACE_SIZE: (u32, u32) = (900, 750);
+
+/// The workspace of the end effector in the arm's plane, as PNG bytes: the sampled K positions
+/// (reach, height in m) shaded by inverse-kinematics branch (`plus[i]`), the boundary of Ω_s's
+/// image, and the singular elbow-straight curve.
+pub fn workspace_png(
+    title: &str,
+    points: &[(f64, f64)],
+    plus: &[bool],
+    boundary: &[(f64, f64)],
+    singular: &[(f64, f64)],
+) -> Result<Vec<u8>, RecordError> {
+    register_font();
+    let size = WORKSPACE_SIZE;
+    let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for (x, y) in points.iter().chain(boundary) {
+            x0 = x0.min(*x);
+            x1 = x1.max(*x);
+            y0 = y0.min(*y);
+            y1 = y1.max(*y);
+        }
+        if !(x0 < x1 && y0 < y1) {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        // Equal scales on both axes (the plot area is about 0.8 as high as wide), so that the arm
+        // plane is not distorted.
+        let (w, h) = (x1 - x0, y1 - y0);
+        let span_y = h.max(0.8 * w) * 1.08;
+        let span_x = span_y / 0.8;
+        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(
+                (cx - span_x / 2.0)..(cx + span_x / 2.0),
+                (cy - span_y / 2.0)..(cy + span_y / 2.0),
+            )
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("reach from the waist axis [m]")
+            .y_desc("height above the base [m]")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        let (blue, orange) = (RGBColor(70, 110, 180), RGBColor(230, 140, 40));
+        for (colour, want, label) in [(blue, true, "branch plus"), (orange, false, "branch minus")]
+        {
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .zip(plus)
+                        .filter(|(_, p)| **p == want)
+                        .map(|(q, _)| Circle::new(*q, 2, colour.mix(0.6).filled())),
+                )
+                .map_err(err)?
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+        }
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                boundary.to_vec(),
+                BLACK.stroke_width(2),
+            )))
+            .map_err(err)?
+            .label("boundary of Ω_s")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        let red = RGBColor(200, 40, 40);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                singular.to_vec(),
+                red.stroke_width(2),
+            )))
+            .map_err(err)?
+            .label("singular: forearm in line with the arm")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    save(&buf, size)
+}

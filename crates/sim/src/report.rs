@@ -536,6 +536,8 @@ pub const GEOMETRY_SCHEMA: &str = "lsms.geometry/1";
 pub const TRANSITIONS_SCHEMA: &str = "lsms.transitions/1";
 /// Schema of [`IkSummary`].
 pub const IK_SCHEMA: &str = "lsms.ik/1";
+/// Schema of [`WorkspaceSummary`].
+pub const WORKSPACE_SCHEMA: &str = "lsms.workspace/1";
 
 /// The derived parameters of Assumption 2 and Eq. (13) (`lsms geometry --json`): distances d_XY (m),
 /// structural angles θ_Z (Eq. 3, deg), gear ratios and spool radii.
@@ -673,11 +675,7 @@ impl IkSummary {
             solutions: sols
                 .iter()
                 .map(|s| IkSolutionSummary {
-                    branch: match s.branch {
-                        lsms_control::ik::Branch::Plus => "plus",
-                        lsms_control::ik::Branch::Minus => "minus",
-                    }
-                    .into(),
+                    branch: branch_key(s.branch).into(),
                     theta_deg: s.theta.map(f64::to_degrees),
                     feasible: s.feasible(),
                     reason: s.outside.clone(),
@@ -685,5 +683,72 @@ impl IkSummary {
                 })
                 .collect(),
         }
+    }
+}
+
+/// One sample of the end effector's workspace (`lsms workspace --json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkspacePointSummary {
+    /// θ1, θ2 (deg).
+    pub theta_deg: [f64; 2],
+    /// K's distance from the waist axis (m).
+    pub reach_m: f64,
+    /// K's height above the base (m).
+    pub height_m: f64,
+    /// The inverse-kinematics branch: "plus" or "minus".
+    pub branch: String,
+}
+
+/// The set K reaches inside Ω_s in the arm's plane (`lsms workspace --json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceSummary {
+    /// [`WORKSPACE_SCHEMA`].
+    pub schema: String,
+    /// Samples per joint (the grid is n × n over Ω_s's θ1 and θ2).
+    pub n: usize,
+    /// The elbow angle (deg) where K is singular and the two branches meet.
+    pub singular_theta2_deg: f64,
+    /// The smallest and largest reach (m).
+    pub reach_range_m: [f64; 2],
+    /// The smallest and largest height (m).
+    pub height_range_m: [f64; 2],
+    /// The samples.
+    pub points: Vec<WorkspacePointSummary>,
+}
+
+impl WorkspaceSummary {
+    /// The samples `pts` of an n × n grid, with the singular elbow angle (rad).
+    pub fn of(n: usize, singular_theta2: f64, pts: &[lsms_control::ik::WorkspacePoint]) -> Self {
+        let range = |f: &dyn Fn(&lsms_control::ik::WorkspacePoint) -> f64| {
+            pts.iter()
+                .map(f)
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], v| {
+                    [lo.min(v), hi.max(v)]
+                })
+        };
+        WorkspaceSummary {
+            schema: WORKSPACE_SCHEMA.to_string(),
+            n,
+            singular_theta2_deg: singular_theta2.to_degrees(),
+            reach_range_m: range(&|p| p.reach_m),
+            height_range_m: range(&|p| p.height_m),
+            points: pts
+                .iter()
+                .map(|p| WorkspacePointSummary {
+                    theta_deg: p.theta.map(f64::to_degrees),
+                    reach_m: p.reach_m,
+                    height_m: p.height_m,
+                    branch: branch_key(p.branch).into(),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The key of an inverse-kinematics branch in reports.
+pub fn branch_key(b: lsms_control::ik::Branch) -> &'static str {
+    match b {
+        lsms_control::ik::Branch::Plus => "plus",
+        lsms_control::ik::Branch::Minus => "minus",
     }
 }
