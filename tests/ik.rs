@@ -121,3 +121,55 @@ fn workspace_gives_the_grid_its_extent_and_a_figure() {
     common::assert_bad(&["workspace", "--n", "1"], "--n");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A task-space trajectory file (`t,x_m,y_m,z_m`): K flies straight lines through the inverse
+/// kinematics; on the ideal analytic plant K follows them to within a tenth of a millimetre, and a
+/// point out of reach is refused naming the file, the time and the point.
+#[test]
+fn a_task_space_file_flies_straight_lines_of_k() {
+    let crane = CraneModel::builtin();
+    let p = &crane.geometry.points;
+    let a = end_effector(p, &[0.0, -0.2, -0.4]);
+    let b = end_effector(p, &[0.3, 0.1, -0.3]);
+    let d = std::env::temp_dir().join(format!("lsms-ik-task-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("move.csv");
+    std::fs::write(
+        &file,
+        format!(
+            "t,x_m,y_m,z_m\n0,{},{},{}\n30,{},{},{}\n35,{},{},{}\n",
+            a.x, a.y, a.z, b.x, b.y, b.z, b.x, b.y, b.z
+        ),
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let (code, out, err) = lsms(&[
+        "run",
+        "--plant",
+        "analytic",
+        "--profile",
+        "ideal",
+        "--trajectory",
+        f,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ee = v["end_effector_error_mm"].as_array().unwrap();
+    let (max, mean) = (ee[0].as_f64().unwrap(), ee[1].as_f64().unwrap());
+    assert!(
+        max < 0.1 && mean <= max,
+        "K error max {max} mm, mean {mean} mm"
+    );
+    // Out of reach half way: refused before the run, naming the time and the point.
+    std::fs::write(
+        &file,
+        format!("t,x_m,y_m,z_m\n0,{},{},{}\n10,9,0,-1\n", a.x, a.y, a.z),
+    )
+    .unwrap();
+    let (code, _, err) = lsms(&["run", "--plant", "analytic", "--trajectory", f]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("move.csv") && err.contains("at t = "), "{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

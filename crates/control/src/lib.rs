@@ -16,6 +16,7 @@ pub mod planar;
 pub mod readings;
 pub mod sheave;
 pub mod statics;
+pub mod task;
 pub mod transitions;
 
 pub use cables::{CableA, CableAConfig, CableB, CableBConfig};

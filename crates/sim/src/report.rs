@@ -277,11 +277,16 @@ pub struct RunSummary {
     /// The physics steps of each path of the twin's multibody stage (the twin with wrap cables).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_paths: Option<StepPathSummary>,
+    /// The end effector K's tracking error |K(θ) − K(θ_d)|: max and mean (mm), from the
+    /// trajectory's start (`runner::end_effector_error`).
+    #[serde(default)]
+    pub end_effector_error_mm: [f64; 2],
 }
 
 impl RunSummary {
-    /// The summary of `flight` with the statistics `stats`.
-    pub fn of(flight: &Flight, stats: ErrorStats) -> Self {
+    /// The summary of `flight` with the statistics `stats` and the end effector's error
+    /// `end_effector_m` (max and mean, m).
+    pub fn of(flight: &Flight, stats: ErrorStats, end_effector_m: [f64; 2]) -> Self {
         RunSummary {
             schema: RUN_SCHEMA.to_string(),
             stats,
@@ -289,6 +294,7 @@ impl RunSummary {
             control_hz: flight.control_hz,
             physics_hz: flight.physics_hz,
             step_paths: flight.run.step_paths.map(StepPathSummary::from),
+            end_effector_error_mm: end_effector_m.map(|e| 1e3 * e),
         }
     }
 }

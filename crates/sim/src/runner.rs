@@ -748,6 +748,24 @@ pub struct ErrorStats {
     pub std_deg: [f64; 3],
 }
 
+/// The end effector's tracking error over the ticks from time `from`: max and mean of
+/// |K(θ) − K(θ_d)| (m), K by the forward kinematics of the crane `points` (Eq. 1).
+pub fn end_effector_error(
+    points: &lsms_control::CranePoints,
+    ticks: &[Tick],
+    from: f64,
+) -> [f64; 2] {
+    let k = |th: &[f64; 3]| lsms_control::geometry::forward_kinematics(points, th).k;
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    for t in ticks.iter().filter(|t| t.t >= from) {
+        let e = (k(&t.theta) - k(&t.theta_d)).norm();
+        max = max.max(e);
+        sum += e;
+        n += 1;
+    }
+    [max, if n > 0 { sum / n as f64 } else { 0.0 }]
+}
+
 /// Table III's statistics over the ticks with t ≥ `from` (s).
 pub fn error_stats(ticks: &[Tick], from: f64) -> ErrorStats {
     let mut max = [0.0f64; 3];

@@ -177,6 +177,58 @@ pub fn parse_csv(text: &str) -> Result<Vec<Row>, TrajectoryError> {
     Ok(rows)
 }
 
+/// Header of a task-space waypoint file: the end effector K's position (m, in {G}) at each time.
+pub const TASK_HEADER: &str = "t,x_m,y_m,z_m";
+
+/// Whether `text` is a task-space waypoint file (its header is [`TASK_HEADER`]).
+pub fn is_task_csv(text: &str) -> bool {
+    content_lines(text).next().is_some_and(|(_, l)| {
+        let f: Vec<String> = l
+            .split(',')
+            .map(|f| f.trim().to_ascii_lowercase())
+            .collect();
+        f == ["t", "x_m", "y_m", "z_m"]
+    })
+}
+
+/// Parses a task-space waypoint CSV (header [`TASK_HEADER`]): (line, t, K in {G}) per row, times
+/// strictly increasing. Blank lines and `#` lines are ignored.
+pub fn parse_task_csv(text: &str) -> Result<Vec<(usize, f64, [f64; 3])>, TrajectoryError> {
+    const NAMES: [&str; 4] = ["t", "x_m", "y_m", "z_m"];
+    let mut lines = content_lines(text);
+    let Some((header_line, header)) = lines.next() else {
+        return Err(TrajectoryError::EmptyFile {
+            expected: TASK_HEADER,
+        });
+    };
+    if !is_task_csv(header) {
+        return Err(TrajectoryError::UnknownHeader {
+            line: header_line,
+            found: crate::quote_input(header),
+            expected: TASK_HEADER,
+        });
+    }
+    let mut out: Vec<(usize, f64, [f64; 3])> = Vec::new();
+    let mut buf = [0.0; 7];
+    for (line, text) in lines {
+        parse_fields(line, text, &NAMES, &mut buf)?;
+        if let Some(&(_, prev, _)) = out.last() {
+            if buf[0] <= prev {
+                return Err(TrajectoryError::NonIncreasingTime {
+                    line,
+                    t: buf[0],
+                    prev,
+                });
+            }
+        }
+        out.push((line, buf[0], [buf[1], buf[2], buf[3]]));
+    }
+    if out.is_empty() {
+        return Err(TrajectoryError::NoData { line: header_line });
+    }
+    Ok(out)
+}
+
 /// Parses a waypoint CSV: header `theta0_deg,theta1_deg,theta2_deg` with an optional leading `t`
 /// column (s); angles in degrees, returned in radians. Blank lines and `#` lines are ignored;
 /// with a time column, time must strictly increase.

@@ -53,7 +53,10 @@ mod segment;
 mod timing;
 
 pub use check::{ANGLE_TOL, CHECK_SAMPLES_PER_SEGMENT, LIMIT_REL_TOL};
-pub use csv::{load, parse_csv, parse_waypoints_csv, MAX_ABS_TIME, ROWS_HEADER, WAYPOINTS_HEADER};
+pub use csv::{
+    is_task_csv, load, parse_csv, parse_task_csv, parse_waypoints_csv, MAX_ABS_TIME, ROWS_HEADER,
+    TASK_HEADER, WAYPOINTS_HEADER,
+};
 pub use error::TrajectoryError;
 
 use crate::ids::Joint;
