@@ -12,6 +12,7 @@ pub mod ids;
 pub mod ik;
 pub mod law;
 pub mod model;
+pub mod payload;
 pub mod planar;
 pub mod readings;
 pub mod sheave;

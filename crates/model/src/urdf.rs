@@ -1707,6 +1707,29 @@ impl CraneModel {
         ]
     }
 
+    /// The payload-mass estimator of this crane in gravity `gravity` (m/s²) with the low-pass time
+    /// constant `tau_s` (s): its links' masses and the cable-length gradients of its sheaves (the
+    /// URDF's pulley radii), from the spool tension readings and the encoders
+    /// (`lsms_control::payload`).
+    pub fn payload_estimator(
+        &self,
+        gravity: f64,
+        tau_s: f64,
+    ) -> Result<lsms_control::payload::PayloadEstimator, lsms_control::SheaveError> {
+        let mass = |l: &LinkInertia| lsms_control::statics::LinkMass {
+            mass: l.mass,
+            com: l.com,
+        };
+        Ok(lsms_control::payload::PayloadEstimator::new(
+            self.geometry.points,
+            lsms_control::payload::LengthGradients::Sheave(self.sheave(None)?),
+            mass(&self.links[1]),
+            mass(&self.links[2]),
+            gravity,
+            tau_s,
+        ))
+    }
+
     /// The point A–K of [`CranePoints`], in its carrier's frame.
     pub fn point(&self, p: Point) -> Vec3 {
         self.geometry.points[p]
