@@ -12,7 +12,7 @@ use lsms_model::CraneModel;
 use lsms_sim::profile::{ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
 use lsms_sim::reference::Reference;
 use lsms_sim::reference::SuiteTest;
-use lsms_sim::runner::{error_stats, switches, Observer, Plant, Run, Tick};
+use lsms_sim::runner::{switches, ErrorAccumulator, Observer, Plant, Run, Switch, SwitchLog, Tick};
 use lsms_sim::spec::{
     Belief, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
 };
@@ -159,6 +159,12 @@ impl Study {
     /// Fly run k with `observer` watching (a recorder, a progress line, or `()`), and return its row,
     /// the dispersed crane and the run's log (None when the draw or the crane failed).
     pub fn fly(&self, k: u64, observer: &mut dyn Observer) -> Flight {
+        self.flight(k, observer, true)
+    }
+
+    /// [`Study::fly`], keeping the run's tick log if `log` (the row's figures are taken from the
+    /// ticks as they come either way, so the row is the same bit for bit).
+    fn flight(&self, k: u64, observer: &mut dyn Observer, log: bool) -> Flight {
         let start = Instant::now();
         let mut row = RunRow::failed(k, String::new());
         let d = match self.draw(k) {
@@ -207,10 +213,14 @@ impl Study {
             }
         };
         let mut law = *self.controller();
-        let mut watch = CableWatch::default();
+        let mut watch = RunWatch::new(self.trajectory().start_time());
         let flown = {
             let mut both = Both(&mut watch, observer);
-            spec.fly(&mut law, &mut both)
+            if log {
+                spec.fly(&mut law, &mut both)
+            } else {
+                spec.fly_unlogged(&mut law, &mut both)
+            }
         };
         let run = match flown {
             Ok(f) => f.run,
@@ -231,9 +241,10 @@ impl Study {
         }
     }
 
-    /// The row of run k (its log dropped).
+    /// The row of run k (flown without keeping its log).
     pub fn row(&self, k: u64) -> RunRow {
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.fly(k, &mut ()).row)) {
+        let fly = || self.flight(k, &mut (), false).row;
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(fly)) {
             Ok(r) => r,
             Err(p) => {
                 let msg = p
@@ -246,30 +257,22 @@ impl Study {
         }
     }
 
-    /// The figures of a flown run: Table III statistics, hold errors, Theorem 1–2 bounds, cables.
-    fn fill(&self, row: &mut RunRow, d: &Draw, run: &Run, watch: &CableWatch) {
-        let t0 = self.trajectory().start_time();
-        let stats = error_stats(&run.ticks, t0);
+    /// The figures of a flown run: Table III statistics, hold errors, Theorem 1–2 bounds, cables
+    /// (from what `watch` took in of its ticks and steps).
+    fn fill(&self, row: &mut RunRow, d: &Draw, run: &Run, watch: &RunWatch) {
+        let stats = watch.errors.stats();
+        let peaks = &watch.peaks;
         let v = &mut row.values;
         for j in 0..3 {
             v[col::MAX_E + j] = stats.max_deg[j];
             v[col::MEAN_E + j] = stats.mean_deg[j];
             v[col::STD_E + j] = stats.std_deg[j];
-            v[col::HOLD_E + j] = run
-                .ticks
-                .iter()
-                .filter(|t| t.theta_d_dot.iter().all(|r| r.abs() < 1e-12))
-                .map(|t| t.e[j].abs().to_degrees())
-                .fold(0.0, f64::max);
+            v[col::HOLD_E + j] = peaks.hold_deg[j];
         }
-        let theta_d_bar = run
-            .ticks
-            .iter()
-            .map(|t| t.theta_d_dot[1].hypot(t.theta_d_dot[2]))
-            .fold(0.0, f64::max);
+        let theta_d_bar = peaks.theta_d_bar;
         // The initial error the plant actually started with (the drawn offset, plus the sag of the
         // twin's static start): the first tick's.
-        let off = run.ticks.first().map(|t| t.e).unwrap_or([0.0; 3]);
+        let off = watch.first_e.unwrap_or([0.0; 3]);
         let ctl = self.controller();
         let t1 = theorem1(
             ctl.model.act.i0,
@@ -294,22 +297,56 @@ impl Study {
         // after it; over the whole run the error is bounded by the larger of the two.
         let b0 = t1.ultimate_bound.max(off[0].abs());
         let b12 = t2.ultimate_bound.max(off[1].hypot(off[2]));
-        let m0 = run.ticks.iter().map(|t| t.e[0].abs()).fold(0.0, f64::max);
-        let m12 = run
-            .ticks
-            .iter()
-            .map(|t| t.e[1].hypot(t.e[2]))
-            .fold(0.0, f64::max);
+        let (m0, m12) = (peaks.e0, peaks.e12);
         v[col::BOUND_E0] = b0.to_degrees();
         v[col::MEASURED_E0] = m0.to_degrees();
         v[col::BOUND_E12] = b12.to_degrees();
         v[col::MEASURED_E12] = m12.to_degrees();
         v[col::MIN_TENSION] = watch.min_tension;
-        v[col::SWITCH_LAG] = switch_lag_deg(&run.ticks);
+        v[col::SWITCH_LAG] = switch_lag(watch.switches.switches());
         row.slack_steps = watch.slack_steps;
         row.theorem1_met = t1.conditions_met;
         row.theorem2_met = t2.conditions_met && t2.gain_ratio_ok;
         row.inside_bound = run.error.is_none() && m0 <= b0 && m12 <= b12;
+    }
+}
+
+/// The largest values over a run's ticks that its row takes, taken in tick by tick. Each is the
+/// fold `max(…max(max(0, x_1), x_2)…, x_n)` in tick order that a pass over the log computed, so the
+/// figures are the same bit for bit.
+struct TickPeaks {
+    /// max |e_j| (deg) over the ticks where θ_d is at rest (every |θ̇_dj| < 10⁻¹²).
+    hold_deg: [f64; 3],
+    /// max ‖(θ̇_d1, θ̇_d2)‖ (rad/s).
+    theta_d_bar: f64,
+    /// max |e0| (rad).
+    e0: f64,
+    /// max ‖(e1, e2)‖ (rad).
+    e12: f64,
+}
+
+impl TickPeaks {
+    /// Nothing taken in yet.
+    fn new() -> TickPeaks {
+        TickPeaks {
+            hold_deg: [0.0; 3],
+            theta_d_bar: 0.0,
+            e0: 0.0,
+            e12: 0.0,
+        }
+    }
+
+    /// Take in tick `t`.
+    #[inline]
+    fn add(&mut self, t: &Tick) {
+        if t.theta_d_dot.iter().all(|r| r.abs() < 1e-12) {
+            for j in 0..3 {
+                self.hold_deg[j] = f64::max(self.hold_deg[j], t.e[j].abs().to_degrees());
+            }
+        }
+        self.theta_d_bar = f64::max(self.theta_d_bar, t.theta_d_dot[1].hypot(t.theta_d_dot[2]));
+        self.e0 = f64::max(self.e0, t.e[0].abs());
+        self.e12 = f64::max(self.e12, t.e[1].hypot(t.e[2]));
     }
 }
 
@@ -334,11 +371,12 @@ impl Flight {
     }
 }
 
-/// Two observers fed in turn (the cable watch and the caller's).
-struct Both<'a>(&'a mut CableWatch, &'a mut dyn Observer);
+/// Two observers fed in turn (the run's watch and the caller's).
+struct Both<'a>(&'a mut RunWatch, &'a mut dyn Observer);
 
 impl Observer for Both<'_> {
     fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        self.0.tick(tick, plant);
         self.1.tick(tick, plant);
     }
     fn step(&mut self, plant: &dyn Plant) {
@@ -347,25 +385,44 @@ impl Observer for Both<'_> {
     }
 }
 
-/// Watches every physics step: the smallest cable tension and the steps with a slack cable.
-struct CableWatch {
+/// Watches a run for its row: every control tick (Table III statistics, peaks, the first tick's
+/// error, the switch log) and every physics step (the smallest cable tension, the steps with a
+/// slack cable). The row is filled from it alone, so a run flown without its log
+/// ([`Study::row`]) gives the row of the run flown with it ([`Study::fly`]).
+struct RunWatch {
+    errors: ErrorAccumulator,
+    peaks: TickPeaks,
+    /// e of the first tick (rad).
+    first_e: Option<[f64; 3]>,
+    switches: SwitchLog,
     min_tension: f64,
     slack_steps: u64,
 }
 
-impl Default for CableWatch {
-    fn default() -> Self {
-        CableWatch {
+impl RunWatch {
+    /// Nothing seen yet; Table III's statistics over the ticks from `t0` (s).
+    fn new(t0: f64) -> Self {
+        RunWatch {
+            errors: ErrorAccumulator::new(t0),
+            peaks: TickPeaks::new(),
+            first_e: None,
+            switches: SwitchLog::default(),
             min_tension: f64::INFINITY,
             slack_steps: 0,
         }
     }
 }
 
-impl Observer for CableWatch {
+impl Observer for RunWatch {
+    fn tick(&mut self, tick: &Tick, _plant: &dyn Plant) {
+        self.errors.add(tick);
+        self.peaks.add(tick);
+        self.first_e.get_or_insert(tick.e);
+        self.switches.add(tick);
+    }
     fn step(&mut self, plant: &dyn Plant) {
-        let o = plant.observe();
-        let t = o.tension[0].min(o.tension[1]);
+        let tension = plant.tension();
+        let t = tension[0].min(tension[1]);
         self.min_tension = self.min_tension.min(t);
         if t <= 0.0 {
             self.slack_steps += 1;
@@ -377,7 +434,11 @@ impl Observer for CableWatch {
 /// contact change of the same cable and kind nearest in time: |Δθ1| for cable A, |Δθ2| for B. 0 when
 /// nothing switched; NaN when a believed switch has no plant counterpart.
 pub fn switch_lag_deg(ticks: &[Tick]) -> f64 {
-    let sw = switches(ticks);
+    switch_lag(&switches(ticks))
+}
+
+/// [`switch_lag_deg`] of a run's switch log `sw`.
+fn switch_lag(sw: &[Switch]) -> f64 {
     let mut lag = 0.0f64;
     for b in sw.iter().filter(|s| s.believed) {
         let j = match b.cable {

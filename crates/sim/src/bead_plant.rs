@@ -22,6 +22,9 @@ impl Plant for BeadTwin {
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(BeadTwin::step(self, omega_c)?)
     }
+    fn tension(&self) -> [f64; 2] {
+        self.state().tension
+    }
     fn observe(&self) -> Observation {
         let s = self.state();
         Observation::of_twin(

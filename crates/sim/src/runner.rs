@@ -80,6 +80,35 @@ impl Observation {
     }
 }
 
+/// What the loop reads of a plant at a control tick ([`Plant::observe_tick`]): the part of its
+/// [`Observation`] that the law, the supervisor and the tick log take.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickObservation {
+    /// True joint angles θ (rad).
+    pub theta: [f64; 3],
+    /// What the crane's sensors read.
+    pub readings: Readings,
+    /// Actual motor speeds ω (rad/s).
+    pub omega: [f64; 3],
+    /// Cable tensions (N) of A and B; NaN where the plant has none.
+    pub tension: [f64; 2],
+    /// Physical contact of the spreaders D, H, I (index by [`Pulley::spreader_index`]).
+    pub spreader_contact: [bool; 3],
+}
+
+impl TickObservation {
+    /// The part of `o` the loop reads.
+    pub fn of(o: &Observation) -> Self {
+        TickObservation {
+            theta: o.theta,
+            readings: o.readings,
+            omega: o.omega,
+            tension: o.tension,
+            spreader_contact: o.spreader_contact(),
+        }
+    }
+}
+
 /// Most points a cable's path can have in a [`Scene`] (spool, two per pulley, attachment).
 pub const MAX_SCENE_PATH: usize = 10;
 
@@ -125,6 +154,16 @@ pub trait Plant {
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError>;
     /// The current observation.
     fn observe(&self) -> Observation;
+    /// The cable tensions (N) of A and B of [`Plant::observe`] (NaN where the plant has none),
+    /// without forming the rest of the observation: for observers of every physics step.
+    fn tension(&self) -> [f64; 2] {
+        self.observe().tension
+    }
+    /// The part of [`Plant::observe`] the loop reads at a control tick, without what only
+    /// observers take (path lengths, contact measures).
+    fn observe_tick(&self) -> TickObservation {
+        TickObservation::of(&self.observe())
+    }
     /// The current scene for viewers.
     fn scene(&self) -> Scene;
     /// Inject `fault` now (between steps); plants without fault injection refuse.
@@ -178,6 +217,12 @@ impl<P: Driven> Plant for Prescribed<'_, P> {
     }
     fn observe(&self) -> Observation {
         self.plant.observe()
+    }
+    fn tension(&self) -> [f64; 2] {
+        self.plant.tension()
+    }
+    fn observe_tick(&self) -> TickObservation {
+        self.plant.observe_tick()
     }
     fn scene(&self) -> Scene {
         self.plant.scene()
@@ -572,7 +617,42 @@ pub fn fly_guarded(
     opts: &LoopOptions,
     observer: &mut dyn Observer,
     faults: &mut FaultSchedule,
+    supervisor: Option<&mut dyn Supervise>,
+) -> Run {
+    fly_loop(
+        plant, law, reference, opts, observer, faults, supervisor, true,
+    )
+}
+
+/// [`fly_guarded`] without the tick log: the observer is shown every tick as before, but the
+/// returned run's [`Run::ticks`] is empty (nothing is allocated for it). For callers that reduce
+/// each tick as it comes (a Monte Carlo row): the log of a 180 s run at 400 Hz is 14 MB. The run
+/// itself is bit-identical to [`fly_guarded`]'s.
+pub fn fly_guarded_unlogged(
+    plant: &mut dyn Plant,
+    law: &mut dyn ControlLaw,
+    reference: &dyn Reference,
+    opts: &LoopOptions,
+    observer: &mut dyn Observer,
+    faults: &mut FaultSchedule,
+    supervisor: Option<&mut dyn Supervise>,
+) -> Run {
+    fly_loop(
+        plant, law, reference, opts, observer, faults, supervisor, false,
+    )
+}
+
+/// The loop of [`fly_guarded`], keeping the tick log if `log`.
+#[allow(clippy::too_many_arguments)]
+fn fly_loop(
+    plant: &mut dyn Plant,
+    law: &mut dyn ControlLaw,
+    reference: &dyn Reference,
+    opts: &LoopOptions,
+    observer: &mut dyn Observer,
+    faults: &mut FaultSchedule,
     mut supervisor: Option<&mut dyn Supervise>,
+    log: bool,
 ) -> Run {
     let t0 = reference.start_time();
     let t_end = opts.t_end.unwrap_or(reference.end_time());
@@ -592,7 +672,7 @@ pub fn fly_guarded(
         };
     }
     let n_steps = steps as usize;
-    let mut ticks = Vec::with_capacity(n_steps / sub + 1);
+    let mut ticks = Vec::with_capacity(if log { n_steps / sub + 1 } else { 0 });
     let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS + MAX_SATURATIONS);
     let limits = plant.motor_speed_limits();
     let start_paths = plant.step_paths();
@@ -624,7 +704,7 @@ pub fn fly_guarded(
                 law,
                 reference,
                 tick_t,
-                &mut ticks,
+                log.then_some(&mut ticks),
                 observer,
                 guard,
                 &mut events,
@@ -692,12 +772,12 @@ fn control_tick(
     law: &mut dyn ControlLaw,
     reference: &dyn Reference,
     t: f64,
-    ticks: &mut Vec<Tick>,
+    ticks: Option<&mut Vec<Tick>>,
     observer: &mut dyn Observer,
     supervisor: Option<&mut dyn Supervise>,
     events: &mut Vec<LoopEvent>,
 ) -> [f64; 3] {
-    let obs = plant.observe();
+    let obs = plant.observe_tick();
     let d = reference.sample(t);
     let mut supervisor = supervisor;
     // The law tracks the supervisor's re-planned reference while it blends back after a recovery;
@@ -730,9 +810,11 @@ fn control_tick(
         tension: obs.tension,
         config_a: out.config_a,
         config_b: out.config_b,
-        contact: obs.spreader_contact(),
+        contact: obs.spreader_contact,
     };
-    ticks.push(tick);
+    if let Some(ticks) = ticks {
+        ticks.push(tick);
+    }
     observer.tick(&tick, &*plant);
     out.omega_c
 }
@@ -750,29 +832,64 @@ pub struct ErrorStats {
 
 /// Table III's statistics over the ticks with t ≥ `from` (s).
 pub fn error_stats(ticks: &[Tick], from: f64) -> ErrorStats {
-    let mut max = [0.0f64; 3];
-    let mut sum = [0.0f64; 3];
-    let mut sum2 = [0.0f64; 3];
-    let mut n = 0usize;
-    for t in ticks.iter().filter(|t| t.t >= from) {
-        n += 1;
-        for j in 0..3 {
-            let a = t.e[j].abs().to_degrees();
-            max[j] = max[j].max(a);
-            sum[j] += a;
-            sum2[j] += a * a;
+    let mut acc = ErrorAccumulator::new(from);
+    for t in ticks {
+        acc.add(t);
+    }
+    acc.stats()
+}
+
+/// [`error_stats`] taken in tick by tick (from a log, or live by an [`Observer`]): the same sums in
+/// the same order, so the same statistics bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorAccumulator {
+    from: f64,
+    max: [f64; 3],
+    sum: [f64; 3],
+    sum2: [f64; 3],
+    n: usize,
+}
+
+impl ErrorAccumulator {
+    /// Nothing taken in yet; ticks before `from` (s) will be left out.
+    pub fn new(from: f64) -> Self {
+        ErrorAccumulator {
+            from,
+            max: [0.0; 3],
+            sum: [0.0; 3],
+            sum2: [0.0; 3],
+            n: 0,
         }
     }
-    let n = n.max(1) as f64;
-    let mean = sum.map(|s| s / n);
-    let mut std = [0.0; 3];
-    for j in 0..3 {
-        std[j] = (sum2[j] / n - mean[j] * mean[j]).max(0.0).sqrt();
+
+    /// Take in tick `t` (left out if before `from`).
+    #[inline]
+    pub fn add(&mut self, t: &Tick) {
+        if !(t.t >= self.from) {
+            return;
+        }
+        self.n += 1;
+        for j in 0..3 {
+            let a = t.e[j].abs().to_degrees();
+            self.max[j] = self.max[j].max(a);
+            self.sum[j] += a;
+            self.sum2[j] += a * a;
+        }
     }
-    ErrorStats {
-        max_deg: max,
-        mean_deg: mean,
-        std_deg: std,
+
+    /// The statistics of the ticks taken in.
+    pub fn stats(&self) -> ErrorStats {
+        let n = self.n.max(1) as f64;
+        let mean = self.sum.map(|s| s / n);
+        let mut std = [0.0; 3];
+        for j in 0..3 {
+            std[j] = (self.sum2[j] / n - mean[j] * mean[j]).max(0.0).sqrt();
+        }
+        ErrorStats {
+            max_deg: self.max,
+            mean_deg: mean,
+            std_deg: std,
+        }
     }
 }
 
@@ -800,33 +917,63 @@ fn config_b_from_contact(c: &[bool; 3]) -> char {
 
 /// The switch log (Table IV in time): believed configuration changes and plant contact changes.
 pub fn switches(ticks: &[Tick]) -> Vec<Switch> {
-    let mut out = Vec::new();
-    for w in ticks.windows(2) {
-        let (p, q) = (&w[0], &w[1]);
-        let at = [q.theta[1].to_degrees(), q.theta[2].to_degrees()];
-        let mut push = |cable, from: char, to: char, believed| {
-            if from != to {
-                out.push(Switch {
-                    t: q.t,
-                    theta_deg: at,
-                    cable,
-                    change: format!("{from}->{to}"),
-                    believed,
-                })
-            }
-        };
-        push(Cable::A, p.config_a.letter(), q.config_a.letter(), true);
-        push(Cable::B, p.config_b.letter(), q.config_b.letter(), true);
-        let ca = |c: &[bool; 3]| if c[0] { 'b' } else { 'a' };
-        push(Cable::A, ca(&p.contact), ca(&q.contact), false);
-        push(
-            Cable::B,
-            config_b_from_contact(&p.contact),
-            config_b_from_contact(&q.contact),
-            false,
-        );
+    let mut log = SwitchLog::default();
+    for t in ticks {
+        log.add(t);
     }
-    out
+    log.into_switches()
+}
+
+/// [`switches`] built tick by tick (from a log, or live by an [`Observer`]).
+#[derive(Clone, Debug, Default)]
+pub struct SwitchLog {
+    prev: Option<Tick>,
+    out: Vec<Switch>,
+}
+
+impl SwitchLog {
+    /// Take in tick `q`: the switches between the tick before and `q`.
+    pub fn add(&mut self, q: &Tick) {
+        if let Some(p) = self.prev.replace(*q) {
+            push_switches(&p, q, &mut self.out);
+        }
+    }
+
+    /// The switches so far, in time order.
+    pub fn switches(&self) -> &[Switch] {
+        &self.out
+    }
+
+    /// The switches, in time order.
+    pub fn into_switches(self) -> Vec<Switch> {
+        self.out
+    }
+}
+
+/// Push the switches from tick `p` to the next tick `q` onto `out`.
+fn push_switches(p: &Tick, q: &Tick, out: &mut Vec<Switch>) {
+    let at = [q.theta[1].to_degrees(), q.theta[2].to_degrees()];
+    let mut push = |cable, from: char, to: char, believed| {
+        if from != to {
+            out.push(Switch {
+                t: q.t,
+                theta_deg: at,
+                cable,
+                change: format!("{from}->{to}"),
+                believed,
+            })
+        }
+    };
+    push(Cable::A, p.config_a.letter(), q.config_a.letter(), true);
+    push(Cable::B, p.config_b.letter(), q.config_b.letter(), true);
+    let ca = |c: &[bool; 3]| if c[0] { 'b' } else { 'a' };
+    push(Cable::A, ca(&p.contact), ca(&q.contact), false);
+    push(
+        Cable::B,
+        config_b_from_contact(&p.contact),
+        config_b_from_contact(&q.contact),
+        false,
+    );
 }
 
 /// Signed contact measure of pulley `p` in the twin state: in contact, the wrap angle times the
@@ -901,6 +1048,25 @@ impl Plant for TwinPlant {
     }
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(self.twin.step(omega_c)?)
+    }
+    fn tension(&self) -> [f64; 2] {
+        self.twin.state().tension
+    }
+    fn observe_tick(&self) -> TickObservation {
+        // The fields `observe` takes from the state, without the contact measures.
+        let s = self.twin.state();
+        TickObservation {
+            theta: s.theta,
+            readings: Readings {
+                t: s.t,
+                theta: s.theta_sensed,
+                omega: s.omega,
+                tension: s.tension,
+            },
+            omega: s.omega,
+            tension: s.tension,
+            spreader_contact: Pulley::SPREADERS.map(|p| s.pulley(p).in_contact),
+        }
     }
     fn observe(&self) -> Observation {
         let s = self.twin.state();

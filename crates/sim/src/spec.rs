@@ -11,8 +11,8 @@ use crate::reference::Reference;
 use crate::reference::SuiteTest;
 use crate::reference::Sweep;
 use crate::runner::{
-    fly_guarded, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
-    TwinPlant, MAX_TICKS,
+    fly_guarded, fly_guarded_unlogged, max_duration, steps_per_tick, AnalyticPlant, LoopOptions,
+    Observer, Plant, Run, TwinPlant, MAX_TICKS,
 };
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
@@ -669,6 +669,22 @@ impl RunSpec {
             physics_hz: a.physics_hz,
         })
     }
+
+    /// [`RunSpec::fly`] without the tick log ([`Assembly::fly_unlogged`]): the observer sees every
+    /// tick, the flight's [`Run::ticks`] is empty.
+    pub fn fly_unlogged(
+        &self,
+        law: &mut dyn ControlLaw,
+        observer: &mut dyn Observer,
+    ) -> Result<Flight, TwinError> {
+        let mut a = self.assemble(law.model())?;
+        let run = a.fly_unlogged(law, &self.path, observer);
+        Ok(Flight {
+            run,
+            control_hz: a.control_hz,
+            physics_hz: a.physics_hz,
+        })
+    }
 }
 
 /// A run put together ([`RunSpec::assemble`]): the plant at its start, the supervisor and the fault
@@ -705,6 +721,25 @@ impl Assembly {
         observer: &mut dyn Observer,
     ) -> Run {
         fly_guarded(
+            self.plant.as_mut(),
+            law,
+            reference,
+            &self.control,
+            observer,
+            &mut self.faults,
+            self.supervisor.as_mut().map(|s| s as &mut dyn Supervise),
+        )
+    }
+
+    /// [`Assembly::fly`] without the tick log ([`fly_guarded_unlogged`]): the same run, shown to
+    /// `observer` tick by tick, with an empty [`Run::ticks`].
+    pub fn fly_unlogged(
+        &mut self,
+        law: &mut dyn ControlLaw,
+        reference: &dyn Reference,
+        observer: &mut dyn Observer,
+    ) -> Run {
+        fly_guarded_unlogged(
             self.plant.as_mut(),
             law,
             reference,

@@ -393,13 +393,40 @@ pub struct Supervisor {
     reeled: [f64; 2],
     /// Ticks each cable has read slack while holding.
     slack_ticks: [u32; 2],
+    /// The per-tick constants of the detectors, formed once from `cfg` and `h`.
+    k: TickConstants,
+}
+
+/// What the detectors' thresholds come to at the supervisor's tick: formed once in
+/// [`Supervisor::new`] by the same expressions the detectors evaluated at every tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TickConstants {
+    /// The known lag's decay over one tick, e^(−h/τ) (0 for τ = 0).
+    decay: f64,
+    /// Ticks of [`FROZEN_NOISY_S`].
+    noisy: u32,
+    /// Ticks of [`TENSION_LOST_S`].
+    lost: u32,
+    /// Ticks of [`STALL_S`].
+    stall: u32,
+    /// Ticks of [`STEP_EXPLAINS_S`].
+    explains: u32,
 }
 
 impl Supervisor {
     /// A supervisor told `cfg`, with nothing seen yet.
     pub fn new(cfg: SupervisorConfig) -> Self {
+        let h = 1.0 / cfg.control_hz;
+        let tau = cfg.motors.tau;
+        let k = TickConstants {
+            decay: if tau > 0.0 { (-h / tau).exp() } else { 0.0 },
+            noisy: ticks_of(FROZEN_NOISY_S, h),
+            lost: ticks_of(TENSION_LOST_S, h),
+            stall: ticks_of(STALL_S, h),
+            explains: ticks_of(STEP_EXPLAINS_S, h),
+        };
         Supervisor {
-            h: 1.0 / cfg.control_hz,
+            h,
             cfg,
             prev: None,
             sent: [0.0; 3],
@@ -415,6 +442,7 @@ impl Supervisor {
             since_step: u32::MAX,
             reeled: [0.0; 2],
             slack_ticks: [0; 2],
+            k,
         }
     }
 
@@ -468,17 +496,13 @@ impl Supervisor {
 
     /// Ticks a condition lasting `s` seconds takes (at least 1).
     fn ticks(&self, s: f64) -> u32 {
-        (s / self.h).round().max(1.0) as u32
+        ticks_of(s, self.h)
     }
 
     /// Advance the motors' expected speeds over the last period under the commands sent then.
     fn predict_motors(&mut self) {
         let m = &self.cfg.motors;
-        let a = if m.tau > 0.0 {
-            (-self.h / m.tau).exp()
-        } else {
-            0.0
-        };
+        let a = self.k.decay;
         for i in 0..3 {
             let target = self.sent[i].clamp(-m.max_speed[i], m.max_speed[i]);
             let lagged = target + (self.expected[i] - target) * a;
@@ -506,7 +530,7 @@ impl Supervisor {
                     });
                 }
             }
-            let noisy_ticks = self.ticks(FROZEN_NOISY_S);
+            let noisy_ticks = self.k.noisy;
             for j in Joint::ALL {
                 let k = j.index();
                 if th[k].to_bits() == pth[k].to_bits() {
@@ -527,7 +551,7 @@ impl Supervisor {
                 }
             }
         }
-        let lost_ticks = self.ticks(TENSION_LOST_S);
+        let lost_ticks = self.k.lost;
         let mut lost = [false; 2];
         for c in 0..2 {
             let tn = obs.tension[c];
@@ -544,7 +568,7 @@ impl Supervisor {
                 tension: obs.tension,
             });
         }
-        let stall_ticks = self.ticks(STALL_S);
+        let stall_ticks = self.k.stall;
         for motor in Motor::ALL {
             let i = motor.index();
             let m = &self.cfg.motors;
@@ -564,7 +588,7 @@ impl Supervisor {
         }
         if let Some((_, _, pt)) = prev {
             let fall = [0, 1].map(|c| (pt[c] - obs.tension[c]) / pt[c]);
-            let explained = self.since_step <= self.ticks(STEP_EXPLAINS_S);
+            let explained = self.since_step <= self.k.explains;
             if fall[0] > SUDDEN_FALL && fall[1] > SUDDEN_FALL && !explained {
                 return Some(Detection::PayloadLost { fall });
             }
@@ -580,6 +604,11 @@ impl Supervisor {
         }
         None
     }
+}
+
+/// Ticks of length `h` (s) a condition lasting `s` seconds takes (at least 1).
+fn ticks_of(s: f64, h: f64) -> u32 {
+    (s / h).round().max(1.0) as u32
 }
 
 impl Supervise for Supervisor {

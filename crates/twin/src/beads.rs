@@ -1271,6 +1271,7 @@ impl BeadTwin {
         let dt = self.twin.dt();
         let (m, d) = self.twin.split_mut();
         let speeds = stages::motors(m, d, omega_c);
+        stages::set_waist_rate(m, d, m.i0 * speeds.mean[0]);
         for c in 0..2 {
             let ch = &mut self.chains[c];
             ch.rest -= speeds.mean[1 + c] * ch.ir * dt;

@@ -397,12 +397,26 @@ impl fmt::Display for CableError {
 impl std::error::Error for CableError {}
 
 /// A cable's routing (fixed-capacity pulley list and plane normal) plus its warm-start contact set.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct CableRoute {
     pulleys: [RoutePulley; MAX_PULLEYS],
     count: usize,
     normal: Vector3<f64>,
     warm: Option<ContactSet>,
+    /// The solver's workspace for the warm-start candidate, kept between evaluations so that it
+    /// is not set up afresh (zeroed) at every step: [`Problem::evaluate`] writes every field the
+    /// solver reads before reading it, so what it held before does not matter.
+    scratch: Candidate,
+}
+
+impl PartialEq for CableRoute {
+    /// The routing, normal and warm start (the solver's workspace is not part of the route).
+    fn eq(&self, o: &CableRoute) -> bool {
+        self.pulleys == o.pulleys
+            && self.count == o.count
+            && self.normal == o.normal
+            && self.warm == o.warm
+    }
 }
 
 impl CableRoute {
@@ -420,6 +434,7 @@ impl CableRoute {
             count: pulleys.len(),
             normal,
             warm: None,
+            scratch: Candidate::empty(),
         })
     }
 
@@ -460,13 +475,14 @@ impl CableRoute {
         end: &Vector3<f64>,
         out: &mut CablePath,
     ) -> Result<(), CableError> {
-        solve_path(
+        solve_path_in(
             start,
             end,
             &self.pulleys[..self.count],
             &self.normal,
             self.warm.as_ref(),
             out,
+            &mut self.scratch,
         )?;
         self.warm = Some(out.contact_set);
         Ok(())
@@ -484,6 +500,28 @@ pub fn solve_path(
     warm: Option<&ContactSet>,
     out: &mut CablePath,
 ) -> Result<(), CableError> {
+    solve_path_in(
+        start,
+        end,
+        pulleys,
+        normal,
+        warm,
+        out,
+        &mut Candidate::empty(),
+    )
+}
+
+/// [`solve_path`] with `warm_cand` as the workspace of the warm-start candidate (its contents on
+/// entry are never read: [`Problem::evaluate`] writes every field before the solver reads it).
+fn solve_path_in(
+    start: &Vector3<f64>,
+    end: &Vector3<f64>,
+    pulleys: &[RoutePulley],
+    normal: &Vector3<f64>,
+    warm: Option<&ContactSet>,
+    out: &mut CablePath,
+    warm_cand: &mut Candidate,
+) -> Result<(), CableError> {
     let nhat = Problem::check_inputs(start, end, pulleys, normal)?;
     let problem = Problem::project(start, end, pulleys, &nhat);
     problem.check_geometry()?;
@@ -492,16 +530,15 @@ pub fn solve_path(
     let optional = problem.optional_mask();
     let warm_bits = warm.map_or(0, |w| w.bits()) & optional;
 
-    let mut warm_cand = Candidate::empty();
-    problem.evaluate(warm_bits | always, &mut warm_cand);
+    problem.evaluate(warm_bits | always, warm_cand);
     if warm_cand.is_valid() {
         // The common case in a running twin: the previous contact set still holds.
-        problem.write_output(&warm_cand, out);
+        problem.write_output(warm_cand, out);
         out.n_pulleys = n;
         out.candidates_evaluated = 1;
         return Ok(());
     }
-    let mut cands = [warm_cand, Candidate::empty()];
+    let mut cands = [*warm_cand, Candidate::empty()];
     let mut best = 0usize; // index of the best candidate so far in `cands`
     let mut evaluated: u8 = 1;
 

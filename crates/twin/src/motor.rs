@@ -65,6 +65,14 @@ pub struct Motors {
     lag: [f64; 3],
     last_mean: [f64; 3],
     phase: [[f64; 3]; 3],
+    /// The angular frequencies (2π/period)·FREQS of δ(t)'s three sines (rad/s), formed once: the
+    /// same products [`Motors::speed_error`] formed at every call.
+    freq: [f64; 3],
+    /// The lag's decay e^(−dt/τ) over one step of `decay_dt` (s), kept from the last step of that
+    /// length: the twin's step is fixed, so `exp` runs once per run instead of once per step.
+    decay: f64,
+    /// The step length (s) `decay` belongs to (0 before the first step; a step is > 0).
+    decay_dt: f64,
     /// Motors stopped by a fault ([`Motors::stall`]): speed 0 from then on.
     stalled: [bool; 3],
 }
@@ -79,6 +87,13 @@ impl Motors {
                 *p = rng.uniform() * TAU;
             }
         }
+        let freq = match model {
+            MotorModel::Ideal => [0.0; 3],
+            MotorModel::FirstOrder { speed_error, .. } => {
+                let w = TAU / speed_error.period;
+                FREQS.map(|f| w * f)
+            }
+        };
         Motors {
             model,
             max_speed,
@@ -86,6 +101,9 @@ impl Motors {
             lag: [0.0; 3],
             last_mean: [0.0; 3],
             phase,
+            freq,
+            decay: 0.0,
+            decay_dt: 0.0,
             stalled: [false; 3],
         }
     }
@@ -99,10 +117,11 @@ impl Motors {
                 if b == 0.0 {
                     return 0.0;
                 }
-                let w = TAU / speed_error.period;
+                // (w·FREQS[k])·t: the product `w * FREQS[k] * t` rounds in that order, so forming
+                // w·FREQS[k] once (`freq`) gives the same argument bit for bit.
                 let mut s = 0.0;
                 for k in 0..3 {
-                    s += WEIGHTS[k] * (w * FREQS[k] * t + self.phase[motor][k]).sin();
+                    s += WEIGHTS[k] * (self.freq[k] * t + self.phase[motor][k]).sin();
                 }
                 b * s
             }
@@ -154,7 +173,7 @@ impl Motors {
             previous_mean: self.last_mean,
         };
         if let MotorModel::FirstOrder { tau, .. } = self.model {
-            let a = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+            let a = if tau > 0.0 { self.decay(tau, dt) } else { 0.0 };
             for i in 0..3 {
                 let target = omega_c[i].clamp(-self.max_speed[i], self.max_speed[i]);
                 let lagged = target + (self.lag[i] - target) * a;
@@ -175,6 +194,15 @@ impl Motors {
             }
         }
         out
+    }
+
+    /// e^(−dt/τ), computed when the step length changes and kept otherwise.
+    fn decay(&mut self, tau: f64, dt: f64) -> f64 {
+        if dt != self.decay_dt {
+            self.decay = (-dt / tau).exp();
+            self.decay_dt = dt;
+        }
+        self.decay
     }
 
     /// Set the lagged speeds (e.g. when the twin is put at rest).

@@ -11,12 +11,13 @@
 //! cloning the model's template, far cheaper than building the model.
 //!
 //! # Pipeline of one step ([`step`], one function per stage in [`stages`])
-//! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]); waist servo target θ̇0 = i0 ω0;
+//! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]);
 //! 2. [`stages::choose_step_path`]: the [`direct`] joint-space step while no joint limit is within
 //!    reach, else Rapier's pipeline with the limits that can act ([`StepPath`]);
 //! 3. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
 //!    the pulley tangent points and the attachment points (linearly implicit, see below);
 //! 4. [`stages::multibody`]: the multibody advances by semi-implicit Euler (gravity along +z of {G},
+//!    the waist servo's target θ̇0 = i0 ω̄0,
 //!    Rapier's implicit waist motor torque saturating at the URDF waist effort, the waist bearing's
 //!    friction) on the path of stage 2, counted ([`TwinData::step_paths`]);
 //! 5. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);

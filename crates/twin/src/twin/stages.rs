@@ -44,12 +44,11 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
     sensors(m, d, true)
 }
 
-/// Stage 1: the motors' speeds over this step from the commands ω_c ([`crate::motor`]), and the
-/// waist servo's target θ̇0 = i0 ω̄0 (Eq. 18, ω̄ the step's mean speed) for Rapier's implicit motor.
+/// Stage 1: the motors' speeds over this step from the commands ω_c ([`crate::motor`]). The waist
+/// servo's target θ̇0 = i0 ω̄0 (Eq. 18, ω̄ the step's mean speed) goes to Rapier's implicit motor in
+/// stage 4, on the steps Rapier's pipeline takes (the direct step takes it as an argument).
 pub fn motors(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> MotorStep {
-    let speeds = d.motors.advance(omega_c, d.state.t, m.dt);
-    set_waist_rate(m, d, m.i0 * speeds.mean[0]);
-    speeds
+    d.motors.advance(omega_c, d.state.t, m.dt)
 }
 
 /// Stage 2: which path the multibody stage takes in the coming step (stored by [`step`] in the
@@ -110,7 +109,8 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
 
 /// Stage 4: the multibody advances by dt on the path stage 2 chose, counted in the data's
 /// [`TwinData::step_paths`]: by the direct step (`direct::advance`), or by Rapier's pipeline with
-/// the joint-limit constraints that can act in this step.
+/// the waist servo's target θ̇0 = i0 ω̄0 and the joint-limit constraints that can act in this step
+/// (`omega` the motors' mean speeds over the step).
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     match d.path {
         StepPath::Direct => {
@@ -118,6 +118,7 @@ pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
             d.step_paths.direct += 1;
         }
         StepPath::Pipeline => {
+            set_waist_rate(m, d, m.i0 * omega[0]);
             sync_bodies(m, d);
             arm_limits(m, d);
             d.world_mut().step();
