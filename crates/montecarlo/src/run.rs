@@ -263,12 +263,10 @@ impl Study {
         let stats = watch.errors.stats();
         let peaks = &watch.peaks;
         let v = &mut row.values;
-        for j in 0..3 {
-            v[col::MAX_E + j] = stats.max_deg[j];
-            v[col::MEAN_E + j] = stats.mean_deg[j];
-            v[col::STD_E + j] = stats.std_deg[j];
-            v[col::HOLD_E + j] = peaks.hold_deg[j];
-        }
+        v[col::MAX_E..col::MAX_E + 3].copy_from_slice(&stats.max_deg);
+        v[col::MEAN_E..col::MEAN_E + 3].copy_from_slice(&stats.mean_deg);
+        v[col::STD_E..col::STD_E + 3].copy_from_slice(&stats.std_deg);
+        v[col::HOLD_E..col::HOLD_E + 3].copy_from_slice(&peaks.hold_deg);
         let theta_d_bar = peaks.theta_d_bar;
         // The initial error the plant actually started with (the drawn offset, plus the sag of the
         // twin's static start): the first tick's.
@@ -683,5 +681,69 @@ impl RunRow {
         v[col::LAG] = d.motor_lag_s;
         v[col::DELTA..col::DELTA + 3].copy_from_slice(&d.delta_bar);
         v[col::OFFSET..col::OFFSET + 3].copy_from_slice(&d.initial_offset_deg);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dispersion::Dispersions;
+    use lsms_model::default_urdf_path;
+    use lsms_sim::runner::error_stats;
+
+    /// A study of `runs` runs of the all-joints test (180 s) with `cables`.
+    fn study(runs: u64, cables: CableGeometry) -> Study {
+        let crane = CraneModel::from_file(default_urdf_path()).unwrap();
+        let scale = 1.0;
+        let traj = SuiteTest::All
+            .trajectory(scale, &crane.envelope, &crane.limits)
+            .unwrap();
+        let reference = StudyReference::Test {
+            test: SuiteTest::All,
+            time_scale: scale,
+        };
+        Study::new(
+            crane,
+            traj,
+            reference,
+            Dispersions::default(),
+            1,
+            runs,
+            cables,
+        )
+        .unwrap()
+    }
+
+    /// `Study::row` flies without the tick log and reduces the ticks as they come; its rows are
+    /// those of `Study::fly`, which keeps the log, bit for bit, and the figures are those of the
+    /// passes over the log that filled the row before (`error_stats`, `switch_lag_deg`, the
+    /// maxima).
+    #[test]
+    fn a_row_is_the_same_flown_with_or_without_the_log() {
+        for cables in [CableGeometry::Point, CableGeometry::Sheave] {
+            let s = study(2, cables);
+            for k in 0..2 {
+                let row = s.row(k);
+                assert!(row.ok(), "run {k}: {}", row.error);
+                let flight = s.fly(k, &mut ());
+                assert_eq!(row, flight.row, "run {k} ({cables:?})");
+                let ticks = &flight.run.as_ref().unwrap().ticks;
+                assert!(ticks.len() > 3000);
+                let stats = error_stats(ticks, s.trajectory().start_time());
+                let v = &row.values;
+                for j in 0..3 {
+                    assert_eq!(v[col::MAX_E + j].to_bits(), stats.max_deg[j].to_bits());
+                    assert_eq!(v[col::MEAN_E + j].to_bits(), stats.mean_deg[j].to_bits());
+                    assert_eq!(v[col::STD_E + j].to_bits(), stats.std_deg[j].to_bits());
+                }
+                let m12 = ticks
+                    .iter()
+                    .map(|t| t.e[1].hypot(t.e[2]))
+                    .fold(0.0, f64::max);
+                assert_eq!(v[col::MEASURED_E12].to_bits(), m12.to_degrees().to_bits());
+                let lag = switch_lag_deg(ticks);
+                assert_eq!(v[col::SWITCH_LAG].to_bits(), lag.to_bits());
+            }
+        }
     }
 }
