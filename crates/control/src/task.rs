@@ -118,6 +118,13 @@ pub fn straight_lines(
     waypoints: &[TaskWaypoint],
     branch: Option<Branch>,
 ) -> Result<(Trajectory, Branch), TaskError> {
+    if waypoints.len() < 2 || waypoints.windows(2).any(|w| !(w[1].t > w[0].t)) {
+        return Err(TaskError::TooFewPoints);
+    }
+    let duration_s = waypoints[waypoints.len() - 1].t - waypoints[0].t;
+    if !(duration_s / TASK_DT <= MAX_TASK_SAMPLES as f64) {
+        return Err(TaskError::TooLong { duration_s });
+    }
     if let Some(b) = branch {
         return on_branch(p, envelope, waypoints, Some(b));
     }
@@ -141,13 +148,6 @@ fn on_branch(
     waypoints: &[TaskWaypoint],
     branch: Option<Branch>,
 ) -> Result<(Trajectory, Branch), TaskError> {
-    if waypoints.len() < 2 || waypoints.windows(2).any(|w| !(w[1].t > w[0].t)) {
-        return Err(TaskError::TooFewPoints);
-    }
-    let duration_s = waypoints[waypoints.len() - 1].t - waypoints[0].t;
-    if !(duration_s / TASK_DT <= MAX_TASK_SAMPLES as f64) {
-        return Err(TaskError::TooLong { duration_s });
-    }
     let solve = |t: f64, x: Vec3| {
         inverse_kinematics(p, envelope, x).map_err(|source| TaskError::Unreachable {
             t,
@@ -343,6 +343,13 @@ mod tests {
             },
         ];
         let e = straight_lines(&p, &wide, &far, None).unwrap_err();
+        assert!(
+            matches!(&e, TaskError::NeitherBranch { plus, minus }
+                if matches!(**plus, TaskError::Unreachable { .. })
+                    && matches!(**minus, TaskError::Unreachable { .. })),
+            "{e}"
+        );
+        let e = straight_lines(&p, &wide, &far, Some(Branch::Plus)).unwrap_err();
         assert!(matches!(e, TaskError::Unreachable { .. }), "{e}");
         assert!(matches!(
             straight_lines(&p, &wide, &wps[..1], None),
