@@ -19,6 +19,10 @@ use crate::statics::LinkMass;
 
 /// The cable-length gradients an estimator uses: the paper's point pulleys, or sheaves.
 #[derive(Clone, Debug)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one value per estimator, built once per crane: boxing the sheave model would only add an indirection per reading"
+)]
 pub enum LengthGradients {
     /// Point pulleys (Eq. 14, 36).
     Point(AnalyticModel),
