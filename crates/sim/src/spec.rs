@@ -672,13 +672,7 @@ impl RunSpec {
         law: &mut dyn ControlLaw,
         observer: &mut dyn Observer,
     ) -> Result<Flight, TwinError> {
-        let mut a = self.assemble(law.model())?;
-        let run = a.fly(law, &self.path, observer);
-        Ok(Flight {
-            run,
-            control_hz: a.control_hz,
-            physics_hz: a.physics_hz,
-        })
+        self.flight(law, observer, true)
     }
 
     /// [`RunSpec::fly`] without the tick log ([`Assembly::fly_unlogged`]): the observer sees every
@@ -688,8 +682,18 @@ impl RunSpec {
         law: &mut dyn ControlLaw,
         observer: &mut dyn Observer,
     ) -> Result<Flight, TwinError> {
+        self.flight(law, observer, false)
+    }
+
+    /// Assemble and fly, keeping the tick log if `log`.
+    fn flight(
+        &self,
+        law: &mut dyn ControlLaw,
+        observer: &mut dyn Observer,
+        log: bool,
+    ) -> Result<Flight, TwinError> {
         let mut a = self.assemble(law.model())?;
-        let run = a.fly_unlogged(law, &self.path, observer);
+        let run = a.fly_with(law, &self.path, observer, log);
         Ok(Flight {
             run,
             control_hz: a.control_hz,
@@ -731,15 +735,7 @@ impl Assembly {
         reference: &dyn Reference,
         observer: &mut dyn Observer,
     ) -> Run {
-        fly_guarded(
-            self.plant.as_mut(),
-            law,
-            reference,
-            &self.control,
-            observer,
-            &mut self.faults,
-            self.supervisor.as_mut().map(|s| s as &mut dyn Supervise),
-        )
+        self.fly_with(law, reference, observer, true)
     }
 
     /// [`Assembly::fly`] without the tick log ([`fly_guarded_unlogged`]): the same run, shown to
@@ -750,7 +746,23 @@ impl Assembly {
         reference: &dyn Reference,
         observer: &mut dyn Observer,
     ) -> Run {
-        fly_guarded_unlogged(
+        self.fly_with(law, reference, observer, false)
+    }
+
+    /// Fly through the runner, keeping the tick log if `log`.
+    fn fly_with(
+        &mut self,
+        law: &mut dyn ControlLaw,
+        reference: &dyn Reference,
+        observer: &mut dyn Observer,
+        log: bool,
+    ) -> Run {
+        let fly = if log {
+            fly_guarded
+        } else {
+            fly_guarded_unlogged
+        };
+        fly(
             self.plant.as_mut(),
             law,
             reference,
