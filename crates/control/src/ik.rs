@@ -248,26 +248,32 @@ pub fn manipulability(p: &CranePoints, theta: &[f64; 3]) -> f64 {
     s.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
+/// A planar test crane with an out-of-plane offset (points in metres, in their link frames), for
+/// the tests of this module and of [`crate::task`].
+#[cfg(test)]
+pub(crate) fn test_crane() -> CranePoints {
+    let v = Vec3::new;
+    CranePoints {
+        a: v(-0.1, 0.0, -0.2),
+        b: v(-0.1, 0.0, -0.3),
+        c: v(0.1, 0.02, -1.2),
+        d: v(0.4, 0.1, 0.0),
+        e: v(1.0, 0.05, 0.0),
+        f: v(1.2, -0.05, 0.0),
+        g: v(1.6, 0.0, 0.0),
+        h: v(0.3, 0.1, 0.0),
+        i: v(0.5, -0.1, 0.0),
+        j: v(1.2, 0.0, 0.0),
+        k: v(1.7, -0.05, 0.01),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A planar test crane with an out-of-plane offset (points in metres, in their link frames).
     fn crane() -> CranePoints {
-        let v = Vec3::new;
-        CranePoints {
-            a: v(-0.1, 0.0, -0.2),
-            b: v(-0.1, 0.0, -0.3),
-            c: v(0.1, 0.02, -1.2),
-            d: v(0.4, 0.1, 0.0),
-            e: v(1.0, 0.05, 0.0),
-            f: v(1.2, -0.05, 0.0),
-            g: v(1.6, 0.0, 0.0),
-            h: v(0.3, 0.1, 0.0),
-            i: v(0.5, -0.1, 0.0),
-            j: v(1.2, 0.0, 0.0),
-            k: v(1.7, -0.05, 0.01),
-        }
+        test_crane()
     }
 
     fn envelope() -> SafeEnvelope {

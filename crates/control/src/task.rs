@@ -238,20 +238,7 @@ mod tests {
     use crate::ik::end_effector;
 
     fn crane() -> CranePoints {
-        let v = Vec3::new;
-        CranePoints {
-            a: v(-0.1, 0.0, -0.2),
-            b: v(-0.1, 0.0, -0.3),
-            c: v(0.1, 0.0, -1.2),
-            d: v(0.4, 0.1, 0.0),
-            e: v(1.0, 0.05, 0.0),
-            f: v(1.2, -0.05, 0.0),
-            g: v(1.6, 0.0, 0.0),
-            h: v(0.3, 0.1, 0.0),
-            i: v(0.5, -0.1, 0.0),
-            j: v(1.2, 0.0, 0.0),
-            k: v(1.5, -0.05, 0.0),
-        }
+        crate::ik::test_crane()
     }
 
     fn envelope() -> SafeEnvelope {
