@@ -7,6 +7,7 @@
 pub mod bounds;
 pub mod cables;
 pub mod envelope;
+pub mod estimator;
 pub mod geometry;
 pub mod ids;
 pub mod ik;
