@@ -7,6 +7,7 @@ use lsms_model::belief::CableGeometry;
 use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
 use lsms_record::{RecordOptions, Recorder, Session};
+use lsms_sim::estimation::{EstimationSpec, EstimatorKind, ProcessInput, SensorTiming};
 use lsms_sim::faults::ScheduledFault;
 use lsms_sim::profile::{ProfileKind, THEOREM_MU};
 use lsms_sim::reference::SuiteTest;
@@ -143,6 +144,82 @@ pub struct FlyArgs {
     pub no_supervisor: bool,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub estimator: EstimatorArgs,
+}
+
+/// The estimator flags shared by `suite`, `run` and `montecarlo`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EstimatorArgs {
+    /// The state estimator the law acts through: none (the encoders directly), ukf (the paper's
+    /// Unscented Kalman filter), hybrid (an IMM over the spreader configurations).
+    #[arg(long, value_name = "NAME", default_value = "none")]
+    pub estimator: String,
+    /// What drives the filter's prediction: the motors' measured speeds, or the commands.
+    #[arg(long = "estimator-input", value_enum, default_value = "measured")]
+    pub estimator_input: EstimatorInputArg,
+    /// The UKF takes every sigma point's spreader configuration from its mean (a study of what makes
+    /// a UKF spike at the switches).
+    #[arg(long = "config-from-mean")]
+    pub config_from_mean: bool,
+    /// Joint encoder sample rate (Hz, > 0 and at most the 400 Hz control rate; default: every tick).
+    #[arg(long = "encoder-hz", value_name = "HZ", allow_hyphen_values = true)]
+    pub encoder_hz: Option<f64>,
+    /// Joint encoder latency (ms, ≥ 0 and shorter than the run).
+    #[arg(
+        long = "encoder-latency-ms",
+        value_name = "MS",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub encoder_latency_ms: f64,
+    /// The filter's memory τ (s, > 0): it averages about τ of encoder samples (its joint-rate
+    /// model error density is σ_z² Δt_z / τ²); longer trusts the model more.
+    #[arg(
+        long = "filter-memory-s",
+        value_name = "S",
+        default_value_t = lsms_sim::estimation::FILTER_MEMORY_S,
+        allow_hyphen_values = true
+    )]
+    pub filter_memory_s: f64,
+}
+
+/// `--estimator-input`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum EstimatorInputArg {
+    /// The motors' measured speeds.
+    Measured,
+    /// The law's commands, held over each control period.
+    Commanded,
+}
+
+impl EstimatorArgs {
+    /// The estimation these flags ask for (its ranges are checked by the run specification).
+    pub fn spec(&self) -> Result<EstimationSpec, Failure> {
+        let kind: EstimatorKind = self
+            .estimator
+            .parse()
+            .map_err(|e| Failure::usage(format!("--estimator: {e}")))?;
+        if !self.encoder_latency_ms.is_finite() || self.encoder_latency_ms < 0.0 {
+            return Err(Failure::usage(format!(
+                "--encoder-latency-ms {} must be ≥ 0",
+                lsms_control::short_num(self.encoder_latency_ms)
+            )));
+        }
+        Ok(EstimationSpec {
+            kind,
+            input: match self.estimator_input {
+                EstimatorInputArg::Measured => ProcessInput::Measured,
+                EstimatorInputArg::Commanded => ProcessInput::Commanded,
+            },
+            config_from_mean: self.config_from_mean,
+            timing: SensorTiming {
+                encoder_hz: self.encoder_hz,
+                latency_s: self.encoder_latency_ms * 1e-3,
+            },
+            memory_s: self.filter_memory_s,
+        })
+    }
 }
 
 /// The scenario flags shared by `suite`, `run` and `validate`.
@@ -281,6 +358,8 @@ struct Setup {
     faults: Vec<ScheduledFault>,
     /// Whether the supervisor watches (the wrap-cable twin, unless `--no-supervisor`).
     supervise: bool,
+    /// The estimator and the encoders' timing.
+    estimation: EstimationSpec,
 }
 
 impl Setup {
@@ -293,6 +372,7 @@ impl Setup {
             .scenario(self.scenario)
             .faults(self.faults.clone())
             .supervise(self.supervise)
+            .estimation(self.estimation)
             .build()
     }
 }
@@ -310,6 +390,7 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
 
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
+    let estimation = a.estimator.spec()?;
     let faults = parse_faults(a)?;
     let model = crate::load(&a.urdf)?;
     let kind: ProfileKind = a.profile.into();
@@ -355,6 +436,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         scenario,
         faults,
         supervise: wrap && !a.no_supervisor,
+        estimation,
     })
 }
 
@@ -400,18 +482,21 @@ pub fn tick_csv(ticks: &[Tick]) -> String {
         "t,theta0_deg,theta1_deg,theta2_deg,theta_d0_deg,theta_d1_deg,theta_d2_deg,\
 theta_d_dot0_deg_s,theta_d_dot1_deg_s,theta_d_dot2_deg_s,e0_deg,e1_deg,e2_deg,\
 omega_c0,omega_ca,omega_cb,omega0,omega_a,omega_b,tension_a_n,tension_b_n,\
-config_a,config_b,contact_d,contact_h,contact_i"
+config_a,config_b,contact_d,contact_h,contact_i,\
+theta_hat0_deg,theta_hat1_deg,theta_hat2_deg,theta_hat_std0_deg,theta_hat_std1_deg,theta_hat_std2_deg"
     );
     for t in ticks {
         let d = |x: [f64; 3]| x.map(f64::to_degrees);
         let (th, td, tdd, e) = (d(t.theta), d(t.theta_d), d(t.theta_d_dot), d(t.e));
+        let (h, hs) = (d(t.theta_hat), d(t.theta_hat_std));
         let _ = writeln!(
             w,
-            "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{},{},{},{},{}",
+            "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{},{},{},{},{},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e}",
             t.t, th[0], th[1], th[2], td[0], td[1], td[2], tdd[0], tdd[1], tdd[2], e[0], e[1], e[2],
             t.omega_c[0], t.omega_c[1], t.omega_c[2], t.omega[0], t.omega[1], t.omega[2],
             t.tension[0], t.tension[1], t.config_a, t.config_b,
-            t.contact[0] as u8, t.contact[1] as u8, t.contact[2] as u8
+            t.contact[0] as u8, t.contact[1] as u8, t.contact[2] as u8,
+            h[0], h[1], h[2], hs[0], hs[1], hs[2]
         );
     }
     w
@@ -554,6 +639,23 @@ fn spec_failure(e: SpecError, file: Option<&Path>, what: &str) -> Failure {
         SpecError::FaultPlant(f) => Failure::usage(format!(
             "--fault {f}: faults are injected in the twin with wrap cables (--plant twin --cable wrap)"
         )),
+        SpecError::FilterMemory(m) => Failure::usage(format!(
+            "--filter-memory-s {}: must be in (0, {}] s",
+            lsms_control::short_num(m),
+            lsms_sim::spec::MAX_FILTER_MEMORY_S
+        )),
+        SpecError::EncoderRate { hz, control_hz } => Failure::usage(format!(
+            "--encoder-hz {}: must be > 0 and at most the control rate {control_hz} Hz",
+            lsms_control::short_num(hz)
+        )),
+        SpecError::Latency {
+            latency_s,
+            duration_s,
+        } => Failure::usage(format!(
+            "--encoder-latency-ms {}: must be shorter than {what} ({} s)",
+            lsms_control::short_num(latency_s * 1e3),
+            lsms_control::short_num(duration_s)
+        )),
         other => at(other.to_string()),
     }
 }
@@ -585,6 +687,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         control: LoopOptions::default(),
         faults: s.faults.clone(),
         supervise: s.supervise,
+        estimation: s.estimation,
     };
     let mut hooks = CliHooks {
         model: &s.model,
@@ -632,6 +735,28 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The estimation's figures of each run: the RMS of θ̂ − θ while moving, and the elbow spike at
+/// each believed b↔c switch.
+fn print_estimation<'a>(runs: impl Iterator<Item = (&'a str, &'a [Tick])>) {
+    out!("\nAngles the law acted on: RMS of theta_hat - theta while moving [deg]; elbow spikes at the b<->c switches [deg]");
+    for (title, ticks) in runs {
+        let rms = lsms_sim::report::estimation_rms(ticks).map(f64::to_degrees);
+        let spikes: Vec<String> = lsms_sim::report::spike_heights(ticks)
+            .iter()
+            .map(|s| format!("{} at {:.1} s: {:.4}", s.change, s.t, s.height_deg))
+            .collect();
+        out!(
+            "  {:<14} RMS {:.5} {:.5} {:.5}{}{}",
+            title,
+            rms[0],
+            rms[1],
+            rms[2],
+            if spikes.is_empty() { "" } else { "; spikes " },
+            spikes.join(", ")
+        );
+    }
+}
+
 /// The suite report as tables: Table III, position-hold errors, Theorems 1–2, the switch log.
 fn print_suite(r: &SuiteReport, cables: CableGeometry) {
     let gains = match r.gains {
@@ -649,15 +774,17 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
         r.physics_hz,
     );
     out!(
-        "scenario: payload {} kg, gravity {} m/s^2; the controller's cable model: {}",
+        "scenario: payload {} kg, gravity {} m/s^2; the controller's cable model: {}; estimator: {}",
         r.scenario.payload_kg(),
         r.scenario.gravity(),
-        cables.key()
+        cables.key(),
+        r.estimation.describe()
     );
     out!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
     for t in &r.tests {
         out!("{}", stats_row(t.test.title(), &t.stats));
     }
+    print_estimation(r.tests.iter().map(|t| (t.test.title(), &t.run.ticks[..])));
     out!("\nPosition-hold errors (joints whose desired rate is zero), max |e| [deg]:");
     for t in &r.tests {
         let parts: Vec<String> = t
@@ -834,6 +961,8 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
             1e3 * ee[0],
             1e3 * ee[1]
         );
+        out!("estimator: {}", spec.estimation().describe());
+        print_estimation(std::iter::once(("run", &run.ticks[..])));
         if !run.events.is_empty() {
             out!("\nFaults and the supervisor:");
             print_events("run", &run.events);

@@ -532,9 +532,10 @@ pub struct ImmParams {
 }
 
 impl ImmParams {
-    /// w = 3°, p = 5 /s, floor 10⁻⁶.
+    /// w = 5°, p = 5 /s, floor 10⁻⁶: the band covers the 3.4° by which the LSMS-L35's 20 mm sheaves
+    /// move θ2* from its point-pulley value (the point belief of the hardware profile).
     pub const DEFAULT: ImmParams = ImmParams {
-        band: 3.0 * std::f64::consts::PI / 180.0,
+        band: 5.0 * std::f64::consts::PI / 180.0,
         switch_rate: 5.0,
         floor: 1e-6,
     };

@@ -2,6 +2,7 @@
 //! bead chains), the runner, the fault supervisor and the faults, the paper's test suite, the
 //! validation of the analytic model against contact physics, and the feasibility checks.
 pub mod bead_plant;
+pub mod estimation;
 pub mod faults;
 pub mod feasibility;
 pub mod profile;

@@ -2,10 +2,11 @@
 //! ([`SuiteSummary`]), one run ([`RunSummary`]) and the validation ([`ValidateSummary`]). Each carries a
 //! `schema` key naming its format and version; every figure is the library's own value, unrounded.
 
-use crate::runner::{ErrorStats, LoopEvent, Switch};
+use crate::runner::{ErrorStats, LoopEvent, Switch, Tick};
 use crate::spec::Flight;
 use crate::suite::{SuiteReport, TestReport, TheoremCheck};
 use crate::validate::{SpreaderResult, ValidateReport};
+use lsms_control::CableBConfig;
 use lsms_model::belief::CableGeometry;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -183,6 +184,25 @@ pub struct TestSummary {
     /// The physics steps of each path of the twin's multibody stage (the twin with wrap cables).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_paths: Option<StepPathSummary>,
+    /// The elbow-error spike at each believed b↔c switch of cable B ([`spike_heights`]).
+    #[serde(default)]
+    pub spikes: Vec<SpikeSummary>,
+    /// RMS of θ̂ − θ per joint while the reference moves (deg; [`estimation_rms`]): the error of
+    /// the angles the law acted on.
+    #[serde(default)]
+    pub estimation_rms_deg: [f64; 3],
+}
+
+/// The elbow-error spike at one believed b↔c switch (issue figure): the largest |e2| within ±0.5 s
+/// of the switch minus the median |e2| over the 5 s around it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpikeSummary {
+    /// Time of the switch (s).
+    pub t: f64,
+    /// The change (`b->c`, `c->b`).
+    pub change: String,
+    /// The spike's height (deg).
+    pub height_deg: f64,
 }
 
 impl From<&TestReport> for TestSummary {
@@ -198,8 +218,57 @@ impl From<&TestReport> for TestSummary {
             events: events(&t.run.events),
             theorems: t.theorems.as_ref().map(TheoremSummary::from),
             step_paths: t.run.step_paths.map(StepPathSummary::from),
+            spikes: spike_heights(&t.run.ticks),
+            estimation_rms_deg: estimation_rms(&t.run.ticks).map(f64::to_degrees),
         }
     }
+}
+
+/// The elbow-error spikes of a run ([`SpikeSummary`]): one per change of the law's believed
+/// configuration of cable B between (b) and (c).
+pub fn spike_heights(ticks: &[Tick]) -> Vec<SpikeSummary> {
+    let mut out = Vec::new();
+    for k in 1..ticks.len() {
+        let (p, q) = (ticks[k - 1].config_b, ticks[k].config_b);
+        let change = match (p, q) {
+            (CableBConfig::B, CableBConfig::C) => "b->c",
+            (CableBConfig::C, CableBConfig::B) => "c->b",
+            _ => continue,
+        };
+        let t = ticks[k].t;
+        let window = |half: f64| {
+            ticks
+                .iter()
+                .filter(move |x| (x.t - t).abs() <= half)
+                .map(|x| x.e[2].abs())
+        };
+        let peak = window(0.5).fold(0.0, f64::max);
+        let mut around: Vec<f64> = window(2.5).collect();
+        around.sort_by(f64::total_cmp);
+        let median = around[around.len() / 2];
+        out.push(SpikeSummary {
+            t,
+            change: change.into(),
+            height_deg: (peak - median).to_degrees(),
+        });
+    }
+    out
+}
+
+/// RMS of θ̂ − θ per joint (rad) over the ticks where the reference moves (‖θ̇_d‖ > 10⁻⁹ rad/s):
+/// the error of the angles the law acted on ([`Tick::theta_hat`]).
+pub fn estimation_rms(ticks: &[Tick]) -> [f64; 3] {
+    let mut sq = [0.0; 3];
+    let mut n = 0usize;
+    for t in ticks {
+        if t.theta_d_dot.iter().any(|v| v.abs() > 1e-9) {
+            n += 1;
+            for i in 0..3 {
+                sq[i] += (t.theta_hat[i] - t.theta[i]).powi(2);
+            }
+        }
+    }
+    sq.map(|s| (s / n.max(1) as f64).sqrt())
 }
 
 /// What a suite flew: payload, gravity, rates, plant, gains and the law's cable model.
@@ -219,6 +288,10 @@ pub struct ScenarioSummary {
     pub gains: Option<[f64; 3]>,
     /// The cable model the law believes in (`point`, `sheave`).
     pub controller_cables: String,
+    /// The estimator the law acted through (`none`, `ukf`, `hybrid`, with any change of its inputs
+    /// or of the encoders' timing).
+    #[serde(default)]
+    pub estimator: String,
 }
 
 /// The suite's report (`lsms suite --json`): per test (keyed `waist`, `shoulder`, `elbow`, `all`)
@@ -250,6 +323,7 @@ impl SuiteSummary {
                 control_hz: r.control_hz,
                 gains: r.gains.map(|g| g.as_array()),
                 controller_cables: cables.key().to_string(),
+                estimator: r.estimation.describe(),
             },
             tests: r
                 .tests
@@ -281,6 +355,15 @@ pub struct RunSummary {
     /// trajectory's start (`runner::end_effector_error`).
     #[serde(default)]
     pub end_effector_error_mm: [f64; 2],
+    /// The estimator the law acted through (as [`ScenarioSummary::estimator`]).
+    #[serde(default)]
+    pub estimator: String,
+    /// RMS of θ̂ − θ per joint while the reference moves (deg; [`estimation_rms`]).
+    #[serde(default)]
+    pub estimation_rms_deg: [f64; 3],
+    /// The elbow-error spikes at the believed b↔c switches ([`spike_heights`]).
+    #[serde(default)]
+    pub spikes: Vec<SpikeSummary>,
 }
 
 impl RunSummary {
@@ -295,6 +378,9 @@ impl RunSummary {
             physics_hz: flight.physics_hz,
             step_paths: flight.run.step_paths.map(StepPathSummary::from),
             end_effector_error_mm: end_effector_m.map(|e| 1e3 * e),
+            estimator: flight.estimation.describe(),
+            estimation_rms_deg: estimation_rms(&flight.run.ticks).map(f64::to_degrees),
+            spikes: spike_heights(&flight.run.ticks),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The closed loop: sensed θ → control law (Eq. 23, 24, 27) at the control rate with zero-order hold →
 //! motor commands ω_c → the plant at its own rate. Every control tick is logged.
 
+use crate::estimation::Estimation;
 use crate::faults::{Fault, FaultSchedule, ENCODER_SPIKE_DEG};
 use crate::reference::Reference;
 use crate::supervisor::{Detection, Supervise};
@@ -363,8 +364,13 @@ pub struct Tick {
     pub t: f64,
     /// True θ (rad).
     pub theta: [f64; 3],
-    /// Sensed θ (rad).
+    /// Sensed θ (rad): the encoders' reading at this tick.
     pub theta_sensed: [f64; 3],
+    /// θ the law acted on (rad): the estimator's θ̂, or without one the encoders' sample as
+    /// delivered (at their rate and latency).
+    pub theta_hat: [f64; 3],
+    /// Standard deviation of θ̂ (rad); 0 without an estimator.
+    pub theta_hat_std: [f64; 3],
     /// θ_d (rad).
     pub theta_d: [f64; 3],
     /// θ̇_d (rad/s).
@@ -620,7 +626,15 @@ pub fn fly_guarded(
     supervisor: Option<&mut dyn Supervise>,
 ) -> Run {
     fly_loop(
-        plant, law, reference, opts, observer, faults, supervisor, true,
+        plant,
+        law,
+        reference,
+        opts,
+        observer,
+        faults,
+        supervisor,
+        &mut Estimation::none(),
+        true,
     )
 }
 
@@ -638,13 +652,22 @@ pub fn fly_guarded_unlogged(
     supervisor: Option<&mut dyn Supervise>,
 ) -> Run {
     fly_loop(
-        plant, law, reference, opts, observer, faults, supervisor, false,
+        plant,
+        law,
+        reference,
+        opts,
+        observer,
+        faults,
+        supervisor,
+        &mut Estimation::none(),
+        false,
     )
 }
 
-/// The loop of [`fly_guarded`], keeping the tick log if `log`.
+/// The loop of [`fly_guarded`] with the law acting through `estimation` (the encoders' delivery
+/// and the estimator, [`Estimation`]), keeping the tick log if `log`.
 #[allow(clippy::too_many_arguments)]
-fn fly_loop(
+pub(crate) fn fly_loop(
     plant: &mut dyn Plant,
     law: &mut dyn ControlLaw,
     reference: &dyn Reference,
@@ -652,6 +675,7 @@ fn fly_loop(
     observer: &mut dyn Observer,
     faults: &mut FaultSchedule,
     mut supervisor: Option<&mut dyn Supervise>,
+    estimation: &mut Estimation,
     log: bool,
 ) -> Run {
     let t0 = reference.start_time();
@@ -707,6 +731,8 @@ fn fly_loop(
                 log.then_some(&mut ticks),
                 observer,
                 guard,
+                estimation,
+                &omega_c,
                 &mut events,
             );
             if let Some(limit) = limits {
@@ -763,7 +789,8 @@ fn push_event(events: &mut Vec<LoopEvent>, e: LoopEvent) {
     }
 }
 
-/// One control tick: observe the plant, sample the reference at `t`, evaluate the law, let the
+/// One control tick: observe the plant, pass its readings through the estimation (with the
+/// commands `held` since the last tick), sample the reference at `t`, evaluate the law, let the
 /// supervisor review its commands, log the tick and show it to the observer; returns the commands
 /// to hold until the next tick.
 #[allow(clippy::too_many_arguments)]
@@ -775,9 +802,12 @@ fn control_tick(
     ticks: Option<&mut Vec<Tick>>,
     observer: &mut dyn Observer,
     supervisor: Option<&mut dyn Supervise>,
+    estimation: &mut Estimation,
+    held: &[f64; 3],
     events: &mut Vec<LoopEvent>,
 ) -> [f64; 3] {
     let obs = plant.observe_tick();
+    let (readings, theta_hat_std) = estimation.law_readings(&obs.readings, held);
     let d = reference.sample(t);
     let mut supervisor = supervisor;
     // The law tracks the supervisor's re-planned reference while it blends back after a recovery;
@@ -786,9 +816,9 @@ fn control_tick(
         Some(s) => s.desired(t, d),
         None => d,
     };
-    let mut out = law.command(&obs.readings, &target.theta, &target.theta_dot);
+    let mut out = law.command(&readings, &target.theta, &target.theta_dot);
     if let Some(s) = supervisor {
-        if let Some(detection) = s.review(t, &obs.readings, &d, &mut out.omega_c) {
+        if let Some(detection) = s.review(t, &readings, &d, &mut out.omega_c) {
             let e = LoopEvent::Detected { t, detection };
             push_event(events, e);
             observer.event(&e, &*plant);
@@ -798,6 +828,8 @@ fn control_tick(
         t,
         theta: obs.theta,
         theta_sensed: obs.readings.theta,
+        theta_hat: readings.theta,
+        theta_hat_std,
         theta_d: d.theta,
         theta_d_dot: d.theta_dot,
         e: [

@@ -4,6 +4,7 @@
 //! a supervisor and a fault schedule are put together for a law; the suite, the command line and
 //! the Monte Carlo studies all fly their runs through it.
 
+use crate::estimation::{Estimation, EstimationSpec};
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{twin_options, ProfileKind};
@@ -11,8 +12,8 @@ use crate::reference::Reference;
 use crate::reference::SuiteTest;
 use crate::reference::Sweep;
 use crate::runner::{
-    fly_guarded, fly_guarded_unlogged, max_duration, steps_per_tick, AnalyticPlant, LoopOptions,
-    Observer, Plant, Run, TwinPlant, MAX_TICKS,
+    fly_loop, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
+    TwinPlant, MAX_TICKS,
 };
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
@@ -33,6 +34,8 @@ pub const MAX_GRAVITY: f64 = 30.0;
 pub const MIN_PHYSICS_HZ: f64 = 400.0;
 /// Highest physics rate (Hz) of a dynamic run.
 pub const MAX_PHYSICS_HZ: f64 = 100_000.0;
+/// Longest memory τ (s) of an estimator ([`crate::estimation::EstimationSpec::memory_s`]).
+pub const MAX_FILTER_MEMORY_S: f64 = 1000.0;
 /// Smallest time compression of a suite test (the waist test in 0.15 s).
 pub const MIN_TIME_SCALE: f64 = 1e-3;
 
@@ -98,6 +101,25 @@ pub enum SpecError {
     /// The belief's model could not be built.
     #[error("the controller's model: {0}")]
     Belief(#[from] ModelError),
+    /// The filters' memory is outside (0, [`MAX_FILTER_MEMORY_S`]] s.
+    #[error("filter memory {0} s must be in (0, {MAX_FILTER_MEMORY_S}] s")]
+    FilterMemory(f64),
+    /// The encoders' sample rate is not positive or above the control rate.
+    #[error("encoder rate {hz} Hz must be > 0 and at most the control rate {control_hz} Hz")]
+    EncoderRate {
+        /// The rate asked for (Hz).
+        hz: f64,
+        /// The control rate (Hz).
+        control_hz: f64,
+    },
+    /// The encoders' latency is negative or not shorter than the run.
+    #[error("encoder latency {latency_s} s must be ≥ 0 and shorter than the run ({duration_s} s)")]
+    Latency {
+        /// The latency asked for (s).
+        latency_s: f64,
+        /// The run's duration (s).
+        duration_s: f64,
+    },
 }
 
 /// The scenario of a run: the payload hanging at K, the gravity the crane works in, and the physics
@@ -343,6 +365,7 @@ pub struct RunSpec {
     seed: u64,
     control: LoopOptions,
     overrides: PlantOverrides,
+    estimation: EstimationSpec,
 }
 
 /// Builds a [`RunSpec`]; every setting has the paper's default: the hardware profile, the twin with
@@ -361,6 +384,7 @@ pub struct RunSpecBuilder {
     seed: u64,
     control: LoopOptions,
     overrides: PlantOverrides,
+    estimation: EstimationSpec,
     check_motors: bool,
 }
 
@@ -410,6 +434,11 @@ impl RunSpecBuilder {
         self.overrides = overrides;
         self
     }
+    /// The estimator the law acts through and the encoders' timing (default: none, every tick).
+    pub fn estimation(mut self, estimation: EstimationSpec) -> Self {
+        self.estimation = estimation;
+        self
+    }
     /// Skip the actuator-space check of the reference: for runs of a study whose nominal crane, with
     /// the same motor limits and belief, was checked once ([`RunSpec::disperse`]).
     fn motor_check(mut self, on: bool) -> Self {
@@ -449,6 +478,23 @@ impl RunSpecBuilder {
                 max_s,
             });
         }
+        let timing = self.estimation.timing;
+        if let Some(hz) = timing.encoder_hz {
+            let control_hz = self.control.control_hz;
+            if !(hz > 0.0 && hz <= control_hz) {
+                return Err(SpecError::EncoderRate { hz, control_hz });
+            }
+        }
+        if !(timing.latency_s >= 0.0 && timing.latency_s < duration) {
+            return Err(SpecError::Latency {
+                latency_s: timing.latency_s,
+                duration_s: duration,
+            });
+        }
+        let m = self.estimation.memory_s;
+        if !(m > 0.0 && m <= MAX_FILTER_MEMORY_S) {
+            return Err(SpecError::FilterMemory(m));
+        }
         let belief = match self.belief {
             Some(b) => b,
             None => Belief::of_profile(&crane, self.profile, CableGeometry::Point)?,
@@ -482,6 +528,7 @@ impl RunSpecBuilder {
             seed: self.seed,
             control: self.control,
             overrides: self.overrides,
+            estimation: self.estimation,
         })
     }
 }
@@ -511,6 +558,7 @@ impl RunSpec {
             seed: 0,
             control: LoopOptions::default(),
             overrides: PlantOverrides::default(),
+            estimation: EstimationSpec::default(),
             check_motors: true,
         }
     }
@@ -537,6 +585,7 @@ impl RunSpec {
             .seed(seed)
             .control(self.control)
             .overrides(overrides)
+            .estimation(self.estimation)
             .motor_check(!same_motors)
             .build()
     }
@@ -587,6 +636,10 @@ impl RunSpec {
     /// Control rate and stop time.
     pub fn control(&self) -> &LoopOptions {
         &self.control
+    }
+    /// The estimator the law acts through and the encoders' timing.
+    pub fn estimation(&self) -> &EstimationSpec {
+        &self.estimation
     }
 
     /// The plant's physics rate (Hz): the scenario's, else the plant's default ([`PLANT_HZ`]; the
@@ -656,9 +709,21 @@ impl RunSpec {
                 control_hz,
             ))
         });
+        let speed_error = match opts.motors {
+            MotorModel::FirstOrder { speed_error, .. } => speed_error.bound,
+            MotorModel::Ideal => [0.0; 3],
+        };
+        let estimation = Estimation::new(
+            self.estimation,
+            self.belief.controller(),
+            &opts.sensors,
+            speed_error,
+            control_hz,
+        );
         Ok(Assembly {
             plant,
             supervisor,
+            estimation,
             faults: FaultSchedule::new(self.faults.clone()),
             control: self.control,
             control_hz,
@@ -698,6 +763,7 @@ impl RunSpec {
             run,
             control_hz: a.control_hz,
             physics_hz: a.physics_hz,
+            estimation: self.estimation,
         })
     }
 }
@@ -707,6 +773,7 @@ impl RunSpec {
 pub struct Assembly {
     plant: Box<dyn Plant>,
     supervisor: Option<Supervisor>,
+    estimation: Estimation,
     faults: FaultSchedule,
     control: LoopOptions,
     /// Control rate (Hz) the law runs at: the plant's step times the physics steps per tick.
@@ -728,7 +795,7 @@ impl Assembly {
     }
 
     /// Fly `reference` (the specification's [`RunSpec::path`]) with `law` through the runner
-    /// ([`fly_guarded`]).
+    /// ([`crate::runner::fly_guarded`], the law acting through the run's estimation).
     pub fn fly(
         &mut self,
         law: &mut dyn ControlLaw,
@@ -738,7 +805,7 @@ impl Assembly {
         self.fly_with(law, reference, observer, true)
     }
 
-    /// [`Assembly::fly`] without the tick log ([`fly_guarded_unlogged`]): the same run, shown to
+    /// [`Assembly::fly`] without the tick log ([`crate::runner::fly_guarded_unlogged`]): the same run, shown to
     /// `observer` tick by tick, with an empty [`Run::ticks`].
     pub fn fly_unlogged(
         &mut self,
@@ -757,12 +824,7 @@ impl Assembly {
         observer: &mut dyn Observer,
         log: bool,
     ) -> Run {
-        let fly = if log {
-            fly_guarded
-        } else {
-            fly_guarded_unlogged
-        };
-        fly(
+        fly_loop(
             self.plant.as_mut(),
             law,
             reference,
@@ -770,6 +832,8 @@ impl Assembly {
             observer,
             &mut self.faults,
             self.supervisor.as_mut().map(|s| s as &mut dyn Supervise),
+            &mut self.estimation,
+            log,
         )
     }
 }
@@ -783,6 +847,8 @@ pub struct Flight {
     pub control_hz: f64,
     /// Physics rate (Hz) of the plant.
     pub physics_hz: f64,
+    /// The estimator the law acted through.
+    pub estimation: EstimationSpec,
 }
 
 /// The cable model of a controller's cables, for reports.

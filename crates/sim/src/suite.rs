@@ -2,6 +2,7 @@
 //! Trajectories are smooth (C2), rest-to-rest between waypoints, held between moves, and checked
 //! against Ω_s and the rate and acceleration limits before they are flown.
 
+use crate::estimation::EstimationSpec;
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::MotorLimitError;
 use crate::profile::{theorem_bounds, ProfileKind};
@@ -36,6 +37,8 @@ pub struct SuiteOptions {
     /// Whether the fault supervisor ([`crate::supervisor`]) watches above the law (it never acts on
     /// the paper's tests, which then fly bit-identically).
     pub supervise: bool,
+    /// The estimator the law acts through and the encoders' timing.
+    pub estimation: EstimationSpec,
 }
 
 impl Default for SuiteOptions {
@@ -51,6 +54,7 @@ impl Default for SuiteOptions {
             control: LoopOptions::default(),
             faults: Vec::new(),
             supervise: false,
+            estimation: EstimationSpec::default(),
         }
     }
 }
@@ -106,6 +110,8 @@ pub struct SuiteReport {
     pub physics_hz: f64,
     /// The law's gains, when it is the paper's law.
     pub gains: Option<Gains>,
+    /// The estimator the law acted through.
+    pub estimation: EstimationSpec,
     /// The tests in the order flown.
     pub tests: Vec<TestReport>,
 }
@@ -222,6 +228,7 @@ pub fn run_suite(
             .supervise(opts.supervise)
             .faults(opts.faults.clone())
             .control(opts.control)
+            .estimation(opts.estimation)
             .build();
         let spec = match spec {
             Ok(s) => s,
@@ -256,6 +263,7 @@ pub fn run_suite(
         control_hz,
         physics_hz,
         gains: law.gains(),
+        estimation: opts.estimation,
         tests,
     })
 }
