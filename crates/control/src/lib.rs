@@ -4,12 +4,15 @@
 //! switched control law and its performance bounds). Pure math, f64, SI units, no allocation in the
 //! control step. Equation numbers in the docs are the paper's.
 
+mod augment;
 pub mod bounds;
 pub mod cables;
 pub mod envelope;
 pub mod geometry;
 pub mod ids;
 pub mod ik;
+pub mod integral;
+pub mod l1;
 pub mod law;
 pub mod model;
 pub mod payload;
@@ -24,6 +27,8 @@ pub use cables::{CableA, CableAConfig, CableB, CableBConfig};
 pub use envelope::SafeEnvelope;
 pub use geometry::{Actuation, CranePoints, Geometry, StructuralParams, Vec3};
 pub use ids::{Cable, Joint, Point, Pulley};
+pub use integral::{IntegralAugmented, IntegralError, IntegralParams};
+pub use l1::{L1Augmented, L1Error, L1Params};
 pub use law::{Cables, ControlLaw, ControlOutput, Controller, Gains};
 pub use model::{AnalyticModel, CableState};
 pub use readings::Readings;

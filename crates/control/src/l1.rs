@@ -1,0 +1,319 @@
+//! The paper's law (Eq. 23, 24, 27) with an L1 adaptive augmentation in the joint-rate channel
+//! (issue 27; see `docs/laws.md` for the closed loop and its bounds).
+//!
+//! # The channel
+//!
+//! The paper's law is ω_c = M(θ) u with u_i = θ̇_di − κ_i e_i (Eq. 23, 24, 27; M is the nominal
+//! motor map, lower triangular, its switch and sin ν factors from θ as in [`Controller::command`]).
+//! With Assumptions 2–3 the plant realizes θ̇ = u and the loop is Lemma 1's ė = −K e, K = diag κ.
+//! Under Assumptions 4–5 it realizes θ̇ = u + σ(t), where the lumped disturbance
+//! σ := θ̇ − u collects the motor speed errors δ and the model mismatch ε of Eq. (33a)–(33c), so
+//! ė = −K e + σ. The augmented law adds u_ad to u before the motor map:
+//!
+//! u_i = θ̇_di − κ_i e_i + u_ad,i,   ω_c = M(θ) u,   so   ė = −K e + u_ad + σ.
+//!
+//! # State predictor
+//!
+//! ê̇ = −K e + u_ad + σ̂ + A_s (ê − e),   A_s = −a_s I (Hurwitz),
+//!
+//! so the prediction error ẽ := ê − e obeys ẽ̇ = A_s ẽ + σ̂ − σ. (With A_s = −K this is the
+//! predictor ê̇ = −K ê + u_ad + σ̂.) The law stores θ̂ := ê + θ_d, so ẽ = θ̂ − θ needs no θ_d
+//! history. Between two readings (period Ts, commands held) it propagates the ideal-model part by
+//! the exact integral of the held command and ẽ by the exact solution of ẽ̇ = A_s ẽ + σ̂:
+//!
+//! θ̂[k+1] = θ[k] + Ts u[k] + e^{A_s Ts} (θ̂[k] − θ[k]) + Φ(Ts) σ̂[k].
+//!
+//! # Adaptation (piecewise constant, at the control rate)
+//!
+//! σ̂[k] = −Φ(Ts)⁻¹ e^{A_s Ts} ẽ[k],   Φ(Ts) = A_s⁻¹ (e^{A_s Ts} − I) = (1 − e^{−a_s Ts}) / a_s,
+//!
+//! the value that would bring ẽ back to 0 at the next reading if σ were 0. For a constant σ it
+//! settles after one period to σ̂ = β σ with β = a_s Ts / (e^{a_s Ts} − 1) = 1 − a_s Ts / 2 + …
+//! (β = 0.9938 at the defaults and 400 Hz), β → 1 as Ts → 0.
+//!
+//! # Filter
+//!
+//! u_ad = −C(s) σ̂,   C(s) = ω_f / (s + ω_f),   ω_f = 2π `cutoff_hz`,
+//!
+//! discretized exactly for the held σ̂: x_f[k+1] = x_f[k] + (1 − e^{−ω_f Ts}) (σ̂[k] − x_f[k]),
+//! u_ad = −x_f. Disturbances well inside ω_f are cancelled; the residual is
+//! (1 − C(s)) σ / (s + κ) per joint.
+//!
+//! # Timing
+//!
+//! Ts is the difference of successive `readings.t`. The first reading with a finite time
+//! initialises (θ̂ = θ, σ̂ = 0, u_ad = 0: the command is the paper's); a time that does not
+//! advance (repeated, earlier or not finite) or a non-finite θ holds every state and only
+//! re-evaluates the command. Ts in the adaptation law is the last period (the control rate is
+//! assumed constant).
+//!
+//! # Motor limits
+//!
+//! Given motor speed limits ω̄, the augmentation is clipped so that it never pushes a command out
+//! of ±ω̄ (nor further out when the paper's part alone already lies outside): u_ad,0 by ω_0c,
+//! then u_ad,1 by ω_Ac, then u_ad,2 by ω_Bc given u_ad,1 (the order of the triangular M).
+//! Adaptation continues: the predictor is driven by the applied (clipped) u_ad, so σ̂ stays an
+//! estimate of σ, and the filter is stable, so nothing winds up.
+
+use crate::augment::{bad_limit, clip_toward_limit, Clock, MotorMap, Tick, MOTOR_NAMES};
+use crate::law::{Cables, ControlLaw, ControlOutput, Controller, Gains};
+use crate::model::AnalyticModel;
+use crate::readings::Readings;
+use std::f64::consts::TAU;
+
+/// A parameter of the L1 augmentation that is refused by [`L1Params::check`].
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum L1Error {
+    /// a_s or the cutoff is zero, negative, NaN or infinite.
+    #[error("L1 parameter {name} = {value} is not a finite number > 0")]
+    NotPositive {
+        /// The parameter's field name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A motor speed limit is zero, negative or NaN (+∞ means unlimited).
+    #[error("L1 motor limit {motor} = {value} rad/s is not a number > 0")]
+    BadMotorLimit {
+        /// The motor (omega_0, omega_A or omega_B).
+        motor: &'static str,
+        /// Its value (rad/s).
+        value: f64,
+    },
+}
+
+/// Parameters of the L1 augmentation: predictor pole, filter bandwidth and optional motor limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct L1Params {
+    /// a_s (1/s): A_s = −a_s I, the pole of the prediction error ẽ̇ = A_s ẽ + σ̂ − σ. Default 5.
+    /// The adaptation gain Φ⁻¹e^{A_s Ts} ≈ 1/Ts hardly depends on it; the settled estimate is
+    /// β σ with β = a_s Ts/(e^{a_s Ts} − 1), so a_s Ts ≪ 1 keeps the bias small.
+    pub a_s: f64,
+    /// Bandwidth of C(s) = ω_f/(s + ω_f) (Hz), ω_f = 2π·cutoff_hz. Default 5 Hz (ω_f = 31.4 rad/s):
+    /// about ten times the paper's κ, well below the 400 Hz control rate. Higher rejects faster
+    /// and passes more sensor noise (σ̂ ≈ −ẽ/Ts differentiates θ).
+    pub cutoff_hz: f64,
+    /// Motor speed limits ω̄ = (ω̄0, ω̄_A, ω̄_B) (rad/s, > 0, +∞ = unlimited) that u_ad must not
+    /// push a command beyond; None (default) for no clipping.
+    pub motor_limits: Option<[f64; 3]>,
+}
+
+impl Default for L1Params {
+    fn default() -> Self {
+        L1Params {
+            a_s: 5.0,
+            cutoff_hz: 5.0,
+            motor_limits: None,
+        }
+    }
+}
+
+impl L1Params {
+    /// Refuse a non-positive or non-finite a_s or cutoff, and a non-positive or NaN motor limit.
+    pub fn check(&self) -> Result<(), L1Error> {
+        for (name, value) in [("a_s", self.a_s), ("cutoff_hz", self.cutoff_hz)] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(L1Error::NotPositive { name, value });
+            }
+        }
+        if let Some(l) = &self.motor_limits {
+            if let Some(j) = bad_limit(l) {
+                return Err(L1Error::BadMotorLimit {
+                    motor: MOTOR_NAMES[j],
+                    value: l[j],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// ω_f = 2π·cutoff_hz (rad/s), the bandwidth of C(s).
+    pub fn omega_f(&self) -> f64 {
+        TAU * self.cutoff_hz
+    }
+
+    /// β = a_s Ts/(e^{a_s Ts} − 1): the settled σ̂/σ of the adaptation law for a constant σ at
+    /// period Ts (s).
+    pub fn settled_ratio(&self, ts: f64) -> f64 {
+        let x = self.a_s * ts;
+        x / x.exp_m1()
+    }
+}
+
+/// The paper's law (Eq. 23, 24, 27) plus the L1 augmentation u_ad = −C(s)σ̂ of the module docs,
+/// on all three joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct L1Augmented {
+    ctl: Controller,
+    params: L1Params,
+    clock: Clock,
+    /// θ̂ = ê + θ_d at the last accepted reading (rad).
+    theta_hat: [f64; 3],
+    /// θ at the last reading (rad).
+    theta_prev: [f64; 3],
+    /// The joint-rate command u held since the last reading (rad/s).
+    u_prev: [f64; 3],
+    /// σ̂ (rad/s).
+    sigma_hat: [f64; 3],
+    /// ẽ = ê − e at the last accepted reading (rad).
+    e_tilde: [f64; 3],
+    /// The filter state x_f = C(s)σ̂ (rad/s).
+    x_f: [f64; 3],
+    /// The u_ad last applied (after clipping) (rad/s).
+    u_ad: [f64; 3],
+}
+
+impl L1Augmented {
+    /// The paper's controller `ctl` augmented with the L1 law of `params` (checked).
+    pub fn new(ctl: Controller, params: L1Params) -> Result<Self, L1Error> {
+        params.check()?;
+        Ok(L1Augmented {
+            ctl,
+            params,
+            clock: Clock::new(),
+            theta_hat: [0.0; 3],
+            theta_prev: [0.0; 3],
+            u_prev: [0.0; 3],
+            sigma_hat: [0.0; 3],
+            e_tilde: [0.0; 3],
+            x_f: [0.0; 3],
+            u_ad: [0.0; 3],
+        })
+    }
+
+    /// The wrapped paper law (Eq. 23, 24, 27).
+    pub fn controller(&self) -> &Controller {
+        &self.ctl
+    }
+
+    /// The L1 parameters.
+    pub fn params(&self) -> &L1Params {
+        &self.params
+    }
+
+    /// σ̂ (rad/s): the estimate of the lumped joint-rate disturbance σ = θ̇ − u.
+    pub fn sigma_hat(&self) -> [f64; 3] {
+        self.sigma_hat
+    }
+
+    /// u_ad = −C(s)σ̂ (rad/s) as last applied (after the motor-limit clipping).
+    pub fn u_ad(&self) -> [f64; 3] {
+        self.u_ad
+    }
+
+    /// The prediction error ẽ = ê − e (rad) at the last accepted reading.
+    pub fn prediction_error(&self) -> [f64; 3] {
+        self.e_tilde
+    }
+
+    /// Forget the adaptation: the next reading initialises as the first one.
+    pub fn reset(&mut self) {
+        *self = L1Augmented::new(self.ctl, self.params).expect("the parameters were checked");
+    }
+
+    /// One adaptation step over the period `ts` (s) ending at the reading θ: predictor,
+    /// filter and piecewise-constant law, in that order.
+    #[inline]
+    fn adapt(&mut self, theta: &[f64; 3], ts: f64) {
+        let x = -self.params.a_s * ts;
+        let eas = x.exp(); // e^{A_s Ts}
+        let phi = -x.exp_m1() / self.params.a_s; // Φ(Ts)
+        let gain = eas / phi; // Φ⁻¹ e^{A_s Ts}
+        let w = -(-self.params.omega_f() * ts).exp_m1(); // 1 − e^{−ω_f Ts}
+        for i in 0..3 {
+            self.theta_hat[i] = self.theta_prev[i]
+                + ts * self.u_prev[i]
+                + eas * (self.theta_hat[i] - self.theta_prev[i])
+                + phi * self.sigma_hat[i];
+            self.x_f[i] += w * (self.sigma_hat[i] - self.x_f[i]);
+            self.e_tilde[i] = self.theta_hat[i] - theta[i];
+            self.sigma_hat[i] = -gain * self.e_tilde[i];
+        }
+    }
+
+    /// Motor speed commands for `readings`, desired θ_d and θ̇_d: the paper's u plus u_ad, through
+    /// the paper's motor map (Eq. 23, 24, 27). No allocation.
+    #[inline]
+    pub fn command(
+        &mut self,
+        readings: &Readings,
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput {
+        let theta = &readings.theta;
+        let finite = theta.iter().all(|x| x.is_finite());
+        let tick = if finite {
+            self.clock.tick(readings.t)
+        } else {
+            Tick::Hold
+        };
+        match tick {
+            Tick::First => {
+                self.theta_hat = *theta;
+                self.sigma_hat = [0.0; 3];
+                self.e_tilde = [0.0; 3];
+                self.x_f = [0.0; 3];
+            }
+            Tick::Step(ts) => self.adapt(theta, ts),
+            Tick::Hold => {}
+        }
+        let k = self.ctl.gains.as_array();
+        let e = [
+            theta[0] - theta_d[0],
+            theta[1] - theta_d[1],
+            theta[2] - theta_d[2],
+        ];
+        let u_paper = [
+            theta_d_dot[0] - k[0] * e[0],
+            theta_d_dot[1] - k[1] * e[1],
+            theta_d_dot[2] - k[2] * e[2],
+        ];
+        let map = MotorMap::at(&self.ctl, theta);
+        let mut u_ad = [-self.x_f[0], -self.x_f[1], -self.x_f[2]];
+        if let Some(lim) = &self.params.motor_limits {
+            let base = map.omega(&u_paper);
+            let jm = map.jacobian();
+            u_ad[0] = clip_toward_limit(base[0], 0.0, jm[0][0], u_ad[0], lim[0]);
+            u_ad[1] = clip_toward_limit(base[1], 0.0, jm[1][1], u_ad[1], lim[1]);
+            u_ad[2] = clip_toward_limit(base[2], jm[2][1] * u_ad[1], jm[2][2], u_ad[2], lim[2]);
+        }
+        let u = [
+            u_paper[0] + u_ad[0],
+            u_paper[1] + u_ad[1],
+            u_paper[2] + u_ad[2],
+        ];
+        if finite {
+            self.u_ad = u_ad;
+            self.u_prev = u;
+            self.theta_prev = *theta;
+        }
+        ControlOutput {
+            omega_c: map.omega(&u),
+            e,
+            config_a: map.config_a,
+            config_b: map.config_b,
+        }
+    }
+}
+
+impl ControlLaw for L1Augmented {
+    fn model(&self) -> &AnalyticModel {
+        &self.ctl.model
+    }
+    fn gains(&self) -> Option<Gains> {
+        Some(self.ctl.gains)
+    }
+    fn cables(&self) -> Cables {
+        self.ctl.cables
+    }
+    #[inline]
+    fn command(
+        &mut self,
+        readings: &Readings,
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput {
+        L1Augmented::command(self, readings, theta_d, theta_d_dot)
+    }
+}
