@@ -1,0 +1,359 @@
+//! The augmented laws of issue 27 ([`L1Augmented`], [`IntegralAugmented`]) on the LSMS-L35
+//! reference crane (tests/common), against a simple plant θ̇ = joint_rates(θ, sat ω_c) + d
+//! (Eq. 18–20 of the controller's own model plus a joint-rate disturbance d), commands held
+//! between 400 Hz readings (ZOH) and integrated with RK4 substeps.
+mod common;
+
+use common::{geometry, model};
+use lsms_control::{
+    AnalyticModel, ControlLaw, Controller, Gains, IntegralAugmented, IntegralParams, L1Augmented,
+    L1Params, PulleyRadii, Readings, SheaveModel,
+};
+
+const TS: f64 = 1.0 / 400.0;
+const SUBSTEPS: usize = 10;
+
+/// The moving trajectory of tests/section3.rs: every joint sweeps, through the switches.
+fn moving(t: f64) -> ([f64; 3], [f64; 3]) {
+    let r = f64::to_radians;
+    (
+        [
+            r(30.0) * (0.5 * t).sin(),
+            r(-10.0) - r(25.0) * (1.5 * t).sin(),
+            r(41.0) * (1.2 * t).sin(),
+        ],
+        [
+            r(30.0) * 0.5 * (0.5 * t).cos(),
+            -r(25.0) * 1.5 * (1.5 * t).cos(),
+            r(41.0) * 1.2 * (1.2 * t).cos(),
+        ],
+    )
+}
+
+/// A pose held still (position hold).
+fn hold(_t: f64) -> ([f64; 3], [f64; 3]) {
+    ([0.3, -0.2, 0.25], [0.0; 3])
+}
+
+/// The constant joint-rate disturbance of the step tests (rad/s).
+const D: [f64; 3] = [0.02, 0.01, -0.015];
+
+/// One closed-loop run.
+struct Run {
+    t: Vec<f64>,
+    e: Vec<[f64; 3]>,
+    omega_c: Vec<[f64; 3]>,
+    theta: Vec<[f64; 3]>,
+}
+
+impl Run {
+    /// max |e_i| over t ∈ [t0, t1] (rad).
+    fn max_abs_e(&self, t0: f64, t1: f64) -> [f64; 3] {
+        let mut m = [0.0f64; 3];
+        for (t, e) in self.t.iter().zip(&self.e) {
+            if *t >= t0 && *t <= t1 {
+                for i in 0..3 {
+                    m[i] = m[i].max(e[i].abs());
+                }
+            }
+        }
+        m
+    }
+}
+
+/// Fly `law` for `t_end` s from θ_d(0) + e0 against θ̇ = joint_rates(θ, sat ω_c) + d(t), with the
+/// plant's motor limits `plant_limits` and constant tension readings. `probe` sees the law after
+/// each command.
+#[allow(clippy::too_many_arguments)]
+fn fly<L: ControlLaw>(
+    law: &mut L,
+    m: &AnalyticModel,
+    traj: &dyn Fn(f64) -> ([f64; 3], [f64; 3]),
+    d: &dyn Fn(f64) -> [f64; 3],
+    e0: [f64; 3],
+    plant_limits: Option<[f64; 3]>,
+    t_end: f64,
+    probe: &mut dyn FnMut(&L, f64, &[f64; 3]),
+) -> Run {
+    let (d0, _) = traj(0.0);
+    let mut th = [d0[0] + e0[0], d0[1] + e0[1], d0[2] + e0[2]];
+    let mut omega = [0.0; 3];
+    let n = (t_end / TS).round() as usize;
+    let mut run = Run {
+        t: Vec::with_capacity(n),
+        e: Vec::with_capacity(n),
+        omega_c: Vec::with_capacity(n),
+        theta: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        let t = k as f64 * TS;
+        let (td, tdd) = traj(t);
+        let r = Readings {
+            t,
+            theta: th,
+            omega,
+            tension: [f64::NAN; 2],
+        };
+        let out = law.command(&r, &td, &tdd);
+        probe(law, t, &th);
+        run.t.push(t);
+        run.e.push(out.e);
+        run.omega_c.push(out.omega_c);
+        run.theta.push(th);
+        omega = out.omega_c;
+        if let Some(l) = plant_limits {
+            for j in 0..3 {
+                omega[j] = omega[j].clamp(-l[j], l[j]);
+            }
+        }
+        let h = TS / SUBSTEPS as f64;
+        let f = |tt: f64, x: &[f64; 3]| {
+            let r = m.joint_rates(x, &omega);
+            let dd = d(tt);
+            [r[0] + dd[0], r[1] + dd[1], r[2] + dd[2]]
+        };
+        let add = |x: &[f64; 3], v: &[f64; 3], s: f64| [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]];
+        let mut tt = t;
+        for _ in 0..SUBSTEPS {
+            let k1 = f(tt, &th);
+            let k2 = f(tt + h / 2.0, &add(&th, &k1, h / 2.0));
+            let k3 = f(tt + h / 2.0, &add(&th, &k2, h / 2.0));
+            let k4 = f(tt + h, &add(&th, &k3, h));
+            for j in 0..3 {
+                th[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+            tt += h;
+        }
+    }
+    run
+}
+
+/// d = D from t = 1 s on (a step).
+fn step_d(t: f64) -> [f64; 3] {
+    if t >= 1.0 {
+        D
+    } else {
+        [0.0; 3]
+    }
+}
+
+fn no_d(_t: f64) -> [f64; 3] {
+    [0.0; 3]
+}
+
+fn paper() -> Controller {
+    Controller::new(model(), Gains::PAPER)
+}
+
+fn l1() -> L1Augmented {
+    L1Augmented::new(paper(), L1Params::default()).unwrap()
+}
+
+fn integral() -> IntegralAugmented {
+    IntegralAugmented::new(paper(), IntegralParams::default()).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// On the ideal sampled plant θ[k+1] = θ[k] + Ts·joint_rates(θ[k], ω_c) (the motor map inverted
+/// exactly, so θ advances by Ts·u), with zero disturbance and zero initial error, L1Augmented's
+/// commands equal the paper law's to round-off along the moving trajectory, through the switches
+/// of both cables, and σ̂ stays at round-off.
+#[test]
+fn l1_commands_equal_the_paper_law_without_disturbance() {
+    let m = model();
+    let ctl = paper();
+    let mut law = l1();
+    let (mut th, _) = moving(0.0);
+    let (mut worst_rel, mut worst_sigma) = (0.0f64, 0.0f64);
+    let (mut ca, mut cb) = m.configs(th[1], th[2]);
+    let (mut switches_a, mut switches_b) = (0, 0);
+    for k in 0..(8.0 / TS) as usize {
+        let t = k as f64 * TS;
+        let (td, tdd) = moving(t);
+        let r = Readings {
+            t,
+            theta: th,
+            omega: [0.0; 3],
+            tension: [f64::NAN; 2],
+        };
+        let a = law.command(&r, &td, &tdd);
+        let p = ctl.command(&th, &td, &tdd);
+        assert_eq!((a.config_a, a.config_b), (p.config_a, p.config_b));
+        assert_eq!(a.e, p.e);
+        for j in 0..3 {
+            worst_rel = worst_rel.max((a.omega_c[j] - p.omega_c[j]).abs() / p.omega_c[j].abs().max(1e-3));
+            worst_sigma = worst_sigma.max(law.sigma_hat()[j].abs());
+        }
+        let rate = m.joint_rates(&th, &a.omega_c);
+        for j in 0..3 {
+            th[j] += TS * rate[j];
+        }
+        let (na, nb) = m.configs(th[1], th[2]);
+        switches_a += (na != ca) as usize;
+        switches_b += (nb != cb) as usize;
+        (ca, cb) = (na, nb);
+    }
+    eprintln!("ideal plant: worst relative command difference {worst_rel:e}, worst |sigma_hat| {worst_sigma:e} rad/s, switches A {switches_a} B {switches_b}");
+    assert!(switches_a >= 2 && switches_b >= 2, "{switches_a} {switches_b}");
+    assert!(worst_rel < 1e-10, "{worst_rel:e}");
+    assert!(worst_sigma < 1e-10, "{worst_sigma:e}");
+}
+
+/// On a held pose with zero error and no disturbance the L1 command is the paper's bit for bit
+/// (σ̂ is exactly 0), with point pulleys and with sheaves.
+#[test]
+fn l1_and_integral_are_the_paper_law_bit_for_bit_at_rest() {
+    let sheave = SheaveModel::new(&geometry(), PulleyRadii::uniform(0.02)).unwrap();
+    for ctl in [paper(), Controller::with_sheaves(model(), sheave, Gains::PAPER)] {
+        let mut a = L1Augmented::new(ctl, L1Params::default()).unwrap();
+        let mut b = IntegralAugmented::new(ctl, IntegralParams::default()).unwrap();
+        assert_eq!(ControlLaw::gains(&a), Some(Gains::PAPER));
+        assert_eq!(ControlLaw::cables(&a), ctl.cables);
+        assert_eq!(ControlLaw::model(&a), &ctl.model);
+        assert_eq!(ControlLaw::gains(&b), Some(Gains::PAPER));
+        assert_eq!(ControlLaw::cables(&b), ctl.cables);
+        assert_eq!(ControlLaw::model(&b), &ctl.model);
+        let (td, tdd) = hold(0.0);
+        for k in 0..400 {
+            let r = Readings {
+                t: k as f64 * TS,
+                theta: td,
+                omega: [0.0; 3],
+                tension: [100.0; 2],
+            };
+            let p = ctl.command(&td, &td, &tdd);
+            assert_eq!(a.command(&r, &td, &tdd), p);
+            assert_eq!(b.command(&r, &td, &tdd), p);
+            assert_eq!(a.sigma_hat(), [0.0; 3]);
+        }
+        // Off the pose too, at the first reading (no adaptation, no integration yet).
+        let th = [td[0] + 0.01, td[1] - 0.02, td[2] + 0.03];
+        let r = Readings {
+            t: 0.0,
+            theta: th,
+            omega: [0.0; 3],
+            tension: [100.0; 2],
+        };
+        a.reset();
+        b.reset();
+        let p = ctl.command(&th, &td, &[0.1, -0.2, 0.3]);
+        assert_eq!(a.command(&r, &td, &[0.1, -0.2, 0.3]), p);
+        assert_eq!(b.command(&r, &td, &[0.1, -0.2, 0.3]), p);
+    }
+}
+
+/// The predictor and the piecewise-constant law match their equations: on a held pose under a
+/// constant d the loop settles to the fixed point the equations give, σ̂ = β d with
+/// β = a_s Ts/(e^{a_s Ts} − 1), ẽ = −Ts d, u_ad = −σ̂ and e = (1 − β) d/κ (the paper law's d/κ
+/// times 1 − β).
+#[test]
+fn l1_sigma_hat_settles_to_the_disturbance() {
+    let m = model();
+    let mut law = l1();
+    let run = fly(&mut law, &m, &hold, &|_| D, [0.0; 3], None, 15.0, &mut |_, _, _| {});
+    let beta = law.params().settled_ratio(TS);
+    let k = Gains::PAPER.as_array();
+    let e = run.e.last().unwrap();
+    for i in 0..3 {
+        let s = law.sigma_hat()[i];
+        eprintln!(
+            "joint {i}: sigma_hat {s:e} vs beta d {:e} (beta {beta}); u_ad {:e}; e {:e} vs (1-beta) d/kappa {:e}; paper d/kappa {:e}",
+            beta * D[i],
+            law.u_ad()[i],
+            e[i],
+            (1.0 - beta) * D[i] / k[i],
+            D[i] / k[i]
+        );
+        assert!(rel(s, beta * D[i]) < 1e-9, "joint {i}: {s} vs {}", beta * D[i]);
+        assert!(rel(law.prediction_error()[i], -TS * D[i]) < 1e-9);
+        assert!(rel(law.u_ad()[i], -s) < 1e-9);
+        assert!(rel(e[i], (1.0 - beta) * D[i] / k[i]) < 1e-6, "joint {i}: {}", e[i]);
+    }
+}
+
+/// max |e_a,i − e_b,i| over t ∈ [t0, t1] of two runs of the same length: the error a disturbance
+/// adds to a law's own tracking error (the ZOH error of the moving trajectory, Ts θ̈_d/(2κ) ≈
+/// 3·10⁻⁴ rad on the shoulder, is in both).
+fn max_abs_diff(a: &Run, b: &Run, t0: f64, t1: f64) -> [f64; 3] {
+    let mut m = [0.0f64; 3];
+    for k in 0..a.t.len() {
+        if a.t[k] >= t0 && a.t[k] <= t1 {
+            for i in 0..3 {
+                m[i] = m[i].max((a.e[k][i] - b.e[k][i]).abs());
+            }
+        }
+    }
+    m
+}
+
+/// Under a step disturbance d (at t = 1 s) along the moving trajectory the paper law settles at
+/// e = d/κ above its own tracking error (Lemma 1's loop plus d), while L1 keeps the added error
+/// within a small fraction of it: its transient peak is near the filtered bound |d|/ω_f and its
+/// steady state near (1 − β)|d|/κ, and σ̂ tracks d. The integral term also removes the steady
+/// state, more slowly (its double pole at −κ/2).
+#[test]
+fn l1_and_integral_reject_a_step_disturbance_the_paper_law_does_not() {
+    let m = model();
+    let k = Gains::PAPER.as_array();
+    let mut p = paper();
+    let rp = fly(&mut p, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let mut p = paper();
+    let rp0 = fly(&mut p, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let mut a = l1();
+    let mut sigma_err = [0.0f64; 3];
+    let ra = fly(&mut a, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |law, t, _| {
+        if t >= 2.0 {
+            for i in 0..3 {
+                sigma_err[i] = sigma_err[i].max((law.sigma_hat()[i] - D[i]).abs());
+            }
+        }
+    });
+    let mut a = l1();
+    let ra0 = fly(&mut a, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let mut z = integral();
+    let ri = fly(&mut z, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let mut z = integral();
+    let ri0 = fly(&mut z, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let wf = a.params().omega_f();
+    let beta = a.params().settled_ratio(TS);
+    let (ss0, ss1) = (25.0, 30.0);
+    let own = [rp0.max_abs_e(ss0, ss1), ra0.max_abs_e(ss0, ss1), ri0.max_abs_e(ss0, ss1)];
+    let abs_ss = [rp.max_abs_e(ss0, ss1), ra.max_abs_e(ss0, ss1), ri.max_abs_e(ss0, ss1)];
+    let paper_ss = max_abs_diff(&rp, &rp0, ss0, ss1);
+    let l1_peak = max_abs_diff(&ra, &ra0, 1.0, ss1);
+    let l1_ss = max_abs_diff(&ra, &ra0, ss0, ss1);
+    let int_peak = max_abs_diff(&ri, &ri0, 1.0, ss1);
+    let int_ss = max_abs_diff(&ri, &ri0, ss0, ss1);
+    for i in 0..3 {
+        let dk = D[i].abs() / k[i];
+        eprintln!(
+            "joint {i}: d/kappa {dk:.3e} | added by d, t in [25, 30] s: paper {:.3e}, L1 {:.3e} ((1-beta) d/kappa {:.3e}), integral {:.3e} | peak after the step: L1 {:.3e} (d/omega_f {:.3e}), integral {:.3e} | max |e| in [25, 30] s without d: paper {:.2e} L1 {:.2e} integral {:.2e}; with d: paper {:.2e} L1 {:.2e} integral {:.2e} | max |sigma_hat - d| after 2 s {:.2e}",
+            paper_ss[i],
+            l1_ss[i],
+            (1.0 - beta) * dk,
+            int_ss[i],
+            l1_peak[i],
+            D[i].abs() / wf,
+            int_peak[i],
+            own[0][i],
+            own[1][i],
+            own[2][i],
+            abs_ss[0][i],
+            abs_ss[1][i],
+            abs_ss[2][i],
+            sigma_err[i]
+        );
+        // The paper law: d adds d/κ.
+        assert!(rel(paper_ss[i], dk) < 0.05, "joint {i}: {} vs {dk}", paper_ss[i]);
+        // L1: transient bounded near |d|/ω_f, steady state a few percent of d/κ.
+        assert!(l1_peak[i] < 1.5 * D[i].abs() / wf, "joint {i}: {}", l1_peak[i]);
+        assert!(l1_ss[i] < 0.05 * dk, "joint {i}: {} vs {dk}", l1_ss[i]);
+        assert!(sigma_err[i] < 0.05 * D[i].abs(), "joint {i}: {}", sigma_err[i]);
+        // The integral term: the steady-state error removed too, its peak below d/κ.
+        assert!(int_ss[i] < 0.05 * dk, "joint {i}: {} vs {dk}", int_ss[i]);
+        assert!(int_peak[i] < dk, "joint {i}: {} vs {dk}", int_peak[i]);
+    }
+}
