@@ -139,3 +139,37 @@ pub(crate) fn clip_toward_limit(base: f64, offset: f64, coef: f64, x: f64, limit
         x
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The clock: first reading, steps, and times that do not advance.
+    #[test]
+    fn clock_classifies_the_readings() {
+        let mut c = Clock::new();
+        assert_eq!(c.tick(f64::NAN), Tick::Hold);
+        assert_eq!(c.tick(1.0), Tick::First);
+        assert_eq!(c.tick(1.0), Tick::Hold);
+        assert_eq!(c.tick(0.5), Tick::Hold);
+        assert_eq!(c.tick(f64::INFINITY), Tick::Hold);
+        assert_eq!(c.tick(1.25), Tick::Step(0.25));
+    }
+
+    /// Clipping brings a total back inside ±limit, never pushes it out or further out.
+    #[test]
+    fn clip_never_pushes_out() {
+        // Inside, pushed out: clipped to the limit.
+        assert_eq!(clip_toward_limit(8.0, 0.0, 2.0, 3.0, 10.0), 1.0);
+        assert_eq!(clip_toward_limit(-8.0, 0.0, -2.0, 3.0, 10.0), 1.0);
+        // Inside, staying inside: untouched.
+        assert_eq!(clip_toward_limit(8.0, 0.0, 2.0, 0.5, 10.0), 0.5);
+        // Outside already: may come back, may not go further.
+        assert_eq!(clip_toward_limit(12.0, 0.0, 2.0, -3.0, 10.0), -3.0);
+        assert_eq!(clip_toward_limit(12.0, 0.0, 2.0, 1.0, 10.0), 0.0);
+        // With an offset from the other joint's augmentation.
+        assert_eq!(clip_toward_limit(8.0, 1.0, 2.0, 3.0, 10.0), 0.5);
+        // Unlimited.
+        assert_eq!(clip_toward_limit(8.0, 0.0, 2.0, 1e6, f64::INFINITY), 1e6);
+    }
+}

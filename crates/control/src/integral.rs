@@ -310,3 +310,56 @@ impl ControlLaw for IntegralAugmented {
         IntegralAugmented::command(self, readings, theta_d, theta_d_dot)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// check() accepts the defaults, a zero slack threshold and +∞ motor limits, and refuses zero,
+    /// negative, NaN and infinite gains, authority and knee, negative or non-finite thresholds and
+    /// zero, negative or NaN motor limits, each with a one-line message.
+    #[test]
+    fn params_refuse_bad_values() {
+        let d = IntegralParams::default();
+        assert_eq!(d.check(), Ok(()));
+        let ok = IntegralParams {
+            slack_tension: 0.0,
+            motor_limits: Some([30.0, f64::INFINITY, 300.0]),
+            ..d
+        };
+        assert_eq!(ok.check(), Ok(()));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            for (p, name) in [
+                (IntegralParams { ki_ratio: bad, ..d }, "ki_ratio"),
+                (IntegralParams { authority: bad, ..d }, "authority"),
+                (IntegralParams { e_s: bad, ..d }, "e_s"),
+            ] {
+                let err = p.check().unwrap_err();
+                assert!(matches!(err, IntegralError::NotPositive { name: n, .. } if n == name), "{err}");
+                assert!(!err.to_string().contains('\n') && err.to_string().contains(name));
+            }
+        }
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let p = IntegralParams { slack_tension: bad, ..d };
+            assert!(matches!(p.check(), Err(IntegralError::BadSlackTension { .. })));
+        }
+        for bad in [0.0, -1.0, f64::NAN] {
+            let p = IntegralParams {
+                motor_limits: Some([bad, 300.0, 300.0]),
+                ..d
+            };
+            let err = p.check().unwrap_err();
+            assert!(matches!(err, IntegralError::BadMotorLimit { motor: "omega_0", .. }), "{err}");
+        }
+    }
+
+    /// φ is odd, ≈ e near 0 and bounded by e_s.
+    #[test]
+    fn phi_is_bounded_and_linear_near_zero() {
+        let p = IntegralParams::default();
+        assert!((p.phi(1e-6) - 1e-6).abs() < 1e-9);
+        assert_eq!(p.phi(-0.3), -p.phi(0.3));
+        assert!(p.phi(1e3) < p.e_s && p.phi(1e3) > 0.99 * p.e_s);
+        assert!(p.phi(f64::NAN).is_nan());
+    }
+}

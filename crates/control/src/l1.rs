@@ -317,3 +317,57 @@ impl ControlLaw for L1Augmented {
         L1Augmented::command(self, readings, theta_d, theta_d_dot)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// check() accepts the defaults and +∞ motor limits, and refuses zero, negative, NaN and
+    /// infinite a_s and cutoff and zero, negative and NaN motor limits, each with a one-line message.
+    #[test]
+    fn params_refuse_bad_values() {
+        assert_eq!(L1Params::default().check(), Ok(()));
+        let unlimited = L1Params {
+            motor_limits: Some([f64::INFINITY, 300.0, 300.0]),
+            ..L1Params::default()
+        };
+        assert_eq!(unlimited.check(), Ok(()));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for (p, name) in [
+                (L1Params { a_s: bad, ..L1Params::default() }, "a_s"),
+                (L1Params { cutoff_hz: bad, ..L1Params::default() }, "cutoff_hz"),
+            ] {
+                let err = p.check().unwrap_err();
+                assert!(matches!(err, L1Error::NotPositive { name: n, .. } if n == name), "{err}");
+                assert!(!err.to_string().contains('\n'));
+                assert!(err.to_string().contains(name));
+            }
+        }
+        for bad in [0.0, -1.0, f64::NAN, f64::NEG_INFINITY] {
+            let p = L1Params {
+                motor_limits: Some([30.0, 300.0, bad]),
+                ..L1Params::default()
+            };
+            let err = p.check().unwrap_err();
+            assert!(matches!(err, L1Error::BadMotorLimit { motor: "omega_B", .. }), "{err}");
+        }
+        assert_eq!(
+            L1Params { a_s: -2.0, ..L1Params::default() }.check().unwrap_err().to_string(),
+            "L1 parameter a_s = -2 is not a finite number > 0"
+        );
+    }
+
+    /// β = a_s Ts/(e^{a_s Ts} − 1): 1 − a_s Ts/2 to first order, → 1 as Ts → 0.
+    #[test]
+    fn settled_ratio_is_the_fixed_point_of_the_law() {
+        let p = L1Params::default();
+        let ts = 1.0 / 400.0;
+        let b = p.settled_ratio(ts);
+        assert!((b - (1.0 - p.a_s * ts / 2.0)).abs() < (p.a_s * ts).powi(2));
+        // The law's fixed point: ẽ = −Ts σ after a step of σ, σ̂ = Φ⁻¹ e^{A_s Ts} Ts σ.
+        let x = -p.a_s * ts;
+        let phi = -x.exp_m1() / p.a_s;
+        assert!((x.exp() * ts / phi - b).abs() < 1e-15);
+        assert!((p.settled_ratio(1e-9) - 1.0).abs() < 1e-8);
+    }
+}

@@ -357,3 +357,241 @@ fn l1_and_integral_reject_a_step_disturbance_the_paper_law_does_not() {
         assert!(int_peak[i] < dk, "joint {i}: {} vs {dk}", int_peak[i]);
     }
 }
+
+/// With motor limits the L1 augmentation never pushes a command beyond them: along the moving
+/// trajectory a waist disturbance d0 = −0.1 rad/s needs |ω_0c| up to 18 rad/s, the limit is
+/// 15 rad/s (the plant's too), over 14 s (two waist-rate peaks). Every command stays within
+/// max(ω̄, |paper part|) (the paper part alone exceeds ω̄ when the saturated plant lets the error
+/// grow), the limit is reached, and σ̂ keeps estimating d while clipped (adaptation is not
+/// frozen).
+#[test]
+fn l1_augmentation_stays_within_motor_limits() {
+    let m = model();
+    let ctl = paper();
+    let lim = [15.0, f64::INFINITY, 300.0];
+    let d = |_t: f64| [-0.1, 0.0, 0.0];
+    let mut free = l1();
+    let rf = fly(&mut free, &m, &moving, &d, [0.0; 3], None, 14.0, &mut |_, _, _| {});
+    let free_max = rf.omega_c.iter().map(|w| w[0].abs()).fold(0.0, f64::max);
+    let params = L1Params {
+        motor_limits: Some(lim),
+        ..L1Params::default()
+    };
+    let mut law = L1Augmented::new(ctl, params).unwrap();
+    let mut sigma0 = Vec::new();
+    let rl = fly(&mut law, &m, &moving, &d, [0.0; 3], Some(lim), 14.0, &mut |law, _, _| {
+        sigma0.push(law.sigma_hat()[0]);
+    });
+    let (mut at_limit, mut worst_excess, mut paper_out) = (0usize, f64::NEG_INFINITY, 0usize);
+    let (mut sigma_err_clipped, mut clipped) = (0.0f64, 0usize);
+    for k in 0..rl.t.len() {
+        let (td, tdd) = moving(rl.t[k]);
+        let p = ctl.command(&rl.theta[k], &td, &tdd);
+        for j in 0..3 {
+            let w = rl.omega_c[k][j];
+            worst_excess = worst_excess.max(w.abs() - lim[j].max(p.omega_c[j].abs()));
+        }
+        paper_out += (p.omega_c[0].abs() > lim[0]) as usize;
+        if (rl.omega_c[k][0].abs() - lim[0]).abs() < 1e-9 {
+            at_limit += 1;
+            if rl.t[k] > 0.2 {
+                clipped += 1;
+                sigma_err_clipped = sigma_err_clipped.max((sigma0[k] + 0.1).abs());
+            }
+        }
+    }
+    let limited_max = rl.omega_c.iter().map(|w| w[0].abs()).fold(0.0, f64::max);
+    let e_max = rl.max_abs_e(2.0, 14.0);
+    eprintln!("waist: max |omega_0c| unlimited {free_max:.3} rad/s, limited {limited_max:.3} rad/s (limit {}); {at_limit} ticks at the limit, {paper_out} with the paper part alone beyond it; worst excess {worst_excess:e}; max |sigma_hat - d| while clipped {sigma_err_clipped:.2e} over {clipped} ticks; max |e0| after 2 s {:.3e} rad (paper d/kappa {:.3e})", lim[0], e_max[0], 0.1 / Gains::PAPER.kappa0);
+    assert!(free_max > 17.0, "{free_max}");
+    assert!(worst_excess <= 1e-9, "{worst_excess}");
+    assert!(at_limit > 100, "{at_limit}");
+    assert!(clipped > 100 && sigma_err_clipped < 0.05 * 0.1, "{clipped} {sigma_err_clipped}");
+}
+
+/// Overshoot after saturation: a 10° waist error with the waist motor limited to 2 rad/s (0.04
+/// rad/s at the joint) and d0 = 0.01 rad/s keeps the command saturated for seconds. With the
+/// limits the integrator is frozen while saturated (conditional integration); without them (the
+/// law unaware of the limit) it charges. The overshoot past 0 is the measure.
+#[test]
+fn integral_anti_windup_bounds_the_overshoot_after_saturation() {
+    let m = model();
+    let lim = [2.0, 300.0, 300.0];
+    let d = |_t: f64| [0.01, 0.0, 0.0];
+    let e0 = [10f64.to_radians(), 0.0, 0.0];
+    let overshoot = |r: &Run| r.e.iter().map(|e| -e[0]).fold(0.0, f64::max);
+    let mut frozen_ticks = 0usize;
+    let mut aw = IntegralAugmented::new(
+        paper(),
+        IntegralParams {
+            motor_limits: Some(lim),
+            ..IntegralParams::default()
+        },
+    )
+    .unwrap();
+    let ra = fly(&mut aw, &m, &hold, &d, e0, Some(lim), 40.0, &mut |law, _, _| {
+        frozen_ticks += law.frozen()[0] as usize;
+    });
+    let mut wu = integral();
+    let mut z_max_wu = 0.0f64;
+    let rw = fly(&mut wu, &m, &hold, &d, e0, Some(lim), 40.0, &mut |law, _, _| {
+        z_max_wu = z_max_wu.max(law.z()[0]);
+    });
+    let mut p = paper();
+    let rp = fly(&mut p, &m, &hold, &d, e0, Some(lim), 40.0, &mut |_, _, _| {});
+    let saturated = ra.omega_c.iter().filter(|w| w[0].abs() >= lim[0]).count();
+    let (oa, ow, op) = (overshoot(&ra), overshoot(&rw), overshoot(&rp));
+    let end = [ra.max_abs_e(35.0, 40.0)[0], rw.max_abs_e(35.0, 40.0)[0], rp.max_abs_e(35.0, 40.0)[0]];
+    eprintln!(
+        "waist: saturated {:.2} s, integrator frozen {:.2} s; overshoot with anti-windup {:.4} deg, without {:.4} deg, paper law {:.4} deg; |e0| at 35-40 s: {:.2e} / {:.2e} / {:.2e} rad (d/kappa {:.2e}); z max without anti-windup {z_max_wu:.4}",
+        saturated as f64 * TS,
+        frozen_ticks as f64 * TS,
+        oa.to_degrees(),
+        ow.to_degrees(),
+        op.to_degrees(),
+        end[0],
+        end[1],
+        end[2],
+        0.01 / Gains::PAPER.kappa0
+    );
+    assert!(saturated as f64 * TS > 2.0);
+    assert!(frozen_ticks as f64 * TS > 2.0);
+    assert!(oa < 0.5 * ow, "{oa} vs {ow}");
+    assert!(oa < 0.1 * e0[0], "{oa}");
+    // Both still remove the steady-state error.
+    assert!(end[0] < 1e-4 && end[1] < 1e-4, "{end:?}");
+}
+
+/// Readings at a fixed pose with a constant error, each 1/400 s apart.
+fn readings_at(k: usize, theta: [f64; 3], tension: [f64; 2]) -> Readings {
+    Readings {
+        t: k as f64 * TS,
+        theta,
+        omega: [0.0; 3],
+        tension,
+    }
+}
+
+/// A slack tension reading freezes the integrators of the joints the cable drives (A: shoulder
+/// and elbow; B: elbow), a taut or missing (NaN) one freezes nothing.
+#[test]
+fn integral_freezes_on_a_slack_cable() {
+    let (td, tdd) = hold(0.0);
+    let th = [td[0] + 0.005, td[1] + 0.005, td[2] + 0.005];
+    let cases: [([f64; 2], [bool; 3]); 5] = [
+        ([100.0, 100.0], [false; 3]),
+        ([f64::NAN, f64::NAN], [false; 3]),
+        ([1.0, 100.0], [false, true, true]),
+        ([100.0, 1.0], [false, false, true]),
+        ([-3.0, f64::NAN], [false, true, true]),
+    ];
+    for (tension, frozen) in cases {
+        let mut law = integral();
+        for k in 0..400 {
+            law.command(&readings_at(k, th, tension), &td, &tdd);
+        }
+        let z = law.z();
+        eprintln!("tension {tension:?}: z {z:?}, frozen {:?}", law.frozen());
+        assert_eq!(law.frozen(), frozen, "{tension:?}");
+        let phi = law.params().phi(0.005);
+        for i in 0..3 {
+            // 399 steps of Ts φ(e) when integrating, none when frozen.
+            let expect = if frozen[i] { 0.0 } else { 399.0 * TS * phi };
+            assert!((z[i] - expect).abs() < 1e-12, "{tension:?} joint {i}: {} vs {expect}", z[i]);
+        }
+    }
+}
+
+/// Timing: the first reading initialises (the paper's command), a repeated, earlier or NaN time
+/// holds every state (σ̂, ẽ, z) and re-evaluates the command only; the next advancing reading
+/// adapts over the time since the last accepted one.
+#[test]
+fn first_reading_and_repeated_times_hold_the_states() {
+    let (td, tdd) = hold(0.0);
+    let th = [td[0] + 0.01, td[1], td[2] - 0.01];
+    let mut a = l1();
+    let mut b = integral();
+    // A NaN time before any reading initialises nothing: the paper's command.
+    let mut r = readings_at(0, th, [f64::NAN; 2]);
+    r.t = f64::NAN;
+    let p = paper().command(&th, &td, &tdd);
+    assert_eq!(a.command(&r, &td, &tdd), p);
+    assert_eq!(b.command(&r, &td, &tdd), p);
+    for k in 0..40 {
+        a.command(&readings_at(k, th, [f64::NAN; 2]), &td, &tdd);
+        b.command(&readings_at(k, th, [f64::NAN; 2]), &td, &tdd);
+    }
+    let (s, et, ua, z) = (a.sigma_hat(), a.prediction_error(), a.u_ad(), b.z());
+    assert!(s[0] != 0.0 && z[0] != 0.0);
+    let out_a = a.command(&readings_at(39, th, [f64::NAN; 2]), &td, &tdd);
+    let out_b = b.command(&readings_at(39, th, [f64::NAN; 2]), &td, &tdd);
+    for t in [39.0 * TS, 10.0 * TS, f64::NAN, f64::INFINITY] {
+        let mut r = readings_at(0, th, [f64::NAN; 2]);
+        r.t = t;
+        assert_eq!(a.command(&r, &td, &tdd), out_a, "t = {t}");
+        assert_eq!(b.command(&r, &td, &tdd), out_b, "t = {t}");
+        assert_eq!((a.sigma_hat(), a.prediction_error(), a.u_ad(), b.z()), (s, et, ua, z));
+    }
+    // A non-finite θ holds the states too.
+    let bad = readings_at(40, [f64::NAN, th[1], th[2]], [f64::NAN; 2]);
+    a.command(&bad, &td, &tdd);
+    b.command(&bad, &td, &tdd);
+    assert_eq!((a.sigma_hat(), a.prediction_error(), b.z()), (s, et, z));
+    // The next reading integrates once, over Ts.
+    b.command(&readings_at(40, th, [f64::NAN; 2]), &td, &tdd);
+    let phi = b.params().phi(0.01);
+    assert!((b.z()[0] - z[0] - TS * phi).abs() < 1e-15);
+    a.command(&readings_at(40, th, [f64::NAN; 2]), &td, &tdd);
+    assert!(a.sigma_hat().iter().all(|x| x.is_finite()));
+}
+
+/// The constructors refuse what check() refuses.
+#[test]
+fn constructors_refuse_bad_parameters() {
+    let p = L1Params {
+        cutoff_hz: -1.0,
+        ..L1Params::default()
+    };
+    assert_eq!(L1Augmented::new(paper(), p).unwrap_err(), p.check().unwrap_err());
+    let q = IntegralParams {
+        motor_limits: Some([30.0, 0.0, 300.0]),
+        ..IntegralParams::default()
+    };
+    let err = IntegralAugmented::new(paper(), q).unwrap_err();
+    assert_eq!(err, q.check().unwrap_err());
+    assert_eq!(err.to_string(), "integral motor limit omega_A = 0 rad/s is not a number > 0");
+}
+
+/// The integral term: κ_I = r κ², ≈ κ_I z near 0, bounded by ū; under a long constant error z
+/// stops at ±2 z̄ (v at 96 % of ū) instead of winding up without end.
+#[test]
+fn integral_term_is_bounded_and_its_state_clamped() {
+    let p = IntegralParams::default();
+    let mut law = integral();
+    let ki = law.kappa_i();
+    let k = Gains::PAPER.as_array();
+    for i in 0..3 {
+        assert!((ki[i] - 0.25 * k[i] * k[i]).abs() < 1e-15);
+    }
+    let (td, _) = hold(0.0);
+    let th = [td[0] + 0.2, td[1] + 0.2, td[2] - 0.2];
+    let r = |k: usize| readings_at(k, th, [f64::NAN; 2]);
+    law.command(&r(0), &td, &[0.0; 3]);
+    law.command(&r(1), &td, &[0.0; 3]);
+    // One step: z = Ts φ(e), v ≈ κ_I z.
+    for i in 0..3 {
+        let z = law.z()[i];
+        assert!((z - TS * p.phi(th[i] - td[i])).abs() < 1e-15);
+        assert!((law.integral_term()[i] - ki[i] * z).abs() < 1e-6 * (ki[i] * z).abs());
+    }
+    for k in 2..40_000 {
+        law.command(&r(k), &td, &[0.0; 3]);
+    }
+    for i in 0..3 {
+        let zmax = 2.0 * p.authority / ki[i];
+        let s = (th[i] - td[i]).signum();
+        assert!((law.z()[i] - s * zmax).abs() < 1e-12, "joint {i}: {} vs {zmax}", law.z()[i]);
+        let v = law.integral_term()[i].abs();
+        assert!(v < p.authority && v > 0.96 * p.authority, "joint {i}: {v}");
+    }
+}
