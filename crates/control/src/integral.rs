@@ -3,11 +3,11 @@
 //!
 //! # The law
 //!
+//! ```text
 //! u_i = θ̇_di − κ_i e_i − v_i(z_i),   ω_c = M(θ) u   (M: the paper's motor map, Eq. 23, 24, 27),
-//!
 //! v_i(z) = κ_Ii ψ_i(z) = ū tanh(κ_Ii z / ū),   ψ_i(z) = z̄_i tanh(z / z̄_i),   z̄_i = ū / κ_Ii,
-//!
 //! ż_i = φ(e_i) = e_i / (1 + |e_i| / e_s),
+//! ```
 //!
 //! with κ_Ii = r κ_i² (r = `ki_ratio`). Near the origin v_i ≈ κ_Ii z_i and φ(e) ≈ e, so on the
 //! ideal loop ė = −K e + σ (σ the lumped joint-rate disturbance of Assumptions 4–5) each joint is
@@ -331,17 +331,32 @@ mod tests {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             for (p, name) in [
                 (IntegralParams { ki_ratio: bad, ..d }, "ki_ratio"),
-                (IntegralParams { authority: bad, ..d }, "authority"),
+                (
+                    IntegralParams {
+                        authority: bad,
+                        ..d
+                    },
+                    "authority",
+                ),
                 (IntegralParams { e_s: bad, ..d }, "e_s"),
             ] {
                 let err = p.check().unwrap_err();
-                assert!(matches!(err, IntegralError::NotPositive { name: n, .. } if n == name), "{err}");
+                assert!(
+                    matches!(err, IntegralError::NotPositive { name: n, .. } if n == name),
+                    "{err}"
+                );
                 assert!(!err.to_string().contains('\n') && err.to_string().contains(name));
             }
         }
         for bad in [-1.0, f64::NAN, f64::INFINITY] {
-            let p = IntegralParams { slack_tension: bad, ..d };
-            assert!(matches!(p.check(), Err(IntegralError::BadSlackTension { .. })));
+            let p = IntegralParams {
+                slack_tension: bad,
+                ..d
+            };
+            assert!(matches!(
+                p.check(),
+                Err(IntegralError::BadSlackTension { .. })
+            ));
         }
         for bad in [0.0, -1.0, f64::NAN] {
             let p = IntegralParams {
@@ -349,7 +364,16 @@ mod tests {
                 ..d
             };
             let err = p.check().unwrap_err();
-            assert!(matches!(err, IntegralError::BadMotorLimit { motor: "omega_0", .. }), "{err}");
+            assert!(
+                matches!(
+                    err,
+                    IntegralError::BadMotorLimit {
+                        motor: "omega_0",
+                        ..
+                    }
+                ),
+                "{err}"
+            );
         }
     }
 

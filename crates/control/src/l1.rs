@@ -10,22 +10,30 @@
 //! σ := θ̇ − u collects the motor speed errors δ and the model mismatch ε of Eq. (33a)–(33c), so
 //! ė = −K e + σ. The augmented law adds u_ad to u before the motor map:
 //!
+//! ```text
 //! u_i = θ̇_di − κ_i e_i + u_ad,i,   ω_c = M(θ) u,   so   ė = −K e + u_ad + σ.
+//! ```
 //!
 //! # State predictor
 //!
+//! ```text
 //! ê̇ = −K e + u_ad + σ̂ + A_s (ê − e),   A_s = −a_s I (Hurwitz),
+//! ```
 //!
 //! so the prediction error ẽ := ê − e obeys ẽ̇ = A_s ẽ + σ̂ − σ. (With A_s = −K this is the
 //! predictor ê̇ = −K ê + u_ad + σ̂.) The law stores θ̂ := ê + θ_d, so ẽ = θ̂ − θ needs no θ_d
 //! history. Between two readings (period Ts, commands held) it propagates the ideal-model part by
 //! the exact integral of the held command and ẽ by the exact solution of ẽ̇ = A_s ẽ + σ̂:
 //!
+//! ```text
 //! θ̂[k+1] = θ[k] + Ts u[k] + e^{A_s Ts} (θ̂[k] − θ[k]) + Φ(Ts) σ̂[k].
+//! ```
 //!
 //! # Adaptation (piecewise constant, at the control rate)
 //!
+//! ```text
 //! σ̂[k] = −Φ(Ts)⁻¹ e^{A_s Ts} ẽ[k],   Φ(Ts) = A_s⁻¹ (e^{A_s Ts} − I) = (1 − e^{−a_s Ts}) / a_s,
+//! ```
 //!
 //! the value that would bring ẽ back to 0 at the next reading if σ were 0. For a constant σ it
 //! settles after one period to σ̂ = β σ with β = a_s Ts / (e^{a_s Ts} − 1) = 1 − a_s Ts / 2 + …
@@ -33,10 +41,17 @@
 //!
 //! # Filter
 //!
-//! u_ad = −C(s) σ̂,   C(s) = ω_f / (s + ω_f),   ω_f = 2π `cutoff_hz`,
+//! ```text
+//! u_ad = −C(s) σ̂,   C(s) = ω_f / (s + ω_f),   ω_f = 2π·cutoff_hz,
+//! ```
 //!
-//! discretized exactly for the held σ̂: x_f[k+1] = x_f[k] + (1 − e^{−ω_f Ts}) (σ̂[k] − x_f[k]),
-//! u_ad = −x_f. Disturbances well inside ω_f are cancelled; the residual is
+//! discretized exactly for the held σ̂:
+//!
+//! ```text
+//! x_f[k+1] = x_f[k] + (1 − e^{−ω_f Ts}) (σ̂[k] − x_f[k]),   u_ad = −x_f.
+//! ```
+//!
+//! Disturbances well inside ω_f are cancelled; the residual is
 //! (1 − C(s)) σ / (s + κ) per joint.
 //!
 //! # Timing
@@ -334,11 +349,26 @@ mod tests {
         assert_eq!(unlimited.check(), Ok(()));
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             for (p, name) in [
-                (L1Params { a_s: bad, ..L1Params::default() }, "a_s"),
-                (L1Params { cutoff_hz: bad, ..L1Params::default() }, "cutoff_hz"),
+                (
+                    L1Params {
+                        a_s: bad,
+                        ..L1Params::default()
+                    },
+                    "a_s",
+                ),
+                (
+                    L1Params {
+                        cutoff_hz: bad,
+                        ..L1Params::default()
+                    },
+                    "cutoff_hz",
+                ),
             ] {
                 let err = p.check().unwrap_err();
-                assert!(matches!(err, L1Error::NotPositive { name: n, .. } if n == name), "{err}");
+                assert!(
+                    matches!(err, L1Error::NotPositive { name: n, .. } if n == name),
+                    "{err}"
+                );
                 assert!(!err.to_string().contains('\n'));
                 assert!(err.to_string().contains(name));
             }
@@ -349,10 +379,25 @@ mod tests {
                 ..L1Params::default()
             };
             let err = p.check().unwrap_err();
-            assert!(matches!(err, L1Error::BadMotorLimit { motor: "omega_B", .. }), "{err}");
+            assert!(
+                matches!(
+                    err,
+                    L1Error::BadMotorLimit {
+                        motor: "omega_B",
+                        ..
+                    }
+                ),
+                "{err}"
+            );
         }
         assert_eq!(
-            L1Params { a_s: -2.0, ..L1Params::default() }.check().unwrap_err().to_string(),
+            L1Params {
+                a_s: -2.0,
+                ..L1Params::default()
+            }
+            .check()
+            .unwrap_err()
+            .to_string(),
             "L1 parameter a_s = -2 is not a finite number > 0"
         );
     }

@@ -112,7 +112,9 @@ fn fly<L: ControlLaw>(
             let dd = d(tt);
             [r[0] + dd[0], r[1] + dd[1], r[2] + dd[2]]
         };
-        let add = |x: &[f64; 3], v: &[f64; 3], s: f64| [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]];
+        let add = |x: &[f64; 3], v: &[f64; 3], s: f64| {
+            [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]]
+        };
         let mut tt = t;
         for _ in 0..SUBSTEPS {
             let k1 = f(tt, &th);
@@ -184,7 +186,8 @@ fn l1_commands_equal_the_paper_law_without_disturbance() {
         assert_eq!((a.config_a, a.config_b), (p.config_a, p.config_b));
         assert_eq!(a.e, p.e);
         for j in 0..3 {
-            worst_rel = worst_rel.max((a.omega_c[j] - p.omega_c[j]).abs() / p.omega_c[j].abs().max(1e-3));
+            worst_rel =
+                worst_rel.max((a.omega_c[j] - p.omega_c[j]).abs() / p.omega_c[j].abs().max(1e-3));
             worst_sigma = worst_sigma.max(law.sigma_hat()[j].abs());
         }
         let rate = m.joint_rates(&th, &a.omega_c);
@@ -197,7 +200,10 @@ fn l1_commands_equal_the_paper_law_without_disturbance() {
         (ca, cb) = (na, nb);
     }
     eprintln!("ideal plant: worst relative command difference {worst_rel:e}, worst |sigma_hat| {worst_sigma:e} rad/s, switches A {switches_a} B {switches_b}");
-    assert!(switches_a >= 2 && switches_b >= 2, "{switches_a} {switches_b}");
+    assert!(
+        switches_a >= 2 && switches_b >= 2,
+        "{switches_a} {switches_b}"
+    );
     assert!(worst_rel < 1e-10, "{worst_rel:e}");
     assert!(worst_sigma < 1e-10, "{worst_sigma:e}");
 }
@@ -207,7 +213,10 @@ fn l1_commands_equal_the_paper_law_without_disturbance() {
 #[test]
 fn l1_and_integral_are_the_paper_law_bit_for_bit_at_rest() {
     let sheave = SheaveModel::new(&geometry(), PulleyRadii::uniform(0.02)).unwrap();
-    for ctl in [paper(), Controller::with_sheaves(model(), sheave, Gains::PAPER)] {
+    for ctl in [
+        paper(),
+        Controller::with_sheaves(model(), sheave, Gains::PAPER),
+    ] {
         let mut a = L1Augmented::new(ctl, L1Params::default()).unwrap();
         let mut b = IntegralAugmented::new(ctl, IntegralParams::default()).unwrap();
         assert_eq!(ControlLaw::gains(&a), Some(Gains::PAPER));
@@ -253,7 +262,16 @@ fn l1_and_integral_are_the_paper_law_bit_for_bit_at_rest() {
 fn l1_sigma_hat_settles_to_the_disturbance() {
     let m = model();
     let mut law = l1();
-    let run = fly(&mut law, &m, &hold, &|_| D, [0.0; 3], None, 15.0, &mut |_, _, _| {});
+    let run = fly(
+        &mut law,
+        &m,
+        &hold,
+        &|_| D,
+        [0.0; 3],
+        None,
+        15.0,
+        &mut |_, _, _| {},
+    );
     let beta = law.params().settled_ratio(TS);
     let k = Gains::PAPER.as_array();
     let e = run.e.last().unwrap();
@@ -267,10 +285,18 @@ fn l1_sigma_hat_settles_to_the_disturbance() {
             (1.0 - beta) * D[i] / k[i],
             D[i] / k[i]
         );
-        assert!(rel(s, beta * D[i]) < 1e-9, "joint {i}: {s} vs {}", beta * D[i]);
+        assert!(
+            rel(s, beta * D[i]) < 1e-9,
+            "joint {i}: {s} vs {}",
+            beta * D[i]
+        );
         assert!(rel(law.prediction_error()[i], -TS * D[i]) < 1e-9);
         assert!(rel(law.u_ad()[i], -s) < 1e-9);
-        assert!(rel(e[i], (1.0 - beta) * D[i] / k[i]) < 1e-6, "joint {i}: {}", e[i]);
+        assert!(
+            rel(e[i], (1.0 - beta) * D[i] / k[i]) < 1e-6,
+            "joint {i}: {}",
+            e[i]
+        );
     }
 }
 
@@ -299,29 +325,91 @@ fn l1_and_integral_reject_a_step_disturbance_the_paper_law_does_not() {
     let m = model();
     let k = Gains::PAPER.as_array();
     let mut p = paper();
-    let rp = fly(&mut p, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let rp = fly(
+        &mut p,
+        &m,
+        &moving,
+        &step_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |_, _, _| {},
+    );
     let mut p = paper();
-    let rp0 = fly(&mut p, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let rp0 = fly(
+        &mut p,
+        &m,
+        &moving,
+        &no_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |_, _, _| {},
+    );
     let mut a = l1();
     let mut sigma_err = [0.0f64; 3];
-    let ra = fly(&mut a, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |law, t, _| {
-        if t >= 2.0 {
-            for i in 0..3 {
-                sigma_err[i] = sigma_err[i].max((law.sigma_hat()[i] - D[i]).abs());
+    let ra = fly(
+        &mut a,
+        &m,
+        &moving,
+        &step_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |law, t, _| {
+            if t >= 2.0 {
+                for i in 0..3 {
+                    sigma_err[i] = sigma_err[i].max((law.sigma_hat()[i] - D[i]).abs());
+                }
             }
-        }
-    });
+        },
+    );
     let mut a = l1();
-    let ra0 = fly(&mut a, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let ra0 = fly(
+        &mut a,
+        &m,
+        &moving,
+        &no_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |_, _, _| {},
+    );
     let mut z = integral();
-    let ri = fly(&mut z, &m, &moving, &step_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let ri = fly(
+        &mut z,
+        &m,
+        &moving,
+        &step_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |_, _, _| {},
+    );
     let mut z = integral();
-    let ri0 = fly(&mut z, &m, &moving, &no_d, [0.0; 3], None, 30.0, &mut |_, _, _| {});
+    let ri0 = fly(
+        &mut z,
+        &m,
+        &moving,
+        &no_d,
+        [0.0; 3],
+        None,
+        30.0,
+        &mut |_, _, _| {},
+    );
     let wf = a.params().omega_f();
     let beta = a.params().settled_ratio(TS);
     let (ss0, ss1) = (25.0, 30.0);
-    let own = [rp0.max_abs_e(ss0, ss1), ra0.max_abs_e(ss0, ss1), ri0.max_abs_e(ss0, ss1)];
-    let abs_ss = [rp.max_abs_e(ss0, ss1), ra.max_abs_e(ss0, ss1), ri.max_abs_e(ss0, ss1)];
+    let own = [
+        rp0.max_abs_e(ss0, ss1),
+        ra0.max_abs_e(ss0, ss1),
+        ri0.max_abs_e(ss0, ss1),
+    ];
+    let abs_ss = [
+        rp.max_abs_e(ss0, ss1),
+        ra.max_abs_e(ss0, ss1),
+        ri.max_abs_e(ss0, ss1),
+    ];
     let paper_ss = max_abs_diff(&rp, &rp0, ss0, ss1);
     let l1_peak = max_abs_diff(&ra, &ra0, 1.0, ss1);
     let l1_ss = max_abs_diff(&ra, &ra0, ss0, ss1);
@@ -347,11 +435,23 @@ fn l1_and_integral_reject_a_step_disturbance_the_paper_law_does_not() {
             sigma_err[i]
         );
         // The paper law: d adds d/κ.
-        assert!(rel(paper_ss[i], dk) < 0.05, "joint {i}: {} vs {dk}", paper_ss[i]);
+        assert!(
+            rel(paper_ss[i], dk) < 0.05,
+            "joint {i}: {} vs {dk}",
+            paper_ss[i]
+        );
         // L1: transient bounded near |d|/ω_f, steady state a few percent of d/κ.
-        assert!(l1_peak[i] < 1.5 * D[i].abs() / wf, "joint {i}: {}", l1_peak[i]);
+        assert!(
+            l1_peak[i] < 1.5 * D[i].abs() / wf,
+            "joint {i}: {}",
+            l1_peak[i]
+        );
         assert!(l1_ss[i] < 0.05 * dk, "joint {i}: {} vs {dk}", l1_ss[i]);
-        assert!(sigma_err[i] < 0.05 * D[i].abs(), "joint {i}: {}", sigma_err[i]);
+        assert!(
+            sigma_err[i] < 0.05 * D[i].abs(),
+            "joint {i}: {}",
+            sigma_err[i]
+        );
         // The integral term: the steady-state error removed too, its peak below d/κ.
         assert!(int_ss[i] < 0.05 * dk, "joint {i}: {} vs {dk}", int_ss[i]);
         assert!(int_peak[i] < dk, "joint {i}: {} vs {dk}", int_peak[i]);
@@ -371,7 +471,16 @@ fn l1_augmentation_stays_within_motor_limits() {
     let lim = [15.0, f64::INFINITY, 300.0];
     let d = |_t: f64| [-0.1, 0.0, 0.0];
     let mut free = l1();
-    let rf = fly(&mut free, &m, &moving, &d, [0.0; 3], None, 14.0, &mut |_, _, _| {});
+    let rf = fly(
+        &mut free,
+        &m,
+        &moving,
+        &d,
+        [0.0; 3],
+        None,
+        14.0,
+        &mut |_, _, _| {},
+    );
     let free_max = rf.omega_c.iter().map(|w| w[0].abs()).fold(0.0, f64::max);
     let params = L1Params {
         motor_limits: Some(lim),
@@ -379,9 +488,18 @@ fn l1_augmentation_stays_within_motor_limits() {
     };
     let mut law = L1Augmented::new(ctl, params).unwrap();
     let mut sigma0 = Vec::new();
-    let rl = fly(&mut law, &m, &moving, &d, [0.0; 3], Some(lim), 14.0, &mut |law, _, _| {
-        sigma0.push(law.sigma_hat()[0]);
-    });
+    let rl = fly(
+        &mut law,
+        &m,
+        &moving,
+        &d,
+        [0.0; 3],
+        Some(lim),
+        14.0,
+        &mut |law, _, _| {
+            sigma0.push(law.sigma_hat()[0]);
+        },
+    );
     let (mut at_limit, mut worst_excess, mut paper_out) = (0usize, f64::NEG_INFINITY, 0usize);
     let (mut sigma_err_clipped, mut clipped) = (0.0f64, 0usize);
     for k in 0..rl.t.len() {
@@ -406,7 +524,10 @@ fn l1_augmentation_stays_within_motor_limits() {
     assert!(free_max > 17.0, "{free_max}");
     assert!(worst_excess <= 1e-9, "{worst_excess}");
     assert!(at_limit > 100, "{at_limit}");
-    assert!(clipped > 100 && sigma_err_clipped < 0.05 * 0.1, "{clipped} {sigma_err_clipped}");
+    assert!(
+        clipped > 100 && sigma_err_clipped < 0.05 * 0.1,
+        "{clipped} {sigma_err_clipped}"
+    );
 }
 
 /// Overshoot after saturation: a 10° waist error with the waist motor limited to 2 rad/s (0.04
@@ -429,19 +550,50 @@ fn integral_anti_windup_bounds_the_overshoot_after_saturation() {
         },
     )
     .unwrap();
-    let ra = fly(&mut aw, &m, &hold, &d, e0, Some(lim), 40.0, &mut |law, _, _| {
-        frozen_ticks += law.frozen()[0] as usize;
-    });
+    let ra = fly(
+        &mut aw,
+        &m,
+        &hold,
+        &d,
+        e0,
+        Some(lim),
+        40.0,
+        &mut |law, _, _| {
+            frozen_ticks += law.frozen()[0] as usize;
+        },
+    );
     let mut wu = integral();
     let mut z_max_wu = 0.0f64;
-    let rw = fly(&mut wu, &m, &hold, &d, e0, Some(lim), 40.0, &mut |law, _, _| {
-        z_max_wu = z_max_wu.max(law.z()[0]);
-    });
+    let rw = fly(
+        &mut wu,
+        &m,
+        &hold,
+        &d,
+        e0,
+        Some(lim),
+        40.0,
+        &mut |law, _, _| {
+            z_max_wu = z_max_wu.max(law.z()[0]);
+        },
+    );
     let mut p = paper();
-    let rp = fly(&mut p, &m, &hold, &d, e0, Some(lim), 40.0, &mut |_, _, _| {});
+    let rp = fly(
+        &mut p,
+        &m,
+        &hold,
+        &d,
+        e0,
+        Some(lim),
+        40.0,
+        &mut |_, _, _| {},
+    );
     let saturated = ra.omega_c.iter().filter(|w| w[0].abs() >= lim[0]).count();
     let (oa, ow, op) = (overshoot(&ra), overshoot(&rw), overshoot(&rp));
-    let end = [ra.max_abs_e(35.0, 40.0)[0], rw.max_abs_e(35.0, 40.0)[0], rp.max_abs_e(35.0, 40.0)[0]];
+    let end = [
+        ra.max_abs_e(35.0, 40.0)[0],
+        rw.max_abs_e(35.0, 40.0)[0],
+        rp.max_abs_e(35.0, 40.0)[0],
+    ];
     eprintln!(
         "waist: saturated {:.2} s, integrator frozen {:.2} s; overshoot with anti-windup {:.4} deg, without {:.4} deg, paper law {:.4} deg; |e0| at 35-40 s: {:.2e} / {:.2e} / {:.2e} rad (d/kappa {:.2e}); z max without anti-windup {z_max_wu:.4}",
         saturated as f64 * TS,
@@ -497,7 +649,11 @@ fn integral_freezes_on_a_slack_cable() {
         for i in 0..3 {
             // 399 steps of Ts φ(e) when integrating, none when frozen.
             let expect = if frozen[i] { 0.0 } else { 399.0 * TS * phi };
-            assert!((z[i] - expect).abs() < 1e-12, "{tension:?} joint {i}: {} vs {expect}", z[i]);
+            assert!(
+                (z[i] - expect).abs() < 1e-12,
+                "{tension:?} joint {i}: {} vs {expect}",
+                z[i]
+            );
         }
     }
 }
@@ -530,7 +686,10 @@ fn first_reading_and_repeated_times_hold_the_states() {
         r.t = t;
         assert_eq!(a.command(&r, &td, &tdd), out_a, "t = {t}");
         assert_eq!(b.command(&r, &td, &tdd), out_b, "t = {t}");
-        assert_eq!((a.sigma_hat(), a.prediction_error(), a.u_ad(), b.z()), (s, et, ua, z));
+        assert_eq!(
+            (a.sigma_hat(), a.prediction_error(), a.u_ad(), b.z()),
+            (s, et, ua, z)
+        );
     }
     // A non-finite θ holds the states too.
     let bad = readings_at(40, [f64::NAN, th[1], th[2]], [f64::NAN; 2]);
@@ -552,14 +711,20 @@ fn constructors_refuse_bad_parameters() {
         cutoff_hz: -1.0,
         ..L1Params::default()
     };
-    assert_eq!(L1Augmented::new(paper(), p).unwrap_err(), p.check().unwrap_err());
+    assert_eq!(
+        L1Augmented::new(paper(), p).unwrap_err(),
+        p.check().unwrap_err()
+    );
     let q = IntegralParams {
         motor_limits: Some([30.0, 0.0, 300.0]),
         ..IntegralParams::default()
     };
     let err = IntegralAugmented::new(paper(), q).unwrap_err();
     assert_eq!(err, q.check().unwrap_err());
-    assert_eq!(err.to_string(), "integral motor limit omega_A = 0 rad/s is not a number > 0");
+    assert_eq!(
+        err.to_string(),
+        "integral motor limit omega_A = 0 rad/s is not a number > 0"
+    );
 }
 
 /// The integral term: κ_I = r κ², ≈ κ_I z near 0, bounded by ū; under a long constant error z
@@ -590,7 +755,11 @@ fn integral_term_is_bounded_and_its_state_clamped() {
     for i in 0..3 {
         let zmax = 2.0 * p.authority / ki[i];
         let s = (th[i] - td[i]).signum();
-        assert!((law.z()[i] - s * zmax).abs() < 1e-12, "joint {i}: {} vs {zmax}", law.z()[i]);
+        assert!(
+            (law.z()[i] - s * zmax).abs() < 1e-12,
+            "joint {i}: {} vs {zmax}",
+            law.z()[i]
+        );
         let v = law.integral_term()[i].abs();
         assert!(v < p.authority && v > 0.96 * p.authority, "joint {i}: {v}");
     }
