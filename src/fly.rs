@@ -2,7 +2,7 @@
 
 use crate::Failure;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
-use lsms_control::Gains;
+use lsms_control::{ControlLaw, Gains};
 use lsms_model::belief::CableGeometry;
 use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
@@ -16,8 +16,8 @@ use lsms_sim::runner::{
     error_stats, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
 };
 use lsms_sim::spec::{
-    Belief, CableKind, Flight, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError, MAX_GRAVITY,
-    MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
+    Belief, CableKind, Flight, LawKind, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
+    MAX_GRAVITY, MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
 };
 use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport};
 use lsms_twin::twin::{EARTH_GRAVITY, LUNAR_GRAVITY, MARS_GRAVITY};
@@ -146,6 +146,10 @@ pub struct FlyArgs {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub estimator: EstimatorArgs,
+    /// The control law: paper (Eq. 23, 24, 27), l1 (with an L1 adaptive augmentation) or integral
+    /// (with a nonlinear integral term); docs/laws.md.
+    #[arg(long, value_name = "LAW", default_value = "paper")]
+    pub law: String,
 }
 
 /// The estimator flags shared by `suite`, `run` and `montecarlo`.
@@ -194,6 +198,30 @@ pub enum EstimatorInputArg {
 }
 
 impl EstimatorArgs {
+    /// These flags as they are typed, for a command line that repeats them (empty at the defaults).
+    pub fn flags(&self) -> String {
+        let mut c = String::new();
+        if self.estimator != "none" {
+            c += &format!(" --estimator {}", self.estimator);
+        }
+        if let EstimatorInputArg::Commanded = self.estimator_input {
+            c += " --estimator-input commanded";
+        }
+        if self.config_from_mean {
+            c += " --config-from-mean";
+        }
+        if let Some(hz) = self.encoder_hz {
+            c += &format!(" --encoder-hz {hz}");
+        }
+        if self.encoder_latency_ms != 0.0 {
+            c += &format!(" --encoder-latency-ms {}", self.encoder_latency_ms);
+        }
+        if self.filter_memory_s != lsms_sim::estimation::FILTER_MEMORY_S {
+            c += &format!(" --filter-memory-s {}", self.filter_memory_s);
+        }
+        c
+    }
+
     /// The estimation these flags ask for (its ranges are checked by the run specification).
     pub fn spec(&self) -> Result<EstimationSpec, Failure> {
         let kind: EstimatorKind = self
@@ -360,6 +388,8 @@ struct Setup {
     supervise: bool,
     /// The estimator and the encoders' timing.
     estimation: EstimationSpec,
+    /// The control law.
+    law: LawKind,
 }
 
 impl Setup {
@@ -373,7 +403,15 @@ impl Setup {
             .faults(self.faults.clone())
             .supervise(self.supervise)
             .estimation(self.estimation)
+            .law(self.law)
             .build()
+    }
+
+    /// The law these flags ask for on the belief, respecting the plant's motor limits.
+    fn law(&self) -> Box<dyn ControlLaw + Send> {
+        let limits = lsms_sim::spec::motors_limited(self.kind, self.plant)
+            .then(|| self.model.motor_max_speeds());
+        self.law.build(*self.belief.controller(), limits)
     }
 }
 
@@ -391,6 +429,10 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
     let estimation = a.estimator.spec()?;
+    let law: LawKind = a
+        .law
+        .parse()
+        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
     let faults = parse_faults(a)?;
     let model = crate::load(&a.urdf)?;
     let kind: ProfileKind = a.profile.into();
@@ -437,6 +479,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         faults,
         supervise: wrap && !a.no_supervisor,
         estimation,
+        law,
     })
 }
 
@@ -616,8 +659,8 @@ fn fly_one(spec: &RunSpec, label: &str, session: Option<&Session>) -> Result<Fli
     if let Some(ses) = session {
         hooks.recorder = Some(ses.recorder(label, model).map_err(crate::runtime)?);
     }
-    let mut law = *spec.belief().controller();
-    let flight = spec.fly(&mut law, &mut hooks)?;
+    let mut law = spec.law();
+    let flight = spec.fly(&mut *law, &mut hooks)?;
     finish(&hooks.progress);
     if let Some(r) = hooks.recorder.take() {
         r.finish(Some(&flight.run)).map_err(crate::runtime)?;
@@ -698,8 +741,8 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         progress: progress("", 0.0),
         recorder: None,
     };
-    let mut law = *s.belief.controller();
-    let report = match run_suite(&s.model, &opts, &mut law, &mut hooks) {
+    let mut law = s.law();
+    let report = match run_suite(&s.model, &opts, &mut *law, &mut hooks) {
         Ok(r) => r,
         Err(e) => {
             let f = match e {
@@ -780,6 +823,7 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
         cables.key(),
         r.estimation.describe()
     );
+    out!("law: {}", r.law);
     out!("\nTable III: tracking errors |theta_i - theta_di|\n{TABLE_HEADER}");
     for t in &r.tests {
         out!("{}", stats_row(t.test.title(), &t.stats));
@@ -961,7 +1005,11 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
             1e3 * ee[0],
             1e3 * ee[1]
         );
-        out!("estimator: {}", spec.estimation().describe());
+        out!(
+            "law: {}; estimator: {}",
+            flight.law,
+            spec.estimation().describe()
+        );
         print_estimation(std::iter::once(("run", &run.ticks[..])));
         if !run.events.is_empty() {
             out!("\nFaults and the supervisor:");

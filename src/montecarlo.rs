@@ -14,6 +14,7 @@ use lsms_record::study_figures::{histograms_png, scatter_png, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{Observer, Plant, Tick};
+use lsms_sim::spec::LawKind;
 use std::path::{Path, PathBuf};
 
 /// `lsms montecarlo` arguments.
@@ -102,6 +103,11 @@ pub struct StudyArgs {
     /// Print the summary (or the rerun's row) as JSON instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// The control law every run flies: paper, l1 or integral (as `lsms suite --law`).
+    #[arg(long, value_name = "LAW", default_value = "paper")]
+    pub law: String,
+    #[command(flatten)]
+    pub estimator: crate::fly::EstimatorArgs,
 }
 
 /// Most worker threads.
@@ -126,6 +132,11 @@ fn fnv(bytes: &[u8]) -> u64 {
 /// The study the flags describe, every input checked, and its metadata.
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
+    let law: LawKind = a
+        .law
+        .parse()
+        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
+    let estimation = a.estimator.spec()?;
     let (label, text) = crate::urdf_text(&a.urdf)?;
     let crane =
         CraneModel::from_urdf_str(&text).map_err(|e| Failure::usage(format!("{label}: {e}")))?;
@@ -173,6 +184,8 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
             .into(),
         crane: format!("{} urdf-fnv1a:{:016x}", crane.name, fnv(text.as_bytes())),
         dispersions: serde_json::to_value(dispersions)?,
+        law: law.key().into(),
+        estimator: estimation.describe(),
         shard: None,
         shard_command: None,
     };
@@ -184,7 +197,8 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
         a.seed,
         a.runs,
         a.model.into(),
-    )?;
+    )?
+    .with_loop(law, estimation)?;
     Ok((s, meta))
 }
 
@@ -212,6 +226,10 @@ fn shard_command(a: &StudyArgs, count: u64) -> String {
     if let Some(p) = &a.urdf {
         c += &format!(" --urdf {}", q(p));
     }
+    if a.law != "paper" {
+        c += &format!(" --law {}", a.law);
+    }
+    c += &a.estimator.flags();
     c + &format!(" --out {} --shard {{I}}/{count}", q(&a.out))
 }
 

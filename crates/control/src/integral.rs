@@ -77,8 +77,11 @@ pub enum IntegralError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct IntegralParams {
-    /// r: the integral gains are κ_Ii = r κ_i² (1/s²). Default 0.25: the linearized loop
-    /// s² + κ_i s + κ_Ii has a double pole at −κ_i/2.
+    /// r: the integral gains are κ_Ii = r κ_i² (1/s²); the linearized loop is s² + κ_i s + κ_Ii
+    /// (r = 0.25: a double pole at −κ_i/2). Default 0.1 (poles at −0.11 κ_i and −0.89 κ_i): on the
+    /// hardware twin r = 0.25 left the joints held still during the waist test up to 10 % worse
+    /// than the paper's law, r = 0.1 within 3 %, while still cutting the moving joints' max error
+    /// by 25–40 % (docs/laws.md).
     pub ki_ratio: f64,
     /// ū (rad/s): the bound of the integral term, |v_i| < ū; the largest constant joint-rate
     /// disturbance it can cancel. Default 0.1 rad/s (5.7°/s).
@@ -96,7 +99,7 @@ pub struct IntegralParams {
 impl Default for IntegralParams {
     fn default() -> Self {
         IntegralParams {
-            ki_ratio: 0.25,
+            ki_ratio: 0.1,
             authority: 0.1,
             e_s: 1f64.to_radians(),
             slack_tension: 5.0,
@@ -106,6 +109,22 @@ impl Default for IntegralParams {
 }
 
 impl IntegralParams {
+    /// The law and its parameters for reports: `integral (r 0.1, ū 0.1 rad/s, e_s 1°, slack 5 N)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "integral (r {}, ū {} rad/s, e_s {:.3}°, slack {} N{})",
+            self.ki_ratio,
+            self.authority,
+            self.e_s.to_degrees(),
+            self.slack_tension,
+            if self.motor_limits.is_some() {
+                ", anti-windup at the motor limits"
+            } else {
+                ""
+            }
+        )
+    }
+
     /// Refuse a non-positive or non-finite ki_ratio, authority or e_s, a negative or non-finite
     /// slack threshold and a non-positive or NaN motor limit.
     pub fn check(&self) -> Result<(), IntegralError> {
@@ -293,6 +312,12 @@ impl IntegralAugmented {
 impl ControlLaw for IntegralAugmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
+    }
+    fn reset(&mut self) {
+        IntegralAugmented::reset(self)
+    }
+    fn describe(&self) -> String {
+        self.params.describe()
     }
     fn gains(&self) -> Option<Gains> {
         Some(self.ctl.gains)

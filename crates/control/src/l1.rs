@@ -105,7 +105,11 @@ pub struct L1Params {
     /// The adaptation gain Φ⁻¹e^{A_s Ts} ≈ 1/Ts hardly depends on it; the settled estimate is
     /// β σ with β = a_s Ts/(e^{a_s Ts} − 1), so a_s Ts ≪ 1 keeps the bias small.
     pub a_s: f64,
-    /// Bandwidth of C(s) = ω_f/(s + ω_f) (Hz), ω_f = 2π·cutoff_hz. Default 5 Hz (ω_f = 31.4 rad/s):
+    /// Bandwidth of C(s) = ω_f/(s + ω_f) (Hz), ω_f = 2π·cutoff_hz. Default 0.1 Hz, the widest
+    /// bandwidth measured to keep the hardware twin's loop stable on all four of the paper's tests
+    /// (at 0.3 Hz and above the augmentation feeds a ~1 Hz tension oscillation of the hardware
+    /// profile's elastic cables and lagging motors until a cable goes slack; docs/laws.md). On an
+    /// ideal plant a wider bandwidth rejects faster, e.g. 5 Hz (ω_f = 31.4 rad/s):
     /// about ten times the paper's κ, well below the 400 Hz control rate. Higher rejects faster
     /// and passes more sensor noise (σ̂ ≈ −ẽ/Ts differentiates θ).
     pub cutoff_hz: f64,
@@ -118,13 +122,27 @@ impl Default for L1Params {
     fn default() -> Self {
         L1Params {
             a_s: 5.0,
-            cutoff_hz: 5.0,
+            cutoff_hz: 0.1,
             motor_limits: None,
         }
     }
 }
 
 impl L1Params {
+    /// The law and its parameters for reports: `l1 (a_s 5 1/s, C(s) 0.1 Hz, motor-limited)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "l1 (a_s {} 1/s, C(s) {} Hz{})",
+            self.a_s,
+            self.cutoff_hz,
+            if self.motor_limits.is_some() {
+                ", motor-limited"
+            } else {
+                ""
+            }
+        )
+    }
+
     /// Refuse a non-positive or non-finite a_s or cutoff, and a non-positive or NaN motor limit.
     pub fn check(&self) -> Result<(), L1Error> {
         for (name, value) in [("a_s", self.a_s), ("cutoff_hz", self.cutoff_hz)] {
@@ -315,6 +333,12 @@ impl L1Augmented {
 impl ControlLaw for L1Augmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
+    }
+    fn reset(&mut self) {
+        L1Augmented::reset(self)
+    }
+    fn describe(&self) -> String {
+        self.params.describe()
     }
     fn gains(&self) -> Option<Gains> {
         Some(self.ctl.gains)

@@ -158,6 +158,14 @@ pub trait ControlLaw {
     fn cables(&self) -> Cables {
         Cables::Point
     }
+    /// Forget any internal state (integrators, adaptive estimates, their clocks) before a run
+    /// starts; the runner calls it once per run. The paper's law has none.
+    fn reset(&mut self) {}
+    /// The law's name and parameters, for reports: `paper` for Eq. (23)–(27), `custom` unless the
+    /// law says otherwise.
+    fn describe(&self) -> String {
+        "custom".into()
+    }
     /// Motor speed commands for the crane's `readings` (only what it senses), desired θ_d and θ̇_d
     /// (rad, rad/s); the configurations in the output are the ones the law believes (for the switch
     /// log).
@@ -172,6 +180,9 @@ pub trait ControlLaw {
 impl ControlLaw for Controller {
     fn model(&self) -> &AnalyticModel {
         &self.model
+    }
+    fn describe(&self) -> String {
+        "paper".into()
     }
     fn gains(&self) -> Option<Gains> {
         Some(self.gains)

@@ -147,12 +147,31 @@ fn paper() -> Controller {
     Controller::new(model(), Gains::PAPER)
 }
 
+/// The L1 law at a 5 Hz bandwidth: these tests fly an ideal sampled plant (no motor lag, no cable
+/// compliance), where the wide bandwidth is stable and its rejection is quick to measure; the
+/// default (0.1 Hz) is the twin's.
 fn l1() -> L1Augmented {
-    L1Augmented::new(paper(), L1Params::default()).unwrap()
+    L1Augmented::new(
+        paper(),
+        L1Params {
+            cutoff_hz: 5.0,
+            ..L1Params::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The integral term at r = 0.25 (a double pole at −κ/2 of the linearized loop): the critically
+/// damped choice these ideal-plant tests measure; the default r = 0.1 is the twin's.
+fn critical() -> IntegralParams {
+    IntegralParams {
+        ki_ratio: 0.25,
+        ..IntegralParams::default()
+    }
 }
 
 fn integral() -> IntegralAugmented {
-    IntegralAugmented::new(paper(), IntegralParams::default()).unwrap()
+    IntegralAugmented::new(paper(), critical()).unwrap()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -218,7 +237,7 @@ fn l1_and_integral_are_the_paper_law_bit_for_bit_at_rest() {
         Controller::with_sheaves(model(), sheave, Gains::PAPER),
     ] {
         let mut a = L1Augmented::new(ctl, L1Params::default()).unwrap();
-        let mut b = IntegralAugmented::new(ctl, IntegralParams::default()).unwrap();
+        let mut b = IntegralAugmented::new(ctl, critical()).unwrap();
         assert_eq!(ControlLaw::gains(&a), Some(Gains::PAPER));
         assert_eq!(ControlLaw::cables(&a), ctl.cables);
         assert_eq!(ControlLaw::model(&a), &ctl.model);
@@ -546,7 +565,7 @@ fn integral_anti_windup_bounds_the_overshoot_after_saturation() {
         paper(),
         IntegralParams {
             motor_limits: Some(lim),
-            ..IntegralParams::default()
+            ..critical()
         },
     )
     .unwrap();
@@ -717,7 +736,7 @@ fn constructors_refuse_bad_parameters() {
     );
     let q = IntegralParams {
         motor_limits: Some([30.0, 0.0, 300.0]),
-        ..IntegralParams::default()
+        ..critical()
     };
     let err = IntegralAugmented::new(paper(), q).unwrap_err();
     assert_eq!(err, q.check().unwrap_err());
@@ -731,7 +750,7 @@ fn constructors_refuse_bad_parameters() {
 /// stops at ±2 z̄ (v at 96 % of ū) instead of winding up without end.
 #[test]
 fn integral_term_is_bounded_and_its_state_clamped() {
-    let p = IntegralParams::default();
+    let p = critical();
     let mut law = integral();
     let ki = law.kappa_i();
     let k = Gains::PAPER.as_array();

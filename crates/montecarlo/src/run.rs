@@ -9,12 +9,13 @@ use lsms_control::trajectory::Trajectory;
 use lsms_control::{Controller, Gains, Joint, Pulley};
 use lsms_model::belief::CableGeometry;
 use lsms_model::CraneModel;
+use lsms_sim::estimation::EstimationSpec;
 use lsms_sim::profile::{ProfileKind, HARDWARE_SPEED_ERROR, THEOREM_MU};
 use lsms_sim::reference::Reference;
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{switches, ErrorAccumulator, Observer, Plant, Run, Switch, SwitchLog, Tick};
 use lsms_sim::spec::{
-    Belief, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
+    Belief, LawKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
 };
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
@@ -125,6 +126,24 @@ impl Study {
         })
     }
 
+    /// The same study flown by `law` through `estimation` (every run on the same draws).
+    pub fn with_loop(
+        mut self,
+        law: LawKind,
+        estimation: EstimationSpec,
+    ) -> Result<Study, StudyError> {
+        self.spec = self
+            .spec
+            .with_loop(law, estimation)
+            .map_err(|e| StudyError(format!("{}: {e}", self.reference.key())))?;
+        Ok(self)
+    }
+
+    /// The law every run flies, and the estimator it acts through.
+    pub fn loop_kind(&self) -> (LawKind, &EstimationSpec) {
+        (self.spec.law_kind(), self.spec.estimation())
+    }
+
     /// The paper's controller on the nominal model, as every run flies it.
     pub fn controller(&self) -> &Controller {
         self.spec.belief().controller()
@@ -212,14 +231,14 @@ impl Study {
                 return Flight::failed(row, start);
             }
         };
-        let mut law = *self.controller();
+        let mut law = spec.law();
         let mut watch = RunWatch::new(self.trajectory().start_time());
         let flown = {
             let mut both = Both(&mut watch, observer);
             if log {
-                spec.fly(&mut law, &mut both)
+                spec.fly(&mut *law, &mut both)
             } else {
-                spec.fly_unlogged(&mut law, &mut both)
+                spec.fly_unlogged(&mut *law, &mut both)
             }
         };
         let run = match flown {

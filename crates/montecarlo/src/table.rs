@@ -37,6 +37,12 @@ pub struct StudyMeta {
     pub crane: String,
     /// The dispersions, as JSON.
     pub dispersions: serde_json::Value,
+    /// The control law every run flies (`paper`, `l1`, `integral`).
+    #[serde(default = "paper")]
+    pub law: String,
+    /// The estimator every run's law acts through (`none`, `ukf`, `hybrid`, with its options).
+    #[serde(default = "none")]
+    pub estimator: String,
     /// `[I, N]` for part I of N; absent for a whole study.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<[u64; 2]>,
@@ -44,6 +50,14 @@ pub struct StudyMeta {
     /// for missing shards); absent for a whole study.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard_command: Option<String>,
+}
+
+fn paper() -> String {
+    "paper".into()
+}
+
+fn none() -> String {
+    "none".into()
 }
 
 impl StudyMeta {

@@ -292,6 +292,9 @@ pub struct ScenarioSummary {
     /// or of the encoders' timing).
     #[serde(default)]
     pub estimator: String,
+    /// The control law and its parameters (`paper`, `l1 (…)`, `integral (…)`).
+    #[serde(default)]
+    pub law: String,
 }
 
 /// The suite's report (`lsms suite --json`): per test (keyed `waist`, `shoulder`, `elbow`, `all`)
@@ -324,6 +327,7 @@ impl SuiteSummary {
                 gains: r.gains.map(|g| g.as_array()),
                 controller_cables: cables.key().to_string(),
                 estimator: r.estimation.describe(),
+                law: r.law.clone(),
             },
             tests: r
                 .tests
@@ -358,6 +362,9 @@ pub struct RunSummary {
     /// The estimator the law acted through (as [`ScenarioSummary::estimator`]).
     #[serde(default)]
     pub estimator: String,
+    /// The control law and its parameters (as [`ScenarioSummary::law`]).
+    #[serde(default)]
+    pub law: String,
     /// RMS of θ̂ − θ per joint while the reference moves (deg; [`estimation_rms`]).
     #[serde(default)]
     pub estimation_rms_deg: [f64; 3],
@@ -379,6 +386,7 @@ impl RunSummary {
             step_paths: flight.run.step_paths.map(StepPathSummary::from),
             end_effector_error_mm: end_effector_m.map(|e| 1e3 * e),
             estimator: flight.estimation.describe(),
+            law: flight.law.clone(),
             estimation_rms_deg: estimation_rms(&flight.run.ticks).map(f64::to_degrees),
             spikes: spike_heights(&flight.run.ticks),
         }

@@ -696,6 +696,7 @@ pub(crate) fn fly_loop(
         };
     }
     let n_steps = steps as usize;
+    law.reset();
     let mut ticks = Vec::with_capacity(if log { n_steps / sub + 1 } else { 0 });
     let mut events = Vec::with_capacity(faults.faults().len() + MAX_DETECTIONS + MAX_SATURATIONS);
     let limits = plant.motor_speed_limits();

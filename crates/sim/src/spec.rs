@@ -283,6 +283,80 @@ impl Belief {
     }
 }
 
+/// Which control law flies a run: the paper's (Eq. 23, 24, 27) or one of its augmentations of
+/// `lsms_control` (L1 adaptive, nonlinear integral), each with its documented default parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LawKind {
+    /// The paper's law ([`Controller`]).
+    #[default]
+    Paper,
+    /// The paper's law with an L1 adaptive augmentation ([`lsms_control::L1Augmented`]).
+    L1,
+    /// The paper's law with a nonlinear integral term ([`lsms_control::IntegralAugmented`]).
+    Integral,
+}
+
+impl LawKind {
+    /// Every law, in the order reports list them.
+    pub const ALL: [LawKind; 3] = [LawKind::Paper, LawKind::L1, LawKind::Integral];
+
+    /// Its name on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            LawKind::Paper => "paper",
+            LawKind::L1 => "l1",
+            LawKind::Integral => "integral",
+        }
+    }
+
+    /// The law of this kind on the belief's controller `ctl`; `motor_limits` (rad/s) are the
+    /// plant's motor speed limits the augmentations respect (None: unlimited motors).
+    pub fn build(
+        self,
+        ctl: Controller,
+        motor_limits: Option<[f64; 3]>,
+    ) -> Box<dyn ControlLaw + Send> {
+        match self {
+            LawKind::Paper => Box::new(ctl),
+            LawKind::L1 => Box::new(
+                lsms_control::L1Augmented::new(
+                    ctl,
+                    lsms_control::L1Params {
+                        motor_limits,
+                        ..lsms_control::L1Params::default()
+                    },
+                )
+                .expect("the default L1 parameters and the URDF's motor limits are valid"),
+            ),
+            LawKind::Integral => Box::new(
+                lsms_control::IntegralAugmented::new(
+                    ctl,
+                    lsms_control::IntegralParams {
+                        motor_limits,
+                        ..lsms_control::IntegralParams::default()
+                    },
+                )
+                .expect("the default integral parameters and the URDF's motor limits are valid"),
+            ),
+        }
+    }
+}
+
+impl std::str::FromStr for LawKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        LawKind::ALL
+            .into_iter()
+            .find(|k| k.key() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown law {:?} (expected paper, l1 or integral)",
+                    lsms_control::quote_input(s)
+                )
+            })
+    }
+}
+
 /// What a run flies.
 #[derive(Clone, Debug)]
 pub enum ReferenceSpec {
@@ -366,6 +440,7 @@ pub struct RunSpec {
     control: LoopOptions,
     overrides: PlantOverrides,
     estimation: EstimationSpec,
+    law: LawKind,
 }
 
 /// Builds a [`RunSpec`]; every setting has the paper's default: the hardware profile, the twin with
@@ -385,6 +460,7 @@ pub struct RunSpecBuilder {
     control: LoopOptions,
     overrides: PlantOverrides,
     estimation: EstimationSpec,
+    law: LawKind,
     check_motors: bool,
 }
 
@@ -437,6 +513,11 @@ impl RunSpecBuilder {
     /// The estimator the law acts through and the encoders' timing (default: none, every tick).
     pub fn estimation(mut self, estimation: EstimationSpec) -> Self {
         self.estimation = estimation;
+        self
+    }
+    /// The control law on the belief (default: the paper's).
+    pub fn law(mut self, law: LawKind) -> Self {
+        self.law = law;
         self
     }
     /// Skip the actuator-space check of the reference: for runs of a study whose nominal crane, with
@@ -529,6 +610,7 @@ impl RunSpecBuilder {
             control: self.control,
             overrides: self.overrides,
             estimation: self.estimation,
+            law: self.law,
         })
     }
 }
@@ -559,6 +641,7 @@ impl RunSpec {
             control: LoopOptions::default(),
             overrides: PlantOverrides::default(),
             estimation: EstimationSpec::default(),
+            law: LawKind::Paper,
             check_motors: true,
         }
     }
@@ -586,7 +669,31 @@ impl RunSpec {
             .control(self.control)
             .overrides(overrides)
             .estimation(self.estimation)
+            .law(self.law)
             .motor_check(!same_motors)
+            .build()
+    }
+
+    /// The same run flown by `law` through `estimation` (the specification's other settings, and
+    /// its actuator-space check, carry over; the estimation's ranges are checked again).
+    pub fn with_loop(
+        &self,
+        law: LawKind,
+        estimation: EstimationSpec,
+    ) -> Result<RunSpec, SpecError> {
+        RunSpec::builder(Arc::clone(&self.crane), self.reference.clone())
+            .belief(self.belief.clone())
+            .profile(self.profile)
+            .plant(self.plant)
+            .scenario(self.scenario)
+            .supervise(self.supervise)
+            .faults(self.faults.clone())
+            .seed(self.seed)
+            .control(self.control)
+            .overrides(self.overrides)
+            .estimation(estimation)
+            .law(law)
+            .motor_check(false)
             .build()
     }
 
@@ -640,6 +747,17 @@ impl RunSpec {
     /// The estimator the law acts through and the encoders' timing.
     pub fn estimation(&self) -> &EstimationSpec {
         &self.estimation
+    }
+    /// The control law's kind.
+    pub fn law_kind(&self) -> LawKind {
+        self.law
+    }
+    /// The control law of this run on its belief ([`LawKind::build`]), respecting the plant's motor
+    /// speed limits when it has them.
+    pub fn law(&self) -> Box<dyn ControlLaw + Send> {
+        let limits =
+            motors_limited(self.profile, self.plant).then(|| self.crane.motor_max_speeds());
+        self.law.build(*self.belief.controller(), limits)
     }
 
     /// The plant's physics rate (Hz): the scenario's, else the plant's default ([`PLANT_HZ`]; the
@@ -764,6 +882,7 @@ impl RunSpec {
             control_hz: a.control_hz,
             physics_hz: a.physics_hz,
             estimation: self.estimation,
+            law: law.describe(),
         })
     }
 }
@@ -849,6 +968,8 @@ pub struct Flight {
     pub physics_hz: f64,
     /// The estimator the law acted through.
     pub estimation: EstimationSpec,
+    /// The law and its parameters ([`ControlLaw::describe`]).
+    pub law: String,
 }
 
 /// The cable model of a controller's cables, for reports.

@@ -112,6 +112,8 @@ pub struct SuiteReport {
     pub gains: Option<Gains>,
     /// The estimator the law acted through.
     pub estimation: EstimationSpec,
+    /// The law and its parameters ([`ControlLaw::describe`]).
+    pub law: String,
     /// The tests in the order flown.
     pub tests: Vec<TestReport>,
 }
@@ -264,6 +266,7 @@ pub fn run_suite(
         physics_hz,
         gains: law.gains(),
         estimation: opts.estimation,
+        law: law.describe(),
         tests,
     })
 }
