@@ -67,8 +67,8 @@ use lsms_control::sheave::PulleyRadii;
 use lsms_control::{Cable, Controller, SheaveModel, Vec3};
 use nalgebra::allocator::Allocator;
 use nalgebra::{
-    Complex, DMatrix, DefaultAllocator, Dim, DimDiff, DimSub, Matrix2, Matrix3, OMatrix,
-    Rotation3, SMatrix, Schur, Vector2, U1,
+    Complex, DMatrix, DefaultAllocator, Dim, DimDiff, DimSub, Matrix2, Matrix3, OMatrix, Rotation3,
+    SMatrix, Schur, Vector2, U1,
 };
 
 /// Dimension of the plant state x = (θ0, θ1, θ2, θ̇1, θ̇2, ℓ0,A, ℓ0,B, ω0, ω_A, ω_B).
@@ -360,7 +360,10 @@ impl<'a> Plant<'a> {
             payload: p.payload_kg,
             gravity: p.gravity,
             ea: [c[0].ea * p.ea_scale, c[1].ea * p.ea_scale],
-            damping: [c[0].damping * p.damping_scale, c[1].damping * p.damping_scale],
+            damping: [
+                c[0].damping * p.damping_scale,
+                c[1].damping * p.damping_scale,
+            ],
             ir: [
                 c[0].gear_ratio * c[0].spool_radius,
                 c[1].gear_ratio * c[1].spool_radius,
@@ -386,7 +389,10 @@ impl<'a> Plant<'a> {
         let mut q = Vector2::zeros();
         let mut m = Matrix2::zeros();
         let mut add = |joints: usize, mass: f64, c: Vec3, inertia: Option<Matrix3<f64>>| {
-            let jv = [axis[0].cross(&(c - origin[0])), axis[1].cross(&(c - origin[1]))];
+            let jv = [
+                axis[0].cross(&(c - origin[0])),
+                axis[1].cross(&(c - origin[1])),
+            ];
             for i in 0..joints {
                 q[i] += jv[i].dot(&(down * mass));
                 for j in 0..joints {
@@ -402,7 +408,12 @@ impl<'a> Plant<'a> {
         }
         if self.payload > 0.0 {
             let (rot, o) = frames[2];
-            add(2, self.payload, o + rot * self.crane.geometry.points.k, None);
+            add(
+                2,
+                self.payload,
+                o + rot * self.crane.geometry.points.k,
+                None,
+            );
         }
         (q, m)
     }
@@ -544,7 +555,8 @@ pub fn linearize(
 /// of the augmented [A B; 0 0] T (nalgebra's scaling-and-squaring Padé approximant).
 pub fn zero_order_hold(a: &StateMatrix, b: &InputMatrix, ts: f64) -> (StateMatrix, InputMatrix) {
     let mut z = SMatrix::<f64, { N_STATE + N_INPUT }, { N_STATE + N_INPUT }>::zeros();
-    z.fixed_view_mut::<N_STATE, N_STATE>(0, 0).copy_from(&(a * ts));
+    z.fixed_view_mut::<N_STATE, N_STATE>(0, 0)
+        .copy_from(&(a * ts));
     z.fixed_view_mut::<N_STATE, N_INPUT>(0, N_STATE)
         .copy_from(&(b * ts));
     let ez = z.exp();
