@@ -60,6 +60,22 @@
 //! margin (the smallest k > 1 at which Φ + k Γ K has |z| ≥ 1, by doubling then bisection; for an
 //! unstable loop the largest stabilizing k < 1) and the
 //! delay margin (the most whole periods of extra delay, u_k = K x_{k−d}, that keep every |z| < 1).
+//!
+//! # What limits the loop
+//!
+//! The law commands spool speed, an integrator, through the cable onto the arm. For one cable mode
+//! M θ̈ + C θ̇ + K θ = K ℓ + C ℓ̇ (ℓ the spool's share of θ) under ℓ̇ = −κ θ the characteristic
+//! polynomial is M s³ + C s² + (K + κ C) s + κ K, stable (Routh) iff
+//!
+//! ```text
+//! κ < 2 ζ ω_n / (1 − 4ζ²),   2 ζ ω_n = C/M,
+//! ```
+//!
+//! which the computed gain margin follows within a few per cent once sampling and motor lag are
+//! negligible (`tests/stability.rs`). The bound is the cables' joint-space damping over the inertia:
+//! it does not depend on EA. A crane s times the L35 in every length on the L35's cables has C/M
+//! 1/s of the L35's (C ∝ s, M ∝ s²), and at s = 3 it drops below κ = 3.5 1/s with the rated payload:
+//! the sampled loop is unstable at every pose, its growing mode at the cable mode's frequency.
 
 use crate::urdf::{CraneModel, LinkInertia};
 use lsms_control::geometry::link_frames;
