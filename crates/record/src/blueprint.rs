@@ -1,7 +1,8 @@
 //! The layout a recording opens with.
 
 use crate::paths::{
-    BARS, EVENTS, MODEL, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_MOTORS, PLOT_TENSIONS, WORLD,
+    BARS, EVENTS, MODEL, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_MOTORS,
+    PLOT_TENSIONS, WORLD,
 };
 use crate::SIM_TIME;
 use rerun::blueprint::components::{PanelState, PlayState};
@@ -57,6 +58,9 @@ fn right() -> Vertical {
                 .into(),
             TimeSeriesView::new("configurations (0=a 1=b 2=c)")
                 .with_origin(PLOT_CONFIGS)
+                .into(),
+            TimeSeriesView::new("estimate: θ̂ − θ, θ_sensed − θ, ±2σ [deg]")
+                .with_origin(PLOT_ESTIMATE)
                 .into(),
         ])
         .into(),

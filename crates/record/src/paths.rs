@@ -39,6 +39,9 @@ pub(crate) const PLOT_MOTORS: &str = "plots/motors";
 pub(crate) const PLOT_TENSIONS: &str = "plots/tensions";
 /// Spreader configurations as numbers (step signals).
 pub(crate) const PLOT_CONFIGS: &str = "plots/configs";
+/// The estimate's error θ̂ − θ beside the encoders' θ_sensed − θ and θ̂'s ±2σ band, per joint
+/// (deg).
+pub(crate) const PLOT_ESTIMATE: &str = "plots/estimate";
 /// The parent of the configuration bars.
 pub(crate) const BARS: &str = "bars";
 /// The configuration of cable A that the controller believes.
@@ -67,7 +70,7 @@ pub(crate) const VISUAL_SPHERES: &str = "visual/spheres";
 
 /// The entity paths a [`Recorder`](crate::Recorder) logs, besides the URDF's visuals under
 /// `world/<link>/visual/…`.
-pub const ENTITY_PATHS: [&str; 21] = [
+pub const ENTITY_PATHS: [&str; 22] = [
     MODEL,
     WORLD,
     KINGPOST,
@@ -84,6 +87,7 @@ pub const ENTITY_PATHS: [&str; 21] = [
     PLOT_MOTORS,
     PLOT_TENSIONS,
     PLOT_CONFIGS,
+    PLOT_ESTIMATE,
     BAR_BELIEVED_A,
     BAR_BELIEVED_B,
     BAR_PLANT_A,

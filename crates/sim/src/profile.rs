@@ -39,7 +39,7 @@ pub const HARDWARE_SPEED_ERROR: [f64; 3] = [0.3, 3.0, 3.0];
 
 /// The twin's options for a profile, starting at rest at `theta0`.
 ///
-/// Hardware: URDF pulley radii (0.02 m) and cable rigidity (EA 5·10⁵ N); motors with a 15 ms
+/// Hardware: URDF pulley radii (0.02 m) and cable rigidity (the URDF's, EA 2·10⁶ N and 3·10⁴ N s on the L35); motors with a 15 ms
 /// first-order lag (a velocity loop of ~10 Hz bandwidth) within the URDF's speed and acceleration
 /// limits, plus the speed error [`HARDWARE_SPEED_ERROR`] as sines of 4 s period and faster; waist
 /// slewing-bearing friction of 3 N m Coulomb and 2 N m s/rad viscous; joint sensing with 16-bit

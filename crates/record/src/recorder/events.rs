@@ -139,6 +139,16 @@ impl Recorder {
                 "INFO",
             )?;
         }
+        for s in lsms_sim::report::spike_heights(&run.ticks) {
+            self.info(
+                s.t,
+                format!(
+                    "elbow spike at the believed {} switch of cable B: {:.4}° above the median |e2| of the 5 s around it",
+                    s.change, s.height_deg
+                ),
+                "INFO",
+            )?;
+        }
         Ok(())
     }
 }

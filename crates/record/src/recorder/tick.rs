@@ -4,7 +4,8 @@
 use super::{Recorder, FLUSH_WALL, SCALAR_BATCH};
 use crate::paths::{
     BARS_BELIEVED, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_PLANT_A, BAR_PLANT_B, CABLES,
-    LINKS, PAYLOAD, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_MOTORS, PLOT_TENSIONS, PULLEYS,
+    LINKS, PAYLOAD, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_MOTORS,
+    PLOT_TENSIONS, PULLEYS,
     TARGET, TRAIL,
 };
 use crate::visuals::{f3, q4};
@@ -32,6 +33,9 @@ const JOINT_COLOURS: [u32; 3] = [0x1f77b4ff, 0xd62728ff, 0x2ca02cff];
 /// Colours of the joints' desired series (and of the motor speeds).
 const DESIRED_COLOURS: [u32; 3] = [0x9ecae1ff, 0xff9896ff, 0x98df8aff];
 
+/// Series per tick of the estimate plot: per joint θ̂ − θ, θ_sensed − θ, +2σ, −2σ.
+const ESTIMATE_WIDTH: usize = 12;
+
 /// Scalars buffered until the next columnar send.
 #[derive(Default)]
 pub(super) struct Buffers {
@@ -39,6 +43,7 @@ pub(super) struct Buffers {
     angles: Vec<f64>,
     errors: Vec<f64>,
     motors: Vec<f64>,
+    estimate: Vec<f64>,
     tension_t: Vec<f64>,
     tensions: Vec<f64>,
     config_t: Vec<f64>,
@@ -53,6 +58,7 @@ impl Buffers {
             angles: Vec::with_capacity(6 * n),
             errors: Vec::with_capacity(3 * n),
             motors: Vec::with_capacity(6 * n),
+            estimate: Vec::with_capacity(ESTIMATE_WIDTH * n),
             tension_t: Vec::with_capacity(n),
             tensions: Vec::with_capacity(2 * n),
             config_t: Vec::new(),
@@ -155,6 +161,25 @@ pub(super) fn log_plot_styles(rec: &RecordingStream) -> Result<(), RecordError> 
         &SeriesLines::new()
             .with_names(["ω_c waist", "ω_c A", "ω_c B", "ω waist", "ω A", "ω B"])
             .with_colors(actual_then_desired()),
+    )?;
+    let est_names = JOINT_NAMES.into_iter().flat_map(|j| {
+        [
+            format!("θ̂ − θ {j}"),
+            format!("θ_sensed − θ {j}"),
+            format!("+2σ {j}"),
+            format!("−2σ {j}"),
+        ]
+    });
+    let est_colours = JOINT_COLOURS.iter().zip(DESIRED_COLOURS).flat_map(|(c, d)| {
+        // θ̂ in the joint's colour, the raw readings and the band in its light colour.
+        [*c, d, d, d]
+    });
+    rec.log_static(
+        PLOT_ESTIMATE,
+        &SeriesLines::new()
+            .with_names(est_names)
+            .with_colors(est_colours)
+            .with_widths([2.0f32, 1.0, 1.0, 1.0].repeat(3)),
     )?;
     rec.log_static(
         PLOT_TENSIONS,
@@ -276,6 +301,15 @@ impl Recorder {
         b.errors.extend(tick.e.iter().map(|x| deg(*x)));
         b.motors.extend_from_slice(&tick.omega_c);
         b.motors.extend_from_slice(&tick.omega);
+        for j in 0..3 {
+            let two_sigma = deg(2.0 * tick.theta_hat_std[j]);
+            b.estimate.extend([
+                deg(tick.theta_hat[j] - tick.theta[j]),
+                deg(tick.theta_sensed[j] - tick.theta[j]),
+                two_sigma,
+                -two_sigma,
+            ]);
+        }
         if tick.tension.iter().any(|x| x.is_finite()) {
             b.tension_t.push(tick.t);
             b.tensions.extend_from_slice(&tick.tension);
@@ -316,6 +350,8 @@ impl Recorder {
         send_series(rec, PLOT_ANGLES, &mut t, &mut b.angles, 6)?;
         let mut t = b.t.clone();
         send_series(rec, PLOT_ERRORS, &mut t, &mut b.errors, 3)?;
+        let mut t = b.t.clone();
+        send_series(rec, PLOT_ESTIMATE, &mut t, &mut b.estimate, ESTIMATE_WIDTH)?;
         send_series(rec, PLOT_MOTORS, &mut b.t, &mut b.motors, 6)?;
         send_series(rec, PLOT_TENSIONS, &mut b.tension_t, &mut b.tensions, 2)?;
         send_series(rec, PLOT_CONFIGS, &mut b.config_t, &mut b.configs, 2)?;
