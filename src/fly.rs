@@ -150,6 +150,9 @@ pub struct FlyArgs {
     /// (with a nonlinear integral term); docs/laws.md.
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,
+    /// Fly even when the stability analysis (lsms stability) finds the closed loop unstable.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The estimator flags shared by `suite`, `run` and `montecarlo`.
@@ -390,6 +393,8 @@ struct Setup {
     estimation: EstimationSpec,
     /// The control law.
     law: LawKind,
+    /// Fly an unstable loop anyway.
+    force: bool,
 }
 
 impl Setup {
@@ -404,6 +409,7 @@ impl Setup {
             .supervise(self.supervise)
             .estimation(self.estimation)
             .law(self.law)
+            .force(self.force)
             .build()
     }
 
@@ -480,6 +486,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         supervise: wrap && !a.no_supervisor,
         estimation,
         law,
+        force: a.force,
     })
 }
 

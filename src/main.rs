@@ -20,6 +20,7 @@ macro_rules! out {
 mod fly;
 mod montecarlo;
 mod progress;
+mod stability;
 mod validate;
 
 /// Write one line of output to stdout; see [`out!`].
@@ -73,6 +74,9 @@ enum Cmd {
     Suite(fly::SuiteArgs),
     /// Fly one trajectory file and print its row of Table III.
     Run(fly::RunArgs),
+    /// Stability before flight: the linearized sampled closed loop at poses along a trajectory or
+    /// over Ω_s (largest |z|, growth rate, cable mode, gain and delay margins).
+    Stability(stability::StabilityArgs),
     /// Drive shoulder and elbow across Ω_s in the dynamic twin; compare emerged spreader contact with the analytic transitions.
     Validate(validate::ValidateArgs),
     /// Monte Carlo dispersion analysis: many runs of a test on dispersed cranes against Theorems 1–2.
@@ -824,6 +828,7 @@ fn main() -> ExitCode {
     let result = match &cli.cmd {
         Cmd::Suite(a) => fly::suite(a),
         Cmd::Run(a) => fly::run(a),
+        Cmd::Stability(a) => stability::stability(a),
         Cmd::Validate(a) => validate::run_validate(a).map_err(Failure::usage),
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),

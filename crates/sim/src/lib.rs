@@ -10,6 +10,7 @@ pub mod reference;
 pub mod report;
 pub mod runner;
 pub mod spec;
+pub mod stability;
 pub mod step_study;
 pub mod suite;
 pub mod supervisor;

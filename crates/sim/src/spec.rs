@@ -101,6 +101,30 @@ pub enum SpecError {
     /// The belief's model could not be built.
     #[error("the controller's model: {0}")]
     Belief(#[from] ModelError),
+    /// The linearized sampled closed loop is unstable at poses of the reference
+    /// ([`crate::stability::check`]).
+    #[error(
+        "the closed loop is unstable at {unstable} of {poses} poses along the reference: at θ = ({:.2}°, {:.2}°, {:.2}°) a mode of {frequency_hz:.2} Hz grows at {growth_per_s:.3} /s (the cable mode there: {cable_mode_hz:.2} Hz, ζ = {cable_mode_zeta:.3}); the gains would need a cut to {gain_margin:.2}× (lsms stability; --force flies it anyway)",
+        theta_deg[0], theta_deg[1], theta_deg[2]
+    )]
+    Unstable {
+        /// The worst pose (deg).
+        theta_deg: [f64; 3],
+        /// Growth rate of its dominant mode (1/s).
+        growth_per_s: f64,
+        /// Frequency of its dominant mode (Hz).
+        frequency_hz: f64,
+        /// The least damped cable mode's frequency there (Hz).
+        cable_mode_hz: f64,
+        /// Its damping ratio.
+        cable_mode_zeta: f64,
+        /// Poses found unstable.
+        unstable: usize,
+        /// Poses analysed.
+        poses: usize,
+        /// The factor on the gains that would make the worst pose stable.
+        gain_margin: f64,
+    },
     /// The filters' memory is outside (0, [`MAX_FILTER_MEMORY_S`]] s.
     #[error("filter memory {0} s must be in (0, {MAX_FILTER_MEMORY_S}] s")]
     FilterMemory(f64),
@@ -462,6 +486,7 @@ pub struct RunSpecBuilder {
     estimation: EstimationSpec,
     law: LawKind,
     check_motors: bool,
+    check_stability: bool,
 }
 
 impl RunSpecBuilder {
@@ -518,6 +543,12 @@ impl RunSpecBuilder {
     /// The control law on the belief (default: the paper's).
     pub fn law(mut self, law: LawKind) -> Self {
         self.law = law;
+        self
+    }
+    /// Fly even a loop that the stability analysis finds unstable ([`crate::stability::check`];
+    /// default: refuse it).
+    pub fn force(mut self, on: bool) -> Self {
+        self.check_stability = !on;
         self
     }
     /// Skip the actuator-space check of the reference: for runs of a study whose nominal crane, with
@@ -596,7 +627,7 @@ impl RunSpecBuilder {
         ) {
             check_motor_limits(&crane, &feedforward(belief.controller()), tr)?;
         }
-        Ok(RunSpec {
+        let spec = RunSpec {
             crane,
             belief,
             profile: self.profile,
@@ -611,7 +642,27 @@ impl RunSpecBuilder {
             overrides: self.overrides,
             estimation: self.estimation,
             law: self.law,
-        })
+        };
+        if self.check_stability {
+            // A pose the linear model cannot take (a cable slack at rest there, e.g. without
+            // gravity) leaves the verdict to the flight.
+            if let Ok(Some(w)) = crate::stability::check(&spec) {
+                if w.unstable > 0 {
+                    let r = &w.report;
+                    return Err(SpecError::Unstable {
+                        theta_deg: r.theta.map(f64::to_degrees),
+                        growth_per_s: r.growth_rate,
+                        frequency_hz: r.frequency_hz,
+                        cable_mode_hz: r.cable_mode.frequency_hz,
+                        cable_mode_zeta: r.cable_mode.damping_ratio,
+                        unstable: w.unstable,
+                        poses: w.poses,
+                        gain_margin: r.gain_margin,
+                    });
+                }
+            }
+        }
+        Ok(spec)
     }
 }
 
@@ -643,6 +694,7 @@ impl RunSpec {
             estimation: EstimationSpec::default(),
             law: LawKind::Paper,
             check_motors: true,
+            check_stability: true,
         }
     }
 
@@ -671,6 +723,7 @@ impl RunSpec {
             .estimation(self.estimation)
             .law(self.law)
             .motor_check(!same_motors)
+            .force(true)
             .build()
     }
 
@@ -694,6 +747,7 @@ impl RunSpec {
             .estimation(estimation)
             .law(law)
             .motor_check(false)
+            .force(true)
             .build()
     }
 

@@ -1,0 +1,87 @@
+//! Stability before flight for a run specification: the loop parameters of its plant
+//! ([`loop_params`]: the profile's motors and cables, the scenario's payload and gravity, the control
+//! rate) and the linearized sampled closed loop of `lsms_model::stability` at poses along its
+//! reference ([`check`]). [`crate::spec::RunSpecBuilder::build`] refuses a twin run the analysis
+//! finds unstable unless forced.
+
+use crate::reference::Reference;
+use crate::spec::{CableKind, PlantKind, RunSpec};
+use lsms_model::stability::{
+    analyse, dominant_eigenvalue, linearize, report, LoopParams, StabilityError, StabilityReport,
+    WorstPose,
+};
+use lsms_twin::{MotorModel, TwinOptions};
+
+/// Poses sampled along a reference for the check (evenly in time, ends included).
+pub const CHECK_POSES: usize = 25;
+
+/// The linear model's loop parameters of a twin with `opts` at the control rate `control_hz`.
+pub fn loop_params_of(opts: &TwinOptions, control_hz: f64) -> LoopParams {
+    LoopParams {
+        control_hz,
+        motor_tau: match opts.motors {
+            MotorModel::FirstOrder { tau, .. } => tau,
+            MotorModel::Ideal => 0.0,
+        },
+        ea_scale: opts.ea_scale,
+        damping_scale: opts.damping_scale,
+        payload_kg: opts.payload_kg,
+        gravity: opts.gravity,
+        pulley_radius: opts.pulley_radius,
+    }
+}
+
+/// The loop parameters of `spec`'s plant, if it has elastic cables the analysis models (the twin
+/// with wrap cables); `None` for the analytic plant and the bead chains.
+pub fn loop_params(spec: &RunSpec) -> Option<LoopParams> {
+    (spec.plant() == PlantKind::Twin(CableKind::Wrap))
+        .then(|| loop_params_of(&spec.twin_options(), spec.control().control_hz))
+}
+
+/// `n` poses (≥ 2) of `path` evenly in time, both ends included.
+pub fn poses_along(path: &dyn Reference, n: usize) -> Vec<[f64; 3]> {
+    let (t0, t1) = (path.start_time(), path.end_time());
+    let n = n.max(2);
+    (0..n)
+        .map(|i| path.sample(t0 + (t1 - t0) * i as f64 / (n - 1) as f64).theta)
+        .collect()
+}
+
+/// The closed loop of `spec` (the paper's law on its belief, its plant's loop parameters) at
+/// [`CHECK_POSES`] poses along its reference: the worst pose (largest |z|, with its full report),
+/// or `None` for a plant the analysis does not model. Only the worst pose's margins are computed.
+pub fn check(spec: &RunSpec) -> Result<Option<WorstPose>, StabilityError> {
+    let Some(params) = loop_params(spec) else {
+        return Ok(None);
+    };
+    let ctl = spec.belief().controller();
+    let mut worst: Option<(usize, f64, lsms_model::stability::Linearization)> = None;
+    let mut unstable = 0;
+    let poses = poses_along(spec.path(), CHECK_POSES);
+    for (i, theta) in poses.iter().enumerate() {
+        let lin = linearize(spec.crane(), ctl, &params, *theta)?;
+        let r = dominant_eigenvalue(lin.closed_loop(1.0))?.norm();
+        unstable += usize::from(!(r < 1.0));
+        if worst.as_ref().is_none_or(|w| r > w.1) {
+            worst = Some((i, r, lin));
+        }
+    }
+    let (index, _, lin) = worst.ok_or(StabilityError::NoPoses)?;
+    Ok(Some(WorstPose {
+        index,
+        report: report(&lin)?,
+        poses: poses.len(),
+        unstable,
+    }))
+}
+
+/// The report at one pose `theta` of `spec`'s loop (as [`check`] evaluates it).
+pub fn at_pose(spec: &RunSpec, theta: [f64; 3]) -> Option<Result<StabilityReport, StabilityError>> {
+    let params = loop_params(spec)?;
+    Some(analyse(
+        spec.crane(),
+        spec.belief().controller(),
+        &params,
+        theta,
+    ))
+}

@@ -1,0 +1,112 @@
+//! Stability before flight against the twin: a run the linearized loop finds unstable is refused
+//! with the pose, the mode and its growth rate; flown anyway (`force`), its tension oscillation grows
+//! in the twin at the predicted rate (within 20 %); the stable L35 passes the check and flies.
+
+use lsms_model::CraneModel;
+use lsms_sim::reference::SuiteTest;
+use lsms_sim::spec::{ReferenceSpec, RunSpec, SpecError};
+use lsms_sim::stability::{at_pose, check};
+use std::sync::Arc;
+
+/// The L35 scaled 3× in every length (inertias × 9, spools and pulleys × 3) on the L35's own
+/// cables: not an exact copy of the family (whose cables scale too), and the crane the issue found
+/// oscillating in the twin.
+fn scaled_on_l35_cables() -> CraneModel {
+    let base = CraneModel::builtin();
+    let text = lsms_model::family::scale_urdf_text(lsms_model::BUILTIN_URDF, 3.0).unwrap();
+    let mut big = CraneModel::from_urdf_str(&text).unwrap();
+    for c in 0..2 {
+        big.cables[c].ea = base.cables[c].ea;
+        big.cables[c].damping = base.cables[c].damping;
+    }
+    big
+}
+
+fn shoulder(crane: CraneModel) -> lsms_sim::spec::RunSpecBuilder {
+    RunSpec::builder(
+        Arc::new(crane),
+        ReferenceSpec::Test {
+            test: SuiteTest::Shoulder,
+            time_scale: 0.25,
+        },
+    )
+}
+
+#[test]
+fn the_stable_l35_passes_the_check() {
+    let spec = shoulder(CraneModel::builtin()).build().unwrap();
+    let w = check(&spec).unwrap().unwrap();
+    assert_eq!(w.unstable, 0);
+    assert!(w.report.stable && w.report.growth_rate < 0.0, "{:?}", w.report);
+    assert!(w.report.gain_margin > 1.0);
+}
+
+#[test]
+fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
+    let crane = scaled_on_l35_cables();
+    match shoulder(crane.clone()).build() {
+        Err(e @ SpecError::Unstable { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("grows at") && m.contains("θ = (") && m.contains("--force"), "{m}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // Flown anyway, without the supervisor (which would hold the crane once a cable goes slack).
+    let spec = shoulder(crane).force(true).build().unwrap();
+    let mut law = *spec.belief().controller();
+    let run = spec.fly(&mut law, &mut ()).unwrap().run;
+    let ticks = &run.ticks;
+    // The tension of cable B about its 1 s running mean, until it first goes slack.
+    let slack = ticks
+        .iter()
+        .position(|t| t.tension[1] < 1.0)
+        .expect("the oscillation slackens cable B");
+    assert!(slack > 800, "slack at tick {slack}");
+    let half = 200; // 0.5 s at 400 Hz
+    let dev: Vec<(f64, f64)> = (half..slack - half)
+        .map(|k| {
+            let mean = ticks[k - half..k + half].iter().map(|t| t.tension[1]).sum::<f64>()
+                / (2 * half) as f64;
+            (ticks[k].t, (ticks[k].tension[1] - mean).abs())
+        })
+        .collect();
+    // The envelope: the largest deviation in each 0.5 s window, ln of it against time by least
+    // squares over the windows whose envelope stands above 1 N (the growth, not the noise floor).
+    let mut env = Vec::new();
+    for w in dev.chunks(half) {
+        let (t, a) = w.iter().copied().fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+        if a > 1.0 {
+            env.push((t, a.ln()));
+        }
+    }
+    assert!(env.len() >= 4, "{} envelope points", env.len());
+    let n = env.len() as f64;
+    let (st, sy) = env.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+    let (mt, my) = (st / n, sy / n);
+    let (sxy, sxx) = env.iter().fold((0.0, 0.0), |s, p| {
+        (s.0 + (p.0 - mt) * (p.1 - my), s.1 + (p.0 - mt) * (p.0 - mt))
+    });
+    let measured = sxy / sxx;
+    // The prediction: the growth of the unstable mode at the poses the fit spans, averaged.
+    let (t_first, t_last) = (env[0].0, env[env.len() - 1].0);
+    let poses: Vec<[f64; 3]> = ticks
+        .iter()
+        .filter(|t| t.t >= t_first && t.t <= t_last)
+        .step_by(40)
+        .map(|t| t.theta)
+        .collect();
+    let predicted = poses
+        .iter()
+        .map(|p| at_pose(&spec, *p).unwrap().unwrap().growth_rate)
+        .sum::<f64>()
+        / poses.len() as f64;
+    eprintln!(
+        "tension envelope of cable B over t = {t_first:.2}–{t_last:.2} s: measured growth {measured:.3} /s, predicted {predicted:.3} /s (slack at {:.2} s)",
+        ticks[slack].t
+    );
+    assert!(predicted > 0.0);
+    assert!(
+        (measured - predicted).abs() <= 0.2 * predicted,
+        "measured {measured} /s vs predicted {predicted} /s"
+    );
+}
