@@ -114,7 +114,13 @@ fn estimators(c: &mut Criterion) {
         input_std: [0.01, 0.1, 0.1],
         rate_psd: [sz * sz * 0.0025 / 1e-4; 3],
     };
-    let mut ukf = Ukf::new(rates, noise, SigmaParams::DEFAULT, ConfigPolicy::PerSigmaPoint).unwrap();
+    let mut ukf = Ukf::new(
+        rates,
+        noise,
+        SigmaParams::DEFAULT,
+        ConfigPolicy::PerSigmaPoint,
+    )
+    .unwrap();
     bench_estimator(c, "estimator_ukf_tick", &mut ukf);
     let mut imm = Imm::new(rates, noise, SigmaParams::DEFAULT, ImmParams::DEFAULT).unwrap();
     bench_estimator(c, "estimator_hybrid_tick", &mut imm);

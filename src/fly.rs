@@ -153,6 +153,19 @@ pub struct FlyArgs {
     /// Fly even when the stability analysis (lsms stability) finds the closed loop unstable.
     #[arg(long)]
     pub force: bool,
+    /// The gains κ0, κ1, κ2: the paper's (Eq. 53), or auto: the paper's scaled to leave a gain
+    /// margin of 2 at the worst pose of the trajectory (lsms stability).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub gains: GainsArg,
+}
+
+/// `--gains`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GainsArg {
+    /// κ = (1.25, 3.50, 3.50) 1/s, Eq. (53).
+    Paper,
+    /// The paper's scaled by the stability analysis (lsms_sim::stability::auto_gains).
+    Auto,
 }
 
 /// The estimator flags shared by `suite`, `run` and `montecarlo`.
@@ -395,6 +408,8 @@ struct Setup {
     law: LawKind,
     /// Fly an unstable loop anyway.
     force: bool,
+    /// `--gains`.
+    gains: GainsArg,
 }
 
 impl Setup {
@@ -411,6 +426,49 @@ impl Setup {
             .law(self.law)
             .force(self.force)
             .build()
+    }
+
+    /// With `--gains auto`, the belief's gains replaced by those the stability analysis chooses
+    /// over the poses of `references` ([`lsms_sim::stability::auto_gains`]), said on stderr; the
+    /// belief as it is otherwise, or for a plant without cables to analyse.
+    fn tune(&mut self, references: &[ReferenceSpec]) -> Result<(), Failure> {
+        use lsms_sim::stability::{
+            auto_gains, loop_params, poses_along, AUTO_GAIN_MARGIN, CHECK_POSES,
+        };
+        if self.gains != GainsArg::Auto {
+            return Ok(());
+        }
+        let mut poses = Vec::new();
+        let mut params = None;
+        for r in references {
+            let spec = RunSpec::builder(Arc::clone(&self.model), r.clone())
+                .belief(self.belief.clone())
+                .profile(self.kind)
+                .plant(self.plant)
+                .scenario(self.scenario)
+                .force(true)
+                .build()
+                .map_err(|e| spec_failure(e, None, "the run"))?;
+            if let Some(p) = loop_params(&spec) {
+                params = Some(p);
+                poses.extend(poses_along(spec.path(), CHECK_POSES));
+            }
+        }
+        let Some(params) = params else {
+            eprintln!("--gains auto: the plant has no cables to analyse; the paper's gains fly it");
+            return Ok(());
+        };
+        let (g, least) = auto_gains(&self.model, self.belief.controller(), &params, &poses)
+            .map_err(|e| Failure::usage(format!("--gains auto: {e}")))?;
+        eprintln!(
+            "--gains auto: kappa = ({:.3}, {:.3}, {:.3}) 1/s, a gain margin of {AUTO_GAIN_MARGIN} at the worst of {} poses (the paper's gains have {least:.3})",
+            g.kappa0,
+            g.kappa1,
+            g.kappa2,
+            poses.len()
+        );
+        self.belief = self.belief.with_gains(g);
+        Ok(())
     }
 
     /// The law these flags ask for on the belief, respecting the plant's motor limits.
@@ -487,6 +545,7 @@ crane on it, and it runs at about 0.6x real time (docs/beads.md)"
         estimation,
         law,
         force: a.force,
+        gains: a.gains,
     })
 }
 
@@ -713,12 +772,7 @@ fn spec_failure(e: SpecError, file: Option<&Path>, what: &str) -> Failure {
 /// `lsms suite`.
 pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
     time_scale(a.time_scale)?;
-    let s = setup(&a.fly)?;
-    // Every output is checked before the run (the recording's when the session opens, last) and
-    // all are put in place together at the end, or none.
-    let csv = a.csv_dir.as_deref().map(Output::dir).transpose()?;
-    let plots = a.plots.as_deref().map(Output::dir).transpose()?;
-    let session = Session::open(&a.fly.record_options())?;
+    let mut s = setup(&a.fly)?;
     let tests: Vec<SuiteTest> = match a.test {
         None => SuiteTest::ALL.to_vec(),
         Some(t) => vec![match t {
@@ -728,6 +782,19 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
             TestArg::All => SuiteTest::All,
         }],
     };
+    let references: Vec<ReferenceSpec> = tests
+        .iter()
+        .map(|&test| ReferenceSpec::Test {
+            test,
+            time_scale: a.time_scale,
+        })
+        .collect();
+    s.tune(&references)?;
+    // Every output is checked before the run (the recording's when the session opens, last) and
+    // all are put in place together at the end, or none.
+    let csv = a.csv_dir.as_deref().map(Output::dir).transpose()?;
+    let plots = a.plots.as_deref().map(Output::dir).transpose()?;
+    let session = Session::open(&a.fly.record_options())?;
     let opts = SuiteOptions {
         profile: s.kind,
         plant: s.plant,
@@ -943,7 +1010,7 @@ pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Traject
 
 /// `lsms run`.
 pub fn run(a: &RunArgs) -> Result<(), Failure> {
-    let s = setup(&a.fly)?;
+    let mut s = setup(&a.fly)?;
     // Every output is checked before the run (the recording's when the session opens, last) and
     // both are put in place together at the end, or neither.
     let csv = a.csv.as_deref().map(Output::file).transpose()?;
@@ -968,6 +1035,9 @@ pub fn run(a: &RunArgs) -> Result<(), Failure> {
         name: a.trajectory.display().to_string(),
         trajectory: Arc::new(traj),
     };
+    if let Err(e) = s.tune(std::slice::from_ref(&reference)) {
+        return Err(refuse(session, &s.model, e));
+    }
     let spec = match s.spec(reference) {
         Ok(spec) => spec,
         Err(e) => {

@@ -138,7 +138,9 @@ states it does not model",
         },
     };
     let what = match &reference {
-        ReferenceSpec::Test { test, .. } => format!("{} poses along the {} test", a.poses, test.key()),
+        ReferenceSpec::Test { test, .. } => {
+            format!("{} poses along the {} test", a.poses, test.key())
+        }
         ReferenceSpec::Trajectory { name, .. } => format!("{} poses along {name}", a.poses),
         ReferenceSpec::Sweep(_) => unreachable!("not built here"),
     };
@@ -168,7 +170,9 @@ states it does not model",
     let r = &worst.report;
     // The report's own pose, analysed again, is the same (a check of the worst-pose bookkeeping).
     debug_assert_eq!(
-        analyse(&crane, ctl, &params, r.theta).ok().map(|x| x.max_modulus),
+        analyse(&crane, ctl, &params, r.theta)
+            .ok()
+            .map(|x| x.max_modulus),
         Some(r.max_modulus)
     );
     if a.json {
@@ -197,7 +201,11 @@ states it does not model",
         "{} of {} poses unstable; {} pose θ = ({:.2}°, {:.2}°, {:.2}°):",
         worst.unstable,
         worst.poses,
-        if r.stable { "the least stable" } else { "the worst" },
+        if r.stable {
+            "the least stable"
+        } else {
+            "the worst"
+        },
         r.theta[0].to_degrees(),
         r.theta[1].to_degrees(),
         r.theta[2].to_degrees()
@@ -221,7 +229,10 @@ states it does not model",
         Some(d) if d >= lsms_model::stability::MAX_DELAY_PERIODS => {
             format!("≥ {d} control periods")
         }
-        Some(d) => format!("{d} control periods ({:.1} ms)", d as f64 * 1e3 / params.control_hz),
+        Some(d) => format!(
+            "{d} control periods ({:.1} ms)",
+            d as f64 * 1e3 / params.control_hz
+        ),
         None => "none (unstable without extra delay)".into(),
     };
     out!(

@@ -701,10 +701,10 @@ fn radius_at_gain(lin: &Linearization, k: f64) -> Result<f64, StabilityError> {
     Ok(dominant_eigenvalue(lin.closed_loop(k))?.norm())
 }
 
-/// The gain margin of the report: from a stable k = 1, doubling to the first unstable factor, then
-/// bisection; from an unstable k = 1, bisection on [[`MIN_GAIN_FACTOR`], 1] for the largest stable
-/// factor (the stable set taken as an interval).
-fn gain_margin(lin: &Linearization) -> Result<f64, StabilityError> {
+/// The gain margin of the linearized loop `lin` ([`StabilityReport::gain_margin`]): from a stable
+/// k = 1, doubling to the first unstable factor, then bisection; from an unstable k = 1, bisection
+/// on [[`MIN_GAIN_FACTOR`], 1] for the largest stable factor (the stable set taken as an interval).
+pub fn gain_margin(lin: &Linearization) -> Result<f64, StabilityError> {
     let stable = |k: f64| -> Result<bool, StabilityError> { Ok(radius_at_gain(lin, k)? < 1.0) };
     let (mut lo, mut hi);
     if stable(1.0)? {

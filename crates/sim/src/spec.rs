@@ -291,6 +291,13 @@ impl Belief {
         }
     }
 
+    /// The same belief with the law's gains `gains` (`--gains auto`).
+    pub fn with_gains(&self, gains: Gains) -> Belief {
+        let mut b = self.clone();
+        b.controller.gains = gains;
+        b
+    }
+
     /// The paper's law on this belief.
     pub fn controller(&self) -> &Controller {
         &self.controller

@@ -6,10 +6,12 @@
 
 use crate::reference::Reference;
 use crate::spec::{CableKind, PlantKind, RunSpec};
+use lsms_control::{Controller, Gains};
 use lsms_model::stability::{
-    analyse, dominant_eigenvalue, linearize, report, LoopParams, StabilityError, StabilityReport,
-    WorstPose,
+    analyse, dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
+    StabilityReport, WorstPose, MIN_GAIN_FACTOR,
 };
+use lsms_model::CraneModel;
 use lsms_twin::{MotorModel, TwinOptions};
 
 /// Poses sampled along a reference for the check (evenly in time, ends included).
@@ -43,7 +45,10 @@ pub fn poses_along(path: &dyn Reference, n: usize) -> Vec<[f64; 3]> {
     let (t0, t1) = (path.start_time(), path.end_time());
     let n = n.max(2);
     (0..n)
-        .map(|i| path.sample(t0 + (t1 - t0) * i as f64 / (n - 1) as f64).theta)
+        .map(|i| {
+            path.sample(t0 + (t1 - t0) * i as f64 / (n - 1) as f64)
+                .theta
+        })
         .collect()
 }
 
@@ -83,5 +88,75 @@ pub fn at_pose(spec: &RunSpec, theta: [f64; 3]) -> Option<Result<StabilityReport
         spec.belief().controller(),
         &params,
         theta,
+    ))
+}
+
+/// The gain margin `--gains auto` leaves at the worst pose: 2 (6 dB), the classical margin of a
+/// loop whose plant (cable damping, motor lag) is known to a factor of about two.
+pub const AUTO_GAIN_MARGIN: f64 = 2.0;
+
+/// Why no gains could be chosen.
+#[derive(Debug, thiserror::Error)]
+pub enum AutoGainsError {
+    /// The analysis failed at a pose (a slack cable at rest there, …).
+    #[error(transparent)]
+    Analysis(#[from] StabilityError),
+    /// No factor on the gains makes the loop stable at a pose.
+    #[error(
+        "no gains make the loop stable: at θ = ({:.2}°, {:.2}°, {:.2}°) it is unstable even with the gains cut to {MIN_GAIN_FACTOR}× (a mode of {frequency_hz:.2} Hz grows at {growth_per_s:.3} /s; the cable mode there: {cable_mode_hz:.2} Hz, ζ = {cable_mode_zeta:.3}): the crane needs more cable damping or faster motors",
+        theta_deg[0], theta_deg[1], theta_deg[2]
+    )]
+    NoStableGains {
+        /// The pose (deg).
+        theta_deg: [f64; 3],
+        /// Growth of its dominant mode at the given gains (1/s).
+        growth_per_s: f64,
+        /// Frequency of that mode (Hz).
+        frequency_hz: f64,
+        /// The least damped cable mode's frequency (Hz).
+        cable_mode_hz: f64,
+        /// Its damping ratio.
+        cable_mode_zeta: f64,
+    },
+}
+
+/// `--gains auto`: the largest gains along the direction of `ctl`'s (their ratios kept, so that
+/// Theorem 2's gain-ratio condition is unchanged) that leave a gain margin of [`AUTO_GAIN_MARGIN`]
+/// at every pose of `poses`: κ_auto = κ · min_poses(gain margin) / [`AUTO_GAIN_MARGIN`]. Returns the
+/// gains and the smallest margin of `ctl`'s own gains.
+pub fn auto_gains(
+    crane: &CraneModel,
+    ctl: &Controller,
+    params: &LoopParams,
+    poses: &[[f64; 3]],
+) -> Result<(Gains, f64), AutoGainsError> {
+    let mut least = f64::INFINITY;
+    for theta in poses {
+        let lin = linearize(crane, ctl, params, *theta)?;
+        let m = gain_margin(&lin)?;
+        if !(m > 0.0) {
+            let r = report(&lin)?;
+            return Err(AutoGainsError::NoStableGains {
+                theta_deg: theta.map(f64::to_degrees),
+                growth_per_s: r.growth_rate,
+                frequency_hz: r.frequency_hz,
+                cable_mode_hz: r.cable_mode.frequency_hz,
+                cable_mode_zeta: r.cable_mode.damping_ratio,
+            });
+        }
+        least = least.min(m);
+    }
+    if !least.is_finite() {
+        return Err(AutoGainsError::Analysis(StabilityError::NoPoses));
+    }
+    let s = least / AUTO_GAIN_MARGIN;
+    let g = ctl.gains;
+    Ok((
+        Gains {
+            kappa0: g.kappa0 * s,
+            kappa1: g.kappa1 * s,
+            kappa2: g.kappa2 * s,
+        },
+        least,
     ))
 }

@@ -37,7 +37,11 @@ fn the_stable_l35_passes_the_check() {
     let spec = shoulder(CraneModel::builtin()).build().unwrap();
     let w = check(&spec).unwrap().unwrap();
     assert_eq!(w.unstable, 0);
-    assert!(w.report.stable && w.report.growth_rate < 0.0, "{:?}", w.report);
+    assert!(
+        w.report.stable && w.report.growth_rate < 0.0,
+        "{:?}",
+        w.report
+    );
     assert!(w.report.gain_margin > 1.0);
 }
 
@@ -47,7 +51,10 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
     match shoulder(crane.clone()).build() {
         Err(e @ SpecError::Unstable { .. }) => {
             let m = e.to_string();
-            assert!(m.contains("grows at") && m.contains("θ = (") && m.contains("--force"), "{m}");
+            assert!(
+                m.contains("grows at") && m.contains("θ = (") && m.contains("--force"),
+                "{m}"
+            );
         }
         other => panic!("expected a refusal, got {other:?}"),
     }
@@ -65,7 +72,10 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
     let half = 200; // 0.5 s at 400 Hz
     let dev: Vec<(f64, f64)> = (half..slack - half)
         .map(|k| {
-            let mean = ticks[k - half..k + half].iter().map(|t| t.tension[1]).sum::<f64>()
+            let mean = ticks[k - half..k + half]
+                .iter()
+                .map(|t| t.tension[1])
+                .sum::<f64>()
                 / (2 * half) as f64;
             (ticks[k].t, (ticks[k].tension[1] - mean).abs())
         })
@@ -74,7 +84,10 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
     // squares over the windows whose envelope stands above 1 N (the growth, not the noise floor).
     let mut env = Vec::new();
     for w in dev.chunks(half) {
-        let (t, a) = w.iter().copied().fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+        let (t, a) = w
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
         if a > 1.0 {
             env.push((t, a.ln()));
         }
@@ -109,4 +122,59 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
         (measured - predicted).abs() <= 0.2 * predicted,
         "measured {measured} /s vs predicted {predicted} /s"
     );
+}
+
+/// `--gains auto` on the unstable crane: the paper's gains scaled to a gain margin of 2 over the
+/// poses of all four tests make every test's loop stable, and the crane flies the hardware suite
+/// within 1° on every joint, the supervisor never acting.
+#[test]
+fn auto_gains_fly_the_unstable_crane_within_one_degree() {
+    use lsms_sim::stability::{auto_gains, loop_params, poses_along, CHECK_POSES};
+    let crane = Arc::new(scaled_on_l35_cables());
+    let specs: Vec<RunSpec> = SuiteTest::ALL
+        .iter()
+        .map(|&test| {
+            RunSpec::builder(
+                Arc::clone(&crane),
+                ReferenceSpec::Test {
+                    test,
+                    time_scale: 1.0,
+                },
+            )
+            .force(true)
+            .build()
+            .unwrap()
+        })
+        .collect();
+    let params = loop_params(&specs[0]).unwrap();
+    let poses: Vec<[f64; 3]> = specs
+        .iter()
+        .flat_map(|s| poses_along(s.path(), CHECK_POSES))
+        .collect();
+    let ctl = specs[0].belief().controller();
+    let (gains, least) = auto_gains(&crane, ctl, &params, &poses).unwrap();
+    assert!(
+        least < 1.0,
+        "the paper's gains are unstable here: margin {least}"
+    );
+    let s = gains.kappa1 / ctl.gains.kappa1;
+    assert!((s - least / 2.0).abs() < 1e-12 && (gains.kappa0 / ctl.gains.kappa0 - s).abs() < 1e-12);
+    for spec in &specs {
+        let tuned = RunSpec::builder(Arc::clone(&crane), spec.reference().clone())
+            .belief(spec.belief().with_gains(gains))
+            .supervise(true)
+            .build()
+            .expect("the tuned loop passes the stability check");
+        let mut law = *tuned.belief().controller();
+        let run = tuned.fly(&mut law, &mut ()).unwrap().run;
+        assert!(run.events.is_empty(), "{:?}", run.events);
+        let st = lsms_sim::runner::error_stats(&run.ticks, 0.0);
+        eprintln!(
+            "{:?}: max |e| {:?} deg with kappa {:?}",
+            spec.reference(),
+            st.max_deg,
+            gains
+        );
+        assert!(st.max_deg.iter().all(|&m| m < 1.0), "{:?}", st.max_deg);
+    }
 }

@@ -5,8 +5,7 @@ use super::{Recorder, FLUSH_WALL, SCALAR_BATCH};
 use crate::paths::{
     BARS_BELIEVED, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_PLANT_A, BAR_PLANT_B, CABLES,
     LINKS, PAYLOAD, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_MOTORS,
-    PLOT_TENSIONS, PULLEYS,
-    TARGET, TRAIL,
+    PLOT_TENSIONS, PULLEYS, TARGET, TRAIL,
 };
 use crate::visuals::{f3, q4};
 use crate::{paths, RecordError, SIM_TIME};
@@ -170,10 +169,13 @@ pub(super) fn log_plot_styles(rec: &RecordingStream) -> Result<(), RecordError> 
             format!("−2σ {j}"),
         ]
     });
-    let est_colours = JOINT_COLOURS.iter().zip(DESIRED_COLOURS).flat_map(|(c, d)| {
-        // θ̂ in the joint's colour, the raw readings and the band in its light colour.
-        [*c, d, d, d]
-    });
+    let est_colours = JOINT_COLOURS
+        .iter()
+        .zip(DESIRED_COLOURS)
+        .flat_map(|(c, d)| {
+            // θ̂ in the joint's colour, the raw readings and the band in its light colour.
+            [*c, d, d, d]
+        });
     rec.log_static(
         PLOT_ESTIMATE,
         &SeriesLines::new()
