@@ -27,6 +27,7 @@ fn study(runs: u64) -> Study {
         1,
         runs,
         lsms_model::belief::CableGeometry::Point,
+        false,
     )
     .expect("study")
 }

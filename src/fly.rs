@@ -805,6 +805,7 @@ pub fn suite(a: &SuiteArgs) -> Result<(), Failure> {
         faults: s.faults.clone(),
         supervise: s.supervise,
         estimation: s.estimation,
+        force: s.force,
     };
     let mut hooks = CliHooks {
         model: &s.model,

@@ -103,6 +103,9 @@ pub struct StudyArgs {
     /// Print the summary (or the rerun's row) as JSON instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Fly the study even when the stability analysis finds the nominal loop unstable.
+    #[arg(long)]
+    pub force: bool,
     /// The control law every run flies: paper, l1 or integral (as `lsms suite --law`).
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,
@@ -197,6 +200,7 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
         a.seed,
         a.runs,
         a.model.into(),
+        a.force,
     )?
     .with_loop(law, estimation)?;
     Ok((s, meta))
@@ -228,6 +232,9 @@ fn shard_command(a: &StudyArgs, count: u64) -> String {
     }
     if a.law != "paper" {
         c += &format!(" --law {}", a.law);
+    }
+    if a.force {
+        c += " --force";
     }
     c += &a.estimator.flags();
     c + &format!(" --out {} --shard {{I}}/{count}", q(&a.out))

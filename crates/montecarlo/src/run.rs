@@ -79,7 +79,12 @@ impl Study {
     /// A study of `runs` runs of `trajectory` on dispersed copies of `crane`, flown by the paper's law
     /// believing the nominal crane with `cables` (point pulleys or its sheaves), the trajectory checked
     /// against the nominal crane's motor limits (a trajectory the nominal motors cannot fly is refused
-    /// before any run).
+    /// before any run) and the nominal loop against the stability analysis (refused when unstable,
+    /// unless `force`).
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a study's inputs, each checked here once"
+    )]
     pub fn new(
         crane: CraneModel,
         trajectory: Trajectory,
@@ -88,6 +93,7 @@ impl Study {
         seed: u64,
         runs: u64,
         cables: CableGeometry,
+        force: bool,
     ) -> Result<Study, StudyError> {
         if runs == 0 || runs > MAX_RUNS {
             return Err(StudyError(format!(
@@ -108,6 +114,7 @@ impl Study {
         .belief(belief)
         .profile(ProfileKind::Hardware)
         .plant(PlantKind::Twin(lsms_sim::spec::CableKind::Wrap))
+        .force(force)
         .build()
         .map_err(|e| match e {
             SpecError::MotorLimits(e) => StudyError(format!(
@@ -729,6 +736,7 @@ mod tests {
             1,
             runs,
             cables,
+            false,
         )
         .unwrap()
     }

@@ -444,11 +444,13 @@ fn every_entity_has_the_rows_that_its_run_implies() {
         assert_eq!(r.entities[p].rows, 1 + k, "{p}");
     }
 
-    // Events: the start, each believed switch, each pulley contact gained or lost, the end (the
-    // analytic plant has no tensions, so no slack).
+    // Events: the start, each believed switch, each pulley contact gained or lost, the end, and
+    // the elbow spike at each believed b↔c switch (the analytic plant has no tensions, so no slack).
     let switches = bars[0].1 + bars[1].1;
     let contacts: usize = (0..3).map(|k| changes(ticks, |t| t.contact[k])).sum();
-    let events = 1 + switches + contacts + 1;
+    let spikes = lsms_sim::report::spike_heights(ticks).len();
+    assert!(spikes > 0, "the run crosses b↔c");
+    let events = 1 + switches + contacts + 1 + spikes;
     assert_eq!(r.entities["events"].rows, events);
     assert_eq!(summary.events, events);
 

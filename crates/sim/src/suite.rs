@@ -39,6 +39,8 @@ pub struct SuiteOptions {
     pub supervise: bool,
     /// The estimator the law acts through and the encoders' timing.
     pub estimation: EstimationSpec,
+    /// Fly every test even when the stability analysis finds its loop unstable.
+    pub force: bool,
 }
 
 impl Default for SuiteOptions {
@@ -55,6 +57,7 @@ impl Default for SuiteOptions {
             faults: Vec::new(),
             supervise: false,
             estimation: EstimationSpec::default(),
+            force: false,
         }
     }
 }
@@ -231,6 +234,7 @@ pub fn run_suite(
             .faults(opts.faults.clone())
             .control(opts.control)
             .estimation(opts.estimation)
+            .force(opts.force)
             .build();
         let spec = match spec {
             Ok(s) => s,

@@ -18,6 +18,11 @@
 //! - **frozen encoder**: the reading has not changed by a single bit while the measured motor speeds
 //!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
 //!   [`FROZEN_NOISY_S`];
+//! - **growing tension oscillation**: a cable's tension about its running mean (time constant
+//!   [`OSC_MEAN_S`]) swings with [`OSC_HALF_CYCLES`] half-cycle peaks in a row, each larger than the
+//!   last one of its sign, the last above [`OSC_MIN_N`], at a frequency within [`OSC_BAND_HZ`] and an envelope
+//!   growing faster than [`OSC_MIN_GROWTH`]: an unstable loop (`lsms stability`) ringing up before a
+//!   cable goes slack, reported with its frequency and growth rate;
 //! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`]
 //!   (a cut cable, or a slack one: the paper's law has no authority over a joint then). Every cable
 //!   whose reading has stayed low that long is reported: a cut can take the other cable slack within
@@ -56,6 +61,17 @@ pub const FROZEN_MOTION_DEG: f64 = 0.05;
 pub const FROZEN_NOISY_S: f64 = 0.5;
 /// A tension reading below this (N) is a lost cable (the static tensions over Ω_s are tens of N or more).
 pub const TENSION_LOST_N: f64 = 2.0;
+/// Time constant (s) of the running mean a tension oscillation is measured about.
+pub const OSC_MEAN_S: f64 = 1.0;
+/// Half-cycles in a row whose peaks must each grow (against the last peak of the same sign) for a
+/// tension oscillation to be reported.
+pub const OSC_HALF_CYCLES: usize = 6;
+/// Smallest last half-cycle peak (N) of a reported tension oscillation.
+pub const OSC_MIN_N: f64 = 20.0;
+/// Frequencies (Hz) of a reported tension oscillation: the cable modes of the family's cranes.
+pub const OSC_BAND_HZ: [f64; 2] = [0.3, 10.0];
+/// Smallest envelope growth rate (1/s) of a reported tension oscillation.
+pub const OSC_MIN_GROWTH: f64 = 0.05;
 /// How long (s) a tension reading must stay below [`TENSION_LOST_N`]: one tick at 400 Hz (on the
 /// paper's four tests the readings stay above 77 N).
 pub const TENSION_LOST_S: f64 = 0.0025;
@@ -188,6 +204,18 @@ pub enum Detection {
         /// How long the reading has not changed (s).
         for_s: f64,
     },
+    /// A cable's tension oscillates with a growing envelope (an unstable loop), before it goes
+    /// slack.
+    TensionOscillation {
+        /// The cable.
+        cable: Cable,
+        /// The oscillation's frequency (Hz), from its half-cycles.
+        frequency_hz: f64,
+        /// Its envelope's growth rate (1/s).
+        growth_per_s: f64,
+        /// Its last half-cycle peak about the running mean (N).
+        amplitude_n: f64,
+    },
     /// One or both cables' tension readings vanished (cut or slack).
     TensionLost {
         /// Which of A, B read below [`TENSION_LOST_N`] for [`TENSION_LOST_S`] (at least one).
@@ -230,6 +258,7 @@ impl Detection {
         match self {
             Detection::EncoderJump { .. } => "encoder-jump",
             Detection::EncoderFrozen { .. } => "encoder-frozen",
+            Detection::TensionOscillation { .. } => "tension-oscillation",
             Detection::TensionLost { .. } => "tension-lost",
             Detection::MotorStall { .. } => "motor-stall",
             Detection::PayloadLost { .. } => "payload-lost",
@@ -255,6 +284,16 @@ impl fmt::Display for Detection {
                 f,
                 "{} encoder frozen for {for_s:.3} s while the motors moved the joint {moved_deg:.3} deg",
                 joint.name()
+            ),
+            Detection::TensionOscillation {
+                cable,
+                frequency_hz,
+                growth_per_s,
+                amplitude_n,
+            } => write!(
+                f,
+                "cable {cable}'s tension oscillates at {frequency_hz:.2} Hz, its envelope growing at \
+                 {growth_per_s:.2} /s (now ±{amplitude_n:.0} N): the loop is unstable (lsms stability)"
             ),
             Detection::TensionLost { lost, tension } => match lost {
                 [true, true] => write!(
@@ -381,6 +420,7 @@ pub struct Supervisor {
     frozen_ticks: [u32; 3],
     frozen_motion: [f64; 3],
     tension_ticks: [u32; 2],
+    oscillation: [OscillationWatch; 2],
     mode: Mode,
     detection: Option<(f64, Detection)>,
     /// Ticks since the last commanded step (saturating).
@@ -435,6 +475,7 @@ impl Supervisor {
             frozen_ticks: [0; 3],
             frozen_motion: [0.0; 3],
             tension_ticks: [0; 2],
+            oscillation: [OscillationWatch::default(); 2],
             mode: Mode::Watching,
             detection: None,
             taut_ticks: 0,
@@ -454,6 +495,7 @@ impl Supervisor {
         self.frozen_ticks = [0; 3];
         self.frozen_motion = [0.0; 3];
         self.tension_ticks = [0; 2];
+        self.oscillation = [OscillationWatch::default(); 2];
     }
 
     /// Hold the crane: every motor at 0, a cable slack for [`SLACK_REEL_S`] reeled in (at most
@@ -551,6 +593,19 @@ impl Supervisor {
                 }
             }
         }
+        for c in Cable::ALL {
+            let tn = obs.tension[c.index()];
+            if let Some((frequency_hz, growth_per_s, amplitude_n)) =
+                self.oscillation[c.index()].add(obs.t, tn, self.h)
+            {
+                return Some(Detection::TensionOscillation {
+                    cable: c,
+                    frequency_hz,
+                    growth_per_s,
+                    amplitude_n,
+                });
+            }
+        }
         let lost_ticks = self.k.lost;
         let mut lost = [false; 2];
         for c in 0..2 {
@@ -603,6 +658,87 @@ impl Supervisor {
             }
         }
         None
+    }
+}
+
+/// The growing-oscillation detector of one cable's tension: a running mean, the sign of the
+/// deviation from it, and the peaks and end times of the last half-cycles (a fixed ring).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct OscillationWatch {
+    mean: Option<f64>,
+    sign: i8,
+    peak: f64,
+    /// Whether a whole half-cycle is under way (the first one, cut by the start, is not counted).
+    counting: bool,
+    peaks: [f64; OSC_HALF_CYCLES],
+    ends: [f64; OSC_HALF_CYCLES],
+    n: usize,
+}
+
+impl OscillationWatch {
+    /// Take in the tension reading `tn` (N) at `t` (s), ticks of `h` (s): the oscillation's frequency
+    /// (Hz), growth rate (1/s) and amplitude (N) when it now meets the detector's conditions.
+    fn add(&mut self, t: f64, tn: f64, h: f64) -> Option<(f64, f64, f64)> {
+        if !tn.is_finite() {
+            return None;
+        }
+        let m = match self.mean {
+            None => tn,
+            Some(m) => m + (tn - m) * (h / OSC_MEAN_S).min(1.0),
+        };
+        self.mean = Some(m);
+        let dev = tn - m;
+        let sign = if dev > 0.0 {
+            1
+        } else if dev < 0.0 {
+            -1
+        } else {
+            self.sign
+        };
+        let mut out = None;
+        if sign != self.sign && self.sign != 0 {
+            if self.counting {
+                self.peaks.copy_within(1.., 0);
+                self.ends.copy_within(1.., 0);
+                self.peaks[OSC_HALF_CYCLES - 1] = self.peak;
+                self.ends[OSC_HALF_CYCLES - 1] = t;
+                self.n = (self.n + 1).min(OSC_HALF_CYCLES);
+                out = self.verdict();
+            }
+            self.counting = true;
+            self.peak = 0.0;
+        }
+        self.sign = sign;
+        self.peak = self.peak.max(dev.abs());
+        out
+    }
+
+    /// Whether the last half-cycles show a growing oscillation: (frequency, growth, amplitude).
+    fn verdict(&self) -> Option<(f64, f64, f64)> {
+        if self.n < OSC_HALF_CYCLES {
+            return None;
+        }
+        let p = &self.peaks;
+        let last = p[OSC_HALF_CYCLES - 1];
+        // Peaks of the same sign compared (every other half-cycle): the running mean lags a tension
+        // that also drifts with the pose, which biases the two signs' peaks apart.
+        if !(last >= OSC_MIN_N) || !p.windows(3).all(|w| w[2] > w[0]) || !(p[0] > 0.0) {
+            return None;
+        }
+        // Half-cycle k spans ends[k−1]..ends[k]: the first peak's half-cycle ended at ends[0].
+        let span = self.ends[OSC_HALF_CYCLES - 1] - self.ends[0];
+        if !(span > 0.0) {
+            return None;
+        }
+        let half_cycles = (OSC_HALF_CYCLES - 1) as f64;
+        let frequency = half_cycles / (2.0 * span);
+        // The envelope's growth from the first two peaks to the last two (one of each sign).
+        let first = 0.5 * (p[0] + p[1]);
+        let latest = 0.5 * (p[OSC_HALF_CYCLES - 2] + last);
+        // Each pair straddles a half-cycle end: the first ends[0], the latest ends[N − 2].
+        let growth = (latest / first).ln() / (self.ends[OSC_HALF_CYCLES - 2] - self.ends[0]);
+        let in_band = frequency >= OSC_BAND_HZ[0] && frequency <= OSC_BAND_HZ[1];
+        (in_band && growth > OSC_MIN_GROWTH).then_some((frequency, growth, last))
     }
 }
 

@@ -26,6 +26,16 @@ fn shoulder_run(
     time_scale: f64,
     supervise: bool,
 ) -> Result<lsms_sim::suite::TestReport, SuiteError> {
+    shoulder_run_forced(crane, time_scale, supervise, false)
+}
+
+/// [`shoulder_run`], flown even when the stability analysis refuses it if `force`.
+fn shoulder_run_forced(
+    crane: &CraneModel,
+    time_scale: f64,
+    supervise: bool,
+    force: bool,
+) -> Result<lsms_sim::suite::TestReport, SuiteError> {
     let mut law =
         nominal_controller(crane, HARDWARE_EPSILON, CableGeometry::Point, Gains::PAPER).unwrap();
     let opts = SuiteOptions {
@@ -33,6 +43,7 @@ fn shoulder_run(
         tests: vec![SuiteTest::Shoulder],
         time_scale,
         supervise,
+        force,
         ..SuiteOptions::default()
     };
     let mut report = run_suite(crane, &opts, &mut law, &mut NoHooks::default())?;
@@ -71,10 +82,19 @@ fn a_crane_three_times_the_size_flies_the_shoulder_test_with_its_spools_scaled()
         lengths_only = lengths_only.replace(from, to);
     }
     let lengths_only = CraneModel::from_urdf_str(&lengths_only).unwrap();
-    // At the test's full length its desired path is within the motors' limits, so it flies; its
-    // cable mode, 1/√3 as damped, diverges, and the loop reports the motors it drives into their
-    // speed limits as events (without the supervisor, which would hold the crane).
-    let full = shoulder_run(&lengths_only, 1.0, false).unwrap();
+    // At the test's full length its desired path is within the motors' limits, but the stability
+    // analysis finds its loop unstable and the suite refuses it before it flies, naming the mode.
+    match shoulder_run(&lengths_only, 1.0, false) {
+        Err(SuiteError::Spec {
+            source: lsms_sim::spec::SpecError::Unstable { growth_per_s, .. },
+            ..
+        }) => assert!(growth_per_s > 0.0),
+        Err(e) => panic!("expected the stability refusal, got {e}"),
+        Ok(_) => panic!("expected the stability refusal"),
+    }
+    // Flown anyway: its cable mode, 1/√3 as damped, diverges, and the loop reports the motors it
+    // drives into their speed limits as events (without the supervisor, which would hold the crane).
+    let full = shoulder_run_forced(&lengths_only, 1.0, false, true).unwrap();
     let saturations: Vec<_> = full
         .run
         .events

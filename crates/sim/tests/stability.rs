@@ -178,3 +178,46 @@ fn auto_gains_fly_the_unstable_crane_within_one_degree() {
         assert!(st.max_deg.iter().all(|&m| m < 1.0), "{:?}", st.max_deg);
     }
 }
+
+/// The supervisor names the growing oscillation of the unstable crane, with its frequency and
+/// growth rate, before a cable goes slack (where it would otherwise report a lost tension), and
+/// holds the crane.
+#[test]
+fn the_supervisor_reports_a_growing_oscillation_before_the_slack() {
+    use lsms_sim::runner::LoopEvent;
+    use lsms_sim::supervisor::Detection;
+    let crane = scaled_on_l35_cables();
+    let bare = shoulder(crane.clone()).force(true).build().unwrap();
+    let mut law = *bare.belief().controller();
+    let ticks = bare.fly(&mut law, &mut ()).unwrap().run.ticks;
+    let slack_t = ticks.iter().find(|t| t.tension[1] < 1.0).unwrap().t;
+    let spec = shoulder(crane).force(true).supervise(true).build().unwrap();
+    let mut law = *spec.belief().controller();
+    let run = spec.fly(&mut law, &mut ()).unwrap().run;
+    let (t, d) = match run.events.first() {
+        Some(LoopEvent::Detected { t, detection }) => (*t, *detection),
+        other => panic!("expected a detection, got {other:?}"),
+    };
+    let Detection::TensionOscillation {
+        frequency_hz,
+        growth_per_s,
+        ..
+    } = d
+    else {
+        panic!("expected a tension oscillation, got {d}");
+    };
+    let predicted = at_pose(&spec, ticks[0].theta).unwrap().unwrap();
+    eprintln!(
+        "detected at {t:.2} s (slack at {slack_t:.2} s without the supervisor): {d}; predicted {:.2} Hz, {:.3} /s",
+        predicted.frequency_hz, predicted.growth_rate
+    );
+    assert!(t < slack_t - 0.5, "detected at {t} s, slack at {slack_t} s");
+    assert!((frequency_hz - predicted.frequency_hz).abs() < 0.25 * predicted.frequency_hz);
+    assert!(growth_per_s > 0.0);
+    assert!(
+        !run.ticks
+            .iter()
+            .any(|x| x.t > t + 0.5 && x.tension[1] < 1.0),
+        "held before the slack"
+    );
+}
