@@ -18,12 +18,14 @@
 //! - **frozen encoder**: the reading has not changed by a single bit while the measured motor speeds
 //!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
 //!   [`FROZEN_NOISY_S`];
-//! - **growing tension oscillation**: a cable's tension about its running mean (time constant
-//!   [`OSC_MEAN_S`]) swings with [`OSC_HALF_CYCLES`] half-cycle peaks in a row, each larger than the
-//!   last one of its sign, the last above [`OSC_MIN_N`], at a frequency within [`OSC_BAND_HZ`] and an envelope
-//!   growing faster than [`OSC_MIN_GROWTH`]: an unstable loop (`lsms stability`) ringing up before a
-//!   cable goes slack, reported with its frequency and growth rate;
-//! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`]
+//! - **growing tension oscillation**: a cable's tension through a band-pass ([`OSC_FILTER_S`])
+//!   swings with [`OSC_HALF_CYCLES`] half-cycles in a row at a steady period
+//!   ([`OSC_PERIOD_SPREAD`]) and a frequency within [`OSC_BAND_HZ`], each peak larger than the last
+//!   one of its sign, the last above [`OSC_MIN_N`], the envelope growing at a rate within
+//!   [`OSC_GROWTH`]: an unstable loop (`lsms stability`) ringing up before a cable goes slack,
+//!   reported with its frequency and growth rate;
+//! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`],
+//!   unless within [`STEP_EXPLAINS_S`] of a commanded step (a slack the law rides out)
 //!   (a cut cable, or a slack one: the paper's law has no authority over a joint then). Every cable
 //!   whose reading has stayed low that long is reported: a cut can take the other cable slack within
 //!   the same tick (cable B cut in the middle of a move of all three joints leaves A slack at the
@@ -61,17 +63,25 @@ pub const FROZEN_MOTION_DEG: f64 = 0.05;
 pub const FROZEN_NOISY_S: f64 = 0.5;
 /// A tension reading below this (N) is a lost cable (the static tensions over Ω_s are tens of N or more).
 pub const TENSION_LOST_N: f64 = 2.0;
-/// Time constant (s) of the running mean a tension oscillation is measured about.
-pub const OSC_MEAN_S: f64 = 1.0;
-/// Half-cycles in a row whose peaks must each grow (against the last peak of the same sign) for a
-/// tension oscillation to be reported.
-pub const OSC_HALF_CYCLES: usize = 6;
+/// Time constants (s) of the band-pass a tension oscillation is measured through: the difference
+/// of a fast running mean (which takes out the load cells' tick-to-tick ripple) and a slow one
+/// (which takes out the tension's drift with the pose).
+pub const OSC_FILTER_S: [f64; 2] = [0.01, 0.5];
+/// Half-cycles in a row whose peaks must each grow (against the last peak of the same sign), at a
+/// steady period, for a tension oscillation to be reported: four whole cycles.
+pub const OSC_HALF_CYCLES: usize = 8;
+/// Largest spread of the half-cycles' lengths about their mean (fraction): a mode rings at one
+/// frequency, the crossings of a transient do not.
+pub const OSC_PERIOD_SPREAD: f64 = 0.25;
 /// Smallest last half-cycle peak (N) of a reported tension oscillation.
 pub const OSC_MIN_N: f64 = 20.0;
-/// Frequencies (Hz) of a reported tension oscillation: the cable modes of the family's cranes.
-pub const OSC_BAND_HZ: [f64; 2] = [0.3, 10.0];
-/// Smallest envelope growth rate (1/s) of a reported tension oscillation.
-pub const OSC_MIN_GROWTH: f64 = 0.05;
+/// Frequencies (Hz) of a reported tension oscillation: the cable modes of the family's cranes
+/// (1.5–3.8 Hz for the L35 and its 3× member, `lsms stability`), with room on both sides.
+pub const OSC_BAND_HZ: [f64; 2] = [0.5, 10.0];
+/// Envelope growth rates (1/s) of a reported tension oscillation: an unstable loop's mode grows
+/// steadily at a fraction to a few per second (0.2–0.9 /s on the 3× crane); faster "growth" is a
+/// transient's onset.
+pub const OSC_GROWTH: [f64; 2] = [0.05, 5.0];
 /// How long (s) a tension reading must stay below [`TENSION_LOST_N`]: one tick at 400 Hz (on the
 /// paper's four tests the readings stay above 77 N).
 pub const TENSION_LOST_S: f64 = 0.0025;
@@ -83,8 +93,14 @@ pub const SUDDEN_FALL: f64 = 0.2;
 /// commanded step (a trajectory starting with a velocity step): a sudden fall of the tensions within
 /// [`STEP_EXPLAINS_S`] after it is the crane answering it, not a payload falling off.
 pub const COMMAND_STEP: f64 = 0.02;
-/// How long (s) after a commanded step a sudden tension fall is taken as its answer.
-pub const STEP_EXPLAINS_S: f64 = 0.5;
+
+/// How long (s) after a commanded step a sudden tension fall, or a slack cable, is taken as the
+/// crane's answer to it and left to the law. A 5°/s velocity step at t = 0 (the fault tests' case)
+/// rings a cable slack from 0.225 s to 0.64 s and both tensions fall by 22–25 % in a tick at
+/// 0.585 s; the law alone keeps every joint within 0.37°, where holding and recovering reached
+/// 4.2°. The other detectors stay armed meanwhile: a cut in the window shows as lost tracking
+/// ([`TRACKING_LOST_DEG`]), or as a lost tension once the window has passed.
+pub const STEP_EXPLAINS_S: f64 = 1.0;
 /// A sensed joint error beyond this (deg) ends tracking (Table III's worst is about 1°).
 pub const TRACKING_LOST_DEG: f64 = 5.0;
 /// While holding, a cable whose tension has read below this (N) for [`SLACK_REEL_S`] is reeled in.
@@ -617,7 +633,8 @@ impl Supervisor {
                 self.tension_ticks[c] = 0;
             }
         }
-        if lost[0] || lost[1] {
+        let slack_explained = self.since_step <= self.k.explains;
+        if (lost[0] || lost[1]) && !slack_explained {
             return Some(Detection::TensionLost {
                 lost,
                 tension: obs.tension,
@@ -665,7 +682,8 @@ impl Supervisor {
 /// deviation from it, and the peaks and end times of the last half-cycles (a fixed ring).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct OscillationWatch {
-    mean: Option<f64>,
+    /// The fast and slow running means of the band-pass.
+    mean: Option<[f64; 2]>,
     sign: i8,
     peak: f64,
     /// Whether a whole half-cycle is under way (the first one, cut by the start, is not counted).
@@ -683,11 +701,11 @@ impl OscillationWatch {
             return None;
         }
         let m = match self.mean {
-            None => tn,
-            Some(m) => m + (tn - m) * (h / OSC_MEAN_S).min(1.0),
+            None => [tn, tn],
+            Some(m) => [0, 1].map(|i| m[i] + (tn - m[i]) * (h / OSC_FILTER_S[i]).min(1.0)),
         };
         self.mean = Some(m);
-        let dev = tn - m;
+        let dev = m[0] - m[1];
         let sign = if dev > 0.0 {
             1
         } else if dev < 0.0 {
@@ -731,6 +749,14 @@ impl OscillationWatch {
             return None;
         }
         let half_cycles = (OSC_HALF_CYCLES - 1) as f64;
+        let half_period = span / half_cycles;
+        if !self
+            .ends
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - half_period).abs() <= OSC_PERIOD_SPREAD * half_period)
+        {
+            return None;
+        }
         let frequency = half_cycles / (2.0 * span);
         // The envelope's growth from the first two peaks to the last two (one of each sign).
         let first = 0.5 * (p[0] + p[1]);
@@ -738,7 +764,8 @@ impl OscillationWatch {
         // Each pair straddles a half-cycle end: the first ends[0], the latest ends[N − 2].
         let growth = (latest / first).ln() / (self.ends[OSC_HALF_CYCLES - 2] - self.ends[0]);
         let in_band = frequency >= OSC_BAND_HZ[0] && frequency <= OSC_BAND_HZ[1];
-        (in_band && growth > OSC_MIN_GROWTH).then_some((frequency, growth, last))
+        let growing = growth >= OSC_GROWTH[0] && growth <= OSC_GROWTH[1];
+        (in_band && growing).then_some((frequency, growth, last))
     }
 }
 

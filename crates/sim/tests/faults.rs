@@ -337,13 +337,12 @@ fn velocity_step(start_deg: [f64; 3], rate_deg: [f64; 3], duration: f64) -> Traj
     Trajectory::from_rows(&rows).unwrap()
 }
 
-/// Slack recovery: a trajectory starting with a velocity step of 5°/s on every joint (within the
-/// rate limits) from rest, hardware profile, 35 kg. The step rings cable A slack at about 0.22 s;
-/// the supervisor detects it, holds and reels in, resumes once both cables are taut along a blend,
-/// and from 3 s on tracks as well as the paper's law does without it (shoulder and elbow within
-/// 0.1°; the waist's bearing friction leaves both runs about 0.1° there).
+/// A desired velocity step at t = 0 puts a cable slack for a moment, and the paper's law rides it
+/// out: within [`lsms_sim::supervisor::STEP_EXPLAINS_S`] of a commanded step the supervisor leaves a
+/// slack to the law, so the supervised run is the law's own, bit for bit (before this, the supervisor
+/// held and recovered, and the joints reached 4.2° against the law's 0.37°).
 #[test]
-fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
+fn a_velocity_step_puts_a_cable_slack_that_the_law_rides_out() {
     let c = crane();
     let traj = velocity_step([0.0, -20.0, 20.0], [5.0, 5.0, -5.0], 8.0);
     traj.check(&c.envelope, &c.limits).unwrap();
@@ -363,41 +362,36 @@ fn a_velocity_step_puts_a_cable_slack_and_the_supervisor_recovers() {
     };
     let (bare, run) = (fly_it(false), fly_it(true));
     assert!(bare.error.is_none() && run.error.is_none());
-    let slack = bare
+    let slack: Vec<f64> = bare
         .ticks
         .iter()
-        .find(|t| t.tension.iter().any(|&x| x < 1.0));
-    assert!(slack.is_some(), "the step puts a cable slack");
-    let kinds: Vec<_> = run
+        .filter(|t| t.tension.iter().any(|&x| x < 1.0))
+        .map(|t| t.t)
+        .collect();
+    assert!(!slack.is_empty(), "the step puts a cable slack");
+    eprintln!(
+        "the law alone: a cable slack on {} ticks between {:.4} s and {:.4} s",
+        slack.len(),
+        slack[0],
+        slack[slack.len() - 1]
+    );
+    assert!(slack[slack.len() - 1] < lsms_sim::supervisor::STEP_EXPLAINS_S);
+    let detections: Vec<_> = run
         .events
         .iter()
-        .filter_map(|e| match e {
-            LoopEvent::Detected { t, detection } => Some((*t, detection.key())),
-            LoopEvent::FaultInjected { t, .. } => Some((*t, "fault")),
-            LoopEvent::MotorSaturated { .. } => None,
-        })
+        .filter(|e| matches!(e, LoopEvent::Detected { .. }))
         .collect();
-    assert_eq!(kinds.len(), 2, "{kinds:?}");
-    assert_eq!(
-        (kinds[0].1, kinds[1].1),
-        ("tension-lost", "resumed"),
-        "{kinds:?}"
-    );
-    assert!(kinds[1].0 < 1.0, "resumed at {} s", kinds[1].0);
+    assert!(detections.is_empty(), "{detections:?}");
+    assert_eq!(run.ticks, bare.ticks, "the supervised run is the law's own");
     let worst = |r: &Run, j: usize| {
         r.ticks
             .iter()
-            .filter(|t| t.t >= 3.0)
             .map(|t| t.e[j].abs().to_degrees())
             .fold(0.0, f64::max)
     };
     for j in 0..3 {
-        let (b, s) = (worst(&bare, j), worst(&run, j));
-        eprintln!("joint {j}: max |e| from 3 s on {s:.4} deg (the law alone {b:.4} deg)");
-        assert!(s <= 0.1f64.max(1.1 * b), "joint {j}: {s} deg vs {b} deg");
-        if j > 0 {
-            assert!(s <= 0.1, "joint {j}: {s} deg");
-        }
+        eprintln!("joint {j}: max |e| {:.4} deg", worst(&run, j));
+        assert!(worst(&run, j) < 0.5);
     }
 }
 
@@ -490,4 +484,62 @@ fn a_dropped_payload_reaches_the_direct_step_and_rapiers_bodies_alike() {
             "{t_drop:?} vs {t_bare:?}"
         );
     }
+}
+
+/// A slack that no commanded step explains (cable B's reading at 0 N for 0.1 s, 5 s into a hold at
+/// rest) is taken for a slack cable: the supervisor reports the lost tension, holds and reels cable
+/// B in, and once both read taut for `RESUME_S` it resumes tracking along a blend. Fed the readings
+/// directly (encoders at rest with a little noise), so that the state machine is seen on its own.
+#[test]
+fn an_unexplained_slack_is_held_and_tracking_resumes() {
+    use lsms_control::trajectory::Sample;
+    use lsms_control::Readings;
+    use lsms_sim::supervisor::{Supervise, RESUME_S};
+    let c = crane();
+    let mut sup = supervisor(&c);
+    let theta = [0.0, -0.3, 0.3];
+    let desired = Sample {
+        theta,
+        theta_dot: [0.0; 3],
+        theta_ddot: [0.0; 3],
+    };
+    let mut seen = Vec::new();
+    let mut reel = 0.0f64;
+    for k in 0..4000 {
+        let t = k as f64 / 400.0;
+        let slack = (5.0..5.1).contains(&t);
+        // Encoders with noise (the hardware profile's): a reading that never changes is frozen.
+        let n = 1e-5 * (k as f64 * 1.7).sin();
+        let r = Readings {
+            t,
+            theta: theta.map(|x| x + n),
+            omega: [0.0; 3],
+            tension: [450.0, if slack { 0.0 } else { 260.0 }],
+        };
+        let mut omega_c = [0.0; 3];
+        if let Some(d) = sup.review(t, &r, &desired, &mut omega_c) {
+            seen.push((t, d));
+        }
+        if slack {
+            reel = reel.max(omega_c[2]);
+        }
+    }
+    eprintln!("{seen:?}");
+    assert_eq!(seen.len(), 2, "{seen:?}");
+    assert!(matches!(
+        seen[0].1,
+        Detection::TensionLost {
+            lost: [false, true],
+            ..
+        }
+    ));
+    assert!((seen[0].0 - 5.0).abs() < 0.01, "detected at {}", seen[0].0);
+    assert!(reel > 0.0, "cable B reeled in while slack");
+    assert!(matches!(seen[1].1, Detection::Resumed { .. }));
+    assert!(
+        (seen[1].0 - (5.1 + RESUME_S)).abs() < 0.01,
+        "resumed at {}",
+        seen[1].0
+    );
+    assert!(!sup.holding());
 }

@@ -180,8 +180,8 @@ fn auto_gains_fly_the_unstable_crane_within_one_degree() {
 }
 
 /// The supervisor names the growing oscillation of the unstable crane, with its frequency and
-/// growth rate, before a cable goes slack (where it would otherwise report a lost tension), and
-/// holds the crane.
+/// growth rate, more than a second before a cable goes slack (where it would otherwise report a lost
+/// tension), and holds the crane.
 #[test]
 fn the_supervisor_reports_a_growing_oscillation_before_the_slack() {
     use lsms_sim::runner::LoopEvent;
@@ -211,13 +211,13 @@ fn the_supervisor_reports_a_growing_oscillation_before_the_slack() {
         "detected at {t:.2} s (slack at {slack_t:.2} s without the supervisor): {d}; predicted {:.2} Hz, {:.3} /s",
         predicted.frequency_hz, predicted.growth_rate
     );
-    assert!(t < slack_t - 0.5, "detected at {t} s, slack at {slack_t} s");
+    assert!(t < slack_t - 1.0, "detected at {t} s, slack at {slack_t} s");
     assert!((frequency_hz - predicted.frequency_hz).abs() < 0.25 * predicted.frequency_hz);
     assert!(growth_per_s > 0.0);
-    assert!(
-        !run.ticks
-            .iter()
-            .any(|x| x.t > t + 0.5 && x.tension[1] < 1.0),
-        "held before the slack"
-    );
+    // From the detection on, the law's commands no longer reach the motors: the waist stands.
+    assert!(run
+        .ticks
+        .iter()
+        .filter(|x| x.t > t)
+        .all(|x| x.omega_c[0] == 0.0));
 }
