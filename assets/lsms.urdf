@@ -224,11 +224,16 @@
     coefficient per unit strain rate (N s). mass_per_length: kg/m. Motor limits in rad/s, rad/s^2.
     joint_limit: the joints' acceleration limits (rad/s^2) for trajectories; URDF 1.0 has no
     <limit acceleration> (URDF 1.2's is still read from files that declare version="1.2").
+    encoder: each joint's angle sensor as the controller receives it: noise (rad, 1 sigma),
+    quantum (rad; 2 pi / 65536 for a 16-bit absolute encoder), rate (Hz), latency (s).
   -->
   <lsms model="LSMS-L35">
     <joint_limit joint="waist" acceleration="0.5"/>
     <joint_limit joint="shoulder" acceleration="0.3"/>
     <joint_limit joint="elbow" acceleration="0.3"/>
+    <encoder joint="waist" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
+    <encoder joint="shoulder" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
+    <encoder joint="elbow" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>
     <cable name="A" spool="point_A" spool_radius="0.025" gear_ratio="0.01"
            ea="2.0e6" damping="3.0e4" mass_per_length="0.03"

@@ -171,6 +171,9 @@ pub struct IntegralAugmented {
     kappa_i: [f64; 3],
     /// The integral states z_i (rad·s).
     z: [f64; 3],
+    /// The integral terms v_i(z_i) of the current z (kept with z, so that each tick evaluates the
+    /// tanh of each term once).
+    v: [f64; 3],
     /// Which integrators the last reading froze.
     frozen: [bool; 3],
 }
@@ -187,6 +190,7 @@ impl IntegralAugmented {
             clock: Clock::new(),
             kappa_i: [r * k[0] * k[0], r * k[1] * k[1], r * k[2] * k[2]],
             z: [0.0; 3],
+            v: [0.0; 3],
             frozen: [false; 3],
         })
     }
@@ -225,6 +229,7 @@ impl IntegralAugmented {
     pub fn reset(&mut self) {
         self.clock = Clock::new();
         self.z = [0.0; 3];
+        self.v = [0.0; 3];
         self.frozen = [false; 3];
     }
 
@@ -235,11 +240,11 @@ impl IntegralAugmented {
         ub * (self.kappa_i[i] * z / ub).tanh()
     }
 
-    /// The paper's u minus the integral terms of z (rad/s).
+    /// The paper's u minus the integral terms `v` (rad/s).
     #[inline]
-    fn u(&self, e: &[f64; 3], theta_d_dot: &[f64; 3], z: &[f64; 3]) -> [f64; 3] {
+    fn u(&self, e: &[f64; 3], theta_d_dot: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
         let k = self.ctl.gains.as_array();
-        [0, 1, 2].map(|i| theta_d_dot[i] - k[i] * e[i] - self.v(i, z[i]))
+        [0, 1, 2].map(|i| theta_d_dot[i] - k[i] * e[i] - v[i])
     }
 
     /// Motor speed commands for `readings`, desired θ_d and θ̇_d: the paper's u minus the integral
@@ -278,7 +283,7 @@ impl IntegralAugmented {
         }
         // Conditional integration against the command of the previous z.
         if let Some(lim) = &p.motor_limits {
-            let omega = map.omega(&self.u(&e, theta_d_dot, &self.z));
+            let omega = map.omega(&self.u(&e, theta_d_dot, &self.v));
             let jm = map.jacobian();
             for i in 0..3 {
                 for j in 0..3 {
@@ -295,11 +300,12 @@ impl IntegralAugmented {
                 if !frozen[i] {
                     let zmax = 2.0 * p.authority / self.kappa_i[i];
                     self.z[i] = (self.z[i] + ts * phi[i]).clamp(-zmax, zmax);
+                    self.v[i] = self.v(i, self.z[i]);
                 }
             }
         }
         self.frozen = frozen;
-        let u = self.u(&e, theta_d_dot, &self.z);
+        let u = self.u(&e, theta_d_dot, &self.v);
         ControlOutput {
             omega_c: map.omega(&u),
             e,

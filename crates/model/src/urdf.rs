@@ -127,6 +127,36 @@ pub struct WaistSpec {
     pub motor_max_accel: f64,
 }
 
+/// A joint encoder from the `<lsms>` extension (`<encoder joint noise quantum rate latency>`):
+/// what the crane's sensor of one joint angle delivers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EncoderSpec {
+    /// Noise σ of a reading (rad): what is left of the encoder's and the state estimator's errors.
+    pub noise: f64,
+    /// Quantum q of a reading (rad): 2π/2ⁿ for an n-bit absolute encoder; 0 = none.
+    pub quantum: f64,
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Latency (s) from the sample to the controller.
+    pub latency_s: f64,
+}
+
+impl EncoderSpec {
+    /// The LSMS-L35's joint encoders, when a URDF declares none: 16-bit absolute encoders (quantum
+    /// 2π/65536 ≈ 0.0055°) with 0.005° of noise, sampled at the 400 Hz control rate, no latency.
+    pub const L35: EncoderSpec = EncoderSpec {
+        noise: 0.005 * std::f64::consts::PI / 180.0,
+        quantum: std::f64::consts::TAU / 65536.0,
+        rate_hz: 400.0,
+        latency_s: 0.0,
+    };
+}
+
+/// Most latency (s) an encoder declaration may have.
+pub const MAX_ENCODER_LATENCY_S: f64 = 1.0;
+/// Highest sample rate (Hz) an encoder declaration may have (the highest physics rate).
+pub const MAX_ENCODER_RATE_HZ: f64 = 100_000.0;
+
 /// A crane loaded from URDF: everything the controller and the twin read from the file.
 #[derive(Clone, Debug)]
 pub struct CraneModel {
@@ -146,6 +176,9 @@ pub struct CraneModel {
     pub links: [LinkInertia; 3],
     /// Cables A and B.
     pub cables: [CableSpec; 2],
+    /// The joint encoders of waist, shoulder and elbow (`<lsms><encoder>`; [`EncoderSpec::L35`]
+    /// where none is declared).
+    pub encoders: [EncoderSpec; 3],
     /// The waist drive.
     pub waist: WaistSpec,
 }
@@ -491,6 +524,7 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     let mut waist: Option<Node> = None;
     let mut cables: [Option<Node>; 2] = [None, None];
     let mut joint_limits: [Option<Node>; 3] = [None, None, None];
+    let mut encoders: [Option<Node>; 3] = [None, None, None];
     for n in elements(ext) {
         let slot = match (n.tag_name().name(), n.attribute("name")) {
             ("waist", _) => &mut waist,
@@ -498,6 +532,21 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                 Some("waist") => &mut joint_limits[0],
                 Some("shoulder") => &mut joint_limits[1],
                 Some("elbow") => &mut joint_limits[2],
+                other => {
+                    return Err(invalid(
+                        n,
+                        Some("joint"),
+                        format!(
+                            "'{}' is not a joint of the crane (waist, shoulder or elbow)",
+                            show(other.unwrap_or(""))
+                        ),
+                    ))
+                }
+            },
+            ("encoder", _) => match n.attribute("joint") {
+                Some("waist") => &mut encoders[0],
+                Some("shoulder") => &mut encoders[1],
+                Some("elbow") => &mut encoders[2],
                 other => {
                     return Err(invalid(
                         n,
@@ -526,7 +575,7 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                     n,
                     None,
                     format!(
-                    "unknown element <{}> in <lsms> (expected <waist>, <cable> and <joint_limit>)",
+                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit> and <encoder>)",
                     show(tag)
                 ),
                 ))
@@ -629,6 +678,53 @@ fn extension_accels(ext: Node) -> Result<[Option<f64>; 3], ModelError> {
             ["waist", "shoulder", "elbow"][k]
         );
         out[k] = Some(attr_f64(n, "acceleration", &what)?);
+    }
+    Ok(out)
+}
+
+/// The joint encoders of `<lsms><encoder joint noise quantum rate latency>` (SI: rad, rad, Hz, s)
+/// of waist, shoulder and elbow, each checked: noise and quantum finite and ≥ 0 (at most 1°), the
+/// rate in (0, [`MAX_ENCODER_RATE_HZ`]], the latency in [0, [`MAX_ENCODER_LATENCY_S`]];
+/// [`EncoderSpec::L35`] for a joint without one.
+fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
+    let mut out = [EncoderSpec::L35; 3];
+    for n in elements(ext).filter(|n| n.has_tag_name("encoder")) {
+        let k = match n.attribute("joint") {
+            Some("waist") => 0,
+            Some("shoulder") => 1,
+            _ => 2,
+        };
+        let what = format!("<encoder joint=\"{}\">", ["waist", "shoulder", "elbow"][k]);
+        let one_deg = 1f64.to_radians();
+        let noise = attr_f64(n, "noise", &what)?;
+        let quantum = attr_f64(n, "quantum", &what)?;
+        let rate = attr_f64(n, "rate", &what)?;
+        let latency = attr_f64(n, "latency", &what)?;
+        out[k] = EncoderSpec {
+            noise: in_range(&format!("{what} noise"), noise, 0.0, one_deg, "rad")?,
+            quantum: in_range(&format!("{what} quantum"), quantum, 0.0, one_deg, "rad")?,
+            rate_hz: if rate > 0.0 {
+                in_range(
+                    &format!("{what} rate"),
+                    rate,
+                    0.0,
+                    MAX_ENCODER_RATE_HZ,
+                    "Hz",
+                )?
+            } else {
+                return Err(ModelError::Invalid {
+                    element: format!("{what} rate"),
+                    message: format!("{} must be a rate > 0 Hz", num(rate)),
+                });
+            },
+            latency_s: in_range(
+                &format!("{what} latency"),
+                latency,
+                0.0,
+                MAX_ENCODER_LATENCY_S,
+                "s",
+            )?,
+        };
     }
     Ok(out)
 }
@@ -1598,6 +1694,7 @@ impl CraneModel {
         use std::f64::consts::{FRAC_PI_2, TAU};
         let ext = extension(&doc)?;
         let accel = extension_accels(ext)?;
+        let encoders = extension_encoders(ext)?;
         let limits = [
             check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU, accel[0])?,
             check_revolute(
@@ -1661,6 +1758,7 @@ impl CraneModel {
             limits: limits_,
             links,
             cables,
+            encoders,
             waist,
         })
     }

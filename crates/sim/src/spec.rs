@@ -4,7 +4,7 @@
 //! a supervisor and a fault schedule are put together for a law; the suite, the command line and
 //! the Monte Carlo studies all fly their runs through it.
 
-use crate::estimation::{Estimation, EstimationSpec};
+use crate::estimation::{Estimation, EstimationSpec, SensorTiming};
 use crate::faults::{FaultSchedule, ScheduledFault};
 use crate::feasibility::{check_motor_limits, MotorLimitError};
 use crate::profile::{twin_options, ProfileKind};
@@ -597,8 +597,13 @@ impl RunSpecBuilder {
                 max_s,
             });
         }
-        let timing = self.estimation.timing;
-        if let Some(hz) = timing.encoder_hz {
+        let timing = effective_timing(
+            &crane,
+            self.profile,
+            &self.estimation.timing,
+            self.control.control_hz,
+        );
+        if let Some(hz) = self.estimation.timing.encoder_hz {
             let control_hz = self.control.control_hz;
             if !(hz > 0.0 && hz <= control_hz) {
                 return Err(SpecError::EncoderRate { hz, control_hz });
@@ -845,6 +850,14 @@ impl RunSpec {
             seed: self.seed,
             ..twin_options(self.profile, theta0)
         };
+        if self.profile == ProfileKind::Hardware {
+            // The crane's own encoders (`<lsms><encoder>`), as declared.
+            let e = &self.crane.encoders;
+            opts.sensors = lsms_twin::SensorModel {
+                noise_std: e.map(|x| x.noise),
+                quantization: e.map(|x| x.quantum),
+            };
+        }
         let o = &self.overrides;
         if let Some(m) = o.motors {
             opts.motors = m;
@@ -893,7 +906,15 @@ impl RunSpec {
             MotorModel::Ideal => [0.0; 3],
         };
         let estimation = Estimation::new(
-            self.estimation,
+            EstimationSpec {
+                timing: effective_timing(
+                    &self.crane,
+                    self.profile,
+                    &self.estimation.timing,
+                    control_hz,
+                ),
+                ..self.estimation
+            },
             self.belief.controller(),
             &opts.sensors,
             speed_error,
@@ -1031,6 +1052,39 @@ pub struct Flight {
     pub estimation: EstimationSpec,
     /// The law and its parameters ([`ControlLaw::describe`]).
     pub law: String,
+}
+
+/// The encoders' timing a run flies: the run's own (`--encoder-hz`, `--encoder-latency-ms`) where
+/// given, else on the hardware profile the crane's declared encoders (`<lsms><encoder>`): the
+/// slowest joint's rate (every control tick when it is at least the control rate) and the largest
+/// latency. The ideal profile's sensing is exact and immediate.
+pub fn effective_timing(
+    crane: &CraneModel,
+    profile: ProfileKind,
+    asked: &SensorTiming,
+    control_hz: f64,
+) -> SensorTiming {
+    if profile != ProfileKind::Hardware {
+        return *asked;
+    }
+    let rate = crane
+        .encoders
+        .iter()
+        .map(|e| e.rate_hz)
+        .fold(f64::INFINITY, f64::min);
+    let latency = crane
+        .encoders
+        .iter()
+        .map(|e| e.latency_s)
+        .fold(0.0, f64::max);
+    SensorTiming {
+        encoder_hz: asked.encoder_hz.or((rate < control_hz).then_some(rate)),
+        latency_s: if asked.latency_s > 0.0 {
+            asked.latency_s
+        } else {
+            latency
+        },
+    }
 }
 
 /// The cable model of a controller's cables, for reports.

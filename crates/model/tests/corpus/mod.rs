@@ -109,7 +109,8 @@ fn scan(text: &str) -> Scan {
             let aname = text[i..eq].trim().to_string();
             let q = eq + 1 + text[eq + 1..].find('"').unwrap();
             let vend = q + 1 + text[q + 1..].find('"').unwrap();
-            if aname == "name" {
+            // An element's name; an <encoder>'s is the joint it reads.
+            if aname == "name" || (aname == "joint" && elems[k].tag == "encoder") {
                 elems[k].name = Some(text[q + 1..vend].to_string());
             }
             attrs.push(Attr {
@@ -218,6 +219,10 @@ const LSMS_NUMBERS: &[&str] = &[
     "ea",
     "damping",
     "mass_per_length",
+    "noise",
+    "quantum",
+    "rate",
+    "latency",
 ];
 
 /// A number attribute of the reference file and the words that must name it in an error.
@@ -239,6 +244,9 @@ fn owner_needle(s: &Scan, e: &Elem) -> String {
         }
         if at.tag == "waist" {
             return "waist".into();
+        }
+        if at.tag == "encoder" {
+            return format!("encoder joint=\"{}\"", at.name.clone().unwrap());
         }
         match at.parent {
             Some(p) if s.elems[p].tag != "robot" => at = &s.elems[p],
