@@ -6,8 +6,10 @@
 //! Both filters estimate θ = (θ0, θ1, θ2). Their process model is the joint-rate model of
 //! Eq. (18)–(21) driven by the motor speeds ω:
 //!
-//! θ[k+1] = θ[k] + Δt · f_σ(θ[k], ω[k]),  f_σ(θ, ω) = (i0 ω0, i_A r_A ω_A / (d_AC sin ν_A),
-//! (n_σ i_A r_A ω_A + i_B r_B ω_B) / (d_FG sin ν_F)),
+//! ```text
+//! θ_{k+1} = θ_k + Δt · f_σ(θ_k, ω_k),
+//! f_σ(θ, ω) = (i0 ω0, i_A r_A ω_A / (d_AC sin ν_A), (n_σ i_A r_A ω_A + i_B r_B ω_B) / (d_FG sin ν_F)),
+//! ```
 //!
 //! which is piecewise in θ through the spreader configuration σ = (σ_A, σ_B) (Tables I–II): the
 //! [`Ukf`] evaluates each sigma point in the configuration at its own θ (or, as a studied

@@ -312,7 +312,7 @@ impl Estimation {
         omega_c: &[f64; 3],
     ) -> (Readings, [f64; 3]) {
         let delayed = self.line.push(readings.theta);
-        let fresh = self.tick % self.every == 0;
+        let fresh = self.tick.is_multiple_of(self.every);
         self.tick += 1;
         if fresh {
             self.held = delayed;

@@ -609,7 +609,14 @@ impl RunSpecBuilder {
                 return Err(SpecError::EncoderRate { hz, control_hz });
             }
         }
-        if !(timing.latency_s >= 0.0 && timing.latency_s < duration) {
+        let asked = self.estimation.timing.latency_s;
+        if !(asked >= 0.0 && asked < duration) {
+            return Err(SpecError::Latency {
+                latency_s: asked,
+                duration_s: duration,
+            });
+        }
+        if !(timing.latency_s < duration) {
             return Err(SpecError::Latency {
                 latency_s: timing.latency_s,
                 duration_s: duration,

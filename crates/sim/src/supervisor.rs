@@ -763,8 +763,8 @@ impl OscillationWatch {
         let latest = 0.5 * (p[OSC_HALF_CYCLES - 2] + last);
         // Each pair straddles a half-cycle end: the first ends[0], the latest ends[N − 2].
         let growth = (latest / first).ln() / (self.ends[OSC_HALF_CYCLES - 2] - self.ends[0]);
-        let in_band = frequency >= OSC_BAND_HZ[0] && frequency <= OSC_BAND_HZ[1];
-        let growing = growth >= OSC_GROWTH[0] && growth <= OSC_GROWTH[1];
+        let in_band = (OSC_BAND_HZ[0]..=OSC_BAND_HZ[1]).contains(&frequency);
+        let growing = (OSC_GROWTH[0]..=OSC_GROWTH[1]).contains(&growth);
         (in_band && growing).then_some((frequency, growth, last))
     }
 }

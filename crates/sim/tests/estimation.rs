@@ -196,3 +196,65 @@ fn bad_sensor_timing_is_refused() {
         "unknown estimator \"kalman\" (expected none, ukf or hybrid)"
     );
 }
+
+/// The encoders a URDF declares (`<lsms><encoder>`) are the hardware twin's: an elbow encoder
+/// declared at 100 Hz with 5 ms of latency and twice the noise is read on load, and the loop then
+/// delivers every joint's samples every 4 control ticks, 2 ticks late, with the elbow's noise
+/// doubled.
+#[test]
+fn declared_encoders_set_the_loops_sensing() {
+    let text = lsms_model::BUILTIN_URDF.replace(
+        r#"<encoder joint="elbow" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>"#,
+        r#"<encoder joint="elbow" noise="1.7453292519943296e-4" quantum="9.587379924285257e-5" rate="100" latency="0.005"/>"#,
+    );
+    assert_ne!(
+        text,
+        lsms_model::BUILTIN_URDF,
+        "the reference declares the elbow's encoder"
+    );
+    let crane = CraneModel::from_urdf_str(&text).unwrap();
+    let e = crane.encoders[2];
+    assert_eq!((e.rate_hz, e.latency_s), (100.0, 0.005));
+    let spec = RunSpec::builder(
+        Arc::new(crane),
+        ReferenceSpec::Test {
+            test: SuiteTest::Elbow,
+            time_scale: 1.0,
+        },
+    )
+    .build()
+    .unwrap();
+    assert_eq!(
+        spec.twin_options().sensors.noise_std[2],
+        1.7453292519943296e-4
+    );
+    let mut law = *spec.belief().controller();
+    let ticks = spec.fly(&mut law, &mut ()).unwrap().run.ticks;
+    for k in 8..ticks.len() {
+        let sample = k - k % 4;
+        assert_eq!(
+            ticks[k].theta_hat,
+            ticks[sample - 2].theta_sensed,
+            "tick {k}"
+        );
+    }
+    // The elbow's readings scatter twice as far as the shoulder's about the truth.
+    let rms = |j: usize| {
+        (ticks
+            .iter()
+            .map(|t| (t.theta_sensed[j] - t.theta[j]).powi(2))
+            .sum::<f64>()
+            / ticks.len() as f64)
+            .sqrt()
+    };
+    let ratio = rms(2) / rms(1);
+    assert!((1.7..2.3).contains(&ratio), "elbow/shoulder noise {ratio}");
+    // A declaration out of range is refused on load, naming the element.
+    let bad = lsms_model::BUILTIN_URDF
+        .replace(r#"rate="400" latency="0"/>"#, r#"rate="-5" latency="0"/>"#);
+    let err = CraneModel::from_urdf_str(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("encoder joint=") && err.contains("rate"),
+        "{err}"
+    );
+}
