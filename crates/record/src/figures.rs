@@ -285,6 +285,10 @@ fn draw(
     let mut angles = Vec::new();
     let mut errors = Vec::new();
     let mut commands = Vec::new();
+    // With a state estimator in the loop, panel (b) also traces its error θ̂ − θ (dashed).
+    let filtered = ticks
+        .iter()
+        .any(|k| k.theta_hat_std.iter().any(|s| *s > 0.0));
     for &j in &shown {
         let name = JOINT_NAMES[j];
         angles.push((
@@ -305,6 +309,16 @@ fn draw(
             false,
             d.iter().map(|k| (k.t, k.e[j].to_degrees())).collect(),
         ));
+        if filtered {
+            errors.push((
+                format!("θ̂{j} − θ{j} estimate"),
+                COLOURS[j],
+                true,
+                d.iter()
+                    .map(|k| (k.t, (k.theta_hat[j] - k.theta[j]).to_degrees()))
+                    .collect(),
+            ));
+        }
         commands.push((
             format!(
                 "ω{}c {}",
@@ -333,7 +347,11 @@ fn draw(
     )?;
     panel(
         &areas[1],
-        "(b) tracking errors θ − θd",
+        if filtered {
+            "(b) tracking errors θ − θd, estimate errors θ̂ − θ (dashed)"
+        } else {
+            "(b) tracking errors θ − θd"
+        },
         "error [deg]",
         t,
         &errors,

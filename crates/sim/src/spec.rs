@@ -666,8 +666,7 @@ impl RunSpecBuilder {
             // A pose the linear model cannot take (a cable slack at rest there, e.g. without
             // gravity) leaves the verdict to the flight.
             if let Ok(Some(w)) = crate::stability::check(&spec) {
-                if w.unstable > 0 {
-                    let r = &w.report;
+                if let Some(r) = &w.report {
                     return Err(SpecError::Unstable {
                         theta_deg: r.theta.map(f64::to_degrees),
                         growth_per_s: r.growth_rate,

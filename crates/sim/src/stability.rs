@@ -9,7 +9,7 @@ use crate::spec::{CableKind, PlantKind, RunSpec};
 use lsms_control::{Controller, Gains};
 use lsms_model::stability::{
     analyse, dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
-    StabilityReport, WorstPose, MIN_GAIN_FACTOR,
+    StabilityReport, MIN_GAIN_FACTOR,
 };
 use lsms_model::CraneModel;
 use lsms_twin::{MotorModel, TwinOptions};
@@ -52,31 +52,52 @@ pub fn poses_along(path: &dyn Reference, n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// What [`check`] found along a reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Check {
+    /// Poses analysed.
+    pub poses: usize,
+    /// Poses whose loop is unstable.
+    pub unstable: usize,
+    /// The pose of the largest |z| (rad).
+    pub worst_theta: [f64; 3],
+    /// Its |z|.
+    pub worst_modulus: f64,
+    /// The full report of the worst pose (margins included) when the loop is unstable there; a
+    /// stable loop's margins are left to [`at_pose`] (they cost as much as the check itself).
+    pub report: Option<StabilityReport>,
+}
+
 /// The closed loop of `spec` (the paper's law on its belief, its plant's loop parameters) at
-/// [`CHECK_POSES`] poses along its reference: the worst pose (largest |z|, with its full report),
-/// or `None` for a plant the analysis does not model. Only the worst pose's margins are computed.
-pub fn check(spec: &RunSpec) -> Result<Option<WorstPose>, StabilityError> {
+/// [`CHECK_POSES`] poses along its reference: the largest |z| and where, or `None` for a plant the
+/// analysis does not model.
+pub fn check(spec: &RunSpec) -> Result<Option<Check>, StabilityError> {
     let Some(params) = loop_params(spec) else {
         return Ok(None);
     };
     let ctl = spec.belief().controller();
-    let mut worst: Option<(usize, f64, lsms_model::stability::Linearization)> = None;
+    let mut worst: Option<(f64, lsms_model::stability::Linearization)> = None;
     let mut unstable = 0;
     let poses = poses_along(spec.path(), CHECK_POSES);
-    for (i, theta) in poses.iter().enumerate() {
+    for theta in &poses {
         let lin = linearize(spec.crane(), ctl, &params, *theta)?;
         let r = dominant_eigenvalue(lin.closed_loop(1.0))?.norm();
         unstable += usize::from(!(r < 1.0));
-        if worst.as_ref().is_none_or(|w| r > w.1) {
-            worst = Some((i, r, lin));
+        if worst.as_ref().is_none_or(|w| r > w.0) {
+            worst = Some((r, lin));
         }
     }
-    let (index, _, lin) = worst.ok_or(StabilityError::NoPoses)?;
-    Ok(Some(WorstPose {
-        index,
-        report: report(&lin)?,
+    let (worst_modulus, lin) = worst.ok_or(StabilityError::NoPoses)?;
+    Ok(Some(Check {
         poses: poses.len(),
         unstable,
+        worst_theta: lin.theta,
+        worst_modulus,
+        report: if unstable > 0 {
+            Some(report(&lin)?)
+        } else {
+            None
+        },
     }))
 }
 

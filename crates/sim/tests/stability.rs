@@ -36,13 +36,12 @@ fn shoulder(crane: CraneModel) -> lsms_sim::spec::RunSpecBuilder {
 fn the_stable_l35_passes_the_check() {
     let spec = shoulder(CraneModel::builtin()).build().unwrap();
     let w = check(&spec).unwrap().unwrap();
-    assert_eq!(w.unstable, 0);
-    assert!(
-        w.report.stable && w.report.growth_rate < 0.0,
-        "{:?}",
-        w.report
-    );
-    assert!(w.report.gain_margin > 1.0);
+    assert_eq!((w.unstable, w.poses), (0, lsms_sim::stability::CHECK_POSES));
+    assert!(w.report.is_none() && w.worst_modulus < 1.0);
+    let r = at_pose(&spec, w.worst_theta).unwrap().unwrap();
+    assert_eq!(r.max_modulus, w.worst_modulus);
+    assert!(r.stable && r.growth_rate < 0.0, "{r:?}");
+    assert!(r.gain_margin > 1.0);
 }
 
 #[test]
