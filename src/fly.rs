@@ -415,17 +415,22 @@ struct Setup {
 impl Setup {
     /// The run specification of `reference` with these flags.
     fn spec(&self, reference: ReferenceSpec) -> Result<RunSpec, SpecError> {
-        RunSpec::builder(Arc::clone(&self.model), reference)
-            .belief(self.belief.clone())
-            .profile(self.kind)
-            .plant(self.plant)
-            .scenario(self.scenario)
+        self.builder(reference)
             .faults(self.faults.clone())
             .supervise(self.supervise)
             .estimation(self.estimation)
             .law(self.law)
             .force(self.force)
             .build()
+    }
+
+    /// A builder of `reference` on these flags' crane, belief, profile, plant and scenario.
+    fn builder(&self, reference: ReferenceSpec) -> lsms_sim::spec::RunSpecBuilder {
+        RunSpec::builder(Arc::clone(&self.model), reference)
+            .belief(self.belief.clone())
+            .profile(self.kind)
+            .plant(self.plant)
+            .scenario(self.scenario)
     }
 
     /// With `--gains auto`, the belief's gains replaced by those the stability analysis chooses
@@ -441,11 +446,8 @@ impl Setup {
         let mut poses = Vec::new();
         let mut params = None;
         for r in references {
-            let spec = RunSpec::builder(Arc::clone(&self.model), r.clone())
-                .belief(self.belief.clone())
-                .profile(self.kind)
-                .plant(self.plant)
-                .scenario(self.scenario)
+            let spec = self
+                .builder(r.clone())
                 .force(true)
                 .build()
                 .map_err(|e| spec_failure(e, None, "the run"))?;

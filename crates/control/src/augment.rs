@@ -11,8 +11,8 @@ pub(crate) const MOTOR_NAMES: [&str; 3] = ["omega_0", "omega_A", "omega_B"];
 /// The linear map u ↦ ω_c of Eq. (23), (24), (27) at one pose: ω_0c = u0 / i0,
 /// ω_Ac = d_AC sin ν_A u1 / (i_A r_A), ω_Bc = (d_BC sin ν_B u1 + d_FG sin ν_F u2) / (i_B r_B).
 ///
-/// It holds the factors of [`Controller::command`] so that [`MotorMap::omega`] evaluates the same
-/// expressions in the same order (bit for bit the paper law's command when u is the paper's).
+/// [`Controller::command`] evaluates its commands through it, and the augmented laws add to u
+/// before the same map.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct MotorMap {
     i0: f64,

@@ -240,11 +240,10 @@ impl IntegralAugmented {
         ub * (self.kappa_i[i] * z / ub).tanh()
     }
 
-    /// The paper's u minus the integral terms `v` (rad/s).
+    /// The paper's u ([`Controller::tracking`]) minus the integral terms `v` (rad/s).
     #[inline]
-    fn u(&self, e: &[f64; 3], theta_d_dot: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
-        let k = self.ctl.gains.as_array();
-        [0, 1, 2].map(|i| theta_d_dot[i] - k[i] * e[i] - v[i])
+    fn u(u_paper: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|i| u_paper[i] - v[i])
     }
 
     /// Motor speed commands for `readings`, desired θ_d and θ̇_d: the paper's u minus the integral
@@ -257,11 +256,7 @@ impl IntegralAugmented {
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
         let theta = &readings.theta;
-        let e = [
-            theta[0] - theta_d[0],
-            theta[1] - theta_d[1],
-            theta[2] - theta_d[2],
-        ];
+        let (e, u_paper) = self.ctl.tracking(theta, theta_d, theta_d_dot);
         let finite = e.iter().all(|x| x.is_finite());
         let tick = if finite {
             self.clock.tick(readings.t)
@@ -283,7 +278,7 @@ impl IntegralAugmented {
         }
         // Conditional integration against the command of the previous z.
         if let Some(lim) = &p.motor_limits {
-            let omega = map.omega(&self.u(&e, theta_d_dot, &self.v));
+            let omega = map.omega(&Self::u(&u_paper, &self.v));
             let jm = map.jacobian();
             for i in 0..3 {
                 for j in 0..3 {
@@ -305,7 +300,7 @@ impl IntegralAugmented {
             }
         }
         self.frozen = frozen;
-        let u = self.u(&e, theta_d_dot, &self.v);
+        let u = Self::u(&u_paper, &self.v);
         ControlOutput {
             omega_c: map.omega(&u),
             e,

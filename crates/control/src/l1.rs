@@ -291,17 +291,7 @@ impl L1Augmented {
             Tick::Step(ts) => self.adapt(theta, ts),
             Tick::Hold => {}
         }
-        let k = self.ctl.gains.as_array();
-        let e = [
-            theta[0] - theta_d[0],
-            theta[1] - theta_d[1],
-            theta[2] - theta_d[2],
-        ];
-        let u_paper = [
-            theta_d_dot[0] - k[0] * e[0],
-            theta_d_dot[1] - k[1] * e[1],
-            theta_d_dot[2] - k[2] * e[2],
-        ];
+        let (e, u_paper) = self.ctl.tracking(theta, theta_d, theta_d_dot);
         let map = MotorMap::at(&self.ctl, theta);
         let mut u_ad = [-self.x_f[0], -self.x_f[1], -self.x_f[2]];
         if let Some(lim) = &self.params.motor_limits {

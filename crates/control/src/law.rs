@@ -1,5 +1,6 @@
 //! The trajectory-tracking control law of Eq. (23), (24) and (27).
 
+use crate::augment::MotorMap;
 use crate::cables::{CableAConfig, CableBConfig};
 use crate::model::{AnalyticModel, CableState};
 use crate::readings::Readings;
@@ -98,20 +99,15 @@ impl Controller {
         }
     }
 
-    /// Eq. (23), (24), (27): motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s).
-    ///
-    /// With u_i := θ̇_di − κ_i e_θi, Eq. (24) is ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is
-    /// ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B) with m = d_BC sin ν_B / (i_B r_B), where sin ν of
-    /// Eq. (36) carries the d_CX sin α / ℓ factors of each configuration (for sheaves, d sin ν =
-    /// −∂ℓ/∂θ, the moment arm of the tangent span). No allocation.
+    /// The errors e_θ = θ − θ_d (Eq. 15) and the joint-rate commands u_i = θ̇_di − κ_i e_θi of
+    /// Eq. (23)–(27), before the motor map: the part the augmented laws add to.
     #[inline]
-    pub fn command(
+    pub fn tracking(
         &self,
         theta: &[f64; 3],
         theta_d: &[f64; 3],
         theta_d_dot: &[f64; 3],
-    ) -> ControlOutput {
-        let m = &self.model;
+    ) -> ([f64; 3], [f64; 3]) {
         let k = self.gains.as_array();
         let e = [
             theta[0] - theta_d[0],
@@ -123,22 +119,30 @@ impl Controller {
             theta_d_dot[1] - k[1] * e[1],
             theta_d_dot[2] - k[2] * e[2],
         ];
-        let c = match &self.cables {
-            Cables::Point => m.cables(theta[1], theta[2]),
-            Cables::Sheave(sm) => sm.cables(theta[1], theta[2]),
-        };
-        let ir_a = m.act.i_a * m.act.r_a;
-        let ir_b = m.act.i_b * m.act.r_b;
-        let omega_c = [
-            u[0] / m.act.i0,
-            m.s.d_ac * c.a.sin_nu_a * u[1] / ir_a,
-            (m.s.d_bc * c.b.sin_nu_b * u[1] + m.s.d_fg * c.b.sin_nu_f * u[2]) / ir_b,
-        ];
+        (e, u)
+    }
+
+    /// Eq. (23), (24), (27): motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s).
+    ///
+    /// With u_i := θ̇_di − κ_i e_θi ([`Controller::tracking`]), Eq. (24) is
+    /// ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B)
+    /// with m = d_BC sin ν_B / (i_B r_B), where sin ν of Eq. (36) carries the d_CX sin α / ℓ factors
+    /// of each configuration (for sheaves, d sin ν = −∂ℓ/∂θ, the moment arm of the tangent span).
+    /// The motor map is [`crate::augment::MotorMap`], which the augmented laws share. No allocation.
+    #[inline]
+    pub fn command(
+        &self,
+        theta: &[f64; 3],
+        theta_d: &[f64; 3],
+        theta_d_dot: &[f64; 3],
+    ) -> ControlOutput {
+        let (e, u) = self.tracking(theta, theta_d, theta_d_dot);
+        let map = MotorMap::at(self, theta);
         ControlOutput {
-            omega_c,
+            omega_c: map.omega(&u),
             e,
-            config_a: c.a.config,
-            config_b: c.b.config,
+            config_a: map.config_a,
+            config_b: map.config_b,
         }
     }
 }

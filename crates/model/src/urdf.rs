@@ -518,6 +518,24 @@ fn attr_point(node: roxmltree::Node, name: &str, what: &str) -> Result<Point, Mo
 /// Longest model name of `<lsms model>` (characters).
 pub const MAX_MODEL_NAME_CHARS: usize = 64;
 
+/// Index (0 waist, 1 shoulder, 2 elbow) of the joint an `<lsms>` element names in its `joint`
+/// attribute, or an error naming the element and the value.
+fn joint_index(n: Node) -> Result<usize, ModelError> {
+    match n.attribute("joint") {
+        Some("waist") => Ok(0),
+        Some("shoulder") => Ok(1),
+        Some("elbow") => Ok(2),
+        other => Err(invalid(
+            n,
+            Some("joint"),
+            format!(
+                "'{}' is not a joint of the crane (waist, shoulder or elbow)",
+                show(other.unwrap_or(""))
+            ),
+        )),
+    }
+}
+
 /// The `<lsms>` element: one `<waist>`, one `<cable name="A">` and one `name="B"`, nothing else;
 /// in a cable only `<pulley>` and one `<attach>`.
 fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
@@ -528,36 +546,8 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     for n in elements(ext) {
         let slot = match (n.tag_name().name(), n.attribute("name")) {
             ("waist", _) => &mut waist,
-            ("joint_limit", _) => match n.attribute("joint") {
-                Some("waist") => &mut joint_limits[0],
-                Some("shoulder") => &mut joint_limits[1],
-                Some("elbow") => &mut joint_limits[2],
-                other => {
-                    return Err(invalid(
-                        n,
-                        Some("joint"),
-                        format!(
-                            "'{}' is not a joint of the crane (waist, shoulder or elbow)",
-                            show(other.unwrap_or(""))
-                        ),
-                    ))
-                }
-            },
-            ("encoder", _) => match n.attribute("joint") {
-                Some("waist") => &mut encoders[0],
-                Some("shoulder") => &mut encoders[1],
-                Some("elbow") => &mut encoders[2],
-                other => {
-                    return Err(invalid(
-                        n,
-                        Some("joint"),
-                        format!(
-                            "'{}' is not a joint of the crane (waist, shoulder or elbow)",
-                            show(other.unwrap_or(""))
-                        ),
-                    ))
-                }
-            },
+            ("joint_limit", _) => &mut joint_limits[joint_index(n)?],
+            ("encoder", _) => &mut encoders[joint_index(n)?],
             ("cable", Some("A")) => &mut cables[0],
             ("cable", Some("B")) => &mut cables[1],
             ("cable", other) => {
@@ -668,11 +658,7 @@ fn extension<'a, 'i>(doc: &'a roxmltree::Document<'i>) -> Result<Node<'a, 'i>, M
 fn extension_accels(ext: Node) -> Result<[Option<f64>; 3], ModelError> {
     let mut out = [None; 3];
     for n in elements(ext).filter(|n| n.has_tag_name("joint_limit")) {
-        let k = match n.attribute("joint") {
-            Some("waist") => 0,
-            Some("shoulder") => 1,
-            _ => 2,
-        };
+        let k = joint_index(n)?;
         let what = format!(
             "<joint_limit joint=\"{}\">",
             ["waist", "shoulder", "elbow"][k]
@@ -689,11 +675,7 @@ fn extension_accels(ext: Node) -> Result<[Option<f64>; 3], ModelError> {
 fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
     let mut out = [EncoderSpec::L35; 3];
     for n in elements(ext).filter(|n| n.has_tag_name("encoder")) {
-        let k = match n.attribute("joint") {
-            Some("waist") => 0,
-            Some("shoulder") => 1,
-            _ => 2,
-        };
+        let k = joint_index(n)?;
         let what = format!("<encoder joint=\"{}\">", ["waist", "shoulder", "elbow"][k]);
         let one_deg = 1f64.to_radians();
         let noise = attr_f64(n, "noise", &what)?;

@@ -728,31 +728,18 @@ impl RunSpec {
     ) -> Result<RunSpec, SpecError> {
         let same_motors = crane.motor_max_speeds() == self.crane.motor_max_speeds()
             && crane.motor_max_accels() == self.crane.motor_max_accels();
-        RunSpec::builder(crane, self.reference.clone())
-            .belief(self.belief.clone())
-            .profile(self.profile)
-            .plant(self.plant)
+        self.rebuild(crane)
             .scenario(scenario)
-            .supervise(self.supervise)
-            .faults(self.faults.clone())
             .seed(seed)
-            .control(self.control)
             .overrides(overrides)
-            .estimation(self.estimation)
-            .law(self.law)
             .motor_check(!same_motors)
-            .force(true)
             .build()
     }
 
-    /// The same run flown by `law` through `estimation` (the specification's other settings, and
-    /// its actuator-space check, carry over; the estimation's ranges are checked again).
-    pub fn with_loop(
-        &self,
-        law: LawKind,
-        estimation: EstimationSpec,
-    ) -> Result<RunSpec, SpecError> {
-        RunSpec::builder(Arc::clone(&self.crane), self.reference.clone())
+    /// A builder holding every setting of this specification on `crane`, with the stability check
+    /// left out: a study's runs and a change of law fly a crane checked as the nominal one.
+    fn rebuild(&self, crane: Arc<CraneModel>) -> RunSpecBuilder {
+        RunSpec::builder(crane, self.reference.clone())
             .belief(self.belief.clone())
             .profile(self.profile)
             .plant(self.plant)
@@ -762,10 +749,22 @@ impl RunSpec {
             .seed(self.seed)
             .control(self.control)
             .overrides(self.overrides)
+            .estimation(self.estimation)
+            .law(self.law)
+            .force(true)
+    }
+
+    /// The same run flown by `law` through `estimation` (the specification's other settings, and
+    /// its actuator-space check, carry over; the estimation's ranges are checked again).
+    pub fn with_loop(
+        &self,
+        law: LawKind,
+        estimation: EstimationSpec,
+    ) -> Result<RunSpec, SpecError> {
+        self.rebuild(Arc::clone(&self.crane))
             .estimation(estimation)
             .law(law)
             .motor_check(false)
-            .force(true)
             .build()
     }
 
