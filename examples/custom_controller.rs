@@ -7,8 +7,11 @@
 //! the same test, plant and profile.
 //!
 //! ```text
-//! cargo run --release --example custom_controller [-- waist|shoulder|elbow|all]
+//! cargo run --release --example custom_controller [-- waist|shoulder|elbow|all] [--json]
 //! ```
+//!
+//! With `--json` it prints both rows' statistics at full precision (the Python package's tests fly
+//! the same law written in Python and compare).
 
 use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Controller, Gains, Readings};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
@@ -91,8 +94,10 @@ fn row(name: &str, s: &ErrorStats) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let test = match std::env::args().nth(1) {
-        Some(k) => SuiteTest::from_key(&k).ok_or(format!("unknown test '{k}'"))?,
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let json = args.iter().any(|a| a == "--json");
+    let test = match args.iter().find(|a| *a != "--json") {
+        Some(k) => SuiteTest::from_key(k).ok_or(format!("unknown test '{k}'"))?,
         None => SuiteTest::Shoulder,
     };
     let crane = CraneModel::from_file(lsms_model::default_urdf_path())?;
@@ -124,6 +129,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let custom = fly_with(&mut pd)?;
     let paper = fly_with(&mut Controller::new(nominal, Gains::PAPER))?;
+    if json {
+        let v = serde_json::json!({ "test": test.key(), "custom": custom, "paper": paper });
+        println!("{v}");
+        return Ok(());
+    }
     println!(
         "{} test on the twin (hardware profile, wrap cables, 35 kg, lunar gravity)",
         test.title()

@@ -1,0 +1,148 @@
+"""The LSMS digital twin from Python.
+
+The twin keeps MuJoCo's split of model and data::
+
+    import lsms
+    crane = lsms.Crane.load()                 # the built-in LSMS-L35
+    model = lsms.TwinModel(crane, profile="hardware")
+    data = model.make_data()
+    lsms.step(model, data, [0.0, 5.0, 0.0])   # one physics step with motor speed commands
+    lsms.step_n(model, data, [0.0, 5.0, 0.0], 2000)
+    branch = data.copy()
+
+and the paper's experiment is one call::
+
+    report = lsms.suite()                     # Table III, position hold, Theorems 1-2
+    flight = lsms.fly(my_law, test="shoulder")  # a Python law on the twin
+
+A law is ``"paper"``, ``"l1"``, ``"integral"``, an :class:`lsms.Controller`, or any callable
+``law(readings, theta_d, theta_d_dot) -> omega_c`` (rad, rad/s; ``readings`` has ``t``, ``theta``,
+``omega`` and ``tension``); a ``reset()`` method, when the law has one, is called before each run.
+Bad arguments raise ``ValueError`` with the twin's own message; a run the twin stops raises
+``RuntimeError``.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ._lsms import (
+    MAX_STEPS_PER_CALL,
+    AnalyticModel,
+    Controller,
+    Crane,
+    Readings,
+    Reference,
+    TwinData,
+    TwinModel,
+    step,
+    step_n,
+)
+from ._lsms import fly as _fly
+from ._lsms import suite_json as _suite_json
+
+__all__ = [
+    "MAX_STEPS_PER_CALL",
+    "AnalyticModel",
+    "Controller",
+    "Crane",
+    "Flight",
+    "Readings",
+    "Reference",
+    "Report",
+    "SuiteReport",
+    "TwinData",
+    "TwinModel",
+    "fly",
+    "step",
+    "step_n",
+    "suite",
+]
+
+
+class Report(dict):
+    """A report of the twin (the JSON the CLI's ``--json`` prints), read as a dict or by attribute."""
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            value = self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+        return _wrap(value)
+
+
+def _wrap(value: Any) -> Any:
+    if isinstance(value, dict) and not isinstance(value, Report):
+        return Report(value)
+    if isinstance(value, list):
+        return [_wrap(v) for v in value]
+    return value
+
+
+TEST_KEYS = ("waist", "shoulder", "elbow", "all")
+
+
+class SuiteReport(Report):
+    """The suite's report (schema ``lsms.suite/1``): ``profile``, ``scenario``, and one entry per
+    flown test under its key (``waist``, ``shoulder``, ``elbow``, ``all``)."""
+
+    @property
+    def tests(self) -> dict[str, Report]:
+        """The flown tests by key, in the paper's order."""
+        return {k: Report(self[k]) for k in TEST_KEYS if k in self}
+
+    def table3(self) -> list[dict[str, Any]]:
+        """Table III's rows: test, max and mean |e_i| (deg) for i = 0, 1, 2."""
+        return [
+            {"test": k, "max_deg": t["max_deg"], "mean_deg": t["mean_deg"]}
+            for k, t in self.tests.items()
+        ]
+
+
+class Flight:
+    """A flown run: ``summary`` (the ``run --json`` report) and ``ticks`` (arrays, one row per tick)."""
+
+    def __init__(self, raw: Any) -> None:
+        self.summary = Report(json.loads(raw.summary_json))
+        self.ticks: Mapping[str, np.ndarray] = raw.ticks()
+
+    @property
+    def stats(self) -> Report:
+        """Table III's statistics of the run: ``max_deg``, ``mean_deg``, ``std_deg``."""
+        return Report({k: self.summary[k] for k in ("max_deg", "mean_deg", "std_deg")})
+
+    def to_pandas(self):
+        """The tick log as a pandas DataFrame, one column per component (``theta0`` ... ``tension1``)."""
+        import pandas as pd
+
+        cols: dict[str, np.ndarray] = {"t": self.ticks["t"]}
+        for name, a in self.ticks.items():
+            if a.ndim == 2:
+                for j in range(a.shape[1]):
+                    cols[f"{name}{j}"] = a[:, j]
+        return pd.DataFrame(cols)
+
+
+def fly(law: Any = None, **spec: Any) -> Flight:
+    """Fly one of the paper's tests (``test=``, default ``"shoulder"``) with ``law``.
+
+    Keyword arguments: ``crane``, ``test``, ``time_scale``, ``profile`` (``"hardware"`` or
+    ``"ideal"``), ``plant`` (``"twin"`` or ``"analytic"``), ``cable`` (``"wrap"`` or ``"beads"``),
+    ``payload_kg``, ``gravity``, ``physics_hz``, ``estimator`` (``"none"``, ``"ukf"``,
+    ``"hybrid"``), ``seed``, ``supervise`` (the fault supervisor, on the twin with wrap cables), ``force``
+    (fly a loop the stability analysis finds unstable).
+    """
+    return Flight(_fly(law, **spec))
+
+
+def suite(law: Any = None, **spec: Any) -> SuiteReport:
+    """Fly the paper's suite (Section IV) and return its report (Table III, position hold, switches,
+    Theorems 1-2). Keyword arguments as :func:`fly`, with ``tests`` (a list of test names) in place
+    of ``test``."""
+    return SuiteReport(json.loads(_suite_json(law, **spec)))
+
+
+Law = Callable[[Readings, np.ndarray, np.ndarray], Any]

@@ -1,0 +1,114 @@
+"""Runs through the run assembly the CLI uses: the suite, a Python law, the tick log."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import lsms
+
+
+class JacobianPd:
+    """The joint-space PD law of examples/custom_controller.rs, written in Python: joint-rate
+    commands u = theta_d_dot - Kp e - Kd e_dot mapped to the motors through the cable Jacobian of
+    the analytic model (Eq. 13, 18), with the same arithmetic in the same order."""
+
+    def __init__(self, model, dt):
+        self.m = model
+        self.kp = [1.25, 3.5, 3.5]
+        self.kd = [0.0, 0.05, 0.05]
+        self.dt = dt
+        self.last_e = None
+
+    def reset(self):
+        self.last_e = None
+
+    def jacobian(self, t1, t2):
+        h = 1e-6
+        a_p, b_p1 = self.m.cables(t1 + h, t2)
+        a_m, b_m1 = self.m.cables(t1 - h, t2)
+        _, b_p2 = self.m.cables(t1, t2 + h)
+        _, b_m2 = self.m.cables(t1, t2 - h)
+        return (a_p - a_m) / (2.0 * h), ((b_p1 - b_m1) / (2.0 * h), (b_p2 - b_m2) / (2.0 * h))
+
+    def __call__(self, readings, theta_d, theta_d_dot):
+        theta = [float(x) for x in readings.theta]
+        e = [theta[i] - float(theta_d[i]) for i in range(3)]
+        if self.last_e is None:
+            e_dot = [0.0, 0.0, 0.0]
+        else:
+            e_dot = [(e[i] - self.last_e[i]) / self.dt for i in range(3)]
+        self.last_e = e
+        u = [float(theta_d_dot[i]) - self.kp[i] * e[i] - self.kd[i] * e_dot[i] for i in range(3)]
+        ja, jb = self.jacobian(theta[1], theta[2])
+        m = self.m
+        return (u[0] / m.i0, -(ja * u[1]) / (m.i_a * m.r_a),
+                -(jb[0] * u[1] + jb[1] * u[2]) / (m.i_b * m.r_b))
+
+
+def test_a_python_law_flies_as_the_rust_law(custom_controller):
+    """The Python PD law and the Rust one, each on the same twin: Table III figures to 1e-12."""
+    rust = json.loads(subprocess.run([str(custom_controller), "shoulder", "--json"],
+                                     check=True, capture_output=True, text=True).stdout)
+    crane = lsms.Crane.load()
+    law = JacobianPd(crane.analytic("hardware"), 1.0 / 400.0)
+    flight = lsms.fly(law, test="shoulder", supervise=False)
+    for key in ("max_deg", "mean_deg", "std_deg"):
+        np.testing.assert_allclose(flight.stats[key], rust["custom"][key], rtol=1e-12, atol=1e-12)
+    # The paper's law by name on the same run: the Rust example's second row.
+    paper = lsms.fly("paper", test="shoulder", supervise=False)
+    for key in ("max_deg", "mean_deg", "std_deg"):
+        np.testing.assert_allclose(paper.stats[key], rust["paper"][key], rtol=1e-12, atol=1e-12)
+    # The two laws differ (the comparison above would hold for two copies of one law only).
+    assert flight.stats["max_deg"] != paper.stats["max_deg"]
+
+
+def test_the_suite_is_the_clis(lsms_cli):
+    """`lsms.suite` and `lsms suite --json` fly the same runs: the same report."""
+    cli = subprocess.run([str(lsms_cli), "suite", "--test", "waist", "--time-scale", "0.5",
+                          "--json"], check=True, capture_output=True, text=True)
+    py = lsms.suite(tests=["waist"], time_scale=0.5)
+    assert dict(py) == json.loads(cli.stdout)
+    rows = py.table3()
+    assert [r["test"] for r in rows] == ["waist"]
+    assert 0.0 < rows[0]["max_deg"][0] < 1.0
+
+
+def test_the_tick_log_is_the_runs(tmp_path):
+    flight = lsms.fly(test="waist", profile="ideal", time_scale=0.5)
+    ticks = flight.ticks
+    n = ticks["t"].shape[0]
+    assert n > 100
+    for k in ("theta", "theta_d", "e", "omega_c", "omega", "theta_sensed", "theta_hat"):
+        assert ticks[k].shape == (n, 3), k
+    assert ticks["tension"].shape == (n, 2)
+    assert np.all(np.diff(ticks["t"]) > 0)
+    np.testing.assert_array_equal(ticks["e"], ticks["theta"] - ticks["theta_d"])
+    # The report's Table III row is the log's: max |e_i| in degrees.
+    np.testing.assert_allclose(flight.stats["max_deg"],
+                               np.degrees(np.abs(ticks["e"]).max(axis=0)), rtol=1e-12)
+    pd = pytest.importorskip("pandas")
+    df = flight.to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) == n
+    assert list(df.columns[:4]) == ["t", "theta0", "theta1", "theta2"]
+
+
+def test_a_python_law_that_raises_stops_the_run():
+    calls = []
+
+    def law(readings, theta_d, theta_d_dot):
+        calls.append(readings.t)
+        if len(calls) > 10:
+            raise KeyError("boom")
+        return (0.0, 0.0, 0.0)
+
+    with pytest.raises(KeyError, match="boom"):
+        lsms.fly(law, test="waist", time_scale=0.5)
+    assert len(calls) == 11
+    with pytest.raises(ValueError, match="three motor speeds"):
+        lsms.fly(lambda r, td, tdd: (1.0, 2.0), test="waist", time_scale=0.5)
+    with pytest.raises(ValueError, match="law"):
+        lsms.fly(42, test="waist")
+    with pytest.raises(ValueError, match='test "nope"'):
+        lsms.fly(test="nope")
