@@ -67,8 +67,8 @@ pub struct ValidateArgs {
     pub bead_damping: Option<f64>,
 }
 
-/// Largest `--pulley-radius` (m) of `validate` and `sweep`: ten times the LSMS-L35's 20 mm pulleys.
-pub const MAX_PULLEY_RADIUS: f64 = 0.2;
+/// Largest `--pulley-radius` (m) of `validate` and `sweep`.
+pub use lsms_sim::validate::MAX_PULLEY_RADIUS;
 
 /// Smallest `--tension` (N) of the kinematic chain validation: a chain held by less hangs slack.
 pub const MIN_SPOOL_TENSION: f64 = 1.0;
@@ -220,37 +220,6 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     let model = crate::load(&args.urdf).map_err(|e| e.msg)?;
     let scenario = args.scenario.scenario().map_err(|e| e.msg)?;
     let n = lsms_control::short_num;
-    for (name, v) in [
-        ("ea-scale", args.ea_scale),
-        ("damping-scale", args.damping_scale),
-        ("rate", args.rate),
-    ]
-    .into_iter()
-    .chain(args.scenario.physics_hz.map(|hz| ("physics-hz", hz)))
-    {
-        if !v.is_finite() {
-            return Err(format!("--{name} {v} is not a finite number"));
-        }
-    }
-    // Bounds that keep the run's size finite and its physics meaningful.
-    if !(0.01..=100.0).contains(&args.rate) {
-        return Err(format!(
-            "--rate {} must be in [0.01, 100] deg/s",
-            n(args.rate)
-        ));
-    }
-    if !(0.01..=1e4).contains(&args.ea_scale) {
-        return Err(format!(
-            "--ea-scale {} must be in [0.01, 10000]",
-            n(args.ea_scale)
-        ));
-    }
-    if !(0.0..=1e4).contains(&args.damping_scale) {
-        return Err(format!(
-            "--damping-scale {} must be in [0, 10000]",
-            n(args.damping_scale)
-        ));
-    }
     // The options of the kinematic chain validation apply to it only, whatever their value.
     let chain = args.cable != CableArg::Wrap && !args.closed_loop;
     let shown = |v: Option<f64>| v.map(lsms_control::short_num);
@@ -293,14 +262,6 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
     }
     // `+ 0.0`: a radius of -0 is 0.
     let pulley_radius = args.pulley_radius.map(|r| r + 0.0);
-    if let Some(r) = pulley_radius {
-        if !(r.is_finite() && (0.0..=MAX_PULLEY_RADIUS).contains(&r)) {
-            return Err(format!(
-                "--pulley-radius {} must be a length in [0, {MAX_PULLEY_RADIUS}] m",
-                n(r)
-            ));
-        }
-    }
     let opts = ValidateOptions {
         pulley_radius,
         ea_scale: args.ea_scale,
@@ -314,6 +275,7 @@ pub fn run_validate(args: &ValidateArgs) -> Result<(), String> {
         model: args.model.into(),
         ..ValidateOptions::default()
     };
+    opts.check().map_err(|e| format!("--{e}"))?;
     let bar = crate::progress::fraction_bar("validate");
     let mut progress = |f: f64| bar.set_position((1000.0 * f.clamp(0.0, 1.0)) as u64);
     if args.cable != CableArg::Wrap && !args.closed_loop {

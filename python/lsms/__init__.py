@@ -43,6 +43,7 @@ from ._lsms import (
 )
 from ._lsms import fly as _fly
 from ._lsms import suite_json as _suite_json
+from ._lsms import validate_json as _validate_json
 
 __all__ = [
     "MAX_STEPS_PER_CALL",
@@ -60,6 +61,7 @@ __all__ = [
     "step",
     "step_n",
     "suite",
+    "validate",
 ]
 
 
@@ -133,7 +135,8 @@ def fly(law: Any = None, **spec: Any) -> Flight:
     ``"ideal"``), ``plant`` (``"twin"`` or ``"analytic"``), ``cable`` (``"wrap"`` or ``"beads"``),
     ``payload_kg``, ``gravity``, ``physics_hz``, ``estimator`` (``"none"``, ``"ukf"``,
     ``"hybrid"``), ``seed``, ``supervise`` (the fault supervisor, on the twin with wrap cables), ``force``
-    (fly a loop the stability analysis finds unstable).
+    (fly a loop the stability analysis finds unstable), ``record`` (a path: the run recorded for the
+    Rerun viewer into that ``.rrd`` file, written whole at the end or not at all).
     """
     return Flight(_fly(law, **spec))
 
@@ -141,8 +144,17 @@ def fly(law: Any = None, **spec: Any) -> Flight:
 def suite(law: Any = None, **spec: Any) -> SuiteReport:
     """Fly the paper's suite (Section IV) and return its report (Table III, position hold, switches,
     Theorems 1-2). Keyword arguments as :func:`fly`, with ``tests`` (a list of test names) in place
-    of ``test``."""
+    of ``test`` and no ``seed``; with ``record``, one recording per test in the one ``.rrd``."""
     return SuiteReport(json.loads(_suite_json(law, **spec)))
+
+
+def validate(**options: Any) -> Report:
+    """Validate the analytic model against contact physics (``lsms validate --json``): where spreader
+    contact emerged in the twin (wrap cables) against the transitions of Eq. (4)-(12), and the cable
+    lengths against Tables I-II. Keyword arguments: ``crane``, ``pulley_radius`` (m; 0 gives point
+    pulleys), ``ea_scale``, ``damping_scale``, ``rate_deg_s`` (the sweep's mean joint rate),
+    ``payload_kg``, ``gravity``, ``physics_hz``, ``model`` (``"point"`` or ``"sheave"``)."""
+    return Report(json.loads(_validate_json(**options)))
 
 
 Law = Callable[[Readings, np.ndarray, np.ndarray], Any]

@@ -10,13 +10,15 @@
 use lsms_control::{AnalyticModel, ControlLaw, ControlOutput, Gains, Readings};
 use lsms_model::belief::{nominal_model, CableGeometry};
 use lsms_model::CraneModel;
+use lsms_record::{RecordOptions, Recorder, Session};
 use lsms_sim::estimation::{EstimationSpec, EstimatorKind};
 use lsms_sim::profile::ProfileKind;
 use lsms_sim::reference::{Reference, SuiteTest};
-use lsms_sim::report::{RunSummary, SuiteSummary};
-use lsms_sim::runner::{end_effector_error, error_stats, Tick};
+use lsms_sim::report::{RunSummary, SuiteSummary, ValidateSummary};
+use lsms_sim::runner::{end_effector_error, error_stats, Observer, Run, Tick};
 use lsms_sim::spec::{Belief, CableKind, LawKind, PlantKind, ReferenceSpec, RunSpec, Scenario};
-use lsms_sim::suite::{run_suite, NoHooks, SuiteError, SuiteOptions};
+use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions};
+use lsms_sim::validate::{run_validation, ValidateOptions};
 use lsms_twin::{TwinData, TwinModel};
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2};
@@ -713,7 +715,7 @@ impl PyFlight {
 /// `plant` and `profile`, through the run assembly the CLI's `run` uses; `force` flies a loop the
 /// stability analysis finds unstable.
 #[pyfunction]
-#[pyo3(signature = (law = None, *, crane = None, test = "shoulder", time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", seed = 0, supervise = true, force = false))]
+#[pyo3(signature = (law = None, *, crane = None, test = "shoulder", time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", seed = 0, supervise = true, force = false, record = None))]
 #[allow(clippy::too_many_arguments)] // the run specification as keyword arguments, as the issue asks
 pub fn fly(
     py: Python<'_>,
@@ -731,6 +733,7 @@ pub fn fly(
     seed: u64,
     supervise: bool,
     force: bool,
+    record: Option<PathBuf>,
 ) -> PyResult<PyFlight> {
     let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
     let kind = profile_of(profile)?;
@@ -750,12 +753,30 @@ pub fn fly(
         .force(force)
         .build()
         .map_err(value_error)?;
-    let flight = spec.fly(law.as_dyn(), &mut ()).map_err(runtime_error)?;
+    // The recording's file is checked when the session opens, before the run; it is put in place
+    // whole when the session closes, or not at all.
+    let session = open_session(record)?;
+    let mut recorder = match &session {
+        Some(s) => Some(s.recorder(test.key(), &crane).map_err(runtime_error)?),
+        None => None,
+    };
+    let mut unwatched = ();
+    let observer: &mut dyn Observer = match recorder.as_mut() {
+        Some(r) => r,
+        None => &mut unwatched,
+    };
+    let flight = spec.fly(law.as_dyn(), observer).map_err(runtime_error)?;
+    if let Some(r) = recorder {
+        r.finish(Some(&flight.run)).map_err(runtime_error)?;
+    }
     if let Some(e) = law.take_error() {
         return Err(e);
     }
     if let Some(e) = &flight.run.error {
         return Err(runtime_error(format!("test {}: {e}", test.key())));
+    }
+    if let Some(s) = session {
+        s.close().map_err(runtime_error)?;
     }
     let from = spec.path().start_time();
     let stats = error_stats(&flight.run.ticks, from);
@@ -768,10 +789,57 @@ pub fn fly(
     })
 }
 
+/// A recording session writing the `.rrd` file `path`, checked now by the rules of every output
+/// (`lsms_record::Session::open`), or none.
+fn open_session(path: Option<PathBuf>) -> PyResult<Option<Session>> {
+    if path.is_none() {
+        return Ok(None);
+    }
+    let opts = RecordOptions {
+        rrd: path,
+        ..RecordOptions::default()
+    };
+    Session::open(&opts).map_err(value_error)
+}
+
+/// The suite's hooks from Python: each test recorded into the session (one recording per test in
+/// the one `.rrd`), when there is one.
+struct RecordingHooks<'a> {
+    crane: &'a CraneModel,
+    session: Option<&'a Session>,
+    recorder: Option<Recorder>,
+    /// The observer of a test without a recording.
+    unwatched: (),
+}
+
+impl SuiteHooks for RecordingHooks<'_> {
+    fn begin(&mut self, test: SuiteTest, _t_end: f64) -> Result<(), String> {
+        if let Some(s) = self.session {
+            self.recorder = Some(
+                s.recorder(test.key(), self.crane)
+                    .map_err(|e| e.to_string())?,
+            );
+        }
+        Ok(())
+    }
+    fn observer(&mut self) -> &mut dyn Observer {
+        match self.recorder.as_mut() {
+            Some(r) => r,
+            None => &mut self.unwatched,
+        }
+    }
+    fn end(&mut self, _test: SuiteTest, run: &Run) -> Result<(), String> {
+        if let Some(r) = self.recorder.take() {
+            r.finish(Some(run)).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}
+
 /// Fly the paper's suite (Section IV) with `law` and return its report as JSON (the schema `suite
 /// --json` prints): Table III, position hold, switches, Theorems 1–2.
 #[pyfunction]
-#[pyo3(signature = (law = None, *, crane = None, tests = None, time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", supervise = true, force = false))]
+#[pyo3(signature = (law = None, *, crane = None, tests = None, time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", supervise = true, force = false, record = None))]
 #[allow(clippy::too_many_arguments)] // the run specification as keyword arguments, as the issue asks
 pub fn suite_json(
     py: Python<'_>,
@@ -788,6 +856,7 @@ pub fn suite_json(
     estimator: &str,
     supervise: bool,
     force: bool,
+    record: Option<PathBuf>,
 ) -> PyResult<String> {
     let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
     let kind = profile_of(profile)?;
@@ -809,15 +878,85 @@ pub fn suite_json(
         force,
         ..SuiteOptions::default()
     };
-    let report = run_suite(&crane, &opts, law.as_dyn(), &mut NoHooks::default());
+    let session = open_session(record)?;
+    let mut hooks = RecordingHooks {
+        crane: &crane,
+        session: session.as_ref(),
+        recorder: None,
+        unwatched: (),
+    };
+    let report = run_suite(&crane, &opts, law.as_dyn(), &mut hooks);
     if let Some(e) = law.take_error() {
         return Err(e);
     }
     let report = report.map_err(|e| match e {
-        e @ (SuiteError::Run { .. } | SuiteError::Plant(..)) => runtime_error(e),
+        // A run the plant stopped, or its recording that failed.
+        e @ (SuiteError::Run { .. } | SuiteError::Plant(..) | SuiteError::Hook(..)) => {
+            runtime_error(e)
+        }
         e => value_error(e),
     })?;
+    if let Some(s) = session {
+        s.close().map_err(runtime_error)?;
+    }
     let summary = SuiteSummary::of(&report, CableGeometry::Point);
+    serde_json::to_string(&summary).map_err(runtime_error)
+}
+
+/// Validate the analytic model against contact physics (the CLI's `validate --json`, wrap cables):
+/// the paper's law drives shoulder and elbow slowly across Ω_s in the twin, and the angles where
+/// spreader contact emerged are compared with the transitions θ1*, θ2*, θ2** of Eq. (4)–(12).
+#[pyfunction]
+#[pyo3(signature = (*, crane = None, pulley_radius = None, ea_scale = 100.0, damping_scale = 1.0, rate_deg_s = 2.0, payload_kg = 35.0, gravity = 1.62, physics_hz = None, model = "point"))]
+#[allow(clippy::too_many_arguments)] // the validation's options as keyword arguments
+pub fn validate_json(
+    py: Python<'_>,
+    crane: Option<&PyCrane>,
+    pulley_radius: Option<f64>,
+    ea_scale: f64,
+    damping_scale: f64,
+    rate_deg_s: f64,
+    payload_kg: f64,
+    gravity: f64,
+    physics_hz: Option<f64>,
+    model: &str,
+) -> PyResult<String> {
+    let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
+    let scenario = Scenario::new(payload_kg, gravity, physics_hz).map_err(value_error)?;
+    let geometry = match model {
+        "point" => CableGeometry::Point,
+        "sheave" => CableGeometry::Sheave,
+        m => {
+            return Err(value_error(format!(
+                "model {:?}: expected \"point\" or \"sheave\"",
+                lsms_control::quote_input(m)
+            )))
+        }
+    };
+    let opts = ValidateOptions {
+        // `+ 0.0`: a radius of -0 is 0.
+        pulley_radius: pulley_radius.map(|r| r + 0.0),
+        ea_scale,
+        damping_scale,
+        rate_deg_s,
+        payload_kg: scenario.payload_kg(),
+        gravity: scenario.gravity(),
+        physics_hz,
+        model: geometry,
+        ..ValidateOptions::default()
+    };
+    opts.check().map_err(|e| {
+        value_error(format!(
+            "{} {} {}",
+            e.name.replace('-', "_"),
+            lsms_control::short_num(e.value),
+            e.reason
+        ))
+    })?;
+    let report = py
+        .detach(|| run_validation(&crane, &opts, &mut |_| {}))
+        .map_err(runtime_error)?;
+    let summary = ValidateSummary::of(&report, "wrap", ea_scale, damping_scale);
     serde_json::to_string(&summary).map_err(runtime_error)
 }
 
@@ -873,6 +1012,7 @@ fn _lsms(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(step_n, m)?)?;
     m.add_function(wrap_pyfunction!(fly, m)?)?;
     m.add_function(wrap_pyfunction!(suite_json, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_json, m)?)?;
     m.add("MAX_STEPS_PER_CALL", MAX_STEPS_PER_CALL)?;
     Ok(())
 }

@@ -112,3 +112,37 @@ def test_a_python_law_that_raises_stops_the_run():
         lsms.fly(42, test="waist")
     with pytest.raises(ValueError, match='test "nope"'):
         lsms.fly(test="nope")
+
+
+def test_a_run_is_recorded_for_rerun(tmp_path):
+    out = tmp_path / "waist.rrd"
+    lsms.fly(test="waist", time_scale=0.5, record=str(out))
+    data = out.read_bytes()
+    assert len(data) > 10_000
+    assert data[:4] == b"RRF2"  # Rerun's file magic
+    # Nothing else is left beside it (the recording went to a temporary file, renamed whole).
+    assert [p.name for p in tmp_path.iterdir()] == ["waist.rrd"]
+    with pytest.raises(ValueError):
+        lsms.fly(test="waist", time_scale=0.5, record=str(tmp_path))
+    suite = tmp_path / "suite.rrd"
+    lsms.suite(tests=["waist", "elbow"], time_scale=0.5, record=str(suite))
+    assert suite.stat().st_size > len(data)
+
+
+def test_validation_finds_the_analytic_transitions(lsms_cli):
+    """With point pulleys, spreader contact emerges in the twin where Eq. (4)-(12) put it, and the
+    report is the CLI's."""
+    r = lsms.validate(pulley_radius=0.0)
+    for spreader in ("D", "H", "I"):
+        s = r[spreader]
+        for d in (s["diff_down_deg"], s["diff_up_deg"]):
+            if d is not None:
+                assert abs(d) < 1e-6, (spreader, d)
+        assert s["max_length_diff_m"] < 1e-9
+    cli = subprocess.run([str(lsms_cli), "validate", "--pulley-radius", "0", "--json"],
+                         check=True, capture_output=True, text=True)
+    assert dict(r) == json.loads(cli.stdout)
+    with pytest.raises(ValueError, match=r"^rate 0 must be in \[0.01, 100\] deg/s$"):
+        lsms.validate(rate_deg_s=0.0)
+    with pytest.raises(ValueError, match=r"^pulley_radius -1 must be a length"):
+        lsms.validate(pulley_radius=-1.0)

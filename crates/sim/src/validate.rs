@@ -74,6 +74,74 @@ impl Default for ValidateOptions {
     }
 }
 
+/// Largest pulley radius (m) a validation or sweep takes: ten times the LSMS-L35's 20 mm pulleys.
+pub const MAX_PULLEY_RADIUS: f64 = 0.2;
+
+/// A validation option refused by [`ValidateOptions::check`]: the option's name as the command line
+/// spells it (`rate`, `ea-scale`, `damping-scale`, `pulley-radius`), its value, and what it must be.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{name} {} {reason}", lsms_control::short_num(*value))]
+pub struct OptionError {
+    /// The option.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What it must be (`is not a finite number`, `must be in [0.01, 100] deg/s`, ...).
+    pub reason: String,
+}
+
+impl ValidateOptions {
+    /// Check the options a caller sets (the ramp's rate, the cables' EA and damping multipliers, the
+    /// pulley radius) against the bounds that keep a validation's size finite and its physics
+    /// meaningful; the scenario's ranges are [`Scenario::new`]'s. The command line and the Python
+    /// package both check through here.
+    pub fn check(&self) -> Result<(), OptionError> {
+        let err = |name, value, reason: String| {
+            Err(OptionError {
+                name,
+                value,
+                reason,
+            })
+        };
+        for (name, v) in [
+            ("ea-scale", self.ea_scale),
+            ("damping-scale", self.damping_scale),
+            ("rate", self.rate_deg_s),
+        ] {
+            if !v.is_finite() {
+                return err(name, v, "is not a finite number".into());
+            }
+        }
+        if !(0.01..=100.0).contains(&self.rate_deg_s) {
+            return err(
+                "rate",
+                self.rate_deg_s,
+                "must be in [0.01, 100] deg/s".into(),
+            );
+        }
+        if !(0.01..=1e4).contains(&self.ea_scale) {
+            return err("ea-scale", self.ea_scale, "must be in [0.01, 10000]".into());
+        }
+        if !(0.0..=1e4).contains(&self.damping_scale) {
+            return err(
+                "damping-scale",
+                self.damping_scale,
+                "must be in [0, 10000]".into(),
+            );
+        }
+        if let Some(r) = self.pulley_radius {
+            if !(r.is_finite() && (0.0..=MAX_PULLEY_RADIUS).contains(&r)) {
+                return err(
+                    "pulley-radius",
+                    r,
+                    format!("must be a length in [0, {MAX_PULLEY_RADIUS}] m"),
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What the run found for one spreader.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpreaderResult {
