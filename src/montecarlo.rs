@@ -6,7 +6,7 @@ use crate::Failure;
 use lsms_model::files::{Output, Outputs};
 use lsms_model::CraneModel;
 use lsms_montecarlo::run::col;
-use lsms_montecarlo::table::{csv, parquet_bytes, StudyMeta, FORMAT};
+use lsms_montecarlo::table::{csv, parquet_bytes, StudyMeta};
 use lsms_montecarlo::{
     merge, run_many, summarize, Dispersions, RunRow, Shard, Study, StudyReference,
 };
@@ -125,13 +125,6 @@ fn suite_test(t: TestArg) -> SuiteTest {
     }
 }
 
-/// FNV-1a of bytes (the crane's identity in the study metadata).
-fn fnv(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01B3)
-    })
-}
-
 /// The study the flags describe, every input checked, and its metadata.
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
@@ -177,21 +170,6 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
             )
         }
     };
-    let meta = StudyMeta {
-        format: FORMAT.into(),
-        seed: a.seed,
-        runs: a.runs,
-        reference: reference.key(),
-        model: lsms_model::belief::CableGeometry::from(a.model)
-            .key()
-            .into(),
-        crane: format!("{} urdf-fnv1a:{:016x}", crane.name, fnv(text.as_bytes())),
-        dispersions: serde_json::to_value(dispersions)?,
-        law: law.key().into(),
-        estimator: estimation.describe(),
-        shard: None,
-        shard_command: None,
-    };
     let s = Study::new(
         crane,
         trajectory,
@@ -203,6 +181,7 @@ fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
         a.force,
     )?
     .with_loop(law, estimation)?;
+    let meta = StudyMeta::of(&s, &text);
     Ok((s, meta))
 }
 

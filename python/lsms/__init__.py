@@ -43,6 +43,7 @@ from ._lsms import (
 )
 from ._lsms import fly as _fly
 from ._lsms import suite_json as _suite_json
+from ._lsms import montecarlo_csv as _montecarlo_csv
 from ._lsms import validate_json as _validate_json
 
 __all__ = [
@@ -58,6 +59,8 @@ __all__ = [
     "TwinData",
     "TwinModel",
     "fly",
+    "montecarlo",
+    "Study",
     "step",
     "step_n",
     "suite",
@@ -155,6 +158,32 @@ def validate(**options: Any) -> Report:
     pulleys), ``ea_scale``, ``damping_scale``, ``rate_deg_s`` (the sweep's mean joint rate),
     ``payload_kg``, ``gravity``, ``physics_hz``, ``model`` (``"point"`` or ``"sheave"``)."""
     return Report(json.loads(_validate_json(**options)))
+
+
+class Study:
+    """A Monte Carlo study's result: ``summary`` (its ``summary.json``: the study and the statistics
+    of every column) and ``csv`` (its ``runs.csv``: one row per run)."""
+
+    def __init__(self, csv: str, summary: str) -> None:
+        self.csv = csv
+        self.summary = Report(json.loads(summary))
+
+    def to_pandas(self):
+        """The runs as a pandas DataFrame, one row per run."""
+        import io
+
+        import pandas as pd
+
+        return pd.read_csv(io.StringIO(self.csv))
+
+
+def montecarlo(**options: Any) -> Study:
+    """A Monte Carlo study (``lsms montecarlo``): ``runs`` runs of ``test`` on dispersed copies of
+    the crane on the hardware twin. Keyword arguments: ``crane``, ``runs``, ``seed``, ``test``,
+    ``time_scale``, ``dispersions`` (TOML text, as ``--dispersions`` reads from a file), ``model``,
+    ``law``, ``estimator``, ``jobs`` (threads; all cores by default), ``force``. The rows depend on
+    the study and each run's id only, not on ``jobs``."""
+    return Study(*_montecarlo_csv(**options))
 
 
 Law = Callable[[Readings, np.ndarray, np.ndarray], Any]

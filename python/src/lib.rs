@@ -78,6 +78,18 @@ fn test_of(s: &str) -> PyResult<SuiteTest> {
     })
 }
 
+/// The cable geometry a law believes in: `point` (the paper's) or `sheave` (the CLI's `--model`).
+fn cables_of(model: &str) -> PyResult<CableGeometry> {
+    match model {
+        "point" => Ok(CableGeometry::Point),
+        "sheave" => Ok(CableGeometry::Sheave),
+        m => Err(value_error(format!(
+            "model {:?}: expected \"point\" or \"sheave\"",
+            lsms_control::quote_input(m)
+        ))),
+    }
+}
+
 /// A finite 3-vector from Python, named in the error.
 fn finite3(name: &str, v: [f64; 3]) -> PyResult<[f64; 3]> {
     match v.iter().position(|x| !x.is_finite()) {
@@ -90,6 +102,8 @@ fn finite3(name: &str, v: [f64; 3]) -> PyResult<[f64; 3]> {
 #[pyclass(frozen, name = "Crane", module = "lsms._lsms")]
 pub struct PyCrane {
     inner: Arc<CraneModel>,
+    /// The URDF text it was read from (its identity in a study's metadata).
+    urdf: Arc<str>,
 }
 
 #[pymethods]
@@ -98,13 +112,22 @@ impl PyCrane {
     #[staticmethod]
     #[pyo3(signature = (path = None))]
     fn load(path: Option<PathBuf>) -> PyResult<Self> {
-        let crane = match path {
-            None => CraneModel::builtin(),
-            Some(p) => CraneModel::from_file(&p)
-                .map_err(|e| value_error(format!("{}: {e}", p.display())))?,
+        let (crane, urdf) = match path {
+            None => (
+                CraneModel::builtin(),
+                lsms_model::urdf::BUILTIN_URDF.to_string(),
+            ),
+            Some(p) => {
+                let at = |e: &dyn std::fmt::Display| value_error(format!("{}: {e}", p.display()));
+                let text = lsms_model::files::read_input(&p).map_err(|e| at(&e))?;
+                let mut crane = CraneModel::from_urdf_str(&text).map_err(|e| at(&e))?;
+                crane.source = Some(p.clone());
+                (crane, text)
+            }
         };
         Ok(PyCrane {
             inner: Arc::new(crane),
+            urdf: urdf.into(),
         })
     }
 
@@ -923,16 +946,7 @@ pub fn validate_json(
 ) -> PyResult<String> {
     let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
     let scenario = Scenario::new(payload_kg, gravity, physics_hz).map_err(value_error)?;
-    let geometry = match model {
-        "point" => CableGeometry::Point,
-        "sheave" => CableGeometry::Sheave,
-        m => {
-            return Err(value_error(format!(
-                "model {:?}: expected \"point\" or \"sheave\"",
-                lsms_control::quote_input(m)
-            )))
-        }
-    };
+    let geometry = cables_of(model)?;
     let opts = ValidateOptions {
         // `+ 0.0`: a radius of -0 is 0.
         pulley_radius: pulley_radius.map(|r| r + 0.0),
@@ -958,6 +972,72 @@ pub fn validate_json(
         .map_err(runtime_error)?;
     let summary = ValidateSummary::of(&report, "wrap", ea_scale, damping_scale);
     serde_json::to_string(&summary).map_err(runtime_error)
+}
+
+/// A Monte Carlo study (the CLI's `montecarlo`): `runs` runs of a test on dispersed copies of the
+/// crane (hardware twin, the law believing the nominal crane), on `jobs` threads. Returns the rows as
+/// CSV (the study's `runs.csv`) and the summary as JSON (its `summary.json`).
+#[pyfunction]
+#[pyo3(signature = (*, crane = None, runs = 100, seed = 1, test = "all", time_scale = 1.0, dispersions = None, model = "point", law = "paper", estimator = "none", jobs = None, force = false))]
+#[allow(clippy::too_many_arguments)] // the study's inputs as keyword arguments
+pub fn montecarlo_csv(
+    py: Python<'_>,
+    crane: Option<&PyCrane>,
+    runs: u64,
+    seed: u64,
+    test: &str,
+    time_scale: f64,
+    dispersions: Option<&str>,
+    model: &str,
+    law: &str,
+    estimator: &str,
+    jobs: Option<usize>,
+    force: bool,
+) -> PyResult<(String, String)> {
+    use lsms_montecarlo::{run_many, summarize, Study, StudyReference};
+    let (crane, urdf) = match crane {
+        Some(c) => ((*c.inner).clone(), c.urdf.to_string()),
+        None => (
+            CraneModel::builtin(),
+            lsms_model::urdf::BUILTIN_URDF.to_string(),
+        ),
+    };
+    let test = test_of(test)?;
+    let dispersions = match dispersions {
+        None => lsms_montecarlo::dispersion::Dispersions::default(),
+        Some(t) => lsms_montecarlo::dispersion::Dispersions::from_toml(t)
+            .map_err(|e| value_error(format!("dispersions: {e}")))?,
+    };
+    let law: LawKind = law.parse().map_err(value_error)?;
+    let estimation = estimation_of(estimator)?;
+    let trajectory = test
+        .trajectory(time_scale, &crane.envelope, &crane.limits)
+        .map_err(|e| value_error(format!("{}: {e}", test.key())))?;
+    let jobs = match jobs {
+        Some(0) => return Err(value_error("jobs = 0: at least one thread")),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let study = Study::new(
+        crane,
+        trajectory,
+        StudyReference::Test { test, time_scale },
+        dispersions,
+        seed,
+        runs,
+        cables_of(model)?,
+        force,
+    )
+    .and_then(|s| s.with_loop(law, estimation))
+    .map_err(value_error)?;
+    let meta = lsms_montecarlo::StudyMeta::of(&study, &urdf);
+    let rows = py
+        .detach(|| run_many(&study, 0..runs, jobs, &|_| {}))
+        .map_err(runtime_error)?;
+    let summary = summarize(&rows);
+    let doc = lsms_montecarlo::summary::StudyReport::new(&meta, &summary);
+    let json = serde_json::to_string(&doc).map_err(runtime_error)?;
+    Ok((lsms_montecarlo::table::csv(&rows), json))
 }
 
 /// One of the paper's tests as a reference θ_d(t) (Section IV), checked against the crane's safe
@@ -1013,6 +1093,7 @@ fn _lsms(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fly, m)?)?;
     m.add_function(wrap_pyfunction!(suite_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_json, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_csv, m)?)?;
     m.add("MAX_STEPS_PER_CALL", MAX_STEPS_PER_CALL)?;
     Ok(())
 }

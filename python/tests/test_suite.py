@@ -146,3 +146,30 @@ def test_validation_finds_the_analytic_transitions(lsms_cli):
         lsms.validate(rate_deg_s=0.0)
     with pytest.raises(ValueError, match=r"^pulley_radius -1 must be a length"):
         lsms.validate(pulley_radius=-1.0)
+
+
+def test_a_study_is_the_clis(lsms_cli, tmp_path):
+    """`lsms.montecarlo` and `lsms montecarlo` make the same study: the same summary and rows; the
+    rows do not depend on the threads."""
+    args = dict(runs=6, seed=11, test="waist", time_scale=0.5)
+    py = lsms.montecarlo(jobs=2, **args)
+    out = tmp_path / "study"
+    subprocess.run([str(lsms_cli), "montecarlo", "--runs", "6", "--seed", "11", "--test", "waist",
+                    "--time-scale", "0.5", "--jobs", "1", "--out", str(out)],
+                   check=True, capture_output=True, text=True)
+    # Everything but the wall-clock times (the column `wall_s` and its sum).
+    cli = json.loads((out / "summary.json").read_text())
+    for doc in (py.summary, cli):
+        assert doc["summary"].pop("wall_s_sum") > 0.0
+    assert dict(py.summary) == cli
+    pd = pytest.importorskip("pandas")
+    rows = py.to_pandas()
+    cli_rows = pd.read_csv(out / "runs.csv")
+    assert list(rows.columns) == list(cli_rows.columns) and len(rows) == 6
+    pd.testing.assert_frame_equal(rows.drop(columns="wall_s"), cli_rows.drop(columns="wall_s"),
+                                  check_exact=True)
+    assert py.summary.study["runs"] == 6
+    with pytest.raises(ValueError, match=r"--runs 0 must be in"):
+        lsms.montecarlo(runs=0)
+    with pytest.raises(ValueError, match="dispersions"):
+        lsms.montecarlo(runs=2, dispersions="payload_kg = 'heavy'")

@@ -52,6 +52,39 @@ pub struct StudyMeta {
     pub shard_command: Option<String>,
 }
 
+/// FNV-1a of bytes (the crane's identity in a study's metadata).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01B3)
+    })
+}
+
+impl StudyMeta {
+    /// The metadata of the whole `study` (no shard), whose nominal crane was read from the URDF
+    /// text `urdf`: the command line's and the Python package's studies describe themselves alike.
+    pub fn of(study: &crate::Study, urdf: &str) -> StudyMeta {
+        let (law, estimation) = study.loop_kind();
+        StudyMeta {
+            format: FORMAT.into(),
+            seed: study.seed,
+            runs: study.runs,
+            reference: study.reference.key(),
+            model: study.cables().key().into(),
+            crane: format!(
+                "{} urdf-fnv1a:{:016x}",
+                study.crane.name,
+                fnv1a(urdf.as_bytes())
+            ),
+            dispersions: serde_json::to_value(&study.dispersions)
+                .expect("the dispersions serialize (plain numbers and strings)"),
+            law: law.key().into(),
+            estimator: estimation.describe(),
+            shard: None,
+            shard_command: None,
+        }
+    }
+}
+
 fn paper() -> String {
     "paper".into()
 }
