@@ -75,7 +75,7 @@ impl StudyMeta {
                 study.crane.name,
                 fnv1a(urdf.as_bytes())
             ),
-            dispersions: serde_json::to_value(&study.dispersions)
+            dispersions: serde_json::to_value(study.dispersions)
                 .expect("the dispersions serialize (plain numbers and strings)"),
             law: law.key().into(),
             estimator: estimation.describe(),
