@@ -986,29 +986,8 @@ fn print_suite(r: &SuiteReport, cables: CableGeometry) {
 pub(crate) fn read_trajectory(path: &Path, model: &CraneModel) -> Result<Trajectory, Failure> {
     let text = lsms_model::files::read_input(path)
         .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))?;
-    let at = |e: &dyn std::fmt::Display| Failure::usage(format!("{}: {e}", path.display()));
-    if lsms_control::trajectory::is_task_csv(&text) {
-        // Task-space waypoints of K: straight lines through the inverse kinematics, then the
-        // joint-space checks of every trajectory.
-        let rows = lsms_control::trajectory::parse_task_csv(&text).map_err(|e| at(&e))?;
-        let wps: Vec<lsms_control::task::TaskWaypoint> = rows
-            .iter()
-            .map(|(_, t, p)| lsms_control::task::TaskWaypoint {
-                t: *t,
-                p: nalgebra::Vector3::from(*p),
-            })
-            .collect();
-        let (traj, _) =
-            lsms_control::task::straight_lines(&model.geometry.points, &model.envelope, &wps, None)
-                .map_err(|e| at(&e))?;
-        traj.check(&model.envelope, &model.limits)
-            .map_err(|e| at(&e))?;
-        return Ok(traj);
-    }
-    let traj = lsms_control::trajectory::load(&text, &model.envelope, &model.limits)
-        .map_err(|e| at(&e))?;
-    // Its length is checked once, by the run specification (lsms_sim::spec::SpecError::TooLong).
-    Ok(traj)
+    lsms_sim::reference::trajectory_from_text(&text, model)
+        .map_err(|e| Failure::usage(format!("{}: {e}", path.display())))
 }
 
 /// `lsms run`.

@@ -132,9 +132,10 @@ class Flight:
 
 
 def fly(law: Any = None, **spec: Any) -> Flight:
-    """Fly one of the paper's tests (``test=``, default ``"shoulder"``) with ``law``.
+    """Fly one of the paper's tests (``test=``, default ``"shoulder"``), or a trajectory file
+    (``trajectory=``, a CSV as ``lsms run --trajectory`` reads it), with ``law``.
 
-    Keyword arguments: ``crane``, ``test``, ``time_scale``, ``profile`` (``"hardware"`` or
+    Keyword arguments: ``crane``, ``test`` or ``trajectory``, ``time_scale`` (a test's), ``profile`` (``"hardware"`` or
     ``"ideal"``), ``plant`` (``"twin"`` or ``"analytic"``), ``cable`` (``"wrap"`` or ``"beads"``),
     ``payload_kg``, ``gravity``, ``physics_hz``, ``estimator`` (``"none"``, ``"ukf"``,
     ``"hybrid"``), ``seed``, ``supervise`` (the fault supervisor, on the twin with wrap cables), ``force``

@@ -734,17 +734,19 @@ impl PyFlight {
     }
 }
 
-/// Fly one of the paper's tests with `law` (a law name, a Controller or a Python callable) on
-/// `plant` and `profile`, through the run assembly the CLI's `run` uses; `force` flies a loop the
+/// Fly one of the paper's tests (`test`, the shoulder test by default) or a trajectory file
+/// (`trajectory`, as the CLI's `run --trajectory` reads it) with `law` (a law name, a Controller or
+/// a Python callable) on `plant` and `profile`, through the run assembly the CLI's `run` uses; `force` flies a loop the
 /// stability analysis finds unstable.
 #[pyfunction]
-#[pyo3(signature = (law = None, *, crane = None, test = "shoulder", time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", seed = 0, supervise = true, force = false, record = None))]
+#[pyo3(signature = (law = None, *, crane = None, test = None, trajectory = None, time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", seed = 0, supervise = true, force = false, record = None))]
 #[allow(clippy::too_many_arguments)] // the run specification as keyword arguments, as the issue asks
 pub fn fly(
     py: Python<'_>,
     law: Option<&Bound<'_, PyAny>>,
     crane: Option<&PyCrane>,
-    test: &str,
+    test: Option<&str>,
+    trajectory: Option<PathBuf>,
     time_scale: f64,
     profile: &str,
     plant: &str,
@@ -761,11 +763,38 @@ pub fn fly(
     let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
     let kind = profile_of(profile)?;
     let plant = plant_of(plant, cable)?;
-    let test = test_of(test)?;
+    let (reference, label) =
+        match (test, trajectory) {
+            (Some(_), Some(_)) => return Err(value_error(
+                "test and trajectory: fly one of the paper's tests or a trajectory file, not both",
+            )),
+            (_, Some(p)) => {
+                if time_scale != 1.0 {
+                    return Err(value_error("time_scale applies to a test only"));
+                }
+                let at = |e: &dyn std::fmt::Display| value_error(format!("{}: {e}", p.display()));
+                let text = lsms_model::files::read_input(&p).map_err(|e| at(&e))?;
+                let traj =
+                    lsms_sim::reference::trajectory_from_text(&text, &crane).map_err(|e| at(&e))?;
+                let name = p.display().to_string();
+                let reference = ReferenceSpec::Trajectory {
+                    name: name.clone(),
+                    trajectory: Arc::new(traj),
+                };
+                (reference, "run".to_string())
+            }
+            (t, None) => {
+                let test = test_of(t.unwrap_or("shoulder"))?;
+                (
+                    ReferenceSpec::Test { test, time_scale },
+                    test.key().to_string(),
+                )
+            }
+        };
     let scenario = Scenario::new(payload_kg, gravity, physics_hz).map_err(value_error)?;
     let paper = pyo3::types::PyString::new(py, "paper");
     let mut law = law_of(law.unwrap_or(paper.as_any()), &crane, kind, plant)?;
-    let spec = RunSpec::builder(Arc::clone(&crane), ReferenceSpec::Test { test, time_scale })
+    let spec = RunSpec::builder(Arc::clone(&crane), reference)
         .belief(Belief::of_law(law.as_dyn(), kind))
         .profile(kind)
         .plant(plant)
@@ -780,7 +809,7 @@ pub fn fly(
     // whole when the session closes, or not at all.
     let session = open_session(record)?;
     let mut recorder = match &session {
-        Some(s) => Some(s.recorder(test.key(), &crane).map_err(runtime_error)?),
+        Some(s) => Some(s.recorder(&label, &crane).map_err(runtime_error)?),
         None => None,
     };
     let mut unwatched = ();
@@ -796,7 +825,7 @@ pub fn fly(
         return Err(e);
     }
     if let Some(e) = &flight.run.error {
-        return Err(runtime_error(format!("test {}: {e}", test.key())));
+        return Err(runtime_error(format!("{label}: {e}")));
     }
     if let Some(s) = session {
         s.close().map_err(runtime_error)?;

@@ -173,3 +173,19 @@ def test_a_study_is_the_clis(lsms_cli, tmp_path):
         lsms.montecarlo(runs=0)
     with pytest.raises(ValueError, match="dispersions"):
         lsms.montecarlo(runs=2, dispersions="payload_kg = 'heavy'")
+
+
+def test_a_trajectory_file_flies_as_the_clis_run(lsms_cli, tmp_path):
+    traj = tmp_path / "move.csv"
+    traj.write_text("t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n2,0,0,0\n12,20,-10,15\n14,20,-10,15\n")
+    py = lsms.fly(trajectory=str(traj))
+    cli = json.loads(subprocess.run([str(lsms_cli), "run", "--trajectory", str(traj), "--json"],
+                                    check=True, capture_output=True, text=True).stdout)
+    assert dict(py.summary) == cli
+    assert py.ticks["t"][-1] == pytest.approx(14.0)
+    with pytest.raises(ValueError, match="not both"):
+        lsms.fly(test="waist", trajectory=str(traj))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n1,0,170,0\n")
+    with pytest.raises(ValueError, match="bad.csv"):
+        lsms.fly(trajectory=str(bad))

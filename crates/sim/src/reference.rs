@@ -240,3 +240,28 @@ impl Reference for Sweep {
         }
     }
 }
+
+/// The trajectory of a trajectory file's text (the CLI's `run --trajectory`, Python's
+/// `fly(trajectory=...)`), checked against `crane`'s Ω_s and rate limits: joint waypoints
+/// ([`lsms_control::trajectory::load`]), or task-space waypoints of K flown as straight lines
+/// through the inverse kinematics ([`lsms_control::task::straight_lines`]).
+pub fn trajectory_from_text(text: &str, crane: &CraneModel) -> Result<Trajectory, String> {
+    if lsms_control::trajectory::is_task_csv(text) {
+        let rows = lsms_control::trajectory::parse_task_csv(text).map_err(|e| e.to_string())?;
+        let wps: Vec<lsms_control::task::TaskWaypoint> = rows
+            .iter()
+            .map(|(_, t, p)| lsms_control::task::TaskWaypoint {
+                t: *t,
+                p: nalgebra::Vector3::from(*p),
+            })
+            .collect();
+        let (traj, _) =
+            lsms_control::task::straight_lines(&crane.geometry.points, &crane.envelope, &wps, None)
+                .map_err(|e| e.to_string())?;
+        traj.check(&crane.envelope, &crane.limits)
+            .map_err(|e| e.to_string())?;
+        return Ok(traj);
+    }
+    // Its length is checked once, by the run specification (crate::spec::SpecError::TooLong).
+    lsms_control::trajectory::load(text, &crane.envelope, &crane.limits).map_err(|e| e.to_string())
+}
