@@ -67,8 +67,6 @@
 //!   the warm start decides (hysteresis). Arcs are not tested against other
 //!   pulleys, only straight spans.
 
-use core::fmt;
-
 use lsms_control::planar::{self, clearance_sigma, Circle, Span};
 use nalgebra::{Vector2, Vector3};
 use parry3d_f64::shape::Cylinder;
@@ -313,16 +311,19 @@ pub enum Anchor {
 }
 
 /// Degenerate input rejected by [`solve_path`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum CableError {
     /// A coordinate or radius is NaN, infinite or beyond ±1e100 m (where squared distances overflow).
+    #[error("{}", non_finite(*.0))]
     NonFinite(CableInput),
     /// The routing list has more than [`MAX_PULLEYS`] pulleys.
+    #[error("cable routing has {count} pulleys, at most {MAX_PULLEYS} supported")]
     TooManyPulleys {
         /// Number of pulleys given.
         count: usize,
     },
     /// A pulley radius is negative.
+    #[error("pulley {pulley} has negative radius {radius}")]
     NegativeRadius {
         /// Index of the pulley.
         pulley: usize,
@@ -330,6 +331,7 @@ pub enum CableError {
         radius: f64,
     },
     /// A pulley side is not exactly `+1.0` or `-1.0`.
+    #[error("pulley {pulley} has side {side}, expected +1 or -1")]
     InvalidSide {
         /// Index of the pulley.
         pulley: usize,
@@ -337,8 +339,10 @@ pub enum CableError {
         side: f64,
     },
     /// The plane normal has (near) zero length.
+    #[error("cable plane normal has zero length")]
     DegenerateNormal,
     /// An anchor lies strictly inside a finite-radius pulley (in the plane).
+    #[error("cable {} anchor lies inside pulley {pulley}", .anchor.name())]
     AnchorInsidePulley {
         /// Which anchor.
         anchor: Anchor,
@@ -346,6 +350,7 @@ pub enum CableError {
         pulley: usize,
     },
     /// Two pulleys of the routing list overlap (or coincide) in the plane.
+    #[error("pulleys {first} and {second} overlap in the cable plane")]
     PulleysOverlap {
         /// Index of the first pulley.
         first: usize,
@@ -354,47 +359,25 @@ pub enum CableError {
     },
 }
 
-impl fmt::Display for CableError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            CableError::NonFinite(CableInput::Start) => {
-                write!(f, "cable start anchor is not finite")
-            }
-            CableError::NonFinite(CableInput::End) => write!(f, "cable end anchor is not finite"),
-            CableError::NonFinite(CableInput::Normal) => {
-                write!(f, "cable plane normal is not finite")
-            }
-            CableError::NonFinite(CableInput::Pulley(i)) => {
-                write!(f, "pulley {i} has a non-finite centre or radius")
-            }
-            CableError::TooManyPulleys { count } => {
-                write!(
-                    f,
-                    "cable routing has {count} pulleys, at most {MAX_PULLEYS} supported"
-                )
-            }
-            CableError::NegativeRadius { pulley, radius } => {
-                write!(f, "pulley {pulley} has negative radius {radius}")
-            }
-            CableError::InvalidSide { pulley, side } => {
-                write!(f, "pulley {pulley} has side {side}, expected +1 or -1")
-            }
-            CableError::DegenerateNormal => write!(f, "cable plane normal has zero length"),
-            CableError::AnchorInsidePulley { anchor, pulley } => {
-                let a = match anchor {
-                    Anchor::Start => "start",
-                    Anchor::End => "end",
-                };
-                write!(f, "cable {a} anchor lies inside pulley {pulley}")
-            }
-            CableError::PulleysOverlap { first, second } => {
-                write!(f, "pulleys {first} and {second} overlap in the cable plane")
-            }
-        }
+/// The message of a [`CableError::NonFinite`]: which input is not finite.
+fn non_finite(input: CableInput) -> String {
+    match input {
+        CableInput::Start => "cable start anchor is not finite".into(),
+        CableInput::End => "cable end anchor is not finite".into(),
+        CableInput::Normal => "cable plane normal is not finite".into(),
+        CableInput::Pulley(i) => format!("pulley {i} has a non-finite centre or radius"),
     }
 }
 
-impl std::error::Error for CableError {}
+impl Anchor {
+    /// `start` or `end`.
+    fn name(self) -> &'static str {
+        match self {
+            Anchor::Start => "start",
+            Anchor::End => "end",
+        }
+    }
+}
 
 /// A cable's routing (fixed-capacity pulley list and plane normal) plus its warm-start contact set.
 #[derive(Clone, Copy, Debug)]
