@@ -474,14 +474,8 @@ fn sweep(
     }
     // `+ 0.0`: a radius of -0 is 0.
     let pulley_radius = pulley_radius.map(|r| r + 0.0);
-    let max_r = validate::MAX_PULLEY_RADIUS;
     if let Some(r) = pulley_radius {
-        if !(r.is_finite() && (0.0..=max_r).contains(&r)) {
-            return Err(Failure::usage(format!(
-                "--pulley-radius {} must be a length in [0, {max_r}] m",
-                n(r)
-            )));
-        }
+        lsms_sim::validate::check_pulley_radius(r).map_err(|e| Failure::usage(format!("--{e}")))?;
     }
     let m: AnalyticModel = model.analytic();
     let sheave = match model_arg {

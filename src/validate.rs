@@ -67,9 +67,6 @@ pub struct ValidateArgs {
     pub bead_damping: Option<f64>,
 }
 
-/// Largest `--pulley-radius` (m) of `validate` and `sweep`.
-pub use lsms_sim::validate::MAX_PULLEY_RADIUS;
-
 /// Smallest `--tension` (N) of the kinematic chain validation: a chain held by less hangs slack.
 pub const MIN_SPOOL_TENSION: f64 = 1.0;
 

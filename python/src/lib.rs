@@ -90,6 +90,11 @@ fn cables_of(model: &str) -> PyResult<CableGeometry> {
     }
 }
 
+/// The crane of a `crane` argument: the built-in LSMS-L35 when None.
+fn crane_or_builtin(crane: Option<&PyCrane>) -> Arc<CraneModel> {
+    crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner))
+}
+
 /// A finite 3-vector from Python, named in the error.
 fn finite3(name: &str, v: [f64; 3]) -> PyResult<[f64; 3]> {
     match v.iter().position(|x| !x.is_finite()) {
@@ -452,6 +457,15 @@ pub struct PyController {
     profile: ProfileKind,
 }
 
+impl PyController {
+    /// The law, for one call.
+    fn locked(&self) -> PyResult<std::sync::MutexGuard<'_, Box<dyn ControlLaw + Send>>> {
+        self.law
+            .lock()
+            .map_err(|_| runtime_error("the law panicked earlier"))
+    }
+}
+
 #[pymethods]
 impl PyController {
     /// `law` (`paper`, `l1` or `integral`) on the belief of `crane` for `profile`, with gains κ
@@ -492,30 +506,19 @@ impl PyController {
             finite3("theta_d", theta_d)?,
             finite3("theta_d_dot", theta_d_dot)?,
         );
-        let out = self
-            .law
-            .lock()
-            .map_err(|_| runtime_error("the law panicked earlier"))?
-            .command(&readings, &td, &tdd);
+        let out = self.locked()?.command(&readings, &td, &tdd);
         Ok(PyArray1::from_slice(py, &out.omega_c))
     }
 
     /// Forget the law's internal state (integrators, adaptive estimates).
     fn reset(&self) -> PyResult<()> {
-        self.law
-            .lock()
-            .map_err(|_| runtime_error("the law panicked earlier"))?
-            .reset();
+        self.locked()?.reset();
         Ok(())
     }
 
     /// The law and its parameters, as reports name them.
     fn describe(&self) -> PyResult<String> {
-        Ok(self
-            .law
-            .lock()
-            .map_err(|_| runtime_error("the law panicked earlier"))?
-            .describe())
+        Ok(self.locked()?.describe())
     }
 }
 
@@ -646,13 +649,23 @@ impl Law {
     }
 }
 
-/// The law of the `law` argument: a law name, a [`PyController`], or a callable.
+/// The law of the `law` argument: a law name, a [`PyController`], or a callable; the paper's law
+/// when None.
 fn law_of(
-    law: &Bound<'_, PyAny>,
+    law: Option<&Bound<'_, PyAny>>,
     crane: &CraneModel,
     profile: ProfileKind,
     plant: PlantKind,
 ) -> PyResult<Law> {
+    let Some(law) = law else {
+        return Ok(Law::Builtin(builtin_law(
+            crane,
+            "paper",
+            profile,
+            plant,
+            Gains::PAPER,
+        )?));
+    };
     if let Ok(name) = law.extract::<String>() {
         return Ok(Law::Builtin(builtin_law(
             crane,
@@ -742,7 +755,6 @@ impl PyFlight {
 #[pyo3(signature = (law = None, *, crane = None, test = None, trajectory = None, time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", seed = 0, supervise = true, force = false, record = None))]
 #[allow(clippy::too_many_arguments)] // the run specification as keyword arguments, as the issue asks
 pub fn fly(
-    py: Python<'_>,
     law: Option<&Bound<'_, PyAny>>,
     crane: Option<&PyCrane>,
     test: Option<&str>,
@@ -760,7 +772,7 @@ pub fn fly(
     force: bool,
     record: Option<PathBuf>,
 ) -> PyResult<PyFlight> {
-    let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
+    let crane = crane_or_builtin(crane);
     let kind = profile_of(profile)?;
     let plant = plant_of(plant, cable)?;
     let (reference, label) =
@@ -778,7 +790,7 @@ pub fn fly(
                     lsms_sim::reference::trajectory_from_text(&text, &crane).map_err(|e| at(&e))?;
                 let name = p.display().to_string();
                 let reference = ReferenceSpec::Trajectory {
-                    name: name.clone(),
+                    name,
                     trajectory: Arc::new(traj),
                 };
                 (reference, "run".to_string())
@@ -792,8 +804,7 @@ pub fn fly(
             }
         };
     let scenario = Scenario::new(payload_kg, gravity, physics_hz).map_err(value_error)?;
-    let paper = pyo3::types::PyString::new(py, "paper");
-    let mut law = law_of(law.unwrap_or(paper.as_any()), &crane, kind, plant)?;
+    let mut law = law_of(law, &crane, kind, plant)?;
     let spec = RunSpec::builder(Arc::clone(&crane), reference)
         .belief(Belief::of_law(law.as_dyn(), kind))
         .profile(kind)
@@ -894,7 +905,6 @@ impl SuiteHooks for RecordingHooks<'_> {
 #[pyo3(signature = (law = None, *, crane = None, tests = None, time_scale = 1.0, profile = "hardware", plant = "twin", cable = "wrap", payload_kg = 35.0, gravity = 1.62, physics_hz = None, estimator = "none", supervise = true, force = false, record = None))]
 #[allow(clippy::too_many_arguments)] // the run specification as keyword arguments, as the issue asks
 pub fn suite_json(
-    py: Python<'_>,
     law: Option<&Bound<'_, PyAny>>,
     crane: Option<&PyCrane>,
     tests: Option<Vec<String>>,
@@ -910,15 +920,14 @@ pub fn suite_json(
     force: bool,
     record: Option<PathBuf>,
 ) -> PyResult<String> {
-    let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
+    let crane = crane_or_builtin(crane);
     let kind = profile_of(profile)?;
     let plant = plant_of(plant, cable)?;
     let tests = match tests {
         None => SuiteTest::ALL.to_vec(),
         Some(v) => v.iter().map(|s| test_of(s)).collect::<PyResult<_>>()?,
     };
-    let paper = pyo3::types::PyString::new(py, "paper");
-    let mut law = law_of(law.unwrap_or(paper.as_any()), &crane, kind, plant)?;
+    let mut law = law_of(law, &crane, kind, plant)?;
     let opts = SuiteOptions {
         profile: kind,
         plant,
@@ -973,7 +982,7 @@ pub fn validate_json(
     physics_hz: Option<f64>,
     model: &str,
 ) -> PyResult<String> {
-    let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
+    let crane = crane_or_builtin(crane);
     let scenario = Scenario::new(payload_kg, gravity, physics_hz).map_err(value_error)?;
     let geometry = cables_of(model)?;
     let opts = ValidateOptions {
@@ -1082,7 +1091,7 @@ impl PyReference {
     #[new]
     #[pyo3(signature = (test = "shoulder", *, crane = None, time_scale = 1.0))]
     fn new(test: &str, crane: Option<&PyCrane>, time_scale: f64) -> PyResult<Self> {
-        let crane = crane.map_or_else(|| Arc::new(CraneModel::builtin()), |c| Arc::clone(&c.inner));
+        let crane = crane_or_builtin(crane);
         let t = test_of(test)?;
         let inner = t
             .trajectory(time_scale, &crane.envelope, &crane.limits)

@@ -129,17 +129,20 @@ impl ValidateOptions {
                 "must be in [0, 10000]".into(),
             );
         }
-        if let Some(r) = self.pulley_radius {
-            if !(r.is_finite() && (0.0..=MAX_PULLEY_RADIUS).contains(&r)) {
-                return err(
-                    "pulley-radius",
-                    r,
-                    format!("must be a length in [0, {MAX_PULLEY_RADIUS}] m"),
-                );
-            }
-        }
-        Ok(())
+        self.pulley_radius.map_or(Ok(()), check_pulley_radius)
     }
+}
+
+/// Check a pulley radius override (m) of a validation or a sweep: in [0, [`MAX_PULLEY_RADIUS`]].
+pub fn check_pulley_radius(r: f64) -> Result<(), OptionError> {
+    if r.is_finite() && (0.0..=MAX_PULLEY_RADIUS).contains(&r) {
+        return Ok(());
+    }
+    Err(OptionError {
+        name: "pulley-radius",
+        value: r,
+        reason: format!("must be a length in [0, {MAX_PULLEY_RADIUS}] m"),
+    })
 }
 
 /// What the run found for one spreader.
