@@ -898,13 +898,17 @@ impl RunSpec {
         };
         let dt = plant.dt();
         let control_hz = 1.0 / (steps_per_tick(self.control.control_hz, dt) as f64 * dt);
+        let timing = effective_timing(
+            &self.crane,
+            self.profile,
+            &self.estimation.timing,
+            control_hz,
+        );
         let supervisor = self.supervise.then(|| {
-            Supervisor::new(SupervisorConfig::for_profile(
-                &self.crane,
-                *law_model,
-                self.profile,
-                control_hz,
-            ))
+            Supervisor::new(SupervisorConfig {
+                encoder_period_s: timing.encoder_hz.map_or(0.0, |hz| 1.0 / hz),
+                ..SupervisorConfig::for_profile(&self.crane, *law_model, self.profile, control_hz)
+            })
         });
         let speed_error = match opts.motors {
             MotorModel::FirstOrder { speed_error, .. } => speed_error.bound,
@@ -912,12 +916,7 @@ impl RunSpec {
         };
         let estimation = Estimation::new(
             EstimationSpec {
-                timing: effective_timing(
-                    &self.crane,
-                    self.profile,
-                    &self.estimation.timing,
-                    control_hz,
-                ),
+                timing,
                 ..self.estimation
             },
             self.belief.controller(),

@@ -15,9 +15,9 @@
 //! Detectors, in the order they are checked each control tick:
 //! - **implausible encoder jump**: the reading moved by more than [`JUMP_LIMIT_DEG`] beyond the
 //!   motion the measured motor speeds explain through Eq. (18)–(20) in one tick;
-//! - **frozen encoder**: the reading has not changed by a single bit while the measured motor speeds
-//!   (Eq. 18–20) moved the joint by more than [`FROZEN_MOTION_DEG`], or (encoders with noise) for
-//!   [`FROZEN_NOISY_S`];
+//! - **frozen encoder**: the reading has not changed by a single bit, for longer than the encoders'
+//!   sample period, while the measured motor speeds (Eq. 18–20) moved the joint by more than
+//!   [`FROZEN_MOTION_DEG`], or (encoders with noise) for [`FROZEN_NOISY_S`];
 //! - **growing tension oscillation**: a cable's tension through a band-pass ([`OSC_FILTER_S`])
 //!   swings with [`OSC_HALF_CYCLES`] half-cycles in a row at a steady period
 //!   ([`OSC_PERIOD_SPREAD`]) and a frequency within [`OSC_BAND_HZ`], each peak larger than the last
@@ -145,6 +145,9 @@ pub struct SupervisorConfig {
     pub motors: MotorKnowledge,
     /// Whether the encoders carry noise (then a reading that never changes is dead).
     pub encoder_noise: bool,
+    /// Time (s) between the encoders' samples when they are slower than the control rate (0: a
+    /// fresh reading every tick). A reading held that long is a held sample, not a frozen encoder.
+    pub encoder_period_s: f64,
     /// Control rate (Hz) at which [`Supervisor::review`] is called.
     pub control_hz: f64,
     /// The joints' rate limits (rad/s), for the recovery blend.
@@ -193,6 +196,7 @@ impl SupervisorConfig {
             model,
             motors,
             encoder_noise: noise,
+            encoder_period_s: 0.0,
             control_hz,
             rate_max: crane.limits.rate_max,
             step_speed: max_speed.map(|w| COMMAND_STEP * w),
@@ -598,7 +602,12 @@ impl Supervisor {
                     self.frozen_ticks[k] = 0;
                     self.frozen_motion[k] = 0.0;
                 }
-                let moved = self.frozen_motion[k].abs() > FROZEN_MOTION_DEG.to_radians();
+                // A reading unchanged for no longer than the encoders' sample period is the last
+                // sample, held until the next: the joint may move meanwhile.
+                let held_sample = self.frozen_ticks[k] as f64 * self.h
+                    <= self.cfg.encoder_period_s + 0.5 * self.h;
+                let moved =
+                    !held_sample && self.frozen_motion[k].abs() > FROZEN_MOTION_DEG.to_radians();
                 let dead = self.cfg.encoder_noise && self.frozen_ticks[k] >= noisy_ticks;
                 if self.frozen_ticks[k] > 0 && (moved || dead) {
                     return Some(Detection::EncoderFrozen {

@@ -543,3 +543,72 @@ fn an_unexplained_slack_is_held_and_tracking_resumes() {
     );
     assert!(!sup.holding());
 }
+
+/// Encoders slower than the control rate (50 Hz against 400 Hz): a reading held between two samples
+/// is not a frozen encoder, so the supervisor stays silent through the elbow test, where it used to
+/// hold the crane for an "encoder frozen" after 18 ms; an encoder that really sticks, mid-move, is
+/// still caught.
+#[test]
+fn a_slow_encoders_held_sample_is_not_a_frozen_encoder() {
+    use lsms_sim::estimation::{EstimationSpec, EstimatorKind, SensorTiming};
+    use lsms_sim::spec::{ReferenceSpec, RunSpec};
+    let c = std::sync::Arc::new(crane());
+    let spec = |faults: Vec<ScheduledFault>| {
+        RunSpec::builder(
+            c.clone(),
+            ReferenceSpec::Test {
+                test: SuiteTest::Elbow,
+                time_scale: 1.0,
+            },
+        )
+        .estimation(EstimationSpec {
+            kind: EstimatorKind::None,
+            timing: SensorTiming {
+                encoder_hz: Some(50.0),
+                latency_s: 0.0,
+            },
+            ..EstimationSpec::default()
+        })
+        .supervise(true)
+        .faults(faults)
+        .build()
+        .unwrap()
+    };
+    let s = spec(Vec::new());
+    let run = s.fly(&mut *s.law(), &mut ()).unwrap().run;
+    assert!(run.error.is_none(), "{:?}", run.error);
+    assert!(run.detection().is_none(), "{:?}", run.events);
+    let stats = lsms_sim::runner::error_stats(&run.ticks, s.path().start_time());
+    assert!(stats.max_deg[2] < 0.2, "{:?}", stats.max_deg);
+
+    // The elbow's encoder sticks where the elbow turns fastest.
+    let path = s.path();
+    let t_fast = (0..(path.end_time() * 10.0) as usize)
+        .map(|i| i as f64 * 0.1)
+        .max_by(|a, b| {
+            let r = |t: f64| path.sample(t).theta_dot[2].abs();
+            r(*a).total_cmp(&r(*b))
+        })
+        .unwrap();
+    let stuck = spec(vec![ScheduledFault {
+        fault: Fault::EncoderStuck(Joint::Elbow),
+        t: t_fast,
+    }]);
+    let run = stuck.fly(&mut *stuck.law(), &mut ()).unwrap().run;
+    let (t, det) = run.detection().expect("the stuck encoder is detected");
+    assert!(
+        matches!(
+            det,
+            Detection::EncoderFrozen {
+                joint: Joint::Elbow,
+                ..
+            }
+        ),
+        "{det}"
+    );
+    assert!(
+        t - t_fast < 0.25,
+        "detected {:.3} s after the fault",
+        t - t_fast
+    );
+}
