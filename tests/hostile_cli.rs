@@ -96,10 +96,11 @@ t,theta0_deg,theta1_deg,theta2_deg\n\
 /// A valid untimed waypoint list (lines 2–4 are data).
 const WAYPOINTS: &str = "theta0_deg,theta1_deg,theta2_deg\n0,0,0\n2,-3,4\n4,-6,8\n";
 
-/// Tokens that no number parser may accept (Rust's f64 accepts `inf`, `nan`, `+1`, `.5`, `5.`, `1e5`).
+/// Tokens that no number parser may accept (Rust's f64 accepts `inf`, `nan`, `+1`, `.5`, `5.`, `1e5`;
+/// the CSV reader unquotes a field, so `"1"` is the number 1 and a quoted token is junk by its content).
 const JUNK: &[&str] = &[
     "abc", "1.2.3", "0x10", "1e", "e5", "--1", "+-1", "1_000", "½", "∞", "١", "1 2", "0,5x", "- 1",
-    "1e+", "NaNa", "\u{0}", "\"1\"", "1;2", "#1",
+    "1e+", "NaNa", "\u{0}", "\"1x\"", "1;2", "#1",
 ];
 
 /// The command that reads trajectory case `k` (alternating plants, some as a Monte Carlo study).
@@ -1437,7 +1438,7 @@ fn judge(
 fn hostile_files_and_flags_are_refused_with_one_line_and_leave_outputs_alone() {
     let seed = common::seed("HOSTILE_CLI_SEED", DEFAULT_SEED);
     println!("hostile CLI seed: {seed} (set HOSTILE_CLI_SEED to replay another)");
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let mut cases = Vec::new();
     trajectories(&mut rng, &mut cases);
     dispersions(&mut rng, &mut cases);

@@ -10,22 +10,20 @@ use lsms_control::estimator::{
     ConfigPolicy, Estimator, Imm, ImmParams, NoiseModel, RateModel, SigmaParams, Ukf,
 };
 use lsms_control::Cables;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// A deterministic Gaussian generator for the simulated sensors (splitmix64 and Box–Muller).
-struct Rng(u64);
+/// A deterministic Gaussian generator for the simulated sensors (xoshiro256++ and `rand_distr`'s
+/// standard normal, as the twin draws).
+struct Rng(Xoshiro256PlusPlus);
 
 impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    fn new(seed: u64) -> Self {
+        Rng(Xoshiro256PlusPlus::seed_from_u64(seed))
     }
     fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        StandardNormal.sample(&mut self.0)
     }
 }
 
@@ -73,7 +71,7 @@ fn nees(err: &[f64; 3], p: &[[f64; 3]; 3]) -> f64 {
 fn ukf_is_consistent_over_a_long_hold() {
     let q = (1e-4f64).powi(2); // rad²/s: a 0.1 mrad/√s random walk
     let mut f = ukf(q);
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let mut theta = [0.1, 0.2, -0.3];
     f.reset(&theta, &[SIGMA_Z * 3.0; 3]);
     let (burn, n) = (400, 40_000);
@@ -134,7 +132,7 @@ fn ukf_rms_error_is_below_half_the_encoder_noise_while_moving() {
     let rm = rates();
     let q = (2e-5f64).powi(2);
     let mut f = ukf(q);
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let mut theta = [0.0, 0.1, 0.3];
     f.reset(&theta, &[SIGMA_Z; 3]);
     let mut sq = [0.0; 3];
@@ -162,7 +160,7 @@ fn imm_and_ukf_agree_away_from_the_switches() {
     let tr = model().tr;
     let q = (2e-5f64).powi(2);
     let (mut u, mut h) = (ukf(q), imm(q));
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     // Shoulder and elbow far (> 10°) from θ1*, θ2*, θ2**.
     let mut theta = [0.0, tr.theta1_star + 0.3, tr.theta2_star + 0.25];
     u.reset(&theta, &[SIGMA_Z; 3]);
@@ -202,7 +200,7 @@ fn imm_configuration_follows_the_crane_not_the_believed_surface() {
     let offset = 1.5f64.to_radians();
     let q = (2e-5f64).powi(2);
     let (mut h, mut u) = (imm(q), ukf(q));
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     // Elbow from above θ2** down through it at the spool-B speed that moves it ~2°/s.
     let mut theta = [0.0, 0.2, tr.theta2_star2 + 4f64.to_radians()];
     h.reset(&theta, &[SIGMA_Z; 3]);

@@ -24,7 +24,7 @@
 //! A distribution is `{ uniform = [min, max] }`, `{ normal = { mean, std } }`,
 //! `{ truncated_normal = { mean, std, min, max } }` or `{ fixed = value }`.
 
-use lsms_twin::sensor::SplitMix64;
+use lsms_twin::rng::Rng;
 use serde::{Deserialize, Serialize};
 
 /// A distribution of one dispersed parameter.
@@ -60,7 +60,7 @@ const MAX_REJECTIONS: usize = 1_000_000;
 
 impl Distribution {
     /// One draw from `rng`; `None` when a truncated normal rejected too often.
-    pub fn draw(&self, rng: &mut SplitMix64) -> Option<f64> {
+    pub fn draw(&self, rng: &mut Rng) -> Option<f64> {
         match *self {
             Distribution::Uniform([lo, hi]) => Some(lo + (hi - lo) * rng.uniform()),
             Distribution::Normal { mean, std } => Some(mean + std * rng.normal()),
@@ -441,7 +441,7 @@ offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.
 
     #[test]
     fn draws_respect_their_support() {
-        let mut rng = SplitMix64::new(7);
+        let mut rng = Rng::new(7);
         let t = Distribution::TruncatedNormal {
             mean: 0.0,
             std: 1.0,

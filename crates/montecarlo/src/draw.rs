@@ -5,7 +5,7 @@ use crate::dispersion::{Dispersions, Distribution};
 use lsms_control::cables::{cable_a_in, cable_b_in};
 use lsms_control::{AnalyticModel, Cable, Point, Pulley, SafeEnvelope, Vec3};
 use lsms_model::CraneModel;
-use lsms_twin::sensor::SplitMix64;
+use lsms_twin::rng::Rng;
 
 /// The crane points a study moves: A, B (in {0}, relative to C), D, E, F (in {1}), H, I, J (in {2}).
 /// C and G are joint origins; K is where the payload hangs.
@@ -47,11 +47,8 @@ pub struct Draw {
 
 /// The generator of run k of a study seeded `seed`: independent of every other run, of the number of
 /// jobs and of the shard the run falls in.
-pub fn run_rng(seed: u64, k: u64) -> SplitMix64 {
-    let mut mix = SplitMix64::new(seed ^ 0x6c73_6d73_6d63_0001);
-    let a = mix.next_u64();
-    let mut mix = SplitMix64::new(a ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    SplitMix64::new(mix.next_u64())
+pub fn run_rng(seed: u64, k: u64) -> Rng {
+    Rng::stream(seed ^ 0x6c73_6d73_6d63_0001, k)
 }
 
 /// Draw run k: the values of `d` in a fixed order from [`run_rng`]; a value outside its parameter's
@@ -126,7 +123,7 @@ pub fn draw(
 }
 
 /// One draw of `dist` for the parameter `key`, checked against its physical range.
-fn take(rng: &mut SplitMix64, dist: &Distribution, key: &str) -> Result<f64, String> {
+fn take(rng: &mut Rng, dist: &Distribution, key: &str) -> Result<f64, String> {
     let v = dist
         .draw(rng)
         .ok_or_else(|| format!("{key}: the truncated normal rejected every draw"))?;

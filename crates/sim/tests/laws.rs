@@ -1,11 +1,19 @@
 //! The augmented laws (`lsms_control::{L1Augmented, IntegralAugmented}`) on the hardware twin: the
 //! paper's four tests fly with the supervisor watching and it never acts; neither law tracks the
 //! shoulder or the elbow worse than the paper's law by more than 10 % (the bound) on any
-//! test, and every report names the law.
+//! test, beyond the spread of the sensor noise, and every report names the law.
+//!
+//! The allowance: a joint the test holds still (the shoulder in the waist test, say) has a max error
+//! of about 0.02°, four standard deviations of the hardware encoders' 0.005° noise. That extreme
+//! moves by about one σ from one noise realization to another, more than 10 % of it, so each max
+//! may exceed 1.1 times the paper law's by one σ.
 
 use lsms_model::CraneModel;
 use lsms_sim::spec::{LawKind, RunSpec};
 use lsms_sim::suite::{run_suite, NoHooks, SuiteOptions, SuiteReport};
+
+/// Standard deviation (deg) of the hardware profile's joint-encoder noise.
+const NOISE_STD_DEG: f64 = 0.005;
 
 fn suite(crane: &CraneModel, law: LawKind) -> SuiteReport {
     let opts = SuiteOptions {
@@ -52,7 +60,7 @@ fn augmented_laws_fly_the_suite_no_worse_than_the_paper_law() {
                     p.stats.max_deg[j]
                 );
                 assert!(
-                    t.stats.max_deg[j] <= 1.10 * p.stats.max_deg[j],
+                    t.stats.max_deg[j] <= 1.10 * p.stats.max_deg[j] + NOISE_STD_DEG,
                     "{} {:?} joint {j}: {} vs the paper's {}",
                     r.law,
                     t.test,

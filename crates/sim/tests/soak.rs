@@ -1,6 +1,7 @@
 //! Soak (issue 11, §5): random feasible trajectories (random waypoints inside Ω_s, timed within the
 //! joint rate and acceleration limits, refused draws redrawn when the envelope check or the motor
-//! check of `feasibility` rejects them), a random payload of 0–35 kg, the hardware-profile twin
+//! check of `feasibility` rejects them, or either cable's static tension along it falls below
+//! [`TENSION_MARGIN_N`]), a random payload of 0–35 kg, the hardware-profile twin
 //! flown by the paper's law with the fault supervisor watching. Every run must end without an error
 //! (no panic, no non-finite state), the supervisor must stay silent and Theorems 1–2's conditions
 //! must hold. A run whose errors leave its Theorem 1–2 bounds is a finding, printed with its seed
@@ -9,6 +10,7 @@
 //! beyond [`WORST_RATIO`] times its bound fails the test.
 
 use lsms_control::bounds::{theorem1, theorem2_for, Theorem2Inputs};
+use lsms_control::statics::{static_tensions, LinkMass};
 use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
 use lsms_control::{Controller, Gains};
 use lsms_model::belief::{nominal_model, HARDWARE_EPSILON};
@@ -19,7 +21,7 @@ use lsms_sim::profile::{theorem_bounds, twin_options, ProfileKind, THEOREM_MU};
 use lsms_sim::runner::{fly_guarded, LoopOptions, TwinPlant};
 use lsms_sim::spec::PLANT_HZ;
 use lsms_sim::supervisor::{Supervisor, SupervisorConfig};
-use lsms_twin::sensor::SplitMix64;
+use lsms_twin::rng::Rng;
 use lsms_twin::TwinOptions;
 
 /// Runs of the soak (the issue asks for 200).
@@ -29,11 +31,48 @@ const SEED: u64 = 0x50a6_2026_1217;
 /// Moves (waypoints after the start) per trajectory.
 const MOVES: usize = 2;
 /// A run whose max error exceeds its Theorem 1–2 bound by more than this factor fails the soak (the
-/// 200-run soak's worst is 1.29: the twin's sheaves, elastic cables and sensor noise are outside the
-/// theorems' Assumptions 4–5, which know only ε on the point geometry and δ̄).
+/// 200-run soak's worst is 1.14, and was 1.29 with the earlier generator's draws: the twin's
+/// sheaves, elastic cables and sensor noise are outside the theorems' Assumptions 4–5, which know
+/// only ε on the point geometry and δ̄).
 const WORST_RATIO: f64 = 1.5;
 /// Margin (rad) kept from the edges of Ω_s when drawing waypoints.
 const EDGE: f64 = 0.01;
+
+/// Smallest static tension (N) of either cable a drawn trajectory may ask for: five times the
+/// supervisor's lost-tension threshold. A cable can only pull; at a pose where gravity leaves a cable
+/// only a few newtons (cable B with the arm and forearm hanging and a light payload), the start-up
+/// transient alone takes it below the threshold, and such a trajectory is not one the crane can fly.
+const TENSION_MARGIN_N: f64 = 5.0 * lsms_sim::supervisor::TENSION_LOST_N;
+
+/// The smallest static tension (N) of cables A and B along `traj` (sampled every 0.1 s and at its
+/// end) with `payload_kg` at K in gravity `g`: the point-pulley moment balance of
+/// `lsms_control::statics`.
+fn min_static_tension(c: &CraneModel, traj: &Trajectory, payload_kg: f64, g: f64) -> f64 {
+    let model = c.analytic();
+    let mass = |b: usize| LinkMass {
+        mass: c.links[b].mass,
+        com: c.links[b].com,
+    };
+    let (arm, forearm) = (mass(1), mass(2));
+    let (t0, t1) = (traj.start_time(), traj.end_time());
+    let n = ((t1 - t0) / 0.1).ceil() as usize;
+    (0..=n)
+        .map(|i| {
+            let th = traj.sample((t0 + 0.1 * i as f64).min(t1)).theta;
+            let s = static_tensions(
+                &c.geometry.points,
+                &model,
+                &arm,
+                &forearm,
+                payload_kg,
+                g,
+                th[1],
+                th[2],
+            );
+            s.t_a.min(s.t_b)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
 
 /// One drawn run: the trajectory and the payload.
 struct Draw {
@@ -44,12 +83,13 @@ struct Draw {
 /// Draw run `k`'s trajectory and payload (redrawing infeasible trajectories), deterministic in
 /// (`SEED`, `k`); `None` if 100 draws in a row were refused.
 fn draw(c: &CraneModel, ctl: &Controller, k: usize) -> Option<Draw> {
-    let mut rng = SplitMix64::new(SEED ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let mut rng = Rng::stream(SEED, k as u64);
     let env = &c.envelope;
     let lim = &c.limits;
     let payload_kg = 35.0 * rng.uniform();
+    let gravity = twin_options(ProfileKind::Hardware, [0.0; 3]).gravity;
     for _ in 0..100 {
-        let point = |rng: &mut SplitMix64| {
+        let point = |rng: &mut Rng| {
             [0, 1, 2].map(|j| {
                 let (lo, hi) = (env.theta_min[j] + EDGE, env.theta_max[j] - EDGE);
                 lo + (hi - lo) * rng.uniform()
@@ -86,7 +126,10 @@ fn draw(c: &CraneModel, ctl: &Controller, k: usize) -> Option<Draw> {
         let Ok(traj) = Trajectory::through_waypoints(&w, Blend::Stop) else {
             continue;
         };
-        if traj.check(env, lim).is_err() || check_motor_limits(c, ctl, &traj).is_err() {
+        if traj.check(env, lim).is_err()
+            || check_motor_limits(c, ctl, &traj).is_err()
+            || min_static_tension(c, &traj, payload_kg, gravity) < TENSION_MARGIN_N
+        {
             continue;
         }
         return Some(Draw { traj, payload_kg });

@@ -906,19 +906,18 @@ mod tests {
     use parry3d_f64::query::PointQueryWithLocation;
     use parry3d_f64::shape::{Segment, SegmentPointLocation};
 
-    /// Deterministic splitmix64 generator for reproducible random configurations.
-    struct Rng(u64);
+    /// The project's generator with the two draws these tests use.
+    struct Rng(crate::rng::Rng);
 
     impl Rng {
+        fn new(seed: u64) -> Self {
+            Rng(crate::rng::Rng::new(seed))
+        }
         fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
+            self.0.next_u64()
         }
         fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+            lo + (hi - lo) * self.0.uniform()
         }
         fn sign(&mut self) -> f64 {
             if self.next_u64() & 1 == 0 {
@@ -1044,7 +1043,7 @@ mod tests {
     /// random spans and centres, centres near the ends (where the region changes) and zero spans.
     #[test]
     fn kernel_clearance_is_parry_projection_bit_for_bit() {
-        let mut rng = Rng(0x5EED_C1EA);
+        let mut rng = Rng::new(0x5EED_C1EA);
         let bits = |(s, p): (f64, V2)| (s.to_bits(), p.x.to_bits(), p.y.to_bits());
         for k in 0..200_000 {
             let circle = |rng: &mut Rng, scale: f64| {
@@ -1178,7 +1177,7 @@ mod tests {
 
     #[test]
     fn point_pulley_contact_is_wrong_side_of_line() {
-        let mut rng = Rng(1);
+        let mut rng = Rng::new(1);
         for _ in 0..200 {
             let fr = Frame::random(&mut rng);
             let n = fr.normal();
@@ -1211,7 +1210,7 @@ mod tests {
 
     #[test]
     fn point_pulley_length_continuous_across_line() {
-        let fr = Frame::random(&mut Rng(7));
+        let fr = Frame::random(&mut Rng::new(7));
         let n = fr.normal();
         let (s, e) = (fr.p(0.0, 0.0), fr.p(3.0, 1.0));
         let dir = V2::new(3.0, 1.0).normalize();
@@ -1292,7 +1291,7 @@ mod tests {
     fn finite_pulley_sweep_switches_at_sigma_equals_r() {
         let r = 0.3;
         let len = 4.0;
-        let mut rng = Rng(11);
+        let mut rng = Rng::new(11);
         for side in [1.0, -1.0] {
             let fr = Frame::random(&mut rng);
             let n = fr.normal();
@@ -1355,7 +1354,7 @@ mod tests {
     fn finite_pulley_matches_analytic_tangent_formula() {
         // ℓ = √(d₁² − r²) + √(d₂² − r²) + r·θ with θ from the angles of the two tangent
         // points around the centre (a derivation independent of the span construction).
-        let mut rng = Rng(5);
+        let mut rng = Rng::new(5);
         let n = V3::z();
         for _ in 0..300 {
             let r = rng.uniform(0.01, 0.5);
@@ -1420,7 +1419,7 @@ mod tests {
 
     #[test]
     fn cable_b_random_force_balance_and_contact_conditions() {
-        let mut rng = Rng(42);
+        let mut rng = Rng::new(42);
         let mut seen = [0usize; 1 << MAX_PULLEYS];
         let mut tested = 0;
         while tested < 2000 {
@@ -1459,7 +1458,7 @@ mod tests {
     #[test]
     fn contact_set_is_unique_for_cable_b() {
         // Exactly one contact set satisfies both conditions, so the warm start cannot bias the answer.
-        let mut rng = Rng(99);
+        let mut rng = Rng::new(99);
         let mut tested = 0;
         while tested < 2000 {
             let Some((s, e, pulleys, n)) = cable_b_config(&mut rng) else {
@@ -1483,7 +1482,7 @@ mod tests {
     #[test]
     fn forces_are_minus_tension_times_length_gradient() {
         // Virtual work: F_body = −T ∂ℓ/∂x_body for every anchor and pulley (finite differences in the plane).
-        let mut rng = Rng(3);
+        let mut rng = Rng::new(3);
         let h = 1e-6;
         let mut tested = 0;
         while tested < 300 {
@@ -1536,7 +1535,7 @@ mod tests {
     fn warm_started_trajectory_is_continuous() {
         // Move every body smoothly; the warm-started route must track the cold solution
         // and the length must change by at most O(step) per step.
-        let mut rng = Rng(8);
+        let mut rng = Rng::new(8);
         let Some((s0, e0, p0, n)) = cable_b_config(&mut rng) else {
             panic!("config")
         };
@@ -1584,7 +1583,7 @@ mod tests {
 
     #[test]
     fn finite_radius_converges_to_point_pulley() {
-        let mut rng = Rng(21);
+        let mut rng = Rng::new(21);
         let mut tested = 0;
         while tested < 100 {
             let Some((s, e, mut pulleys, n)) = cable_b_config(&mut rng) else {
@@ -1773,7 +1772,7 @@ mod tests {
 
     #[test]
     fn extreme_inputs_never_produce_nan() {
-        let mut rng = Rng(1234);
+        let mut rng = Rng::new(1234);
         let mut out = CablePath::default();
         let mut solved = 0;
         for _ in 0..20_000 {

@@ -5,6 +5,7 @@ pub mod beads;
 pub mod cable;
 pub mod convert;
 pub mod motor;
+pub mod rng;
 pub mod sensor;
 pub mod twin;
 pub use motor::{MotorModel, MotorStep, SpeedError};

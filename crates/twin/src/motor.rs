@@ -1,7 +1,7 @@
 //! Motor models of the twin: ideal (ω = ω_c), first-order lag with speed and acceleration limits, and
 //! an additive bounded speed error δ(t), |δ| ≤ δ̄ (Assumption 5). Deterministic from a seed.
 
-use crate::sensor::SplitMix64;
+use crate::rng::Rng;
 use std::f64::consts::TAU;
 
 /// Bounded additive motor speed error δ(t) of Assumption 5: a sum of three sines per motor whose
@@ -80,7 +80,7 @@ pub struct Motors {
 impl Motors {
     /// Motors at rest with limits (rad/s, rad/s²) per motor; the phases of δ(t) come from `seed`.
     pub fn new(model: MotorModel, max_speed: [f64; 3], max_accel: [f64; 3], seed: u64) -> Self {
-        let mut rng = SplitMix64::new(seed ^ 0x6d6f_746f_7273_0001);
+        let mut rng = Rng::new(seed ^ 0x6d6f_746f_7273_0001);
         let mut phase = [[0.0; 3]; 3];
         for row in phase.iter_mut() {
             for p in row.iter_mut() {

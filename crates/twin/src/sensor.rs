@@ -1,37 +1,7 @@
 //! Joint-angle sensors of the twin: optional Gaussian noise and encoder quantization, deterministic
-//! from a seed (a small splitmix64 generator, no global state).
+//! from a seed ([`crate::rng::Rng`], no global state).
 
-/// Deterministic 64-bit generator (splitmix64), used for sensor noise and speed-error phases.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal N(0, 1) by Box–Muller (one of the pair).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
+use crate::rng::Rng;
 
 /// Rate (Hz) of the state estimator's samples whose noise the sensors report: the paper's control
 /// rate, so every control tick sees a fresh draw whatever the physics rate.
@@ -63,9 +33,7 @@ impl SensorModel {
             if self.noise_std[i] > 0.0 {
                 let r = rng.get_or_insert_with(|| {
                     let k = (t * NOISE_HZ).round() as i64 as u64;
-                    SplitMix64::new(
-                        seed ^ 0x5e45_0000_0000_0000 ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15),
-                    )
+                    Rng::stream(seed ^ 0x5e45_0000_0000_0000, k)
                 });
                 out[i] += self.noise_std[i] * r.normal();
             }

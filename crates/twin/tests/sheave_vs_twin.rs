@@ -5,7 +5,7 @@
 
 use lsms_control::sheave::PulleyRadii;
 use lsms_model::{default_urdf_path, CraneModel};
-use lsms_twin::sensor::SplitMix64;
+use lsms_twin::rng::Rng;
 use lsms_twin::twin_cable_lengths_at;
 
 #[test]
@@ -13,7 +13,7 @@ fn twin_and_sheave_model_agree_on_lengths_and_contacts_for_random_radii_and_pose
     let crane = CraneModel::from_file(default_urdf_path()).unwrap();
     let env = crane.envelope;
     let seed = 0x5EED_0014u64;
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = Rng::new(seed);
     let (mut worst, mut poses) = (0.0f64, 0usize);
     for _ in 0..12 {
         let r = 0.04 * rng.uniform();

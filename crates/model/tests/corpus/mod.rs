@@ -1310,7 +1310,7 @@ fn joint_limits(reference: &str, v12: &str, out: &mut Vec<Case>) -> Vec<Case> {
 /// The corpus of `reference` (the text of `assets/lsms.urdf`) for `seed`: the hostile cases, and
 /// the cases that must load (the unmodified reference first).
 pub fn cases(reference: &str, seed: u64) -> (Vec<Case>, Vec<Case>) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let s = scan(reference);
     let nums = number_attrs(&s);
     assert!(nums.len() > 60, "the scanner finds the number attributes");

@@ -1,17 +1,20 @@
 //! A deterministic generator for the hostile-input suites, and their seed.
 
-/// A deterministic generator (SplitMix64) for the hostile-input suites: the same seed gives the
-/// same cases.
-pub struct Rng(pub u64);
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A deterministic generator (xoshiro256++, the project's) for the hostile-input suites: the same
+/// seed gives the same cases.
+pub struct Rng(Xoshiro256PlusPlus);
 
 impl Rng {
+    /// The generator of `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
     /// The next 64 random bits.
     pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// A whole number in [0, n).
     pub fn below(&mut self, n: usize) -> usize {
