@@ -583,34 +583,63 @@ pub(crate) fn finish(p: &Progress) {
     p.bar.finish_and_clear();
 }
 
-/// The control-tick log as CSV text.
+/// Column names of the control-tick log ([`tick_csv`]), in file order.
+pub const TICK_COLUMNS: [&str; 32] = [
+    "t",
+    "theta0_deg",
+    "theta1_deg",
+    "theta2_deg",
+    "theta_d0_deg",
+    "theta_d1_deg",
+    "theta_d2_deg",
+    "theta_d_dot0_deg_s",
+    "theta_d_dot1_deg_s",
+    "theta_d_dot2_deg_s",
+    "e0_deg",
+    "e1_deg",
+    "e2_deg",
+    "omega_c0",
+    "omega_ca",
+    "omega_cb",
+    "omega0",
+    "omega_a",
+    "omega_b",
+    "tension_a_n",
+    "tension_b_n",
+    "config_a",
+    "config_b",
+    "contact_d",
+    "contact_h",
+    "contact_i",
+    "theta_hat0_deg",
+    "theta_hat1_deg",
+    "theta_hat2_deg",
+    "theta_hat_std0_deg",
+    "theta_hat_std1_deg",
+    "theta_hat_std2_deg",
+];
+
+/// The control-tick log as CSV text (columns [`TICK_COLUMNS`]): angles in degrees to 10⁻⁶, motor
+/// speeds in rad/s to 10⁻⁵, tensions in N to 10⁻⁴.
 pub fn tick_csv(ticks: &[Tick]) -> String {
-    use std::fmt::Write as _;
-    let mut w = String::with_capacity(200 * (ticks.len() + 1));
-    // Writing into a String cannot fail.
-    let _ = writeln!(
-        w,
-        "t,theta0_deg,theta1_deg,theta2_deg,theta_d0_deg,theta_d1_deg,theta_d2_deg,\
-theta_d_dot0_deg_s,theta_d_dot1_deg_s,theta_d_dot2_deg_s,e0_deg,e1_deg,e2_deg,\
-omega_c0,omega_ca,omega_cb,omega0,omega_a,omega_b,tension_a_n,tension_b_n,\
-config_a,config_b,contact_d,contact_h,contact_i,\
-theta_hat0_deg,theta_hat1_deg,theta_hat2_deg,theta_hat_std0_deg,theta_hat_std1_deg,theta_hat_std2_deg"
-    );
-    for t in ticks {
-        let d = |x: [f64; 3]| x.map(f64::to_degrees);
-        let (th, td, tdd, e) = (d(t.theta), d(t.theta_d), d(t.theta_d_dot), d(t.e));
-        let (h, hs) = (d(t.theta_hat), d(t.theta_hat_std));
-        let _ = writeln!(
-            w,
-            "{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{},{},{},{},{},{:.6},{:.6},{:.6},{:.3e},{:.3e},{:.3e}",
-            t.t, th[0], th[1], th[2], td[0], td[1], td[2], tdd[0], tdd[1], tdd[2], e[0], e[1], e[2],
-            t.omega_c[0], t.omega_c[1], t.omega_c[2], t.omega[0], t.omega[1], t.omega[2],
-            t.tension[0], t.tension[1], t.config_a, t.config_b,
-            t.contact[0] as u8, t.contact[1] as u8, t.contact[2] as u8,
-            h[0], h[1], h[2], hs[0], hs[1], hs[2]
-        );
-    }
-    w
+    use crate::table::{csv_text, Fixed, Sci};
+    let deg = |x: [f64; 3]| x.map(|v| Fixed(v.to_degrees(), 6));
+    let fixed = |x: [f64; 3], n| x.map(|v| Fixed(v, n));
+    csv_text(
+        &TICK_COLUMNS,
+        ticks.iter().map(|t| {
+            (
+                Fixed(t.t, 4),
+                [deg(t.theta), deg(t.theta_d), deg(t.theta_d_dot), deg(t.e)],
+                [fixed(t.omega_c, 5), fixed(t.omega, 5)],
+                t.tension.map(|v| Fixed(v, 4)),
+                (t.config_a.to_string(), t.config_b.to_string()),
+                t.contact.map(u8::from),
+                deg(t.theta_hat),
+                t.theta_hat_std.map(|v| Sci(v.to_degrees(), 3)),
+            )
+        }),
+    )
 }
 
 fn stats_row(title: &str, s: &ErrorStats) -> String {

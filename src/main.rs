@@ -21,6 +21,7 @@ mod fly;
 mod montecarlo;
 mod progress;
 mod stability;
+mod table;
 mod validate;
 
 /// Write one line of output to stdout; see [`out!`].
@@ -496,7 +497,22 @@ fn sweep(
     let n = ((to - from).abs() / step + 1e-9).floor() as usize;
     let dir = if to >= from { 1.0 } else { -1.0 };
     if csv {
-        out!("theta1_deg,theta2_deg,l_a_m,l_b_m,config_a,config_b,twin_l_a_m,twin_l_b_m,contact_d,contact_h,contact_i");
+        out!(
+            "{}",
+            table::csv_line([
+                "theta1_deg",
+                "theta2_deg",
+                "l_a_m",
+                "l_b_m",
+                "config_a",
+                "config_b",
+                "twin_l_a_m",
+                "twin_l_b_m",
+                "contact_d",
+                "contact_h",
+                "contact_i"
+            ])
+        );
     } else {
         out!(
             "{:>10} {:>10} {:>10} {:>10} {:>4} {:>4} {:>12} {:>12} {:>3} {:>3} {:>3}",
@@ -525,14 +541,16 @@ fn sweep(
         let [la, lb] = cs.length;
         let [cd, ch, ci] = cs.contact.map(u8::from);
         if csv {
+            use table::Fixed;
             out!(
-                "{:.6},{:.6},{:.9},{:.9},{},{},{la:.9},{lb:.9},{cd},{ch},{ci}",
-                a1.to_degrees(),
-                a2.to_degrees(),
-                c.a.length,
-                c.b.length,
-                c.a.config,
-                c.b.config
+                "{}",
+                table::csv_line((
+                    [Fixed(a1.to_degrees(), 6), Fixed(a2.to_degrees(), 6)],
+                    [Fixed(c.a.length, 9), Fixed(c.b.length, 9)],
+                    (c.a.config.to_string(), c.b.config.to_string()),
+                    [Fixed(la, 9), Fixed(lb, 9)],
+                    [cd, ch, ci],
+                ))
             );
         } else {
             out!(

@@ -107,7 +107,9 @@ fn spread(rows: &[&RunRow], f: impl Fn(&RunRow) -> f64) -> Spread {
     }
 }
 
-/// Ranks (1-based, ties averaged).
+/// Ranks (1-based, ties averaged), ordered by `total_cmp` so that a NaN (a failed run's missing
+/// value) ranks last instead of stopping the summary. Written here rather than taken from statrs:
+/// its `OrderStatistics::ranks` orders by `partial_cmp(..).unwrap()` and panics on a NaN.
 fn ranks(x: &[f64]) -> Vec<f64> {
     let mut idx: Vec<usize> = (0..x.len()).collect();
     idx.sort_by(|&a, &b| x[a].total_cmp(&x[b]));

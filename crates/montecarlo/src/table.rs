@@ -52,11 +52,12 @@ pub struct StudyMeta {
     pub shard_command: Option<String>,
 }
 
-/// FNV-1a of bytes (the crane's identity in a study's metadata).
+/// 64-bit FNV-1a of bytes (the `fnv` crate's hasher): the crane's identity in a study's metadata.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01B3)
-    })
+    use std::hash::Hasher;
+    let mut h = fnv::FnvHasher::default();
+    h.write(bytes);
+    h.finish()
 }
 
 impl StudyMeta {
@@ -300,32 +301,32 @@ fn rows_of(b: &RecordBatch) -> Result<Vec<RunRow>, String> {
         .collect())
 }
 
-/// The rows as CSV with a header of the column names; floats in Rust's shortest round-trip form (a
-/// value read back is the same f64), errors quoted.
+/// The rows as CSV (the `csv` crate) with a header of the column names; floats in their shortest
+/// round-trip form (a value read back is the same f64), an error quoted when it holds a comma or a
+/// quote.
 pub fn csv(rows: &[RunRow]) -> String {
-    use std::fmt::Write;
-    let mut s = String::with_capacity(600 * (rows.len() + 1));
-    let names: Vec<String> = columns().into_iter().map(|(n, _)| n).collect();
-    s.push_str(&names.join(","));
-    s.push('\n');
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::with_capacity(600 * (rows.len() + 1)));
+    // Writing into memory cannot fail, and every row is a flat record.
+    let _ = w.write_record(columns().into_iter().map(|(n, _)| n));
     for r in rows {
-        let _ = write!(
-            s,
-            "{},{},\"{}\",{},{},{},{}",
+        let _ = w.serialize((
             r.run,
             r.twin_seed,
-            r.error.replace('"', "\"\""),
+            &r.error,
             r.slack_steps,
             r.theorem1_met,
             r.theorem2_met,
-            r.inside_bound
-        );
-        for v in r.values {
-            let _ = write!(s, ",{v}");
-        }
-        s.push('\n');
+            r.inside_bound,
+            r.values.as_slice(),
+        ));
     }
-    s
+    let bytes = w
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner().get_ref().clone());
+    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 impl RunRow {
@@ -359,5 +360,18 @@ impl serde::Serialize for RunRow {
             m.serialize_entry(k, v)?;
         }
         m.end()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fnv1a;
+
+    #[test]
+    fn fnv1a_gives_the_reference_values() {
+        // The 64-bit FNV-1a offset basis, and the published values of "a" and "foobar".
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
     }
 }

@@ -1,6 +1,7 @@
 //! Trajectory files: sampled tables ([`parse_csv`], [`Trajectory::from_csv`]) and waypoint lists
 //! ([`parse_waypoints_csv`]). Angles are in degrees (rates in °/s) in the file and radians after
-//! parsing; blank lines and `#` lines are ignored; errors name the 1-based line and column.
+//! parsing; blank lines and `#` lines are ignored; errors name the 1-based line and column. The
+//! `csv` crate splits the records (so quoted fields read too); this module checks and converts them.
 
 use super::{Blend, Limits, Row, Trajectory, TrajectoryError, Waypoint, WaypointSet};
 use crate::SafeEnvelope;
@@ -57,34 +58,93 @@ fn content_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
 }
 
-/// Reads the header: returns its line number and which of the `accepted` layouts it announces.
-fn read_header<'a>(
-    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+/// One record of a trajectory file: its 1-based line and its fields, trimmed.
+type Record = (usize, csv::StringRecord);
+
+/// The records of a file, split by the `csv` crate, each with its 1-based line in `text` (the last
+/// line of a record a quoted line end spans). Blank and `#` lines are emptied first, their line ends
+/// kept so that the reader counts the file's lines, and the reader skips empty lines. A bare CR
+/// (classic Mac line ends) is refused, naming its line.
+fn records(text: &str) -> Result<Vec<Record>, TrajectoryError> {
+    let bytes = text.as_bytes();
+    if let Some(i) =
+        (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+    {
+        let line = 1 + bytes[..i].iter().filter(|&&b| b == b'\n').count();
+        return Err(TrajectoryError::CrLineEnds { line });
+    }
+    let kept: String = text
+        .split_inclusive('\n')
+        .map(|l| {
+            let content = l.trim();
+            if content.is_empty() || content.starts_with('#') {
+                "\n"
+            } else {
+                l
+            }
+        })
+        .collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(kept.as_bytes());
+    let mut out = Vec::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        let read = reader.read_record(&mut record);
+        // The reader's position is past the record's line end, and the line it counts there is
+        // the next one; a record at the end of a file without a final line end is on the last.
+        let end = reader.position();
+        let past_line_end = (end.byte() as usize)
+            .checked_sub(1)
+            .is_some_and(|i| kept.as_bytes().get(i) == Some(&b'\n'));
+        let line = end.line() as usize - usize::from(past_line_end);
+        match read {
+            Ok(false) => return Ok(out),
+            Ok(true) => out.push((line, record.clone())),
+            Err(e) => {
+                return Err(TrajectoryError::Unreadable {
+                    line,
+                    reason: e.to_string(),
+                })
+            }
+        }
+    }
+}
+
+/// The text of line `line` (1-based) of `text`, trimmed.
+fn line_text(text: &str, line: usize) -> &str {
+    text.lines()
+        .nth(line.saturating_sub(1))
+        .unwrap_or("")
+        .trim()
+}
+
+/// Reads the header, the first record: returns its line number and which of the `accepted` layouts
+/// it announces.
+fn read_header(
+    text: &str,
+    records: &mut impl Iterator<Item = Record>,
     accepted: &[Columns],
     expected: &'static str,
 ) -> Result<(usize, Columns), TrajectoryError> {
-    let Some((line, text)) = lines.next() else {
+    let Some((line, record)) = records.next() else {
         return Err(TrajectoryError::EmptyFile { expected });
     };
-    let fields: Vec<String> = text
-        .split(',')
-        .map(|f| f.trim().to_ascii_lowercase())
-        .collect();
+    let fields: Vec<String> = record.iter().map(str::to_ascii_lowercase).collect();
     if let Some(&columns) = accepted.iter().find(|c| {
         let h = c.names();
         h.len() == fields.len() && h.iter().zip(&fields).all(|(a, b)| *a == b)
     }) {
         return Ok((line, columns));
     }
-    if text.contains('\r') {
-        // `lines` splits at LF (dropping a CR before it): a CR left inside a line is a line end.
-        Err(TrajectoryError::CrLineEnds { line })
-    } else if fields.iter().all(|f| f.parse::<f64>().is_ok()) {
+    if fields.iter().all(|f| f.parse::<f64>().is_ok()) {
         Err(TrajectoryError::MissingHeader { line, expected })
     } else {
         Err(TrajectoryError::UnknownHeader {
             line,
-            found: crate::quote_input(text),
+            found: crate::quote_input(line_text(text, line)),
             expected,
         })
     }
@@ -92,12 +152,12 @@ fn read_header<'a>(
 
 /// Parses one data row with the given column names into `out[..names.len()]`.
 fn parse_fields(
-    line: usize,
-    text: &str,
+    (line, record): &Record,
     names: &[&'static str],
     out: &mut [f64; 7],
 ) -> Result<(), TrajectoryError> {
-    let found = text.split(',').count();
+    let line = *line;
+    let found = record.len();
     if found != names.len() {
         return Err(TrajectoryError::ColumnCount {
             line,
@@ -105,8 +165,7 @@ fn parse_fields(
             expected: names.len(),
         });
     }
-    for (i, field) in text.split(',').enumerate() {
-        let f = field.trim();
+    for (i, f) in record.iter().enumerate() {
         let v: f64 = f.parse().map_err(|_| TrajectoryError::BadNumber {
             line,
             column: i + 1,
@@ -133,8 +192,9 @@ fn parse_fields(
 /// `,theta0_dot_deg_s,theta1_dot_deg_s,theta2_dot_deg_s`; t in s, angles in degrees and rates in
 /// °/s, returned in radians. Blank lines and `#` lines are ignored; time must strictly increase.
 pub fn parse_csv(text: &str) -> Result<Vec<Row>, TrajectoryError> {
-    let mut lines = content_lines(text);
+    let mut lines = records(text)?.into_iter();
     let (header_line, columns) = read_header(
+        text,
         &mut lines,
         &[Columns::Timed, Columns::TimedWithRates],
         ROWS_HEADER,
@@ -142,12 +202,12 @@ pub fn parse_csv(text: &str) -> Result<Vec<Row>, TrajectoryError> {
     let names = columns.names();
     let mut rows: Vec<Row> = Vec::new();
     let mut buf = [0.0; 7];
-    for (line, text) in lines {
-        parse_fields(line, text, names, &mut buf)?;
+    for record in lines {
+        parse_fields(&record, names, &mut buf)?;
         if let Some(prev) = rows.last() {
             if buf[0] <= prev.t {
                 return Err(TrajectoryError::NonIncreasingTime {
-                    line,
+                    line: record.0,
                     t: buf[0],
                     prev: prev.t,
                 });
@@ -195,23 +255,24 @@ pub fn is_task_csv(text: &str) -> bool {
 /// strictly increasing. Blank lines and `#` lines are ignored.
 pub fn parse_task_csv(text: &str) -> Result<Vec<(usize, f64, [f64; 3])>, TrajectoryError> {
     const NAMES: [&str; 4] = ["t", "x_m", "y_m", "z_m"];
-    let mut lines = content_lines(text);
+    let mut lines = records(text)?.into_iter();
     let Some((header_line, header)) = lines.next() else {
         return Err(TrajectoryError::EmptyFile {
             expected: TASK_HEADER,
         });
     };
-    if !is_task_csv(header) {
+    if !header.iter().map(str::to_ascii_lowercase).eq(NAMES) {
         return Err(TrajectoryError::UnknownHeader {
             line: header_line,
-            found: crate::quote_input(header),
+            found: crate::quote_input(line_text(text, header_line)),
             expected: TASK_HEADER,
         });
     }
     let mut out: Vec<(usize, f64, [f64; 3])> = Vec::new();
     let mut buf = [0.0; 7];
-    for (line, text) in lines {
-        parse_fields(line, text, &NAMES, &mut buf)?;
+    for record in lines {
+        let line = record.0;
+        parse_fields(&record, &NAMES, &mut buf)?;
         if let Some(&(_, prev, _)) = out.last() {
             if buf[0] <= prev {
                 return Err(TrajectoryError::NonIncreasingTime {
@@ -233,8 +294,9 @@ pub fn parse_task_csv(text: &str) -> Result<Vec<(usize, f64, [f64; 3])>, Traject
 /// column (s); angles in degrees, returned in radians. Blank lines and `#` lines are ignored;
 /// with a time column, time must strictly increase.
 pub fn parse_waypoints_csv(text: &str) -> Result<WaypointSet, TrajectoryError> {
-    let mut lines = content_lines(text);
+    let mut lines = records(text)?.into_iter();
     let (header_line, columns) = read_header(
+        text,
         &mut lines,
         &[Columns::Untimed, Columns::Timed],
         WAYPOINTS_HEADER,
@@ -244,8 +306,9 @@ pub fn parse_waypoints_csv(text: &str) -> Result<WaypointSet, TrajectoryError> {
     let mut timed_out: Vec<Waypoint> = Vec::new();
     let mut untimed_out: Vec<[f64; 3]> = Vec::new();
     let mut buf = [0.0; 7];
-    for (line, text) in lines {
-        parse_fields(line, text, names, &mut buf)?;
+    for record in lines {
+        let line = record.0;
+        parse_fields(&record, names, &mut buf)?;
         if timed {
             if let Some(prev) = timed_out.last() {
                 if buf[0] <= prev.t {
@@ -358,6 +421,30 @@ mod tests {
         assert_eq!(rows[1].theta_dot.unwrap()[2], 3f64.to_radians());
         let tr = Trajectory::from_csv(with_rates).unwrap();
         assert!((tr.sample(0.5).theta_dot[1] - 2f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn quoted_fields_read_and_lines_keep_their_numbers() {
+        let text = "# c\n\nt,\"theta0_deg\",theta1_deg,theta2_deg\n\n0,\"1.5\",0,0\n  # c\n1,0,0,0";
+        let rows = parse_csv(text).unwrap();
+        assert_eq!(rows[0].theta[0], 1.5f64.to_radians());
+        let e = parse_csv(&format!("{text}\n\n# end\n1,0,0,0\n")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "line 10: time 1 s is not after the previous row's 1 s"
+        );
+        let e = parse_csv("t,theta0_deg,theta1_deg,theta2_deg\n0,\"1x\",0,0").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                TrajectoryError::BadNumber {
+                    line: 2,
+                    column: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -58,6 +58,14 @@ pub enum TrajectoryError {
         /// 1-based line number of the header.
         line: usize,
     },
+    /// The CSV reader could not split the file into records (an unclosed quote, say).
+    #[error("line {line}: malformed row: {reason}")]
+    Unreadable {
+        /// 1-based line number.
+        line: usize,
+        /// The reader's reason.
+        reason: String,
+    },
     /// A data row has the wrong number of columns.
     #[error("line {line}: malformed row: {found} columns, expected {expected}")]
     ColumnCount {
