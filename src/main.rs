@@ -220,6 +220,10 @@ enum Cmd {
 }
 
 /// A command-line failure: printed as one line on stderr, with its exit code.
+///
+/// Its own type rather than `anyhow::Error`: what the command line needs of an error is its class
+/// (usage, exit 2, or runtime, exit 1) and one line whose wording the library's `thiserror` types
+/// already give, sources included; `anyhow` would carry neither the class nor anything more.
 pub(crate) struct Failure {
     /// The one line (without `error: `).
     pub(crate) msg: String,
