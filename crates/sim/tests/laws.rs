@@ -4,9 +4,9 @@
 //! test, beyond the spread of the sensor noise, and every report names the law.
 //!
 //! The allowance: a joint the test holds still (the shoulder in the waist test, say) has a max error
-//! of about 0.02°, four standard deviations of the hardware encoders' 0.005° noise. That extreme
-//! moves by about one σ from one noise realization to another, more than 10 % of it, so each max
-//! may exceed 1.1 times the paper law's by one σ.
+//! of about 0.02°, four standard deviations of the hardware encoders' 0.005° noise, and 10 % of it
+//! is less than half a σ: the integral law's went from 0.023° to 0.0242° (paper: 0.022°) when the
+//! generator changed (docs/random.md). So each max may exceed 1.1 times the paper law's by one σ.
 
 use lsms_model::CraneModel;
 use lsms_sim::spec::{LawKind, RunSpec};
