@@ -622,11 +622,11 @@ pub const TICK_COLUMNS: [&str; 32] = [
 /// The control-tick log as CSV text (columns [`TICK_COLUMNS`]): angles in degrees to 10⁻⁶, motor
 /// speeds in rad/s to 10⁻⁵, tensions in N to 10⁻⁴.
 pub fn tick_csv(ticks: &[Tick]) -> String {
-    use crate::table::{csv_text, Fixed, Sci};
+    use lsms_model::table::{csv_text, Fixed, Sci};
     let deg = |x: [f64; 3]| x.map(|v| Fixed(v.to_degrees(), 6));
     let fixed = |x: [f64; 3], n| x.map(|v| Fixed(v, n));
     csv_text(
-        &TICK_COLUMNS,
+        TICK_COLUMNS,
         ticks.iter().map(|t| {
             (
                 Fixed(t.t, 4),

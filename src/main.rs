@@ -21,7 +21,6 @@ mod fly;
 mod montecarlo;
 mod progress;
 mod stability;
-mod table;
 mod validate;
 
 /// Write one line of output to stdout; see [`out!`].
@@ -503,7 +502,7 @@ fn sweep(
     if csv {
         out!(
             "{}",
-            table::csv_line([
+            lsms_model::table::csv_line([
                 "theta1_deg",
                 "theta2_deg",
                 "l_a_m",
@@ -545,10 +544,10 @@ fn sweep(
         let [la, lb] = cs.length;
         let [cd, ch, ci] = cs.contact.map(u8::from);
         if csv {
-            use table::Fixed;
+            use lsms_model::table::Fixed;
             out!(
                 "{}",
-                table::csv_line((
+                lsms_model::table::csv_line((
                     [Fixed(a1.to_degrees(), 6), Fixed(a2.to_degrees(), 6)],
                     [Fixed(c.a.length, 9), Fixed(c.b.length, 9)],
                     (c.a.config.to_string(), c.b.config.to_string()),

@@ -7,5 +7,6 @@ pub mod calibrate;
 pub mod family;
 pub mod files;
 pub mod stability;
+pub mod table;
 pub mod urdf;
 pub use urdf::{default_urdf_path, CraneModel, ModelError, BUILTIN_URDF};

@@ -305,28 +305,21 @@ fn rows_of(b: &RecordBatch) -> Result<Vec<RunRow>, String> {
 /// round-trip form (a value read back is the same f64), an error quoted when it holds a comma or a
 /// quote.
 pub fn csv(rows: &[RunRow]) -> String {
-    let mut w = csv::WriterBuilder::new()
-        .has_headers(false)
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(Vec::with_capacity(600 * (rows.len() + 1)));
-    // Writing into memory cannot fail, and every row is a flat record.
-    let _ = w.write_record(columns().into_iter().map(|(n, _)| n));
-    for r in rows {
-        let _ = w.serialize((
-            r.run,
-            r.twin_seed,
-            &r.error,
-            r.slack_steps,
-            r.theorem1_met,
-            r.theorem2_met,
-            r.inside_bound,
-            r.values.as_slice(),
-        ));
-    }
-    let bytes = w
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner().get_ref().clone());
-    String::from_utf8_lossy(&bytes).into_owned()
+    lsms_model::table::csv_text(
+        columns().into_iter().map(|(n, _)| n),
+        rows.iter().map(|r| {
+            (
+                r.run,
+                r.twin_seed,
+                &r.error,
+                r.slack_steps,
+                r.theorem1_met,
+                r.theorem2_met,
+                r.inside_bound,
+                r.values.as_slice(),
+            )
+        }),
+    )
 }
 
 impl RunRow {

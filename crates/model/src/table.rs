@@ -1,5 +1,6 @@
-//! The command line's CSV output through the `csv` crate and serde: rows are tuples of values, and
-//! [`Fixed`] and [`Sci`] give a column its printed precision.
+//! CSV output through the `csv` crate and serde, for every table the project writes (tick logs,
+//! sweeps, Monte Carlo studies): rows are tuples of values and arrays of values, and [`Fixed`] and
+//! [`Sci`] give a column its printed precision.
 
 use serde::{Serialize, Serializer};
 
@@ -52,7 +53,12 @@ fn into_text(w: csv::Writer<Vec<u8>>) -> String {
 }
 
 /// A whole CSV table: the header `columns`, then one record per row.
-pub fn csv_text<R: Serialize>(columns: &[&str], rows: impl IntoIterator<Item = R>) -> String {
+pub fn csv_text<H, R>(columns: H, rows: impl IntoIterator<Item = R>) -> String
+where
+    H: IntoIterator,
+    H::Item: AsRef<[u8]>,
+    R: Serialize,
+{
     let mut w = writer();
     // Writing into memory fails only on a row that is not a flat record: none of this program's.
     let _ = w.write_record(columns);
@@ -69,7 +75,7 @@ mod tests {
     #[test]
     fn rows_flatten_arrays_and_keep_their_precision() {
         let text = csv_text(
-            &["t", "a0", "a1", "name", "s"],
+            ["t", "a0", "a1", "name", "s"],
             [(
                 Fixed(0.12345, 2),
                 [Fixed(1.0, 1), Fixed(-2.5, 3)],
