@@ -55,7 +55,13 @@ fn content_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
     text.lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+        .filter(|(_, l)| is_content(l))
+}
+
+/// Whether a line holds data or a header: neither blank nor a `#` comment once trimmed.
+fn is_content(line: &str) -> bool {
+    let l = line.trim();
+    !l.is_empty() && !l.starts_with('#')
 }
 
 /// One record of a trajectory file: its 1-based line and its fields, trimmed.
@@ -75,14 +81,7 @@ fn records(text: &str) -> Result<Vec<Record>, TrajectoryError> {
     }
     let kept: String = text
         .split_inclusive('\n')
-        .map(|l| {
-            let content = l.trim();
-            if content.is_empty() || content.starts_with('#') {
-                "\n"
-            } else {
-                l
-            }
-        })
+        .map(|l| if is_content(l) { l } else { "\n" })
         .collect();
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
