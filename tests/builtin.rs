@@ -28,18 +28,37 @@ fn check_urdf(file: &Path) -> (bool, String) {
     (o.status.success(), text)
 }
 
+/// Puts the binary at `to`: a hard link when `to` is on the same filesystem (no file is ever open
+/// for writing, so no exec can meet a writer), else a copy.
+fn place_binary(from: &Path, to: &Path) {
+    if std::fs::hard_link(from, to).is_err() {
+        std::fs::copy(from, to).unwrap();
+    }
+}
+
+/// Runs a command whose program was just copied. While the copy's descriptor was open for writing,
+/// another test thread may have forked a child (it holds every descriptor until its own exec), and
+/// exec then fails with ETXTBSY until that child has exec'd: a bounded retry waits it out.
+fn spawn_placed(cmd: &mut Command) -> std::process::Output {
+    for _ in 0..100 {
+        match cmd.output() {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            r => return r.unwrap(),
+        }
+    }
+    panic!("the placed binary stayed busy (ETXTBSY) for 2 s");
+}
+
 #[test]
 fn the_binary_carries_its_crane_and_exports_it() {
     let d = scratch("copy");
     // A copy of the binary in a directory with no assets/ above it.
     let bin = d.join("lsms");
-    std::fs::copy(env!("CARGO_BIN_EXE_lsms"), &bin).unwrap();
+    place_binary(Path::new(env!("CARGO_BIN_EXE_lsms")), &bin);
     let run = |args: &[&str]| {
-        let o = Command::new(&bin)
-            .current_dir(&d)
-            .args(args)
-            .output()
-            .unwrap();
+        let o = spawn_placed(Command::new(&bin).current_dir(&d).args(args));
         (
             o.status.code(),
             String::from_utf8_lossy(&o.stdout).into_owned(),
