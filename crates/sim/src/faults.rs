@@ -44,7 +44,8 @@ impl fmt::Display for Motor {
     }
 }
 
-/// A fault injected into the twin.
+/// An event injected into the twin at a set time: a fault, or a mission's pick or release of a
+/// payload (the one schedule serves both; only the faults are parsed from `--fault`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Fault {
     /// The cable is cut: its tension is zero from then on.
@@ -57,6 +58,14 @@ pub enum Fault {
     EncoderSpike(Joint),
     /// The payload at K falls off: its mass goes to zero.
     PayloadDrop,
+    /// A mission's pick: the hook closes on a payload of `kg` resting on the pad under K
+    /// (`lsms_twin::twin::hook::pick`).
+    Pick {
+        /// The payload's mass (kg).
+        kg: f64,
+    },
+    /// A mission's place: the hook opens (`lsms_twin::twin::hook::release`).
+    Release,
 }
 
 impl fmt::Display for Fault {
@@ -67,6 +76,8 @@ impl fmt::Display for Fault {
             Fault::EncoderStuck(j) => write!(f, "encoder-stuck:{}", j.name()),
             Fault::EncoderSpike(j) => write!(f, "encoder-spike:{}", j.name()),
             Fault::PayloadDrop => f.write_str("payload-drop"),
+            Fault::Pick { kg } => write!(f, "pick:{kg}kg"),
+            Fault::Release => f.write_str("release"),
         }
     }
 }

@@ -144,6 +144,9 @@ pub enum PlantError {
         "fault {0}: this plant cannot take it (faults are injected in the twin with wrap cables)"
     )]
     FaultUnsupported(Fault),
+    /// The hook refused a mission's pick or release.
+    #[error(transparent)]
+    Hook(#[from] lsms_twin::twin::hook::HookError),
 }
 
 /// A plant the controller can fly: the analytic joint-rate model, or the physics twin with either
@@ -170,6 +173,10 @@ pub trait Plant {
     /// Inject `fault` now (between steps); plants without fault injection refuse.
     fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
         Err(PlantError::FaultUnsupported(*fault))
+    }
+    /// The payload on the plant's hook, if it has one ([`lsms_twin::twin::hook`]).
+    fn hooked(&self) -> Option<lsms_twin::twin::hook::HookedPayload> {
+        None
     }
     /// The speeds (rad/s) at which the plant's motors saturate, if they do.
     fn motor_speed_limits(&self) -> Option<[f64; 3]> {
@@ -1100,6 +1107,9 @@ impl Plant for TwinPlant {
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(self.twin.step(omega_c)?)
     }
+    fn hooked(&self) -> Option<lsms_twin::twin::hook::HookedPayload> {
+        self.twin.hooked()
+    }
     fn tension(&self) -> [f64; 2] {
         self.twin.state().tension
     }
@@ -1141,6 +1151,10 @@ impl Plant for TwinPlant {
             Fault::EncoderStuck(j) => self.twin.freeze_encoder(j),
             Fault::EncoderSpike(j) => self.twin.spike_encoder(j, ENCODER_SPIKE_DEG.to_radians()),
             Fault::PayloadDrop => self.twin.drop_payload(),
+            Fault::Pick { kg } => self.twin.pick(kg)?,
+            Fault::Release => {
+                self.twin.release()?;
+            }
         }
         Ok(())
     }

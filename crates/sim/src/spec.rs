@@ -22,6 +22,7 @@ use lsms_control::{short_num, AnalyticModel, Cables, ControlLaw, Controller, Gai
 use lsms_model::belief::{nominal_controller, CableGeometry};
 use lsms_model::{CraneModel, ModelError};
 use lsms_twin::beads::{BeadOptions, BeadTwin};
+use lsms_twin::twin::hook::Terrain;
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, TwinError, TwinOptions};
 use std::sync::Arc;
@@ -146,13 +147,15 @@ pub enum SpecError {
     },
 }
 
-/// The scenario of a run: the payload hanging at K, the gravity the crane works in, and the physics
-/// rate of the plant. Built only by [`Scenario::new`], which checks every value.
+/// The scenario of a run: the payload hanging at K, the gravity the crane works in, the physics
+/// rate of the plant, and the pads a hooked payload rests on (a mission's). Built only by
+/// [`Scenario::new`], which checks every value ([`Terrain::new`] checks the pads).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scenario {
     payload_kg: f64,
     gravity: f64,
     physics_hz: Option<f64>,
+    terrain: Terrain,
 }
 
 impl Scenario {
@@ -175,7 +178,18 @@ impl Scenario {
             payload_kg: payload_kg + 0.0,
             gravity: gravity + 0.0,
             physics_hz,
+            terrain: Terrain::default(),
         })
+    }
+
+    /// The same scenario with the pads of `terrain` around the crane.
+    pub fn with_terrain(self, terrain: Terrain) -> Self {
+        Scenario { terrain, ..self }
+    }
+
+    /// The pads around the crane (none unless [`Scenario::with_terrain`]).
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
     }
 
     /// Payload point mass at K (kg).
@@ -201,6 +215,7 @@ impl Default for Scenario {
             payload_kg: 35.0,
             gravity: LUNAR_GRAVITY,
             physics_hz: None,
+            terrain: Terrain::default(),
         }
     }
 }
@@ -853,6 +868,7 @@ impl RunSpec {
             gravity: self.scenario.gravity,
             physics_hz: self.physics_hz(),
             seed: self.seed,
+            terrain: self.scenario.terrain,
             ..twin_options(self.profile, theta0)
         };
         if self.profile == ProfileKind::Hardware {

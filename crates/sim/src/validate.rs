@@ -685,6 +685,10 @@ fn validate_on(
             source: PlantError::FaultUnsupported(f),
             ..
         }) => return Err(TwinError::Model(format!("fault {f} in a validation sweep"))),
+        Some(RunError::Plant {
+            source: PlantError::Hook(e),
+            ..
+        }) => return Err(TwinError::Model(format!("{e} in a validation sweep"))),
         Some(RunError::TooLong { duration_s, .. }) => {
             return Err(TwinError::BadOption {
                 name: "rate_deg_s",

@@ -84,6 +84,8 @@ impl TwinModel {
             },
             payload_kg: opts.payload_kg,
             encoder_stuck: [None; 3],
+            hook: None,
+            hook_load: Default::default(),
         };
         let mut model = TwinModel {
             opts,

@@ -2,6 +2,7 @@
 
 use super::dynamics::{JointSpace, LinkMasses};
 use super::events::{EventBuffer, TwinEvent};
+use super::hook::{HookLoad, HookedPayload};
 use super::kinematics::LinkFrames;
 use super::{CableSummary, TwinState};
 use crate::cable::CableRoute;
@@ -96,6 +97,10 @@ pub struct TwinData {
     pub(crate) payload_kg: f64,
     /// Encoder readings frozen by a fault ([`super::inject::freeze_encoder`]), per joint.
     pub(crate) encoder_stuck: [Option<f64>; 3],
+    /// The payload on the hook, if one is ([`super::hook`]).
+    pub(crate) hook: Option<HookedPayload>,
+    /// The sling's pull on K at the current step's start ([`super::hook::hook`]).
+    pub(crate) hook_load: HookLoad,
 }
 
 impl TwinData {
@@ -137,6 +142,11 @@ impl TwinData {
     /// The payload hanging at K now (kg): the model's, until a fault drops it.
     pub fn payload_kg(&self) -> f64 {
         self.payload_kg
+    }
+
+    /// The payload on the hook and the forces on it in the last step, if one is ([`super::hook`]).
+    pub fn hooked(&self) -> Option<HookedPayload> {
+        self.hook
     }
 
     /// The Rapier world (multibody crane and the wrap model's pulley colliders), read-only.

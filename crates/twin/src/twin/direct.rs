@@ -62,7 +62,7 @@ pub fn end_velocity(
         .waist_friction
         .map_or((0.0, 0.0), |f| (f.coulomb, f.viscous));
     let damping = Vector3::new(viscous, 0.0, 0.0);
-    let mut force = js.gravity - js.bias - damping.component_mul(&v);
+    let mut force = js.gravity + d.hook_load.generalized - js.bias - damping.component_mul(&v);
     for (c, t) in tension.iter().enumerate() {
         if *t > 0.0 {
             force -= Vector3::from(d.cables[c].grad) * *t;

@@ -56,6 +56,27 @@ pub enum TwinEvent {
         /// The mass that fell (kg).
         kg: f64,
     },
+    /// The hook closed on a payload resting on a pad ([`super::hook::pick`]).
+    PayloadHooked {
+        /// Its mass (kg).
+        kg: f64,
+    },
+    /// The hooked payload left its pad: the pad's force reached zero with the sling taut.
+    PayloadLiftOff {
+        /// Its mass (kg).
+        kg: f64,
+        /// Time (s).
+        t: f64,
+    },
+    /// The hook opened ([`super::hook::release`]).
+    PayloadReleased {
+        /// Its mass (kg).
+        kg: f64,
+        /// Where its lifting point was, in {G} (m).
+        position: [f64; 3],
+        /// The sling's tension at the release (N): 0 when the payload was set down.
+        sling_tension: f64,
+    },
     /// A joint reached one of its URDF limits.
     JointLimit {
         /// The joint.

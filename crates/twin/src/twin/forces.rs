@@ -147,7 +147,7 @@ pub(crate) fn implicit_tensions(
         });
         return t;
     };
-    let q = js.gravity;
+    let q = js.gravity + d.hook_load.generalized;
     let mg = [minv * g[0], minv * g[1]];
     let a = [g[0].dot(&(minv * q)), g[1].dot(&(minv * q))];
     let w = [

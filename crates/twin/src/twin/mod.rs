@@ -60,6 +60,7 @@ pub mod direct;
 pub mod dynamics;
 mod events;
 pub mod forces;
+pub mod hook;
 pub mod inject;
 mod kinematics;
 mod model;
@@ -141,6 +142,8 @@ pub struct TwinOptions {
     pub seed: u64,
     /// How the multibody stage advances the crane.
     pub stepper: Stepper,
+    /// The pads a hooked payload rests on ([`hook`]); none by default.
+    pub terrain: hook::Terrain,
 }
 
 impl Default for TwinOptions {
@@ -158,6 +161,7 @@ impl Default for TwinOptions {
             initial_theta: [0.0; 3],
             seed: 0,
             stepper: Stepper::Direct,
+            terrain: hook::Terrain::default(),
         }
     }
 }
@@ -401,6 +405,21 @@ impl Twin {
     /// The payload hanging at K now (kg).
     pub fn payload_kg(&self) -> f64 {
         self.data.payload_kg()
+    }
+
+    /// Close the hook on a payload of `kg` resting on the pad under K, [`hook::pick`].
+    pub fn pick(&mut self, kg: f64) -> Result<(), hook::HookError> {
+        hook::pick(&self.model, &mut self.data, kg)
+    }
+
+    /// Open the hook, [`hook::release`]: the payload as it was at the release.
+    pub fn release(&mut self) -> Result<hook::HookedPayload, hook::HookError> {
+        hook::release(&self.model, &mut self.data)
+    }
+
+    /// The payload on the hook, if one is.
+    pub fn hooked(&self) -> Option<hook::HookedPayload> {
+        self.data.hooked()
     }
 
     /// Put the twin at rest at θ at static tension, [`stages::set_pose`].

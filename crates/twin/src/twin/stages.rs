@@ -6,7 +6,7 @@ use super::events::TwinEvent;
 use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions};
 use super::kinematics::{link_frames, LinkFrames};
 use super::model::{TwinModel, WAIST_SERVO_GAIN};
-use super::{direct, inject, Stepper, TwinError};
+use super::{direct, hook, inject, Stepper, TwinError};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{from_rapier_pose, to_rapier_vec};
 use crate::motor::MotorStep;
@@ -22,7 +22,7 @@ const LIMIT_TOL: f64 = 1.0e-3;
 const LIMIT_ARM_MARGIN: f64 = 0.01;
 
 /// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → step
-/// path → cable forces → multibody → spools → cable paths → sensors. No allocation.
+/// path → hook ([`hook::hook`]) → cable forces → multibody → spools → cable paths → sensors. No allocation.
 pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
     d.events.clear();
     const WC: [&str; 3] = ["omega_c[0]", "omega_c[1]", "omega_c[2]"];
@@ -37,6 +37,7 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
     }
     let speeds = motors(m, d, omega_c);
     d.path = choose_step_path(m, d);
+    hook::hook(m, d);
     cable_forces(m, d, &speeds);
     multibody(m, d, &speeds.mean);
     spools(m, d, &speeds);
@@ -97,6 +98,12 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
             w.0 += force;
             w.1 += (point - coms[body]).cross(&force);
         });
+    }
+    if d.hook.is_some() {
+        let f = d.hook_load.force_on_k;
+        let k = d.frames.point(2, &m.payload_local);
+        wrench[2].0 += f;
+        wrench[2].1 += (k - coms[2]).cross(&f);
     }
     let w = d.world_mut();
     for (b, (f, tau)) in wrench.iter().enumerate() {

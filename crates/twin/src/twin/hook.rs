@@ -1,0 +1,308 @@
+//! A payload on the hook at K: a point mass hung from K by a short sling and, until it is lifted,
+//! resting on a pad of the [`Terrain`]. The crane takes its load through physics, not by a step in
+//! a mass: when the hook is closed on a resting payload the sling is slack and the pad carries the
+//! weight; as K rises the sling stretches, its tension grows while the pad's contact force falls,
+//! and the payload lifts off when the pad's force reaches zero. Placing is the same in reverse: the
+//! payload touches a pad, the sling goes slack, and the hook opens with no load on it.
+//!
+//! The sling is a tension-only spring–damper of rest length [`SLING_LENGTH_M`] between K and the
+//! payload, whose pivot damps the payload's swing ([`SWING_DAMPING_RATIO`]); a pad is a horizontal
+//! square whose surface pushes up on a payload below it (a penalty spring–damper,
+//! [`PAD_STIFFNESS`]) with regularized Coulomb friction. Both dampers engage in proportion to the
+//! stretch or depth up to that of the payload's weight (δ/δ_w, δ_w = m g / k), so a force starts
+//! from zero when a contact closes instead of jumping by c·δ̇. The payload is
+//! advanced by the semi-implicit Euler step of the multibody; the sling's pull on K enters the
+//! multibody as a generalized force Q_hook,j = (a_j × (K − o_j)) · F_K (both step paths).
+//!
+//! Nothing here allocates.
+
+use super::data::TwinData;
+use super::events::TwinEvent;
+use super::model::TwinModel;
+use nalgebra::Vector3;
+
+/// Rest length of the sling between K and the payload's lifting point (m).
+pub const SLING_LENGTH_M: f64 = 0.02;
+/// Axial stiffness of the sling (N/m): 35 kg in lunar gravity stretch it by 0.57 mm.
+pub const SLING_STIFFNESS: f64 = 1.0e5;
+/// Damping ratio of the sling's axial mode with the payload's mass.
+pub const SLING_DAMPING_RATIO: f64 = 0.2;
+/// Damping ratio of the payload's swing under the hook at its pendulum frequency √(g/L): the
+/// hook's pivot friction, as a viscous force on the payload's motion across the sling.
+pub const SWING_DAMPING_RATIO: f64 = 0.5;
+/// Stiffness of a pad's surface under a payload (N/m).
+pub const PAD_STIFFNESS: f64 = 1.0e5;
+/// Damping ratio of a pad's contact with the payload's mass.
+pub const PAD_DAMPING_RATIO: f64 = 0.7;
+/// Coulomb friction coefficient between a payload and a pad.
+pub const PAD_FRICTION: f64 = 0.6;
+/// Sliding speed (m/s) below which a pad's friction is viscous (the regularization of Coulomb's law).
+pub const PAD_STICK_SPEED: f64 = 1.0e-3;
+/// Most pads a terrain holds.
+pub const MAX_PADS: usize = 16;
+
+/// A horizontal square surface a payload can rest on, in {G} (z down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pad {
+    /// Centre of the square (x, y) in {G} (m).
+    pub centre: [f64; 2],
+    /// Half its side (m), > 0.
+    pub half_side: f64,
+    /// Height of its surface: z in {G} (m, down positive).
+    pub surface_z: f64,
+}
+
+impl Pad {
+    /// Whether the point (x, y) lies over the pad.
+    pub fn covers(&self, x: f64, y: f64) -> bool {
+        (x - self.centre[0]).abs() <= self.half_side && (y - self.centre[1]).abs() <= self.half_side
+    }
+}
+
+/// The pads of the crane's surroundings (a fixed-capacity list: the options stay `Copy`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Terrain {
+    pads: [Option<Pad>; MAX_PADS],
+}
+
+/// Why a terrain was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TerrainError {
+    /// More pads than [`MAX_PADS`].
+    #[error("{n} pads: a terrain holds at most {MAX_PADS}")]
+    TooMany {
+        /// How many were given.
+        n: usize,
+    },
+    /// A pad with a non-finite number or a side that is not positive.
+    #[error("pad {index}: centre ({}, {}), half side {}, surface z {} must be finite with a positive side", pad.centre[0], pad.centre[1], pad.half_side, pad.surface_z)]
+    BadPad {
+        /// Its index.
+        index: usize,
+        /// The pad.
+        pad: Pad,
+    },
+}
+
+impl Terrain {
+    /// A terrain of `pads` (at most [`MAX_PADS`], each finite with a positive side).
+    pub fn new(pads: &[Pad]) -> Result<Terrain, TerrainError> {
+        if pads.len() > MAX_PADS {
+            return Err(TerrainError::TooMany { n: pads.len() });
+        }
+        let mut t = Terrain::default();
+        for (index, pad) in pads.iter().enumerate() {
+            let finite = pad.centre.iter().all(|c| c.is_finite()) && pad.surface_z.is_finite();
+            if !(finite && pad.half_side > 0.0 && pad.half_side.is_finite()) {
+                return Err(TerrainError::BadPad { index, pad: *pad });
+            }
+            t.pads[index] = Some(*pad);
+        }
+        Ok(t)
+    }
+
+    /// The pads.
+    pub fn pads(&self) -> impl Iterator<Item = &Pad> {
+        self.pads.iter().flatten()
+    }
+
+    /// The highest surface (smallest z) of the pads over (x, y), if any.
+    pub fn surface_under(&self, x: f64, y: f64) -> Option<f64> {
+        self.pads()
+            .filter(|p| p.covers(x, y))
+            .map(|p| p.surface_z)
+            .fold(None, |a: Option<f64>, z| Some(a.map_or(z, |a| a.min(z))))
+    }
+}
+
+/// The payload on the hook: its mass, position and velocity in {G}, and the forces on it in the
+/// last step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HookedPayload {
+    /// Mass (kg), > 0.
+    pub kg: f64,
+    /// Position of its lifting point in {G} (m).
+    pub position: Vector3<f64>,
+    /// Velocity (m/s).
+    pub velocity: Vector3<f64>,
+    /// Sling tension (N), ≥ 0: the hook load.
+    pub sling_tension: f64,
+    /// Normal force of the pad under it (N), ≥ 0; 0 in the air.
+    pub pad_force: f64,
+    /// Whether it has left its pad since it was hooked.
+    pub lifted: bool,
+}
+
+/// What the hook stage leaves for the multibody: the sling's pull on K and its generalized force.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub(crate) struct HookLoad {
+    /// The force of the sling on the forearm at K, in {G} (N).
+    pub force_on_k: Vector3<f64>,
+    /// Q_hook,j = (a_j × (K − o_j)) · F_K (N m).
+    pub generalized: Vector3<f64>,
+}
+
+/// Why the hook refused an action.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum HookError {
+    /// A payload is already on the hook.
+    #[error("the hook already holds {kg} kg")]
+    Occupied {
+        /// The mass on it (kg).
+        kg: f64,
+    },
+    /// The mass is not positive and finite.
+    #[error("payload mass {0} kg: must be positive and finite")]
+    BadMass(f64),
+    /// No pad under K to take the payload from.
+    #[error("no pad under K at ({:.4}, {:.4}) m to pick a payload from", .0[0], .0[1])]
+    NoPad([f64; 2]),
+    /// The payload to pick would be more than a sling length below K, or above it.
+    #[error("the pad's surface is {gap_m:.4} m below K: the hook reaches a payload only within the sling's {SLING_LENGTH_M} m")]
+    OutOfReach {
+        /// Surface z minus K's z (m).
+        gap_m: f64,
+    },
+    /// The hook is empty.
+    #[error("the hook holds no payload")]
+    Empty,
+    /// The crane also carries a fixed payload at K (the options' `payload_kg`).
+    #[error("the twin already carries a fixed {0} kg at K: hooked payloads need payload_kg = 0")]
+    FixedPayload(f64),
+}
+
+/// K in {G} and its velocity (m, m/s) at the data's current pose and rates.
+pub(crate) fn k_point(m: &TwinModel, d: &TwinData) -> (Vector3<f64>, Vector3<f64>) {
+    let k = d.frames.point(2, &m.payload_local);
+    let mut v = Vector3::zeros();
+    for j in 0..3 {
+        v += d.frames.axis[j].cross(&(k - d.frames.origin[j])) * d.state.theta_dot[j];
+    }
+    (k, v)
+}
+
+/// Close the hook on a payload of `kg` resting on the pad under K: it starts at rest on the pad's
+/// surface, in equilibrium with the pad, below K, with the sling slack or just taut.
+pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64) -> Result<(), HookError> {
+    if let Some(h) = &d.hook {
+        return Err(HookError::Occupied { kg: h.kg });
+    }
+    if d.payload_kg > 0.0 {
+        return Err(HookError::FixedPayload(d.payload_kg));
+    }
+    if !(kg > 0.0 && kg.is_finite()) {
+        return Err(HookError::BadMass(kg));
+    }
+    let (k, _) = k_point(m, d);
+    let Some(surface) = m.opts.terrain.surface_under(k.x, k.y) else {
+        return Err(HookError::NoPad([k.x, k.y]));
+    };
+    let gap_m = surface - k.z;
+    if !(-1.0e-3..=SLING_LENGTH_M).contains(&gap_m) {
+        return Err(HookError::OutOfReach { gap_m });
+    }
+    // At rest on the pad: the weight pressed into the surface by m g / k_pad.
+    let sink = kg * m.opts.gravity / PAD_STIFFNESS;
+    d.hook = Some(HookedPayload {
+        kg,
+        position: Vector3::new(k.x, k.y, surface + sink),
+        velocity: Vector3::zeros(),
+        sling_tension: 0.0,
+        pad_force: kg * m.opts.gravity,
+        lifted: false,
+    });
+    d.events.push(TwinEvent::PayloadHooked { kg });
+    Ok(())
+}
+
+/// Open the hook: the payload stays where it is (on a pad, or it falls if it is in the air) and
+/// leaves the twin; the event gives its mass, position and the sling's tension at the release.
+pub fn release(_m: &TwinModel, d: &mut TwinData) -> Result<HookedPayload, HookError> {
+    let Some(h) = d.hook.take() else {
+        return Err(HookError::Empty);
+    };
+    d.hook_load = HookLoad::default();
+    d.events.push(TwinEvent::PayloadReleased {
+        kg: h.kg,
+        position: [h.position.x, h.position.y, h.position.z],
+        sling_tension: h.sling_tension,
+    });
+    Ok(h)
+}
+
+/// Stage 2b: the forces between K, the payload and the pads at the step's start, and the payload
+/// advanced by dt under them (semi-implicit Euler); the sling's pull on K is left in the data for
+/// the cable and multibody stages. Nothing if the hook is empty.
+pub fn hook(m: &TwinModel, d: &mut TwinData) {
+    let Some(mut h) = d.hook else {
+        return;
+    };
+    let g = m.opts.gravity;
+    let (k, vk) = k_point(m, d);
+    // Sling: tension-only along r = K − p, spring plus a damper on the stretch rate while taut.
+    let r = k - h.position;
+    let len = r.norm();
+    let mut on_payload = Vector3::new(0.0, 0.0, h.kg * g);
+    let mut tension = 0.0;
+    // The sling's force on the payload (its reaction pulls K).
+    let mut sling = Vector3::zeros();
+    // The stretch (or depth) at which a damper is fully engaged: the weight's.
+    let weight_depth = |k: f64| (h.kg * g / k).max(f64::MIN_POSITIVE);
+    if len > SLING_LENGTH_M {
+        let u = r / len;
+        let rel = vk - h.velocity;
+        let stretch = len - SLING_LENGTH_M;
+        let engaged = (stretch / weight_depth(SLING_STIFFNESS)).min(1.0);
+        let c = 2.0 * SLING_DAMPING_RATIO * (SLING_STIFFNESS * h.kg).sqrt();
+        tension = (SLING_STIFFNESS * stretch + engaged * c * u.dot(&rel)).max(0.0);
+        sling = u * tension;
+        if tension > 0.0 {
+            let across = rel - u * u.dot(&rel);
+            let c_swing = 2.0 * SWING_DAMPING_RATIO * h.kg * (g / len).sqrt();
+            sling += across * (engaged * c_swing);
+        }
+        on_payload += sling;
+    }
+    // Pad: the highest surface under the payload pushes up on it while it is below that surface.
+    let mut normal = 0.0;
+    if let Some(surface) = m.opts.terrain.surface_under(h.position.x, h.position.y) {
+        let depth = h.position.z - surface;
+        if depth > 0.0 {
+            let engaged = (depth / weight_depth(PAD_STIFFNESS)).min(1.0);
+            let c = 2.0 * PAD_DAMPING_RATIO * (PAD_STIFFNESS * h.kg).sqrt();
+            normal = (PAD_STIFFNESS * depth + engaged * c * h.velocity.z).max(0.0);
+            on_payload.z -= normal;
+            let slide = Vector3::new(h.velocity.x, h.velocity.y, 0.0);
+            let speed = slide.norm();
+            if speed > 0.0 {
+                let f = PAD_FRICTION * normal * (speed / PAD_STICK_SPEED).min(1.0);
+                // No more than what stops the slide in this step (the friction cannot reverse it).
+                let f = f.min(h.kg * speed / m.dt);
+                on_payload -= slide * (f / speed);
+            }
+        }
+    }
+    if normal == 0.0 && !h.lifted && tension > 0.0 {
+        h.lifted = true;
+        d.events.push(TwinEvent::PayloadLiftOff {
+            kg: h.kg,
+            t: d.state.t,
+        });
+    }
+    h.velocity += on_payload * (m.dt / h.kg);
+    h.position += h.velocity * m.dt;
+    h.sling_tension = tension;
+    h.pad_force = normal;
+    d.hook = Some(h);
+    let force_on_k = -sling;
+    let mut q = Vector3::zeros();
+    for j in 0..3 {
+        q[j] = d.frames.axis[j]
+            .cross(&(k - d.frames.origin[j]))
+            .dot(&force_on_k);
+    }
+    d.hook_load = HookLoad {
+        force_on_k,
+        generalized: q,
+    };
+}
