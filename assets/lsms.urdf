@@ -234,6 +234,7 @@
     <encoder joint="waist" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <encoder joint="shoulder" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <encoder joint="elbow" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
+    <rated_load kg="35"/>
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>
     <cable name="A" spool="point_A" spool_radius="0.025" gear_ratio="0.01"
            ea="2.0e6" damping="3.0e4" mass_per_length="0.03"

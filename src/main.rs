@@ -18,6 +18,7 @@ macro_rules! out {
 }
 
 mod fly;
+mod mission;
 mod montecarlo;
 mod progress;
 mod stability;
@@ -173,6 +174,9 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Fly a pick-and-place mission (TOML: K's start, pads, legs move/lower/pick/lift/carry/place/
+    /// dwell) with the paper's law; report K's error per leg and the placement error per place.
+    Mission(mission::MissionArgs),
     /// Write the built-in crane's URDF (the LSMS-L35 this program carries) to FILE.
     ExportUrdf {
         /// Where to write it (a file; `-` for stdout).
@@ -846,6 +850,7 @@ fn main() -> ExitCode {
         Cmd::Stability(a) => stability::stability(a),
         Cmd::Validate(a) => validate::run_validate(a).map_err(Failure::usage),
         Cmd::Montecarlo(a) => montecarlo::montecarlo(a),
+        Cmd::Mission(a) => mission::mission(a),
         Cmd::Geometry { urdf, json } => geometry(urdf, *json),
         Cmd::ExportUrdf { file } => export_urdf(file),
         Cmd::Workspace { n, png, urdf, json } => workspace(*n, png.as_deref(), urdf, *json),

@@ -16,6 +16,14 @@ impl SafeEnvelope {
         (0..3).all(|i| theta[i] >= self.theta_min[i] && theta[i] <= self.theta_max[i])
     }
 
+    /// How far θ lies inside Ω_s (rad): the smallest distance of a joint angle to its bounds,
+    /// negative outside.
+    pub fn margin(&self, theta: &[f64; 3]) -> f64 {
+        (0..3)
+            .map(|i| (theta[i] - self.theta_min[i]).min(self.theta_max[i] - theta[i]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The first joint whose angle lies outside Ω_s, if any.
     pub fn violation(&self, theta: &[f64; 3]) -> Option<crate::Joint> {
         crate::Joint::ALL.into_iter().find(|j| {

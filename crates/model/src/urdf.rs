@@ -181,6 +181,9 @@ pub struct CraneModel {
     pub encoders: [EncoderSpec; 3],
     /// The waist drive.
     pub waist: WaistSpec,
+    /// The crane's rated load (kg) in the gravity it is rated for (`<lsms><rated_load kg>`), if
+    /// declared: the most a mission may pick.
+    pub rated_load_kg: Option<f64>,
 }
 
 /// The name of the fixed-joint link of a point: `point_X`.
@@ -543,11 +546,13 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     let mut cables: [Option<Node>; 2] = [None, None];
     let mut joint_limits: [Option<Node>; 3] = [None, None, None];
     let mut encoders: [Option<Node>; 3] = [None, None, None];
+    let mut rated_load: Option<Node> = None;
     for n in elements(ext) {
         let slot = match (n.tag_name().name(), n.attribute("name")) {
             ("waist", _) => &mut waist,
             ("joint_limit", _) => &mut joint_limits[joint_index(n)?],
             ("encoder", _) => &mut encoders[joint_index(n)?],
+            ("rated_load", _) => &mut rated_load,
             ("cable", Some("A")) => &mut cables[0],
             ("cable", Some("B")) => &mut cables[1],
             ("cable", other) => {
@@ -565,7 +570,7 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                     n,
                     None,
                     format!(
-                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit> and <encoder>)",
+                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit>, <encoder> and <rated_load>)",
                     show(tag)
                 ),
                 ))
@@ -709,6 +714,32 @@ fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
         };
     }
     Ok(out)
+}
+
+/// Most rated load (kg) a crane may declare: the family's largest member, the LSMS-1000, is rated
+/// for 1000 kg (Section I), the payload bound of a run.
+pub const MAX_RATED_LOAD_KG: f64 = 1000.0;
+
+/// The rated load of `<lsms><rated_load kg>` (kg, in (0, [`MAX_RATED_LOAD_KG`]]), if declared.
+fn extension_rated_load(ext: Node) -> Result<Option<f64>, ModelError> {
+    let Some(n) = elements(ext).find(|n| n.has_tag_name("rated_load")) else {
+        return Ok(None);
+    };
+    let what = "<rated_load>";
+    let kg = attr_f64(n, "kg", what)?;
+    if !(kg > 0.0) {
+        return Err(ModelError::Invalid {
+            element: format!("{what} kg"),
+            message: format!("{} must be a mass > 0 kg", num(kg)),
+        });
+    }
+    Ok(Some(in_range(
+        &format!("{what} kg"),
+        kg,
+        0.0,
+        MAX_RATED_LOAD_KG,
+        "kg",
+    )?))
 }
 
 fn parse_extension(
@@ -1677,6 +1708,7 @@ impl CraneModel {
         let ext = extension(&doc)?;
         let accel = extension_accels(ext)?;
         let encoders = extension_encoders(ext)?;
+        let rated_load_kg = extension_rated_load(ext)?;
         let limits = [
             check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU, accel[0])?,
             check_revolute(
@@ -1742,6 +1774,7 @@ impl CraneModel {
             cables,
             encoders,
             waist,
+            rated_load_kg,
         })
     }
 
@@ -1796,13 +1829,33 @@ impl CraneModel {
         gravity: f64,
         tau_s: f64,
     ) -> Result<lsms_control::payload::PayloadEstimator, lsms_control::SheaveError> {
+        self.payload_estimator_for(gravity, tau_s, None)
+    }
+
+    /// [`CraneModel::payload_estimator`] for a twin whose pulleys all have radius `pulley_radius`
+    /// (m) instead of the URDF's: the paper's point pulleys for 0 (Eq. 14, 36), as the ideal profile
+    /// flies; the URDF's radii for `None`.
+    pub fn payload_estimator_for(
+        &self,
+        gravity: f64,
+        tau_s: f64,
+        pulley_radius: Option<f64>,
+    ) -> Result<lsms_control::payload::PayloadEstimator, lsms_control::SheaveError> {
+        use lsms_control::payload::LengthGradients;
+        let cables = match pulley_radius {
+            Some(r) if r == 0.0 => LengthGradients::Point(self.analytic()),
+            Some(r) => LengthGradients::Sheave(
+                self.sheave(Some(lsms_control::sheave::PulleyRadii::uniform(r)))?,
+            ),
+            None => LengthGradients::Sheave(self.sheave(None)?),
+        };
         let mass = |l: &LinkInertia| lsms_control::statics::LinkMass {
             mass: l.mass,
             com: l.com,
         };
         Ok(lsms_control::payload::PayloadEstimator::new(
             self.geometry.points,
-            lsms_control::payload::LengthGradients::Sheave(self.sheave(None)?),
+            cables,
             mass(&self.links[1]),
             mass(&self.links[2]),
             gravity,

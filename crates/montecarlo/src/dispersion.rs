@@ -287,26 +287,8 @@ impl Dispersions {
     /// Parse and check a dispersion file's text: unknown keys, non-finite or reversed ranges, negative
     /// σ and ranges beyond a parameter's physical range are refused with one line naming the key.
     pub fn from_toml(text: &str) -> Result<Self, DispersionError> {
-        let file: File = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let first = e.message().lines().next().unwrap_or("invalid TOML").trim();
-            // A message quoting a huge key or value is cut short, so that it stays one line.
-            let mut msg: String = first
-                .chars()
-                .take(200)
-                .collect::<String>()
-                .escape_debug()
-                .to_string();
-            if first.chars().count() > 200 {
-                msg.push('…');
-            }
-            DispersionError(match line {
-                Some(l) => format!("line {l}: {msg}"),
-                None => msg.to_string(),
-            })
-        })?;
+        let file: File = toml::from_str(text)
+            .map_err(|e| DispersionError(lsms_model::tomlfile::error_line(text, &e)))?;
         let d = Dispersions::default();
         let out = Dispersions {
             point_shift: file.points.shift.unwrap_or(d.point_shift),

@@ -29,6 +29,14 @@ pub(crate) const PAYLOAD: &str = "world/payload";
 pub(crate) const TARGET: &str = "world/target";
 /// The payload's recent trail.
 pub(crate) const TRAIL: &str = "world/trail";
+/// A mission's payload on the hook (at its lifting point).
+pub(crate) const HOOKED: &str = "world/hooked";
+/// The sling from K to the hooked payload.
+pub(crate) const SLING: &str = "world/sling";
+/// The payloads a mission has set down, where they were released.
+pub(crate) const PLACED: &str = "world/placed";
+/// The pads payloads rest on (a mission's terrain).
+pub(crate) const PADS: &str = "world/pads";
 /// Joint angles θ and θ_d (deg).
 pub(crate) const PLOT_ANGLES: &str = "plots/angles";
 /// Joint errors e (deg).
@@ -70,7 +78,7 @@ pub(crate) const VISUAL_SPHERES: &str = "visual/spheres";
 
 /// The entity paths a [`Recorder`](crate::Recorder) logs, besides the URDF's visuals under
 /// `world/<link>/visual/…`.
-pub const ENTITY_PATHS: [&str; 22] = [
+pub const ENTITY_PATHS: [&str; 26] = [
     MODEL,
     WORLD,
     KINGPOST,
@@ -82,6 +90,10 @@ pub const ENTITY_PATHS: [&str; 22] = [
     PAYLOAD,
     TARGET,
     TRAIL,
+    HOOKED,
+    SLING,
+    PLACED,
+    PADS,
     PLOT_ANGLES,
     PLOT_ERRORS,
     PLOT_MOTORS,

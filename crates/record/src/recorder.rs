@@ -56,6 +56,9 @@ pub struct Recorder {
     summary: RecorderSummary,
     error: Option<RecordError>,
     closed: bool,
+    /// The hooked payload in the last 3D frame, and the payloads set down so far.
+    last_hooked: Option<[f32; 3]>,
+    placed: Vec<[f32; 3]>,
 }
 
 /// Log `rec` on the simulation timeline only (no wall-clock or log-tick timelines).
@@ -121,7 +124,14 @@ impl Recorder {
             },
             error: None,
             closed: false,
+            last_hooked: None,
+            placed: Vec::new(),
         }
+    }
+
+    /// Log the pads of a mission's terrain (static slabs under `world/pads`).
+    pub fn log_pads(&self, terrain: &lsms_twin::twin::hook::Terrain) -> Result<(), RecordError> {
+        scene::log_pads(&self.rec, terrain)
     }
 
     /// The underlying stream (to log extra data).
@@ -172,7 +182,12 @@ impl Observer for Recorder {
         if self.error.is_some() {
             return;
         }
+        use lsms_sim::faults::Fault;
         let level = match event {
+            lsms_sim::runner::LoopEvent::FaultInjected {
+                fault: Fault::Pick { .. } | Fault::Release,
+                ..
+            } => "INFO",
             lsms_sim::runner::LoopEvent::FaultInjected { .. } => "WARN",
             lsms_sim::runner::LoopEvent::Detected { .. } => "ERROR",
             lsms_sim::runner::LoopEvent::MotorSaturated { .. } => "WARN",

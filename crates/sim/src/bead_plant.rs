@@ -67,6 +67,7 @@ impl Plant for BeadTwin {
             pulley_contact: s.pulleys.map(|p| p.in_contact),
             tension: s.tension,
             k: (fore * Point3::from(self.k_local())).coords,
+            hooked: None,
         }
     }
 }

@@ -128,6 +128,9 @@ pub struct Scene {
     pub tension: [f64; 2],
     /// The end effector K.
     pub k: Vec3,
+    /// The payload on the hook (its lifting point in {G}, m), if one is
+    /// ([`lsms_twin::twin::hook`]).
+    pub hooked: Option<Vec3>,
 }
 
 /// Why a plant refused a step.
@@ -360,6 +363,7 @@ impl Plant for AnalyticPlant {
             pulley_contact: [ca.contact_d(), true, cb.contact_h(), cb.contact_i()],
             tension: [f64::NAN; 2],
             k: q.k,
+            hooked: None,
         }
     }
 }
@@ -493,6 +497,14 @@ impl LoopEvent {
 impl std::fmt::Display for LoopEvent {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            LoopEvent::FaultInjected {
+                t,
+                fault: Fault::Pick { kg },
+            } => write!(f, "t = {t:.4} s: mission: the hook closes on {kg} kg"),
+            LoopEvent::FaultInjected {
+                t,
+                fault: Fault::Release,
+            } => write!(f, "t = {t:.4} s: mission: the hook opens"),
             LoopEvent::FaultInjected { t, fault } => {
                 write!(f, "t = {t:.4} s: fault injected: {fault}")
             }
@@ -1176,6 +1188,7 @@ impl Plant for TwinPlant {
             pulley_contact: s.pulleys.map(|p| p.in_contact),
             tension: s.tension,
             k: (fore * nalgebra::Point3::from(self.k_local)).coords,
+            hooked: self.twin.hooked().map(|h| h.position),
         }
     }
 }

@@ -2,8 +2,8 @@
 //! visuals per link, and the styles of the 3D entities that [`tick`](super::tick) fills.
 
 use crate::paths::{
-    self, CABLES, LINKS, MODEL, PAYLOAD, PULLEYS, TARGET, TRAIL, VISUAL_BOXES, VISUAL_CYLINDERS,
-    VISUAL_SPHERES, WORLD,
+    self, CABLES, HOOKED, LINKS, MODEL, PADS, PAYLOAD, PLACED, PULLEYS, SLING, TARGET, TRAIL,
+    VISUAL_BOXES, VISUAL_CYLINDERS, VISUAL_SPHERES, WORLD,
 };
 use crate::visuals::{f3, q4, shapes, Shape, ShapeKind};
 use crate::RecordError;
@@ -206,6 +206,67 @@ pub(super) fn log_scene_styles(rec: &RecordingStream) -> Result<(), RecordError>
         &LineStrips3D::update_fields()
             .with_colors([Color::from_rgb(255, 140, 0)])
             .with_radii([0.004f32]),
+    )?;
+    // A mission's payloads: on the hook (orange, as the payload at K), set down (brown), the
+    // sling, and the pads (grey slabs).
+    rec.log_static(
+        HOOKED,
+        &Ellipsoids3D::update_fields()
+            .with_half_sizes([[0.05f32, 0.05, 0.05]])
+            .with_colors([Color::from_rgb(230, 160, 40)])
+            .with_fill_mode(FillMode::Solid),
+    )?;
+    rec.log_static(
+        PLACED,
+        &Ellipsoids3D::update_fields()
+            .with_half_sizes([[0.05f32, 0.05, 0.05]])
+            .with_colors([Color::from_rgb(150, 95, 40)])
+            .with_fill_mode(FillMode::Solid),
+    )?;
+    rec.log_static(
+        SLING,
+        &LineStrips3D::update_fields()
+            .with_colors([Color::from_rgb(90, 90, 90)])
+            .with_radii([0.003f32]),
+    )?;
+    rec.log_static(
+        PADS,
+        &Boxes3D::update_fields()
+            .with_colors([Color::from_rgb(150, 150, 160)])
+            .with_fill_mode(FillMode::Solid),
+    )?;
+    Ok(())
+}
+
+/// Thickness (m) of a pad's slab as drawn: its top is the pad's surface.
+const PAD_SLAB_M: f64 = 0.03;
+
+/// Log the pads of a mission's terrain (static): each a slab whose top is its surface.
+pub(super) fn log_pads(
+    rec: &RecordingStream,
+    terrain: &lsms_twin::twin::hook::Terrain,
+) -> Result<(), RecordError> {
+    let pads: Vec<_> = terrain.pads().collect();
+    if pads.is_empty() {
+        return Ok(());
+    }
+    rec.log_static(
+        PADS,
+        &Boxes3D::from_centers_and_half_sizes(
+            pads.iter().map(|p| {
+                [
+                    p.centre[0] as f32,
+                    p.centre[1] as f32,
+                    (p.surface_z + PAD_SLAB_M / 2.0) as f32,
+                ]
+            }),
+            pads.iter().map(|p| {
+                let h = p.half_side as f32;
+                [h, h, (PAD_SLAB_M / 2.0) as f32]
+            }),
+        )
+        .with_colors([Color::from_rgb(150, 150, 160)])
+        .with_fill_mode(FillMode::Solid),
     )?;
     Ok(())
 }

@@ -4,8 +4,8 @@
 use super::{Recorder, FLUSH_WALL, SCALAR_BATCH};
 use crate::paths::{
     BARS_BELIEVED, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_PLANT_A, BAR_PLANT_B, CABLES,
-    LINKS, PAYLOAD, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_MOTORS,
-    PLOT_TENSIONS, PULLEYS, TARGET, TRAIL,
+    HOOKED, LINKS, PAYLOAD, PLACED, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE,
+    PLOT_MOTORS, PLOT_TENSIONS, PULLEYS, SLING, TARGET, TRAIL,
 };
 use crate::visuals::{f3, q4};
 use crate::{paths, RecordError, SIM_TIME};
@@ -81,6 +81,10 @@ pub(super) struct Frames {
     named: Vec<[f32; 3]>,
     payload: Vec<[f32; 3]>,
     target: Vec<[f32; 3]>,
+    /// The hooked payload and the sling per frame (0 or 1 of each).
+    hooked: Vec<[f32; 3]>,
+    sling: Vec<Vec<[f32; 3]>>,
+    hooked_counts: Vec<usize>,
 }
 
 /// Radians to degrees.
@@ -402,6 +406,22 @@ impl Recorder {
         f.payload.push(f3(&sc.k));
         f.target
             .push(f3(&forward_kinematics(&self.points, &tick.theta_d).k));
+        let hooked = sc.hooked.as_ref().map(f3);
+        if let Some(h) = hooked {
+            f.hooked.push(h);
+            f.sling.push(vec![f3(&sc.k), h]);
+        }
+        f.hooked_counts.push(usize::from(hooked.is_some()));
+        // A payload that left the hook since the last frame was set down where it was last seen.
+        if let (None, Some(at)) = (hooked, self.last_hooked) {
+            self.placed.push(at);
+            self.rec.set_duration_secs(SIM_TIME, tick.t.max(0.0));
+            self.rec.log(
+                PLACED,
+                &Ellipsoids3D::update_fields().with_centers(self.placed.clone()),
+            )?;
+        }
+        self.last_hooked = hooked;
         self.extend_trail(tick.t, sc)?;
         self.summary.scene_frames += 1;
         Ok(())
@@ -476,6 +496,20 @@ impl Recorder {
             Ellipsoids3D::update_fields()
                 .with_centers(f.payload)
                 .columns_of_unit_batches()?,
+        )?;
+        rec.send_columns(
+            HOOKED,
+            [time.clone()],
+            Ellipsoids3D::update_fields()
+                .with_centers(f.hooked)
+                .columns(f.hooked_counts.iter().copied())?,
+        )?;
+        rec.send_columns(
+            SLING,
+            [time.clone()],
+            LineStrips3D::update_fields()
+                .with_strips(f.sling)
+                .columns(f.hooked_counts.iter().copied())?,
         )?;
         rec.send_columns(
             TARGET,

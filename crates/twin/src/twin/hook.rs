@@ -5,8 +5,8 @@
 //! and the payload lifts off when the pad's force reaches zero. Placing is the same in reverse: the
 //! payload touches a pad, the sling goes slack, and the hook opens with no load on it.
 //!
-//! The sling is a tension-only spring–damper of rest length [`SLING_LENGTH_M`] between K and the
-//! payload, whose pivot damps the payload's swing ([`SWING_DAMPING_RATIO`]); a pad is a horizontal
+//! The sling is a tension-only spring–damper between K and the payload (rigged with the slack K's
+//! height leaves when the hook closes, [`pick`]), whose pivot damps the payload's swing ([`SWING_DAMPING_RATIO`]); a pad is a horizontal
 //! square whose surface pushes up on a payload below it (a penalty spring–damper,
 //! [`PAD_STIFFNESS`]) with regularized Coulomb friction. Both dampers engage in proportion to the
 //! stretch or depth up to that of the payload's weight (δ/δ_w, δ_w = m g / k), so a force starts
@@ -21,8 +21,12 @@ use super::events::TwinEvent;
 use super::model::TwinModel;
 use nalgebra::Vector3;
 
-/// Rest length of the sling between K and the payload's lifting point (m).
+/// Shortest rest length of the sling between K and the payload's lifting point (m): the hook
+/// closed right on it. A hook closed farther above its lifting point (up to [`HOOK_REACH_M`]) rigs
+/// the sling with the slack it finds.
 pub const SLING_LENGTH_M: f64 = 0.02;
+/// Farthest above a payload's lifting point K can be for the hook to close on it (m).
+pub const HOOK_REACH_M: f64 = 0.05;
 /// Axial stiffness of the sling (N/m): 35 kg in lunar gravity stretch it by 0.57 mm.
 pub const SLING_STIFFNESS: f64 = 1.0e5;
 /// Damping ratio of the sling's axial mode with the payload's mass.
@@ -121,6 +125,9 @@ impl Terrain {
 pub struct HookedPayload {
     /// Mass (kg), > 0.
     pub kg: f64,
+    /// The sling's rest length (m): [`SLING_LENGTH_M`], or the gap K had to the lifting point when
+    /// the hook closed, if longer.
+    pub sling_m: f64,
     /// Position of its lifting point in {G} (m).
     pub position: Vector3<f64>,
     /// Velocity (m/s).
@@ -157,8 +164,8 @@ pub enum HookError {
     /// No pad under K to take the payload from.
     #[error("no pad under K at ({:.4}, {:.4}) m to pick a payload from", .0[0], .0[1])]
     NoPad([f64; 2]),
-    /// The payload to pick would be more than a sling length below K, or above it.
-    #[error("the pad's surface is {gap_m:.4} m below K: the hook reaches a payload only within the sling's {SLING_LENGTH_M} m")]
+    /// The payload to pick would be more than [`HOOK_REACH_M`] below K, or above it.
+    #[error("the pad's surface is {gap_m:.4} m below K: the hook closes on a payload from 0 to {HOOK_REACH_M} m above it")]
     OutOfReach {
         /// Surface z minus K's z (m).
         gap_m: f64,
@@ -181,8 +188,9 @@ pub(crate) fn k_point(m: &TwinModel, d: &TwinData) -> (Vector3<f64>, Vector3<f64
     (k, v)
 }
 
-/// Close the hook on a payload of `kg` resting on the pad under K: it starts at rest on the pad's
-/// surface, in equilibrium with the pad, below K, with the sling slack or just taut.
+/// Close the hook on a payload of `kg` resting on the pad under K, from 0 to [`HOOK_REACH_M`] above
+/// it: it starts at rest on the pad's surface, in equilibrium with the pad, the sling rigged with
+/// the slack K's height leaves (at least [`SLING_LENGTH_M`] long).
 pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64) -> Result<(), HookError> {
     if let Some(h) = &d.hook {
         return Err(HookError::Occupied { kg: h.kg });
@@ -198,14 +206,16 @@ pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64) -> Result<(), HookError> {
         return Err(HookError::NoPad([k.x, k.y]));
     };
     let gap_m = surface - k.z;
-    if !(-1.0e-3..=SLING_LENGTH_M).contains(&gap_m) {
+    if !(-1.0e-3..=HOOK_REACH_M).contains(&gap_m) {
         return Err(HookError::OutOfReach { gap_m });
     }
     // At rest on the pad: the weight pressed into the surface by m g / k_pad.
     let sink = kg * m.opts.gravity / PAD_STIFFNESS;
+    let position = Vector3::new(k.x, k.y, surface + sink);
     d.hook = Some(HookedPayload {
         kg,
-        position: Vector3::new(k.x, k.y, surface + sink),
+        sling_m: (position - k).norm().max(SLING_LENGTH_M),
+        position,
         velocity: Vector3::zeros(),
         sling_tension: 0.0,
         pad_force: kg * m.opts.gravity,
@@ -248,10 +258,10 @@ pub fn hook(m: &TwinModel, d: &mut TwinData) {
     let mut sling = Vector3::zeros();
     // The stretch (or depth) at which a damper is fully engaged: the weight's.
     let weight_depth = |k: f64| (h.kg * g / k).max(f64::MIN_POSITIVE);
-    if len > SLING_LENGTH_M {
+    if len > h.sling_m {
         let u = r / len;
         let rel = vk - h.velocity;
-        let stretch = len - SLING_LENGTH_M;
+        let stretch = len - h.sling_m;
         let engaged = (stretch / weight_depth(SLING_STIFFNESS)).min(1.0);
         let c = 2.0 * SLING_DAMPING_RATIO * (SLING_STIFFNESS * h.kg).sqrt();
         tension = (SLING_STIFFNESS * stretch + engaged * c * u.dot(&rel)).max(0.0);

@@ -1,0 +1,934 @@
+//! Missions: pick and place with the end effector. A mission file (TOML) gives K's start, the pads
+//! payloads rest on, and a list of legs — move to, lower onto a pad, pick, lift, carry, place,
+//! dwell. [`Mission::plan`] checks it and turns it into K's timed waypoints in {G} (straight lines
+//! at the mission's speed and acceleration limits), the pick and release events and the terrain;
+//! [`Plan::spec`] makes it a [`RunSpec`] like any other run (the task-space trajectory through
+//! both-branch inverse kinematics, [`lsms_control::task`]), and [`fly`] flies it with the paper's
+//! law, reporting per leg and per place ([`MissionReport`]).
+//!
+//! The payload is picked and set down through physics ([`lsms_twin::twin::hook`]): at a pick the
+//! hook closes on the payload resting on its pad and the cables take its weight as K lifts; at a
+//! place K lowers the payload onto a pad until the sling is slack ([`SET_DOWN_DEPTH_M`] below the
+//! touch), and the hook opens.
+
+use crate::faults::{Fault, ScheduledFault};
+use crate::profile::ProfileKind;
+use crate::runner::{max_duration, Observer, Plant, Tick};
+use crate::spec::{Flight, ReferenceSpec, RunSpec, Scenario, SpecError};
+use lsms_control::geometry::forward_kinematics;
+use lsms_control::ik::Branch;
+use lsms_control::payload::PayloadEstimator;
+use lsms_control::task::{straight_lines, TaskError, TaskWaypoint, TASK_DT};
+use lsms_control::Vec3;
+use lsms_model::tomlfile::{error_line, line_at};
+use lsms_model::CraneModel;
+use lsms_twin::twin::hook::{
+    Pad, Terrain, HOOK_REACH_M, MAX_PADS, SLING_LENGTH_M, SLING_STIFFNESS,
+};
+use lsms_twin::TwinError;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Schema of [`MissionReport`].
+pub const MISSION_SCHEMA: &str = "lsms.mission/1";
+/// How far (m) a place lowers K below the height at which the hanging payload touches the pad, so
+/// that the pad takes its whole weight and the sling goes slack before the hook opens.
+pub const SET_DOWN_DEPTH_M: f64 = 0.01;
+/// How far (m) above the height at which a hanging payload touches its pad a place's lowering
+/// slows to [`SET_DOWN_SPEED_M_S`].
+pub const SET_DOWN_APPROACH_M: f64 = 0.005;
+/// K's peak speed (m/s) over the last [`SET_DOWN_APPROACH_M`] + [`SET_DOWN_DEPTH_M`] of a place's
+/// lowering: the pad takes the load gently, not in a snatch that sets the cables ringing.
+pub const SET_DOWN_SPEED_M_S: f64 = 0.003;
+/// How far (m) above the payload's lifting point an empty hook is lowered for a pick: inside
+/// [`HOOK_REACH_M`], clear of K's tracking error.
+pub const PICK_CLEARANCE_M: f64 = 0.005;
+/// How long (s) a pick holds K still while the hook closes (the hook closes at the pick's start).
+pub const PICK_DWELL_S: f64 = 1.0;
+/// How long (s) a place holds K still on the pad before the hook opens (at the place's end).
+pub const PLACE_DWELL_S: f64 = 1.0;
+/// Shortest move (s): a leg of a few millimetres still takes this long.
+pub const MIN_MOVE_S: f64 = 0.5;
+/// K's speed limit (m/s) when the mission gives none.
+pub const DEFAULT_SPEED_M_S: f64 = 0.05;
+/// K's acceleration limit (m/s²) when the mission gives none.
+pub const DEFAULT_ACCEL_M_S2: f64 = 0.05;
+/// Most legs a mission may have.
+pub const MAX_LEGS: usize = 1000;
+/// Peak speed of the minimum-jerk move over its mean speed, 15/8.
+const MIN_JERK_PEAK_SPEED: f64 = 1.875;
+/// Peak acceleration of the minimum-jerk move over d/T², 10/√3.
+const MIN_JERK_PEAK_ACCEL: f64 = 5.773_502_691_896_258;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MissionFile {
+    name: Option<String>,
+    start: toml::Spanned<[f64; 3]>,
+    speed_m_s: Option<toml::Spanned<f64>>,
+    accel_m_s2: Option<toml::Spanned<f64>>,
+    branch: Option<toml::Spanned<String>>,
+    #[serde(default)]
+    pad: Vec<toml::Spanned<PadFile>>,
+    leg: Vec<toml::Spanned<LegFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PadFile {
+    name: String,
+    centre: [f64; 2],
+    half_side: f64,
+    surface_z: f64,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum LegFile {
+    Move { to: [f64; 3] },
+    Lower { to: Option<[f64; 3]> },
+    Pick { kg: f64 },
+    Lift { by: f64 },
+    Carry { to: [f64; 3] },
+    Place {},
+    Dwell { s: f64 },
+}
+
+impl LegFile {
+    /// The kind, as in the file.
+    fn kind(&self) -> &'static str {
+        match self {
+            LegFile::Move { .. } => "move",
+            LegFile::Lower { .. } => "lower",
+            LegFile::Pick { .. } => "pick",
+            LegFile::Lift { .. } => "lift",
+            LegFile::Carry { .. } => "carry",
+            LegFile::Place {} => "place",
+            LegFile::Dwell { .. } => "dwell",
+        }
+    }
+}
+
+/// One leg of a mission, as checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Leg {
+    /// Move K in a straight line to a point (m, in {G}).
+    Move(Vec3),
+    /// Lower K straight down: to a point, or (`None`) onto the pad below it — to just above the
+    /// lifting point of a payload resting there with the hook empty, to [`SET_DOWN_DEPTH_M`] below
+    /// the touch with a payload on the hook.
+    Lower(Option<Vec3>),
+    /// Close the hook on a payload of this mass (kg) resting on the pad below K.
+    Pick(f64),
+    /// Lift K straight up by this much (m).
+    Lift(f64),
+    /// Move K, with the payload on the hook, in a straight line to a point (m, in {G}).
+    Carry(Vec3),
+    /// Hold K on the pad and open the hook.
+    Place,
+    /// Hold K still for this long (s).
+    Dwell(f64),
+}
+
+impl Leg {
+    /// The leg's kind as in the file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Leg::Move(_) => "move",
+            Leg::Lower(_) => "lower",
+            Leg::Pick(_) => "pick",
+            Leg::Lift(_) => "lift",
+            Leg::Carry(_) => "carry",
+            Leg::Place => "place",
+            Leg::Dwell(_) => "dwell",
+        }
+    }
+}
+
+/// A named pad of a mission.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedPad {
+    /// Its name.
+    pub name: String,
+    /// The pad.
+    pub pad: Pad,
+}
+
+/// A mission, as read and checked ([`Mission::from_toml`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    /// Its name.
+    pub name: String,
+    /// K's start (m, in {G}): the crane starts at rest there.
+    pub start: Vec3,
+    /// K's speed limit (m/s).
+    pub speed_m_s: f64,
+    /// K's acceleration limit (m/s²).
+    pub accel_m_s2: f64,
+    /// The inverse kinematics' branch the mission flies on (`None`: the first that flies it all).
+    pub branch: Option<Branch>,
+    /// The pads.
+    pub pads: Vec<NamedPad>,
+    /// The legs, with the line each starts at in the file.
+    pub legs: Vec<(Leg, usize)>,
+}
+
+/// Why a mission was refused: one line naming the line, key or leg and the value.
+#[derive(Debug, thiserror::Error)]
+pub enum MissionError {
+    /// The file is not a mission (TOML syntax, unknown keys or leg kinds, wrong types).
+    #[error("{0}")]
+    File(String),
+    /// A value out of its range.
+    #[error("line {line}: {key} = {value}: {why}")]
+    Value {
+        /// Its line.
+        line: usize,
+        /// Its key.
+        key: &'static str,
+        /// The value as given.
+        value: String,
+        /// What it must be.
+        why: String,
+    },
+    /// A leg that cannot be flown where it comes.
+    #[error("leg {index} ({kind}, line {line}): {why}")]
+    Leg {
+        /// 1-based index of the leg.
+        index: usize,
+        /// Its kind.
+        kind: &'static str,
+        /// Its line.
+        line: usize,
+        /// Why.
+        why: String,
+    },
+    /// The mission is longer than a run may be.
+    #[error("the mission lasts {duration_s:.1} s: more than a run may ({max_s:.0} s at {control_hz} Hz)")]
+    TooLong {
+        /// Its duration (s).
+        duration_s: f64,
+        /// The bound (s).
+        max_s: f64,
+        /// The control rate (Hz).
+        control_hz: f64,
+    },
+    /// K's path has no inverse kinematics inside Ω_s on the mission's branch (or on either).
+    #[error("K's path: {0}")]
+    Path(#[from] TaskError),
+    /// The run specification was refused.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// The twin refused the run.
+    #[error(transparent)]
+    Twin(#[from] TwinError),
+}
+
+fn finite3(line: usize, key: &'static str, v: [f64; 3]) -> Result<Vec3, MissionError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vec3::from(v))
+    } else {
+        Err(MissionError::Value {
+            line,
+            key,
+            value: format!("{v:?}"),
+            why: "every coordinate must be a finite number (m)".into(),
+        })
+    }
+}
+
+fn positive(line: usize, key: &'static str, v: f64, unit: &str) -> Result<f64, MissionError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(MissionError::Value {
+            line,
+            key,
+            value: v.to_string(),
+            why: format!("must be a finite number > 0 {unit}"),
+        })
+    }
+}
+
+impl Mission {
+    /// Read and check a mission file's text: unknown keys and leg kinds, wrong types and
+    /// non-finite or non-positive numbers are refused with one line naming the line and key.
+    pub fn from_toml(text: &str) -> Result<Mission, MissionError> {
+        let file: MissionFile =
+            toml::from_str(text).map_err(|e| MissionError::File(error_line(text, &e)))?;
+        let line = |span: std::ops::Range<usize>| line_at(text, span.start);
+        let start = finite3(line(file.start.span()), "start", *file.start.get_ref())?;
+        let limit = |v: &Option<toml::Spanned<f64>>, key, default| match v {
+            Some(s) => positive(
+                line(s.span()),
+                key,
+                *s.get_ref(),
+                if key == "speed_m_s" { "m/s" } else { "m/s²" },
+            ),
+            None => Ok(default),
+        };
+        let speed_m_s = limit(&file.speed_m_s, "speed_m_s", DEFAULT_SPEED_M_S)?;
+        let accel_m_s2 = limit(&file.accel_m_s2, "accel_m_s2", DEFAULT_ACCEL_M_S2)?;
+        let branch = match &file.branch {
+            None => None,
+            Some(b) => match b.get_ref().as_str() {
+                "plus" => Some(Branch::Plus),
+                "minus" => Some(Branch::Minus),
+                "auto" => None,
+                other => {
+                    return Err(MissionError::Value {
+                        line: line(b.span()),
+                        key: "branch",
+                        value: format!("{other:?}"),
+                        why: "must be \"plus\", \"minus\" or \"auto\"".into(),
+                    })
+                }
+            },
+        };
+        if file.pad.len() > MAX_PADS {
+            return Err(MissionError::Value {
+                line: line(file.pad[MAX_PADS].span()),
+                key: "pad",
+                value: file.pad.len().to_string(),
+                why: format!("a mission has at most {MAX_PADS} pads"),
+            });
+        }
+        let mut pads = Vec::with_capacity(file.pad.len());
+        for p in &file.pad {
+            let l = line(p.span());
+            let f = p.get_ref();
+            let [x, y] = f.centre;
+            let c = finite3(l, "pad.centre", [x, y, 0.0])?;
+            let surface_z = finite3(l, "pad.surface_z", [f.surface_z, 0.0, 0.0])?.x;
+            let half_side = positive(l, "pad.half_side", f.half_side, "m")?;
+            if pads.iter().any(|q: &NamedPad| q.name == f.name) {
+                return Err(MissionError::Value {
+                    line: l,
+                    key: "pad.name",
+                    value: format!("{:?}", f.name),
+                    why: "is the name of an earlier pad".into(),
+                });
+            }
+            pads.push(NamedPad {
+                name: f.name.clone(),
+                pad: Pad {
+                    centre: [c.x, c.y],
+                    half_side,
+                    surface_z,
+                },
+            });
+        }
+        if file.leg.is_empty() || file.leg.len() > MAX_LEGS {
+            return Err(MissionError::Value {
+                line: line(file.start.span()),
+                key: "leg",
+                value: file.leg.len().to_string(),
+                why: format!("a mission has from 1 to {MAX_LEGS} legs"),
+            });
+        }
+        let mut legs = Vec::with_capacity(file.leg.len());
+        for (index, l) in file.leg.iter().enumerate() {
+            let n = line(l.span());
+            // A leg's values are named by the leg and the line it starts at.
+            let as_leg = |e: MissionError| match e {
+                MissionError::Value {
+                    key, value, why, ..
+                } => MissionError::Leg {
+                    index: index + 1,
+                    kind: l.get_ref().kind(),
+                    line: n,
+                    why: format!("{key} = {value}: {why}"),
+                },
+                e => e,
+            };
+            let leg = match *l.get_ref() {
+                LegFile::Move { to } => Leg::Move(finite3(n, "to", to).map_err(as_leg)?),
+                LegFile::Lower { to } => Leg::Lower(
+                    to.map(|v| finite3(n, "to", v))
+                        .transpose()
+                        .map_err(as_leg)?,
+                ),
+                LegFile::Pick { kg } => Leg::Pick(positive(n, "kg", kg, "kg").map_err(as_leg)?),
+                LegFile::Lift { by } => Leg::Lift(positive(n, "by", by, "m").map_err(as_leg)?),
+                LegFile::Carry { to } => Leg::Carry(finite3(n, "to", to).map_err(as_leg)?),
+                LegFile::Place {} => Leg::Place,
+                LegFile::Dwell { s } => Leg::Dwell(positive(n, "s", s, "s").map_err(as_leg)?),
+            };
+            legs.push((leg, n));
+        }
+        Ok(Mission {
+            name: file.name.unwrap_or_else(|| "mission".into()),
+            start,
+            speed_m_s,
+            accel_m_s2,
+            branch,
+            pads,
+            legs,
+        })
+    }
+
+    /// The highest pad surface under (x, y) and its name.
+    fn pad_under(&self, p: &Vec3) -> Option<(&NamedPad, f64)> {
+        self.pads
+            .iter()
+            .filter(|n| n.pad.covers(p.x, p.y))
+            .min_by(|a, b| a.pad.surface_z.total_cmp(&b.pad.surface_z))
+            .map(|n| (n, n.pad.surface_z))
+    }
+
+    /// Check the legs in order on `crane` in gravity `gravity` (m/s²) and turn them into K's
+    /// waypoints, the pick and release events and the terrain. Refused, naming the leg: a payload
+    /// over the crane's rated load, a pick with the hook full or off a pad, a place before a pick
+    /// or above no pad, a carry with nothing on the hook, a lower that goes up, a mission longer
+    /// than a run at `control_hz` may be. (Reach, Ω_s and the branch are checked by
+    /// [`Plan::spec`], which solves the inverse kinematics along the path.)
+    pub fn plan(
+        &self,
+        crane: &CraneModel,
+        gravity: f64,
+        control_hz: f64,
+    ) -> Result<Plan, MissionError> {
+        let terrain =
+            Terrain::new(&self.pads.iter().map(|p| p.pad).collect::<Vec<_>>()).map_err(|e| {
+                MissionError::Value {
+                    line: 1,
+                    key: "pad",
+                    value: String::new(),
+                    why: e.to_string(),
+                }
+            })?;
+        let mut p = self.start;
+        let mut t = 0.0;
+        let mut hook: Option<f64> = None;
+        let mut waypoints = vec![TaskWaypoint { t, p }];
+        let mut legs = Vec::with_capacity(self.legs.len());
+        let mut faults = Vec::new();
+        let mut places = Vec::new();
+        let mut picked_at: Option<usize> = None;
+        let max_s = max_duration(control_hz);
+        for (i, (leg, line)) in self.legs.iter().enumerate() {
+            let refuse = |why: String| MissionError::Leg {
+                index: i + 1,
+                kind: leg.kind(),
+                line: *line,
+                why,
+            };
+            let t0 = t;
+            let mut target = p;
+            // A loaded lower's point above the touch, from which it goes on at the set-down speed.
+            let mut approach: Option<Vec3> = None;
+            let mut hold = 0.0;
+            match *leg {
+                Leg::Move(to) => target = to,
+                Leg::Carry(to) => {
+                    if hook.is_none() {
+                        return Err(refuse(
+                            "nothing on the hook to carry (pick first, or move)".into(),
+                        ));
+                    }
+                    target = to;
+                }
+                Leg::Lower(to) => {
+                    target = match to {
+                        Some(to) => {
+                            if (to.x - p.x).hypot(to.y - p.y) > 1e-3 {
+                                return Err(refuse(format!(
+                                    "({:.4}, {:.4}, {:.4}) is not straight below K at ({:.4}, {:.4}, {:.4})",
+                                    to.x, to.y, to.z, p.x, p.y, p.z
+                                )));
+                            }
+                            to
+                        }
+                        None => {
+                            let Some((_, surface)) = self.pad_under(&p) else {
+                                return Err(refuse(format!(
+                                    "no pad under K at ({:.4}, {:.4}) to lower onto",
+                                    p.x, p.y
+                                )));
+                            };
+                            let z = match hook {
+                                None => surface - SLING_LENGTH_M - PICK_CLEARANCE_M,
+                                Some(kg) => {
+                                    let touch =
+                                        surface - SLING_LENGTH_M - kg * gravity / SLING_STIFFNESS;
+                                    // At the mission's speed to just above the touch, then slowly.
+                                    let above = touch - SET_DOWN_APPROACH_M;
+                                    if above > p.z {
+                                        approach = Some(Vec3::new(p.x, p.y, above));
+                                    }
+                                    touch + SET_DOWN_DEPTH_M
+                                }
+                            };
+                            Vec3::new(p.x, p.y, z)
+                        }
+                    };
+                    if !(target.z > p.z) {
+                        return Err(refuse(format!(
+                            "K is at z = {:.4} m, already at or below {:.4} m (z is down in {{G}})",
+                            p.z, target.z
+                        )));
+                    }
+                }
+                Leg::Lift(by) => target = p - Vec3::new(0.0, 0.0, by),
+                Leg::Dwell(s) => hold = s,
+                Leg::Pick(kg) => {
+                    if let Some(held) = hook {
+                        return Err(refuse(format!(
+                            "the hook already holds {held} kg (place it first)"
+                        )));
+                    }
+                    match crane.rated_load_kg {
+                        None => {
+                            return Err(refuse(
+                                "the crane declares no rated load (<lsms><rated_load kg=…/>): it may not pick".into(),
+                            ))
+                        }
+                        Some(rated) if kg > rated => {
+                            return Err(refuse(format!(
+                                "{kg} kg is over the crane's rated load of {rated} kg"
+                            )))
+                        }
+                        Some(_) => {}
+                    }
+                    let Some((pad, surface)) = self.pad_under(&p) else {
+                        return Err(refuse(format!(
+                            "no pad under K at ({:.4}, {:.4}) to pick from",
+                            p.x, p.y
+                        )));
+                    };
+                    let gap = surface - p.z;
+                    if !(0.0..=HOOK_REACH_M).contains(&gap) {
+                        return Err(refuse(format!(
+                            "K is {gap:.4} m above pad {:?}: the hook closes from 0 to {HOOK_REACH_M} m above a payload (lower first)",
+                            pad.name
+                        )));
+                    }
+                    faults.push(ScheduledFault {
+                        fault: Fault::Pick { kg },
+                        t,
+                    });
+                    hook = Some(kg);
+                    picked_at = Some(i);
+                    hold = PICK_DWELL_S;
+                }
+                Leg::Place => {
+                    let Some(kg) = hook else {
+                        return Err(refuse(
+                            "nothing on the hook to place (a place before a pick)".into(),
+                        ));
+                    };
+                    let Some((pad, surface)) = self.pad_under(&p) else {
+                        return Err(refuse(format!(
+                            "no pad under K at ({:.4}, {:.4}) to place on",
+                            p.x, p.y
+                        )));
+                    };
+                    let hang = surface - (p.z + SLING_LENGTH_M + kg * gravity / SLING_STIFFNESS);
+                    if hang > 0.0 {
+                        return Err(refuse(format!(
+                            "the payload would hang {hang:.4} m above pad {:?} (lower first)",
+                            pad.name
+                        )));
+                    }
+                    hold = PLACE_DWELL_S;
+                    faults.push(ScheduledFault {
+                        fault: Fault::Release,
+                        t: t + hold,
+                    });
+                    places.push(PlannedPlace {
+                        leg: i,
+                        pick_leg: picked_at.take().unwrap_or(i),
+                        pad: pad.name.clone(),
+                        target: [p.x, p.y],
+                        kg,
+                    });
+                    hook = None;
+                }
+            }
+            // A rest-to-rest line's duration at peak speed `v` and acceleration `acc`, in whole
+            // sampling steps (so that the legs' ends fall on the samples).
+            let span = |a: Vec3, b: Vec3, v: f64, acc: f64| {
+                let d = (b - a).norm();
+                let s = (MIN_JERK_PEAK_SPEED * d / v)
+                    .max((MIN_JERK_PEAK_ACCEL * d / acc).sqrt())
+                    .max(MIN_MOVE_S);
+                (s / TASK_DT).ceil() * TASK_DT
+            };
+            if let Some(a) = approach {
+                t += span(p, a, self.speed_m_s, self.accel_m_s2);
+                waypoints.push(TaskWaypoint { t, p: a });
+                t += span(a, target, SET_DOWN_SPEED_M_S, self.accel_m_s2);
+            } else if target != p {
+                t += span(p, target, self.speed_m_s, self.accel_m_s2);
+            }
+            if hold > 0.0 {
+                t += hold;
+            }
+            if !(t <= max_s) {
+                return Err(MissionError::TooLong {
+                    duration_s: t,
+                    max_s,
+                    control_hz,
+                });
+            }
+            if t > t0 {
+                waypoints.push(TaskWaypoint { t, p: target });
+            }
+            p = target;
+            legs.push(PlannedLeg {
+                leg: *leg,
+                line: *line,
+                t0,
+                t1: t,
+            });
+        }
+        Ok(Plan {
+            name: self.name.clone(),
+            branch: self.branch,
+            waypoints,
+            legs,
+            faults,
+            places,
+            terrain,
+            gravity,
+            control_hz,
+        })
+    }
+}
+
+/// A leg with its time span in the plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannedLeg {
+    /// The leg.
+    pub leg: Leg,
+    /// Its line in the file.
+    pub line: usize,
+    /// Its start (s).
+    pub t0: f64,
+    /// Its end (s).
+    pub t1: f64,
+}
+
+/// A place in the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedPlace {
+    /// Index of the place's leg.
+    pub leg: usize,
+    /// Index of the pick's leg.
+    pub pick_leg: usize,
+    /// The pad it sets the payload on.
+    pub pad: String,
+    /// Where the payload is to be set down: K's (x, y) at the place (m, in {G}).
+    pub target: [f64; 2],
+    /// The payload's mass (kg).
+    pub kg: f64,
+}
+
+/// A mission checked and timed ([`Mission::plan`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The mission's name.
+    pub name: String,
+    /// Its branch (`None`: the first that flies it).
+    pub branch: Option<Branch>,
+    /// K's waypoints (rest-to-rest straight lines between them).
+    pub waypoints: Vec<TaskWaypoint>,
+    /// The legs with their times.
+    pub legs: Vec<PlannedLeg>,
+    /// The picks and releases.
+    pub faults: Vec<ScheduledFault>,
+    /// The places.
+    pub places: Vec<PlannedPlace>,
+    /// The pads.
+    pub terrain: Terrain,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+    /// Control rate (Hz) the plan was bounded for.
+    pub control_hz: f64,
+}
+
+impl Plan {
+    /// The run of this plan on `crane` with `profile`, `seed` and the supervisor on if
+    /// `supervise`: K's path through the inverse kinematics on the plan's branch (refused naming
+    /// the time, point and reason where it leaves the reach or Ω_s, or needs a branch change), no
+    /// fixed payload at K, the plan's pads, picks and releases.
+    pub fn spec(
+        &self,
+        crane: &Arc<CraneModel>,
+        profile: ProfileKind,
+        seed: u64,
+        supervise: bool,
+    ) -> Result<(RunSpec, Branch), MissionError> {
+        let (trajectory, branch) = straight_lines(
+            &crane.geometry.points,
+            &crane.envelope,
+            &self.waypoints,
+            self.branch,
+        )?;
+        let scenario = Scenario::new(0.0, self.gravity, None)?.with_terrain(self.terrain);
+        let spec = RunSpec::builder(
+            Arc::clone(crane),
+            ReferenceSpec::Trajectory {
+                name: self.name.clone(),
+                trajectory: Arc::new(trajectory),
+            },
+        )
+        .profile(profile)
+        .scenario(scenario)
+        .faults(self.faults.clone())
+        .seed(seed)
+        .supervise(supervise)
+        .build()?;
+        Ok((spec, branch))
+    }
+}
+
+/// Per leg, as flown.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegReport {
+    /// The leg's kind.
+    pub kind: String,
+    /// Its line in the file.
+    pub line: usize,
+    /// Its start (s).
+    pub t0_s: f64,
+    /// Its duration (s).
+    pub duration_s: f64,
+    /// K's largest distance from its desired position (mm).
+    pub k_error_max_mm: f64,
+    /// K's mean distance from its desired position (mm).
+    pub k_error_mean_mm: f64,
+    /// The smallest cable tension (N).
+    pub tension_min_n: f64,
+    /// The smallest margin of θ inside Ω_s (deg).
+    pub omega_s_margin_min_deg: f64,
+    /// The largest sling tension (N): the hook load; 0 with the hook empty.
+    pub hook_load_max_n: f64,
+}
+
+/// Per place, as flown.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlaceReport {
+    /// 1-based index of the place's leg.
+    pub leg: usize,
+    /// The pad.
+    pub pad: String,
+    /// The target (x, y) (m, in {G}).
+    pub target_m: [f64; 2],
+    /// Where the payload's lifting point was when the hook opened (m, in {G}); `None` if the run
+    /// stopped before.
+    pub released_at_m: Option<[f64; 3]>,
+    /// Horizontal distance of the payload from the target at the release (mm).
+    pub placement_error_mm: Option<f64>,
+    /// The payload's true mass (kg).
+    pub payload_kg: f64,
+    /// The crane's estimate of it (kg) from its tension readings and encoders
+    /// ([`lsms_control::payload`]) at the end of the leg before the place's lowering (the carry's
+    /// end, at rest); `None` without a reading.
+    pub payload_estimate_kg: Option<f64>,
+}
+
+/// The report of a mission (`lsms mission --json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    /// [`MISSION_SCHEMA`].
+    pub schema: String,
+    /// The mission's name.
+    pub mission: String,
+    /// The profile.
+    pub profile: String,
+    /// The branch it flew on (`plus` or `minus`).
+    pub branch: String,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// Whether the run flew to its end.
+    pub completed: bool,
+    /// Why it stopped early, if it did.
+    pub error: Option<String>,
+    /// Per leg.
+    pub legs: Vec<LegReport>,
+    /// Per place.
+    pub places: Vec<PlaceReport>,
+    /// K's largest error over the mission (mm).
+    pub k_error_max_mm: f64,
+    /// Wall time of the flight (s).
+    pub wall_s: f64,
+}
+
+/// The mission's statistics, gathered tick by tick.
+struct Watch<'a> {
+    plan: &'a Plan,
+    crane: &'a CraneModel,
+    estimator: Option<PayloadEstimator>,
+    leg: usize,
+    stats: Vec<LegStats>,
+    /// The estimate at the end of each leg.
+    estimate_at_end: Vec<Option<f64>>,
+    /// The last hooked payload seen, per place (its position just before the release).
+    released: Vec<Option<[f64; 3]>>,
+    /// The place whose release comes next.
+    next_place: usize,
+    last_hooked: Option<[f64; 3]>,
+}
+
+#[derive(Clone, Copy)]
+struct LegStats {
+    n: usize,
+    sum: f64,
+    max: f64,
+    tension_min: f64,
+    margin_min: f64,
+    hook_max: f64,
+}
+
+impl Default for LegStats {
+    fn default() -> Self {
+        LegStats {
+            n: 0,
+            sum: 0.0,
+            max: 0.0,
+            tension_min: f64::INFINITY,
+            margin_min: f64::INFINITY,
+            hook_max: 0.0,
+        }
+    }
+}
+
+impl Observer for Watch<'_> {
+    fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
+        let legs = &self.plan.legs;
+        while self.leg + 1 < legs.len() && tick.t >= legs[self.leg].t1 {
+            self.estimate_at_end[self.leg] = self.estimator.as_ref().and_then(|e| e.estimate());
+            self.leg += 1;
+        }
+        let pts = &self.crane.geometry.points;
+        let e = (forward_kinematics(pts, &tick.theta).k - forward_kinematics(pts, &tick.theta_d).k)
+            .norm();
+        let s = &mut self.stats[self.leg];
+        s.n += 1;
+        s.sum += e;
+        s.max = s.max.max(e);
+        s.tension_min = s.tension_min.min(tick.tension[0].min(tick.tension[1]));
+        s.margin_min = s.margin_min.min(self.crane.envelope.margin(&tick.theta));
+        let hooked = plant.hooked();
+        s.hook_max = s.hook_max.max(hooked.map_or(0.0, |h| h.sling_tension));
+        // A place's release is at the first tick at or after its leg's end: the payload as seen
+        // at the tick before.
+        let now = hooked.map(|h| [h.position.x, h.position.y, h.position.z]);
+        if let (None, Some(at)) = (now, self.last_hooked) {
+            if let Some(slot) = self.released.get_mut(self.next_place) {
+                *slot = Some(at);
+            }
+            self.next_place += 1;
+        }
+        self.last_hooked = now;
+        if let Some(est) = &mut self.estimator {
+            est.update(&plant.observe_tick().readings);
+        }
+    }
+}
+
+/// Fly `plan` as `spec` (from [`Plan::spec`], on `branch`) with the paper's law, keeping the tick
+/// log if `log`; `observer` sees every tick too (a recorder, a progress bar). The report and the
+/// flight.
+pub fn fly(
+    plan: &Plan,
+    spec: &RunSpec,
+    branch: Branch,
+    observer: &mut dyn Observer,
+    log: bool,
+) -> Result<(MissionReport, Flight), MissionError> {
+    let crane = spec.crane();
+    // The estimator believes in the pulleys the twin flies (the ideal profile's point pulleys).
+    let estimator = crane
+        .payload_estimator_for(plan.gravity, 0.5, spec.twin_options().pulley_radius)
+        .ok();
+    let mut watch = Watch {
+        plan,
+        crane,
+        estimator,
+        leg: 0,
+        stats: vec![LegStats::default(); plan.legs.len()],
+        estimate_at_end: vec![None; plan.legs.len()],
+        released: vec![None; plan.places.len()],
+        next_place: 0,
+        last_hooked: None,
+    };
+    let mut law = *spec.belief().controller();
+    let wall = std::time::Instant::now();
+    let flight: Flight = {
+        let mut both = crate::runner::FanOut(vec![&mut watch, observer]);
+        if log {
+            spec.fly(&mut law, &mut both)?
+        } else {
+            spec.fly_unlogged(&mut law, &mut both)?
+        }
+    };
+    let wall_s = wall.elapsed().as_secs_f64();
+    let legs: Vec<LegReport> = plan
+        .legs
+        .iter()
+        .zip(&watch.stats)
+        .map(|(l, s)| LegReport {
+            kind: l.leg.kind().into(),
+            line: l.line,
+            t0_s: l.t0,
+            duration_s: l.t1 - l.t0,
+            k_error_max_mm: 1e3 * s.max,
+            k_error_mean_mm: if s.n > 0 {
+                1e3 * s.sum / s.n as f64
+            } else {
+                f64::NAN
+            },
+            tension_min_n: s.tension_min,
+            omega_s_margin_min_deg: s.margin_min.to_degrees(),
+            hook_load_max_n: s.hook_max,
+        })
+        .collect();
+    let places = plan
+        .places
+        .iter()
+        .zip(&watch.released)
+        .map(|(p, at)| {
+            // The estimate at the end of the last leg between the pick and the place that does not
+            // lower K (the carry's end, at rest before the set-down).
+            let before = (p.pick_leg + 1..p.leg)
+                .rev()
+                .find(|&k| !matches!(plan.legs[k].leg, Leg::Lower(_)));
+            PlaceReport {
+                leg: p.leg + 1,
+                pad: p.pad.clone(),
+                target_m: p.target,
+                released_at_m: *at,
+                placement_error_mm: at
+                    .map(|a| 1e3 * (a[0] - p.target[0]).hypot(a[1] - p.target[1])),
+                payload_kg: p.kg,
+                payload_estimate_kg: before.and_then(|k| watch.estimate_at_end[k]),
+            }
+        })
+        .collect();
+    let k_error_max_mm = legs.iter().map(|l| l.k_error_max_mm).fold(0.0, f64::max);
+    let run = &flight.run;
+    let report = MissionReport {
+        schema: MISSION_SCHEMA.into(),
+        mission: plan.name.clone(),
+        profile: match spec.profile() {
+            ProfileKind::Ideal => "ideal",
+            ProfileKind::Hardware => "hardware",
+        }
+        .into(),
+        branch: match branch {
+            Branch::Plus => "plus",
+            Branch::Minus => "minus",
+        }
+        .into(),
+        duration_s: plan.legs.last().map_or(0.0, |l| l.t1),
+        completed: run.error.is_none(),
+        error: run.error.as_ref().map(|e| e.to_string()),
+        legs,
+        places,
+        k_error_max_mm,
+        wall_s,
+    };
+    Ok((report, flight))
+}

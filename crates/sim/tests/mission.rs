@@ -1,0 +1,167 @@
+//! Missions (`lsms_sim::mission`): every example in examples/missions/ flies to its end on both
+//! profiles and sets each payload down near its target, with the crane's estimate of the payload
+//! close to the true mass; bad missions are refused naming the line, key or leg.
+use lsms_model::CraneModel;
+use lsms_sim::mission::{fly, Mission, MissionError, MissionReport};
+use lsms_sim::profile::ProfileKind;
+use lsms_sim::runner::LoopOptions;
+use std::sync::Arc;
+
+const G: f64 = 1.62;
+
+fn example(name: &str) -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/missions/");
+    std::fs::read_to_string(format!("{path}{name}")).unwrap()
+}
+
+fn plan_of(text: &str) -> Result<lsms_sim::mission::Plan, MissionError> {
+    let crane = CraneModel::builtin();
+    Mission::from_toml(text)?.plan(&crane, G, LoopOptions::default().control_hz)
+}
+
+fn fly_text(text: &str, profile: ProfileKind) -> MissionReport {
+    let crane = Arc::new(CraneModel::builtin());
+    let plan = plan_of(text).unwrap();
+    let (spec, branch) = plan.spec(&crane, profile, 1, true).unwrap();
+    let (report, _) = fly(&plan, &spec, branch, &mut (), false).unwrap();
+    report
+}
+
+/// Each example: flown to its end, every payload released within `mm` of its target on the
+/// hardware profile (1 mm on the ideal one), and estimated within 2 % at the end of its carry.
+fn check_example(name: &str, places: usize, branch: Option<&str>, mm: f64) {
+    for profile in [ProfileKind::Hardware, ProfileKind::Ideal] {
+        let r = fly_text(&example(name), profile);
+        assert!(r.completed, "{name} {profile:?}: {:?}", r.error);
+        assert_eq!(r.places.len(), places, "{name}");
+        if let Some(b) = branch {
+            assert_eq!(r.branch, b, "{name}");
+        }
+        let bound = if profile == ProfileKind::Ideal {
+            1.0
+        } else {
+            mm
+        };
+        for p in &r.places {
+            let e = p.placement_error_mm.expect("released");
+            assert!(e <= bound, "{name} {profile:?} leg {}: {e} mm", p.leg);
+            let m = p.payload_estimate_kg.expect("estimated");
+            assert!(
+                (m - p.payload_kg).abs() <= 0.02 * p.payload_kg,
+                "{name} {profile:?} leg {}: estimate {m} kg of {} kg",
+                p.leg,
+                p.payload_kg
+            );
+        }
+        // The loaded legs pull harder than the empty ones: the payload is on the cables.
+        let carry = r.legs.iter().find(|l| l.kind == "carry").unwrap();
+        assert!(carry.hook_load_max_n > 0.9 * r.places[0].payload_kg * G);
+        for l in &r.legs {
+            assert!(l.omega_s_margin_min_deg > 0.0, "{name}: leg {l:?} left Ω_s");
+        }
+        eprintln!(
+            "{name} {profile:?}: branch {}, K max {:.2} mm, placements {:?} mm, estimates {:?} kg, {:.2} s wall",
+            r.branch,
+            r.k_error_max_mm,
+            r.places.iter().map(|p| p.placement_error_mm.unwrap()).collect::<Vec<_>>(),
+            r.places.iter().map(|p| p.payload_estimate_kg.unwrap()).collect::<Vec<_>>(),
+            r.wall_s
+        );
+    }
+}
+
+#[test]
+fn the_pick_and_place_example_sets_its_box_down_within_ten_millimetres() {
+    check_example("pick_and_place.toml", 1, None, 10.0);
+}
+
+#[test]
+fn the_surface_sample_needs_the_minus_branch_and_the_planner_finds_it() {
+    check_example("surface_sample.toml", 1, Some("minus"), 10.0);
+    // Forced onto the plus branch, the same mission is refused naming the branch's reason.
+    let forced = example("surface_sample.toml").replace(
+        "name = \"surface sample\"",
+        "name = \"surface sample\"\nbranch = \"plus\"",
+    );
+    let crane = Arc::new(CraneModel::builtin());
+    let err = plan_of(&forced)
+        .unwrap()
+        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("outside Ω_s") && err.contains("t = 0.000 s"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_survey_sets_its_instrument_down_on_five_pads() {
+    check_example("survey.toml", 5, None, 10.0);
+}
+
+/// A small valid mission, edited by each bad-input case.
+const BASE: &str = r#"
+start = [2.97, 0.0, -0.7]
+
+[[pad]]
+name = "deck"
+centre = [2.97, 0.0]
+half_side = 0.15
+surface_z = -0.45
+
+[[leg]]
+kind = "lower"
+
+[[leg]]
+kind = "pick"
+kg = 20.0
+
+[[leg]]
+kind = "lift"
+by = 0.2
+"#;
+
+fn refused(text: &str) -> String {
+    match plan_of(text) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_missions_are_refused_in_one_line_naming_what_is_wrong() {
+    assert!(plan_of(BASE).is_ok());
+    let cases: Vec<(String, &[&str])> = vec![
+        (BASE.replace("half_side = 0.15", "half_side = 0.15\ncolour = 3"), &["line", "colour"]),
+        (BASE.replace("kind = \"lift\"", "kind = \"hover\""), &["line", "hover"]),
+        (BASE.replace("kg = 20.0", "kg = nan"), &["leg 2", "line 13", "kg = NaN", "finite"]),
+        (BASE.replace("by = 0.2", "by = inf"), &["leg 3", "line 17", "by = inf"]),
+        (BASE.replace("start = [2.97, 0.0, -0.7]", "start = [2.97, nan, -0.7]"), &["line 2", "start"]),
+        (BASE.replace("kg = 20.0", "kg = 36.0"), &["leg 2", "pick", "line 13", "36 kg", "rated load of 35 kg"]),
+        (BASE.replace("kind = \"pick\"\nkg = 20.0", "kind = \"place\""), &["leg 2", "place", "before a pick"]),
+        (BASE.replace("kind = \"lower\"", "kind = \"lift\"\nby = 0.1"), &["leg 2", "pick", "above pad \"deck\""]),
+        (BASE.replace("centre = [2.97, 0.0]", "centre = [0.0, 2.97]"), &["leg 1", "lower", "no pad under K"]),
+        (format!("{BASE}\n[[leg]]\nkind = \"dwell\"\ns = 1e9\n"), &["the mission lasts", "more than a run may"]),
+        (BASE.replace("kind = \"lift\"\nby = 0.2", "kind = \"carry\"\nto = [2.97, 0.0, -0.3]\n\n[[leg]]\nkind = \"lower\"\nto = [2.97, 0.0, -0.5]"), &["leg 4", "lower", "already at or below"]),
+        (BASE.replace("start = [2.97, 0.0, -0.7]", "start = [2.97, 0.0, -0.7]\nspeed_m_s = -1"), &["line 3", "speed_m_s"]),
+        (BASE.replace("start = [2.97, 0.0, -0.7]", "start = [2.97, 0.0, -0.7]\nbranch = \"left\""), &["line 3", "branch", "plus"]),
+        (BASE.replace("[[leg]]\nkind = \"lower\"\n\n", ""), &["leg 1", "pick", "above pad"]),
+    ];
+    for (text, want) in &cases {
+        let e = refused(text);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        for w in *want {
+            assert!(e.contains(w), "{e:?} lacks {w:?}");
+        }
+    }
+    // A target out of reach is refused when the path is solved, naming its time and point.
+    let far = BASE.replace("by = 0.2", "by = 2.0");
+    let crane = Arc::new(CraneModel::builtin());
+    let e = plan_of(&far)
+        .unwrap()
+        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("K's path") && e.contains("K at ("), "{e}");
+}
