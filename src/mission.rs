@@ -154,7 +154,7 @@ fn print_report(r: &MissionReport) {
         r.wall_s
     );
     out!(
-        "{:>3} {:<6} {:>5} {:>8} {:>8} {:>10} {:>11} {:>10} {:>10}",
+        "{:>3} {:<6} {:>5} {:>8} {:>8} {:>10} {:>11} {:>10} {:>10} {:>8} {:>10}",
         "leg",
         "kind",
         "line",
@@ -163,11 +163,13 @@ fn print_report(r: &MissionReport) {
         "K max mm",
         "K mean mm",
         "T min N",
-        "Ω_s min °"
+        "Ω_s min °",
+        "hook N",
+        "base N m"
     );
     for (i, l) in r.legs.iter().enumerate() {
         out!(
-            "{:>3} {:<6} {:>5} {:>8.2} {:>8.2} {:>10.3} {:>11.3} {:>10.2} {:>10.3}",
+            "{:>3} {:<6} {:>5} {:>8.2} {:>8.2} {:>10.3} {:>11.3} {:>10.2} {:>10.3} {:>8.2} {:>10.2}",
             i + 1,
             l.kind,
             l.line,
@@ -176,9 +178,16 @@ fn print_report(r: &MissionReport) {
             l.k_error_max_mm,
             l.k_error_mean_mm,
             l.tension_min_n,
-            l.omega_s_margin_min_deg
+            l.omega_s_margin_min_deg,
+            l.hook_load_max_n,
+            l.base_moment_max_n_m
         );
     }
+    out!(
+        "largest K error {:.3} mm; largest moment at the kingpost's base {:.2} N m",
+        r.k_error_max_mm,
+        r.base_moment_max_n_m
+    );
     if !r.places.is_empty() {
         out!("\nplaces:");
         for p in &r.places {

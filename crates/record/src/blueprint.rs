@@ -1,8 +1,8 @@
 //! The layout a recording opens with.
 
 use crate::paths::{
-    BARS, EVENTS, MODEL, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_MOTORS,
-    PLOT_TENSIONS, WORLD,
+    BARS, EVENTS, MODEL, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_LOADS,
+    PLOT_MOTORS, PLOT_TENSIONS, WORLD,
 };
 use crate::SIM_TIME;
 use rerun::blueprint::components::{PanelState, PlayState};
@@ -61,6 +61,9 @@ fn right() -> Vertical {
                 .into(),
             TimeSeriesView::new("estimate: θ̂ − θ, θ_sensed − θ, ±2σ [deg]")
                 .with_origin(PLOT_ESTIMATE)
+                .into(),
+            TimeSeriesView::new("loads on the structure [N, N m]")
+                .with_origin(PLOT_LOADS)
                 .into(),
         ])
         .into(),

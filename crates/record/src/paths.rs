@@ -37,6 +37,11 @@ pub(crate) const SLING: &str = "world/sling";
 pub(crate) const PLACED: &str = "world/placed";
 /// The pads payloads rest on (a mission's terrain).
 pub(crate) const PADS: &str = "world/pads";
+/// The force and moment at the kingpost's base, as arrows from the waist's origin.
+pub(crate) const LOADS: &str = "world/loads";
+/// The loads on the structure: the base's force and moment, the shoulder's and elbow's bending
+/// moments, the hook load (N, N m).
+pub(crate) const PLOT_LOADS: &str = "plots/loads";
 /// Joint angles θ and θ_d (deg).
 pub(crate) const PLOT_ANGLES: &str = "plots/angles";
 /// Joint errors e (deg).
@@ -78,7 +83,7 @@ pub(crate) const VISUAL_SPHERES: &str = "visual/spheres";
 
 /// The entity paths a [`Recorder`](crate::Recorder) logs, besides the URDF's visuals under
 /// `world/<link>/visual/…`.
-pub const ENTITY_PATHS: [&str; 26] = [
+pub const ENTITY_PATHS: [&str; 28] = [
     MODEL,
     WORLD,
     KINGPOST,
@@ -94,12 +99,14 @@ pub const ENTITY_PATHS: [&str; 26] = [
     SLING,
     PLACED,
     PADS,
+    LOADS,
     PLOT_ANGLES,
     PLOT_ERRORS,
     PLOT_MOTORS,
     PLOT_TENSIONS,
     PLOT_CONFIGS,
     PLOT_ESTIMATE,
+    PLOT_LOADS,
     BAR_BELIEVED_A,
     BAR_BELIEVED_B,
     BAR_PLANT_A,

@@ -14,7 +14,7 @@
 use crate::faults::{Fault, ScheduledFault};
 use crate::profile::ProfileKind;
 use crate::runner::{max_duration, Observer, Plant, Tick};
-use crate::spec::{Flight, ReferenceSpec, RunSpec, Scenario, SpecError};
+use crate::spec::{Flight, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::ik::Branch;
 use lsms_control::payload::PayloadEstimator;
@@ -676,6 +676,10 @@ impl Plan {
         .profile(profile)
         .scenario(scenario)
         .faults(self.faults.clone())
+        .overrides(PlantOverrides {
+            structure_loads: true,
+            ..PlantOverrides::default()
+        })
         .seed(seed)
         .supervise(supervise)
         .build()?;
@@ -704,6 +708,10 @@ pub struct LegReport {
     pub omega_s_margin_min_deg: f64,
     /// The largest sling tension (N): the hook load; 0 with the hook empty.
     pub hook_load_max_n: f64,
+    /// The largest force at the kingpost's base (N), [`lsms_twin::twin::loads`].
+    pub base_force_max_n: f64,
+    /// The largest moment at the kingpost's base (N m): what the base must carry.
+    pub base_moment_max_n_m: f64,
 }
 
 /// Per place, as flown.
@@ -751,6 +759,8 @@ pub struct MissionReport {
     pub places: Vec<PlaceReport>,
     /// K's largest error over the mission (mm).
     pub k_error_max_mm: f64,
+    /// The largest moment at the kingpost's base over the mission (N m).
+    pub base_moment_max_n_m: f64,
     /// Wall time of the flight (s).
     pub wall_s: f64,
 }
@@ -779,6 +789,8 @@ struct LegStats {
     tension_min: f64,
     margin_min: f64,
     hook_max: f64,
+    base_force_max: f64,
+    base_moment_max: f64,
 }
 
 impl Default for LegStats {
@@ -790,6 +802,8 @@ impl Default for LegStats {
             tension_min: f64::INFINITY,
             margin_min: f64::INFINITY,
             hook_max: 0.0,
+            base_force_max: 0.0,
+            base_moment_max: 0.0,
         }
     }
 }
@@ -812,6 +826,10 @@ impl Observer for Watch<'_> {
         s.margin_min = s.margin_min.min(self.crane.envelope.margin(&tick.theta));
         let hooked = plant.hooked();
         s.hook_max = s.hook_max.max(hooked.map_or(0.0, |h| h.sling_tension));
+        if let Some(l) = plant.structure_loads() {
+            s.base_force_max = s.base_force_max.max(l.joint[0].force.norm());
+            s.base_moment_max = s.base_moment_max.max(l.joint[0].moment.norm());
+        }
         // A place's release is at the first tick at or after its leg's end: the payload as seen
         // at the tick before.
         let now = hooked.map(|h| [h.position.x, h.position.y, h.position.z]);
@@ -883,6 +901,8 @@ pub fn fly(
             tension_min_n: s.tension_min,
             omega_s_margin_min_deg: s.margin_min.to_degrees(),
             hook_load_max_n: s.hook_max,
+            base_force_max_n: s.base_force_max,
+            base_moment_max_n_m: s.base_moment_max,
         })
         .collect();
     let places = plan
@@ -908,6 +928,10 @@ pub fn fly(
         })
         .collect();
     let k_error_max_mm = legs.iter().map(|l| l.k_error_max_mm).fold(0.0, f64::max);
+    let base_moment_max_n_m = legs
+        .iter()
+        .map(|l| l.base_moment_max_n_m)
+        .fold(0.0, f64::max);
     let run = &flight.run;
     let report = MissionReport {
         schema: MISSION_SCHEMA.into(),
@@ -928,6 +952,7 @@ pub fn fly(
         legs,
         places,
         k_error_max_mm,
+        base_moment_max_n_m,
         wall_s,
     };
     Ok((report, flight))

@@ -181,6 +181,11 @@ pub trait Plant {
     fn hooked(&self) -> Option<lsms_twin::twin::hook::HookedPayload> {
         None
     }
+    /// The loads on the structure over the last step, if the plant computes them
+    /// ([`lsms_twin::twin::loads`]).
+    fn structure_loads(&self) -> Option<lsms_twin::twin::loads::StructureLoads> {
+        None
+    }
     /// The speeds (rad/s) at which the plant's motors saturate, if they do.
     fn motor_speed_limits(&self) -> Option<[f64; 3]> {
         None
@@ -1121,6 +1126,9 @@ impl Plant for TwinPlant {
     }
     fn hooked(&self) -> Option<lsms_twin::twin::hook::HookedPayload> {
         self.twin.hooked()
+    }
+    fn structure_loads(&self) -> Option<lsms_twin::twin::loads::StructureLoads> {
+        self.twin.structure_loads()
     }
     fn tension(&self) -> [f64; 2] {
         self.twin.state().tension

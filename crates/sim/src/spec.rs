@@ -466,6 +466,8 @@ pub struct PlantOverrides {
     pub ea_scale: Option<f64>,
     /// The multiplier of the URDF's cable damping instead of the profile's.
     pub damping_scale: Option<f64>,
+    /// Compute the loads on the structure at every step (`lsms_twin::twin::loads`).
+    pub structure_loads: bool,
 }
 
 /// Everything about one run, checked when built ([`RunSpecBuilder::build`]): the plant's crane, the
@@ -892,6 +894,7 @@ impl RunSpec {
         if let Some(x) = o.damping_scale {
             opts.damping_scale = x;
         }
+        opts.structure_loads = o.structure_loads;
         opts
     }
 

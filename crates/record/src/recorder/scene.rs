@@ -2,8 +2,8 @@
 //! visuals per link, and the styles of the 3D entities that [`tick`](super::tick) fills.
 
 use crate::paths::{
-    self, CABLES, HOOKED, LINKS, MODEL, PADS, PAYLOAD, PLACED, PULLEYS, SLING, TARGET, TRAIL,
-    VISUAL_BOXES, VISUAL_CYLINDERS, VISUAL_SPHERES, WORLD,
+    self, CABLES, HOOKED, LINKS, LOADS, MODEL, PADS, PAYLOAD, PLACED, PULLEYS, SLING, TARGET,
+    TRAIL, VISUAL_BOXES, VISUAL_CYLINDERS, VISUAL_SPHERES, WORLD,
 };
 use crate::visuals::{f3, q4, shapes, Shape, ShapeKind};
 use crate::RecordError;
@@ -11,8 +11,8 @@ use lsms_control::trajectory::JOINT_NAMES;
 use lsms_control::Point;
 use lsms_model::CraneModel;
 use rerun::{
-    Boxes3D, Color, Cylinders3D, Ellipsoids3D, FillMode, LineStrips3D, Points3D, Quaternion,
-    RecordingStream, TextDocument, TransformAxes3D, ViewCoordinates,
+    Arrows3D, Boxes3D, Color, Cylinders3D, Ellipsoids3D, FillMode, LineStrips3D, Points3D,
+    Quaternion, RecordingStream, TextDocument, TransformAxes3D, ViewCoordinates,
 };
 
 /// The model's description as markdown: source, frames, joints, points, cables.
@@ -228,6 +228,13 @@ pub(super) fn log_scene_styles(rec: &RecordingStream) -> Result<(), RecordError>
         &LineStrips3D::update_fields()
             .with_colors([Color::from_rgb(90, 90, 90)])
             .with_radii([0.003f32]),
+    )?;
+    rec.log_static(
+        LOADS,
+        &Arrows3D::update_fields()
+            .with_colors([Color::from_rgb(240, 60, 60), Color::from_rgb(60, 120, 240)])
+            .with_labels(["force at the base", "moment at the base"])
+            .with_radii([0.01f32]),
     )?;
     rec.log_static(
         PADS,

@@ -4,8 +4,8 @@
 use super::{Recorder, FLUSH_WALL, SCALAR_BATCH};
 use crate::paths::{
     BARS_BELIEVED, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_PLANT_A, BAR_PLANT_B, CABLES,
-    HOOKED, LINKS, PAYLOAD, PLACED, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE,
-    PLOT_MOTORS, PLOT_TENSIONS, PULLEYS, SLING, TARGET, TRAIL,
+    HOOKED, LINKS, LOADS, PAYLOAD, PLACED, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE,
+    PLOT_LOADS, PLOT_MOTORS, PLOT_TENSIONS, PULLEYS, SLING, TARGET, TRAIL,
 };
 use crate::visuals::{f3, q4};
 use crate::{paths, RecordError, SIM_TIME};
@@ -15,8 +15,8 @@ use lsms_control::{CableBConfig, CranePoints, Vec3};
 use lsms_control::{Point, Pulley};
 use lsms_sim::runner::{Plant, Scene, Tick};
 use rerun::{
-    Color, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, Scalars, SeriesLines,
-    StateChange, StateConfiguration, TimeColumn, Transform3D,
+    Arrows3D, Color, Ellipsoids3D, LineStrips3D, Points3D, Quaternion, RecordingStream, Scalars,
+    SeriesLines, StateChange, StateConfiguration, TimeColumn, Transform3D,
 };
 use std::time::Instant;
 
@@ -47,7 +47,16 @@ pub(super) struct Buffers {
     tensions: Vec<f64>,
     config_t: Vec<f64>,
     configs: Vec<f64>,
+    loads_t: Vec<f64>,
+    loads: Vec<f64>,
 }
+
+/// Series per tick of the loads plot: base force, base moment, shoulder and elbow bending
+/// moments, hook load.
+const LOADS_WIDTH: usize = 5;
+
+/// Length (m) of the arrows of the base's force per newton and of its moment per newton metre.
+const LOAD_ARROW_M_PER_N: f32 = 0.01;
 
 impl Buffers {
     /// Buffers with room for `n` ticks of the every-tick series.
@@ -62,6 +71,8 @@ impl Buffers {
             tensions: Vec::with_capacity(2 * n),
             config_t: Vec::new(),
             configs: Vec::new(),
+            loads_t: Vec::new(),
+            loads: Vec::new(),
         }
     }
 }
@@ -85,6 +96,10 @@ pub(super) struct Frames {
     hooked: Vec<[f32; 3]>,
     sling: Vec<Vec<[f32; 3]>>,
     hooked_counts: Vec<usize>,
+    /// The base's force and moment arrows per frame (0 or 2).
+    arrows: Vec<[f32; 3]>,
+    arrow_origins: Vec<[f32; 3]>,
+    arrow_counts: Vec<usize>,
 }
 
 /// Radians to degrees.
@@ -194,6 +209,24 @@ pub(super) fn log_plot_styles(rec: &RecordingStream) -> Result<(), RecordError> 
             .with_colors([0xd62728ffu32, 0x2ca02cff]),
     )?;
     rec.log_static(
+        PLOT_LOADS,
+        &SeriesLines::new()
+            .with_names([
+                "base |F| N",
+                "base |M| N m",
+                "shoulder bending N m",
+                "elbow bending N m",
+                "hook load N",
+            ])
+            .with_colors([
+                0xf03c3cffu32,
+                0x3c78f0ff,
+                0x9467bdff,
+                0x8c564bff,
+                0xe6a028ff,
+            ]),
+    )?;
+    rec.log_static(
         PLOT_CONFIGS,
         &SeriesLines::new()
             .with_names(["cable A", "cable B"])
@@ -242,6 +275,18 @@ impl Recorder {
         self.log_bars(tick)?;
         self.log_events(tick)?;
         self.push(tick);
+        let loads = plant.structure_loads();
+        if let Some(l) = &loads {
+            let b = &mut self.buf;
+            b.loads_t.push(tick.t);
+            b.loads.extend([
+                l.joint[0].force.norm(),
+                l.joint[0].moment.norm(),
+                l.bending_moment(1),
+                l.bending_moment(2),
+                plant.hooked().map_or(0.0, |h| h.sling_tension),
+            ]);
+        }
         if tick.t >= self.next_scene {
             self.next_scene = if self.next_scene.is_finite() {
                 (self.next_scene + self.scene_period).max(tick.t)
@@ -250,6 +295,18 @@ impl Recorder {
             };
             let sc = plant.scene();
             self.push_scene(tick, &sc)?;
+            let f = &mut self.frames;
+            if let Some(l) = &loads {
+                let o = f3(&l.origin[0]);
+                f.arrow_origins.extend([o, o]);
+                f.arrows.extend([
+                    f3(&(l.joint[0].force * LOAD_ARROW_M_PER_N as f64)),
+                    f3(&(l.joint[0].moment * LOAD_ARROW_M_PER_N as f64)),
+                ]);
+                f.arrow_counts.push(2);
+            } else {
+                f.arrow_counts.push(0);
+            }
         }
         self.prev = Some(*tick);
         let n = self.buf.t.len();
@@ -361,6 +418,7 @@ impl Recorder {
         send_series(rec, PLOT_MOTORS, &mut b.t, &mut b.motors, 6)?;
         send_series(rec, PLOT_TENSIONS, &mut b.tension_t, &mut b.tensions, 2)?;
         send_series(rec, PLOT_CONFIGS, &mut b.config_t, &mut b.configs, 2)?;
+        send_series(rec, PLOT_LOADS, &mut b.loads_t, &mut b.loads, LOADS_WIDTH)?;
         self.summary.ticks += n;
         Ok(())
     }
@@ -510,6 +568,14 @@ impl Recorder {
             LineStrips3D::update_fields()
                 .with_strips(f.sling)
                 .columns(f.hooked_counts.iter().copied())?,
+        )?;
+        rec.send_columns(
+            LOADS,
+            [time.clone()],
+            Arrows3D::update_fields()
+                .with_vectors(f.arrows)
+                .with_origins(f.arrow_origins)
+                .columns(f.arrow_counts.iter().copied())?,
         )?;
         rec.send_columns(
             TARGET,

@@ -86,6 +86,8 @@ impl TwinModel {
             encoder_stuck: [None; 3],
             hook: None,
             hook_load: Default::default(),
+            step_start: None,
+            loads: None,
         };
         let mut model = TwinModel {
             opts,

@@ -4,6 +4,7 @@ use super::dynamics::{JointSpace, LinkMasses};
 use super::events::{EventBuffer, TwinEvent};
 use super::hook::{HookLoad, HookedPayload};
 use super::kinematics::LinkFrames;
+use super::loads::{StepStart, StructureLoads};
 use super::{CableSummary, TwinState};
 use crate::cable::CableRoute;
 use crate::motor::Motors;
@@ -101,6 +102,10 @@ pub struct TwinData {
     pub(crate) hook: Option<HookedPayload>,
     /// The sling's pull on K at the current step's start ([`super::hook::hook`]).
     pub(crate) hook_load: HookLoad,
+    /// The current step's start, kept for its loads ([`super::loads`]), when they are asked for.
+    pub(crate) step_start: Option<StepStart>,
+    /// The loads on the structure over the last step, when they are asked for.
+    pub(crate) loads: Option<StructureLoads>,
 }
 
 impl TwinData {
@@ -142,6 +147,12 @@ impl TwinData {
     /// The payload hanging at K now (kg): the model's, until a fault drops it.
     pub fn payload_kg(&self) -> f64 {
         self.payload_kg
+    }
+
+    /// The loads on the structure over the last step ([`super::loads`]), if the options ask for
+    /// them.
+    pub fn structure_loads(&self) -> Option<StructureLoads> {
+        self.loads
     }
 
     /// The payload on the hook and the forces on it in the last step, if one is ([`super::hook`]).

@@ -36,17 +36,31 @@ pub struct JointSpace {
     pub mass_inverse: Option<Matrix3<f64>>,
 }
 
-/// M(θ), Q_g and h(θ, θ̇) in one pass over kingpost, arm and forearm of mass properties `links`,
-/// at the pose of `frames` and the rates θ̇ = `theta_dot`, gravity `gravity` (m/s²) along +z of
-/// {G}: joint axes a_j and origins o_j, centres of mass c_b and world inertias I_b shared by the three.
-pub(crate) fn joint_space(
-    gravity: f64,
+/// The bodies' motion at a pose and rates θ̇ with θ̈ = 0: their angular velocities, the bias parts
+/// of their angular and centre-of-mass accelerations (what θ̇ alone gives), the joint axes' rates,
+/// and the centres of mass in {G}. Shared by [`joint_space`] and the structure loads
+/// ([`super::loads`]), which add the θ̈ terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BodyMotion {
+    /// ω_b = Σ_{j≤b} a_j θ̇_j (rad/s).
+    pub omega: [Vector3<f64>; 3],
+    /// ȧ_j = ω_{j−1} × a_j (1/s).
+    pub axis_rate: [Vector3<f64>; 3],
+    /// α_b at θ̈ = 0: Σ_{j≤b} ȧ_j θ̇_j (rad/s²).
+    pub alpha: [Vector3<f64>; 3],
+    /// a_c,b at θ̈ = 0 (m/s²).
+    pub com_acc: [Vector3<f64>; 3],
+    /// c_b in {G} (m).
+    pub coms: [Vector3<f64>; 3],
+}
+
+/// [`BodyMotion`] of the bodies `links` at the pose of `frames` and the rates θ̇ = `theta_dot`.
+pub(crate) fn body_motion(
     links: &LinkMasses,
     frames: &LinkFrames,
     theta_dot: &[f64; 3],
-) -> JointSpace {
+) -> BodyMotion {
     let v = *theta_dot;
-    let g = Vector3::new(0.0, 0.0, gravity);
     let axes = frames.axis;
     let origins = frames.origin;
     // Angular velocities ω_b = Σ_{j≤b} a_j θ̇_j, and the axes' rates ȧ_j = ω_{j−1} × a_j.
@@ -76,6 +90,44 @@ pub(crate) fn joint_space(
             origin_acc += angular.cross(&r) + omega[b].cross(&omega[b].cross(&r));
         }
     }
+    BodyMotion {
+        omega,
+        axis_rate,
+        alpha,
+        com_acc,
+        coms,
+    }
+}
+
+/// R I Rᵀ of body `b` of `links` at the pose of `frames`: its inertia about its centre of mass in
+/// {G}.
+pub(crate) fn body_world_inertia(
+    links: &LinkMasses,
+    frames: &LinkFrames,
+    b: usize,
+) -> Matrix3<f64> {
+    world_inertia(&frames.rot[b], &links.inertia_local[b])
+}
+
+/// M(θ), Q_g and h(θ, θ̇) in one pass over kingpost, arm and forearm of mass properties `links`,
+/// at the pose of `frames` and the rates θ̇ = `theta_dot`, gravity `gravity` (m/s²) along +z of
+/// {G}: joint axes a_j and origins o_j, centres of mass c_b and world inertias I_b shared by the three.
+pub(crate) fn joint_space(
+    gravity: f64,
+    links: &LinkMasses,
+    frames: &LinkFrames,
+    theta_dot: &[f64; 3],
+) -> JointSpace {
+    let g = Vector3::new(0.0, 0.0, gravity);
+    let axes = frames.axis;
+    let origins = frames.origin;
+    let BodyMotion {
+        omega,
+        alpha,
+        com_acc,
+        coms,
+        ..
+    } = body_motion(links, frames, theta_dot);
     let mut js = JointSpace {
         mass: Matrix3::zeros(),
         gravity: Vector3::zeros(),

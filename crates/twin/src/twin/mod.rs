@@ -63,6 +63,7 @@ pub mod forces;
 pub mod hook;
 pub mod inject;
 mod kinematics;
+pub mod loads;
 mod model;
 pub mod stages;
 
@@ -144,6 +145,8 @@ pub struct TwinOptions {
     pub stepper: Stepper,
     /// The pads a hooked payload rests on ([`hook`]); none by default.
     pub terrain: hook::Terrain,
+    /// Compute the loads on the structure at every step ([`loads`]); off by default.
+    pub structure_loads: bool,
 }
 
 impl Default for TwinOptions {
@@ -162,6 +165,7 @@ impl Default for TwinOptions {
             seed: 0,
             stepper: Stepper::Direct,
             terrain: hook::Terrain::default(),
+            structure_loads: false,
         }
     }
 }
@@ -420,6 +424,17 @@ impl Twin {
     /// The payload on the hook, if one is.
     pub fn hooked(&self) -> Option<hook::HookedPayload> {
         self.data.hooked()
+    }
+
+    /// The loads on the structure over the last step, if the options ask for them ([`loads`]).
+    pub fn structure_loads(&self) -> Option<loads::StructureLoads> {
+        self.data.structure_loads()
+    }
+
+    /// The loads on the structure at the current state with joint accelerations `theta_ddot`
+    /// (rad/s²) and the cables at their current tensions, [`loads::loads_at`].
+    pub fn loads_at(&self, theta_ddot: &[f64; 3]) -> loads::StructureLoads {
+        loads::loads_at(&self.model, &self.data, theta_ddot)
     }
 
     /// Put the twin at rest at θ at static tension, [`stages::set_pose`].

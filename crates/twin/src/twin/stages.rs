@@ -6,7 +6,7 @@ use super::events::TwinEvent;
 use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions};
 use super::kinematics::{link_frames, LinkFrames};
 use super::model::{TwinModel, WAIST_SERVO_GAIN};
-use super::{direct, hook, inject, Stepper, TwinError};
+use super::{direct, hook, inject, loads, Stepper, TwinError};
 use crate::cable::MAX_PULLEYS;
 use crate::convert::{from_rapier_pose, to_rapier_vec};
 use crate::motor::MotorStep;
@@ -39,10 +39,23 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
     d.path = choose_step_path(m, d);
     hook::hook(m, d);
     cable_forces(m, d, &speeds);
+    if m.opts.structure_loads {
+        d.step_start = Some(loads::step_start(m, d));
+    }
     multibody(m, d, &speeds.mean);
     spools(m, d, &speeds);
     cable_paths(m, d, true)?;
+    structure_loads(m, d);
     sensors(m, d, true)
+}
+
+/// Stage 6b: the loads on the structure over the step just taken ([`loads`]): the external forces
+/// kept at its start, θ̈ = (θ̇⁺ − θ̇)/dt. Nothing unless the options ask for them.
+pub fn structure_loads(m: &TwinModel, d: &mut TwinData) {
+    if let Some(s) = d.step_start.take() {
+        let dd: [f64; 3] = std::array::from_fn(|j| (d.state.theta_dot[j] - s.theta_dot[j]) / m.dt);
+        d.loads = Some(loads::reactions(&s, &dd, d.state.t));
+    }
 }
 
 /// Stage 1: the motors' speeds over this step from the commands ω_c ([`crate::motor`]). The waist
