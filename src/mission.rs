@@ -123,7 +123,7 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
             return Err(fail(session, runtime(e)));
         }
     }
-    if let Some(e) = &report.error {
+    if let Some(e) = report.error.as_ref().or(report.held.as_ref()) {
         let f = Failure::runtime(format!("{}: {e}", a.file.display()));
         return Err(fail(session, f));
     }

@@ -63,6 +63,8 @@ pub enum Fault {
     Pick {
         /// The payload's mass (kg).
         kg: f64,
+        /// The mass it loses in the air (kg/s; 0 for a rigid payload).
+        spill_kg_s: f64,
     },
     /// A mission's place: the hook opens (`lsms_twin::twin::hook::release`).
     Release,
@@ -76,7 +78,10 @@ impl fmt::Display for Fault {
             Fault::EncoderStuck(j) => write!(f, "encoder-stuck:{}", j.name()),
             Fault::EncoderSpike(j) => write!(f, "encoder-spike:{}", j.name()),
             Fault::PayloadDrop => f.write_str("payload-drop"),
-            Fault::Pick { kg } => write!(f, "pick:{kg}kg"),
+            Fault::Pick { kg, spill_kg_s } if *spill_kg_s > 0.0 => {
+                write!(f, "pick:{kg}kg spilling {spill_kg_s}kg/s")
+            }
+            Fault::Pick { kg, .. } => write!(f, "pick:{kg}kg"),
             Fault::Release => f.write_str("release"),
         }
     }

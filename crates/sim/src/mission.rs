@@ -13,6 +13,7 @@
 
 use crate::faults::{Fault, ScheduledFault};
 use crate::profile::ProfileKind;
+use crate::report::EventSummary;
 use crate::runner::{max_duration, Observer, Plant, Tick};
 use crate::spec::{Flight, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_control::geometry::forward_kinematics;
@@ -85,13 +86,27 @@ struct PadFile {
 #[derive(Deserialize, Clone, Copy)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 enum LegFile {
-    Move { to: [f64; 3] },
-    Lower { to: Option<[f64; 3]> },
-    Pick { kg: f64 },
-    Lift { by: f64 },
-    Carry { to: [f64; 3] },
+    Move {
+        to: [f64; 3],
+    },
+    Lower {
+        to: Option<[f64; 3]>,
+    },
+    Pick {
+        kg: f64,
+        actual_kg: Option<f64>,
+        spill_kg_s: Option<f64>,
+    },
+    Lift {
+        by: f64,
+    },
+    Carry {
+        to: [f64; 3],
+    },
     Place {},
-    Dwell { s: f64 },
+    Dwell {
+        s: f64,
+    },
 }
 
 impl LegFile {
@@ -118,8 +133,8 @@ pub enum Leg {
     /// lifting point of a payload resting there with the hook empty, to [`SET_DOWN_DEPTH_M`] below
     /// the touch with a payload on the hook.
     Lower(Option<Vec3>),
-    /// Close the hook on a payload of this mass (kg) resting on the pad below K.
-    Pick(f64),
+    /// Close the hook on a payload resting on the pad below K.
+    Pick(PickSpec),
     /// Lift K straight up by this much (m).
     Lift(f64),
     /// Move K, with the payload on the hook, in a straight line to a point (m, in {G}).
@@ -143,6 +158,20 @@ impl Leg {
             Leg::Dwell(_) => "dwell",
         }
     }
+}
+
+/// What a pick takes: the mass the mission declares (checked against the rated load), the mass
+/// the payload really has (an unstructured payload, e.g. a scoop of regolith, can weigh more than
+/// declared: the supervisor's overload guard catches it from the crane's own estimate), and the
+/// rate at which it spills in the air.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PickSpec {
+    /// Declared mass (kg).
+    pub kg: f64,
+    /// True mass (kg); the declared one unless the mission says otherwise (`actual_kg`).
+    pub actual_kg: f64,
+    /// Mass lost in the air (kg/s; `spill_kg_s`, 0 by default).
+    pub spill_kg_s: f64,
 }
 
 /// A named pad of a mission.
@@ -348,7 +377,27 @@ impl Mission {
                         .transpose()
                         .map_err(as_leg)?,
                 ),
-                LegFile::Pick { kg } => Leg::Pick(positive(n, "kg", kg, "kg").map_err(as_leg)?),
+                LegFile::Pick {
+                    kg,
+                    actual_kg,
+                    spill_kg_s,
+                } => {
+                    let kg = positive(n, "kg", kg, "kg").map_err(as_leg)?;
+                    let actual_kg = match actual_kg {
+                        Some(a) => positive(n, "actual_kg", a, "kg").map_err(as_leg)?,
+                        None => kg,
+                    };
+                    let spill_kg_s = match spill_kg_s {
+                        Some(r) if r == 0.0 => 0.0,
+                        Some(r) => positive(n, "spill_kg_s", r, "kg/s").map_err(as_leg)?,
+                        None => 0.0,
+                    };
+                    Leg::Pick(PickSpec {
+                        kg,
+                        actual_kg,
+                        spill_kg_s,
+                    })
+                }
                 LegFile::Lift { by } => Leg::Lift(positive(n, "by", by, "m").map_err(as_leg)?),
                 LegFile::Carry { to } => Leg::Carry(finite3(n, "to", to).map_err(as_leg)?),
                 LegFile::Place {} => Leg::Place,
@@ -471,7 +520,8 @@ impl Mission {
                 }
                 Leg::Lift(by) => target = p - Vec3::new(0.0, 0.0, by),
                 Leg::Dwell(s) => hold = s,
-                Leg::Pick(kg) => {
+                Leg::Pick(pick) => {
+                    let kg = pick.kg;
                     if let Some(held) = hook {
                         return Err(refuse(format!(
                             "the hook already holds {held} kg (place it first)"
@@ -504,7 +554,10 @@ impl Mission {
                         )));
                     }
                     faults.push(ScheduledFault {
-                        fault: Fault::Pick { kg },
+                        fault: Fault::Pick {
+                            kg: pick.actual_kg,
+                            spill_kg_s: pick.spill_kg_s,
+                        },
                         t,
                     });
                     hook = Some(kg);
@@ -682,6 +735,7 @@ impl Plan {
         })
         .seed(seed)
         .supervise(supervise)
+        .overload_guard(supervise)
         .build()?;
         Ok((spec, branch))
     }
@@ -708,6 +762,12 @@ pub struct LegReport {
     pub omega_s_margin_min_deg: f64,
     /// The largest sling tension (N): the hook load; 0 with the hook empty.
     pub hook_load_max_n: f64,
+    /// The true mass on the hook at the leg's end (kg), if any.
+    pub payload_kg: Option<f64>,
+    /// The crane's estimate of the payload at the leg's end (kg): from the tension readings and
+    /// encoders only ([`lsms_control::payload`]); exact at rest, with the links' accelerations in
+    /// it in motion.
+    pub payload_estimate_kg: Option<f64>,
     /// The largest force at the kingpost's base (N), [`lsms_twin::twin::loads`].
     pub base_force_max_n: f64,
     /// The largest moment at the kingpost's base (N m): what the base must carry.
@@ -728,8 +788,10 @@ pub struct PlaceReport {
     pub released_at_m: Option<[f64; 3]>,
     /// Horizontal distance of the payload from the target at the release (mm).
     pub placement_error_mm: Option<f64>,
-    /// The payload's true mass (kg).
+    /// The payload's true mass (kg) when it was set down (less than picked if it spilled).
     pub payload_kg: f64,
+    /// The mass the mission declared at its pick (kg).
+    pub declared_kg: f64,
     /// The crane's estimate of it (kg) from its tension readings and encoders
     /// ([`lsms_control::payload`]) at the end of the leg before the place's lowering (the carry's
     /// end, at rest); `None` without a reading.
@@ -753,6 +815,10 @@ pub struct MissionReport {
     pub completed: bool,
     /// Why it stopped early, if it did.
     pub error: Option<String>,
+    /// Why the supervisor held the crane, if it did (the mission then stops where it was held).
+    pub held: Option<String>,
+    /// The picks, releases and the supervisor's detections, in time order.
+    pub events: Vec<EventSummary>,
     /// Per leg.
     pub legs: Vec<LegReport>,
     /// Per place.
@@ -775,10 +841,12 @@ struct Watch<'a> {
     /// The estimate at the end of each leg.
     estimate_at_end: Vec<Option<f64>>,
     /// The last hooked payload seen, per place (its position just before the release).
-    released: Vec<Option<[f64; 3]>>,
+    released: Vec<Option<([f64; 3], f64)>>,
     /// The place whose release comes next.
     next_place: usize,
-    last_hooked: Option<[f64; 3]>,
+    last_hooked: Option<([f64; 3], f64)>,
+    /// The true mass on the hook at the end of each leg.
+    mass_at_end: Vec<Option<f64>>,
 }
 
 #[derive(Clone, Copy)]
@@ -813,6 +881,7 @@ impl Observer for Watch<'_> {
         let legs = &self.plan.legs;
         while self.leg + 1 < legs.len() && tick.t >= legs[self.leg].t1 {
             self.estimate_at_end[self.leg] = self.estimator.as_ref().and_then(|e| e.estimate());
+            self.mass_at_end[self.leg] = self.last_hooked.map(|(_, kg)| kg);
             self.leg += 1;
         }
         let pts = &self.crane.geometry.points;
@@ -832,7 +901,7 @@ impl Observer for Watch<'_> {
         }
         // A place's release is at the first tick at or after its leg's end: the payload as seen
         // at the tick before.
-        let now = hooked.map(|h| [h.position.x, h.position.y, h.position.z]);
+        let now = hooked.map(|h| ([h.position.x, h.position.y, h.position.z], h.kg));
         if let (None, Some(at)) = (now, self.last_hooked) {
             if let Some(slot) = self.released.get_mut(self.next_place) {
                 *slot = Some(at);
@@ -868,6 +937,7 @@ pub fn fly(
         leg: 0,
         stats: vec![LegStats::default(); plan.legs.len()],
         estimate_at_end: vec![None; plan.legs.len()],
+        mass_at_end: vec![None; plan.legs.len()],
         released: vec![None; plan.places.len()],
         next_place: 0,
         last_hooked: None,
@@ -883,11 +953,16 @@ pub fn fly(
         }
     };
     let wall_s = wall.elapsed().as_secs_f64();
+    // The last leg ends with the run.
+    let last = watch.leg;
+    watch.estimate_at_end[last] = watch.estimator.as_ref().and_then(|e| e.estimate());
+    watch.mass_at_end[last] = watch.last_hooked.map(|(_, kg)| kg);
     let legs: Vec<LegReport> = plan
         .legs
         .iter()
         .zip(&watch.stats)
-        .map(|(l, s)| LegReport {
+        .enumerate()
+        .map(|(k, (l, s))| LegReport {
             kind: l.leg.kind().into(),
             line: l.line,
             t0_s: l.t0,
@@ -901,6 +976,8 @@ pub fn fly(
             tension_min_n: s.tension_min,
             omega_s_margin_min_deg: s.margin_min.to_degrees(),
             hook_load_max_n: s.hook_max,
+            payload_kg: watch.mass_at_end[k],
+            payload_estimate_kg: watch.mass_at_end[k].and(watch.estimate_at_end[k]),
             base_force_max_n: s.base_force_max,
             base_moment_max_n_m: s.base_moment_max,
         })
@@ -919,10 +996,11 @@ pub fn fly(
                 leg: p.leg + 1,
                 pad: p.pad.clone(),
                 target_m: p.target,
-                released_at_m: *at,
+                released_at_m: at.map(|(p, _)| p),
                 placement_error_mm: at
-                    .map(|a| 1e3 * (a[0] - p.target[0]).hypot(a[1] - p.target[1])),
-                payload_kg: p.kg,
+                    .map(|(a, _)| 1e3 * (a[0] - p.target[0]).hypot(a[1] - p.target[1])),
+                payload_kg: at.map_or(p.kg, |(_, kg)| kg),
+                declared_kg: p.kg,
                 payload_estimate_kg: before.and_then(|k| watch.estimate_at_end[k]),
             }
         })
@@ -933,6 +1011,16 @@ pub fn fly(
         .map(|l| l.base_moment_max_n_m)
         .fold(0.0, f64::max);
     let run = &flight.run;
+    let held = run
+        .events
+        .iter()
+        .rev()
+        .find_map(|e| match e {
+            crate::runner::LoopEvent::Detected { t, detection } => Some((*t, *detection)),
+            _ => None,
+        })
+        .filter(|(_, d)| !matches!(d, crate::supervisor::Detection::Resumed { .. }))
+        .map(|(t, d)| format!("t = {t:.3} s: {d}"));
     let report = MissionReport {
         schema: MISSION_SCHEMA.into(),
         mission: plan.name.clone(),
@@ -947,8 +1035,12 @@ pub fn fly(
         }
         .into(),
         duration_s: plan.legs.last().map_or(0.0, |l| l.t1),
-        completed: run.error.is_none(),
+        // A run the supervisor ended holding (an overload, a cut cable) did not complete its
+        // mission; one it recovered from (a slack cable taut again) did.
+        completed: run.error.is_none() && held.is_none(),
         error: run.error.as_ref().map(|e| e.to_string()),
+        held,
+        events: run.events.iter().map(EventSummary::from).collect(),
         legs,
         places,
         k_error_max_mm,

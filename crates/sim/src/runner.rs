@@ -504,7 +504,7 @@ impl std::fmt::Display for LoopEvent {
         match self {
             LoopEvent::FaultInjected {
                 t,
-                fault: Fault::Pick { kg },
+                fault: Fault::Pick { kg, .. },
             } => write!(f, "t = {t:.4} s: mission: the hook closes on {kg} kg"),
             LoopEvent::FaultInjected {
                 t,
@@ -732,6 +732,11 @@ pub(crate) fn fly_loop(
         if k % sub == 0 {
             tick_t = t0 + k as f64 * dt;
             while let Some(f) = faults.next_due(tick_t) {
+                // A mission's picks and releases wait on the crane: a held crane takes no more.
+                let mission = matches!(f.fault, Fault::Pick { .. } | Fault::Release);
+                if mission && supervisor.as_ref().is_some_and(|s| s.holding()) {
+                    continue;
+                }
                 if let Err(source) = plant.inject(&f.fault) {
                     return Run {
                         ticks,
@@ -1171,7 +1176,7 @@ impl Plant for TwinPlant {
             Fault::EncoderStuck(j) => self.twin.freeze_encoder(j),
             Fault::EncoderSpike(j) => self.twin.spike_encoder(j, ENCODER_SPIKE_DEG.to_radians()),
             Fault::PayloadDrop => self.twin.drop_payload(),
-            Fault::Pick { kg } => self.twin.pick(kg)?,
+            Fault::Pick { kg, spill_kg_s } => self.twin.pick(kg, spill_kg_s)?,
             Fault::Release => {
                 self.twin.release()?;
             }

@@ -483,6 +483,7 @@ pub struct RunSpec {
     reference: ReferenceSpec,
     path: Path,
     supervise: bool,
+    overload_guard: bool,
     faults: Vec<ScheduledFault>,
     seed: u64,
     control: LoopOptions,
@@ -503,6 +504,7 @@ pub struct RunSpecBuilder {
     plant: PlantKind,
     scenario: Scenario,
     supervise: bool,
+    overload_guard: bool,
     faults: Vec<ScheduledFault>,
     seed: u64,
     control: LoopOptions,
@@ -537,6 +539,12 @@ impl RunSpecBuilder {
     /// Whether the fault supervisor ([`crate::supervisor`]) watches above the law.
     pub fn supervise(mut self, on: bool) -> Self {
         self.supervise = on;
+        self
+    }
+    /// Whether the supervisor also guards the crane's rated load from its payload estimate
+    /// ([`Supervisor::with_overload_guard`]; a crane that declares none is not guarded).
+    pub fn overload_guard(mut self, on: bool) -> Self {
+        self.overload_guard = on;
         self
     }
     /// Faults injected into the twin, each at its time of the run.
@@ -672,6 +680,7 @@ impl RunSpecBuilder {
             reference: self.reference,
             path,
             supervise: self.supervise,
+            overload_guard: self.overload_guard,
             faults: self.faults,
             seed: self.seed,
             control: self.control,
@@ -722,6 +731,7 @@ impl RunSpec {
             plant: PlantKind::Twin(CableKind::Wrap),
             scenario: Scenario::default(),
             supervise: false,
+            overload_guard: false,
             faults: Vec::new(),
             seed: 0,
             control: LoopOptions::default(),
@@ -923,12 +933,27 @@ impl RunSpec {
             &self.estimation.timing,
             control_hz,
         );
-        let supervisor = self.supervise.then(|| {
+        let mut supervisor = self.supervise.then(|| {
             Supervisor::new(SupervisorConfig {
                 encoder_period_s: timing.encoder_hz.map_or(0.0, |hz| 1.0 / hz),
                 ..SupervisorConfig::for_profile(&self.crane, *law_model, self.profile, control_hz)
             })
         });
+        if let (true, Some(rated), Some(s)) = (
+            self.overload_guard,
+            self.crane.rated_load_kg,
+            supervisor.take(),
+        ) {
+            let est = self
+                .crane
+                .payload_estimator_for(
+                    self.scenario.gravity,
+                    crate::supervisor::OVERLOAD_TAU_S,
+                    opts.pulley_radius,
+                )
+                .map_err(|e| TwinError::Model(e.to_string()))?;
+            supervisor = Some(s.with_overload_guard(est, rated));
+        }
         let speed_error = match opts.motors {
             MotorModel::FirstOrder { speed_error, .. } => speed_error.bound,
             MotorModel::Ideal => [0.0; 3],

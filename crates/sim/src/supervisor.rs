@@ -41,7 +41,12 @@
 //!   The payload the static moment balance of [`lsms_control::statics`] reads from cable B's tension
 //!   is no detector: with point pulleys and the believed transitions it is off by half the payload at
 //!   some poses of Ω_s.)
-//! - **tracking lost**: a sensed joint error beyond [`TRACKING_LOST_DEG`].
+//! - **tracking lost**: a sensed joint error beyond [`TRACKING_LOST_DEG`];
+//! - **overload** (when given the crane's rated load, [`Supervisor::with_overload_guard`]): the
+//!   payload the crane estimates from its tension readings and encoders
+//!   ([`lsms_control::payload`]) above the rated load by more than [`OVERLOAD_MARGIN`] for
+//!   [`OVERLOAD_S`]: a lift of more than the crane may carry (an unstructured payload heavier than
+//!   declared); the crane is held with it.
 //!
 //! One tick's review does not allocate.
 
@@ -121,6 +126,14 @@ pub const RESUME_S: f64 = 0.2;
 pub const BLEND_MIN_S: f64 = 2.0;
 /// Most recoveries from lost tension in one run; after them a lost tension holds the crane.
 pub const MAX_RECOVERIES: u32 = 3;
+/// How far (fraction) the estimated payload may exceed the rated load before it is an overload:
+/// the estimate's error in the slow moves of a mission (0.3 % at rest, a few % at a lift-off's
+/// ring, which [`OVERLOAD_S`] rides out).
+pub const OVERLOAD_MARGIN: f64 = 0.1;
+/// How long (s) the estimate must stay over the rated load (plus [`OVERLOAD_MARGIN`]).
+pub const OVERLOAD_S: f64 = 0.5;
+/// Time constant (s) of the overload guard's payload estimate.
+pub const OVERLOAD_TAU_S: f64 = 0.5;
 
 /// What the supervisor knows of its motors: the velocity loops' lag and limits, and the speed error
 /// bound δ̄ of Assumption 5.
@@ -270,6 +283,13 @@ pub enum Detection {
         /// Its sensed error (deg).
         error_deg: f64,
     },
+    /// The estimated payload is over the rated load.
+    Overload {
+        /// The crane's estimate (kg).
+        estimate_kg: f64,
+        /// Its rated load (kg).
+        rated_kg: f64,
+    },
 }
 
 impl Detection {
@@ -284,6 +304,7 @@ impl Detection {
             Detection::PayloadLost { .. } => "payload-lost",
             Detection::Resumed { .. } => "resumed",
             Detection::TrackingLost { .. } => "tracking-lost",
+            Detection::Overload { .. } => "overload",
         }
     }
 }
@@ -352,6 +373,13 @@ impl fmt::Display for Detection {
             Detection::TrackingLost { joint, error_deg } => {
                 write!(f, "{} tracking lost: sensed error {error_deg:.2} deg", joint.name())
             }
+            Detection::Overload {
+                estimate_kg,
+                rated_kg,
+            } => write!(
+                f,
+                "overload: the crane estimates {estimate_kg:.2} kg on it, over its rated {rated_kg} kg"
+            ),
         }
     }
 }
@@ -455,6 +483,16 @@ pub struct Supervisor {
     slack_ticks: [u32; 2],
     /// The per-tick constants of the detectors, formed once from `cfg` and `h`.
     k: TickConstants,
+    /// The overload guard, if given the rated load.
+    overload: Option<OverloadGuard>,
+}
+
+/// The overload detector: the payload estimate and how long it has been over the rated load.
+#[derive(Clone, Debug)]
+struct OverloadGuard {
+    estimator: lsms_control::payload::PayloadEstimator,
+    rated_kg: f64,
+    over_ticks: u32,
 }
 
 /// What the detectors' thresholds come to at the supervisor's tick: formed once in
@@ -504,7 +542,23 @@ impl Supervisor {
             reeled: [0.0; 2],
             slack_ticks: [0; 2],
             k,
+            overload: None,
         }
+    }
+
+    /// The supervisor with the overload detector (module docs): `estimator` estimates the payload
+    /// from the readings, `rated_kg` is the crane's rated load.
+    pub fn with_overload_guard(
+        mut self,
+        estimator: lsms_control::payload::PayloadEstimator,
+        rated_kg: f64,
+    ) -> Self {
+        self.overload = Some(OverloadGuard {
+            estimator,
+            rated_kg,
+            over_ticks: 0,
+        });
+        self
     }
 
     /// Forget what the detectors saw (after a hold: the motors' expected speeds become the measured).
@@ -680,6 +734,20 @@ impl Supervisor {
                 return Some(Detection::TrackingLost {
                     joint: j,
                     error_deg: e.to_degrees(),
+                });
+            }
+        }
+        let over_s = ticks_of(OVERLOAD_S, self.h);
+        if let Some(g) = &mut self.overload {
+            let over = g
+                .estimator
+                .update(obs)
+                .is_some_and(|m| m > g.rated_kg * (1.0 + OVERLOAD_MARGIN));
+            g.over_ticks = if over { g.over_ticks + 1 } else { 0 };
+            if g.over_ticks >= over_s {
+                return Some(Detection::Overload {
+                    estimate_kg: g.estimator.estimate().unwrap_or(f64::NAN),
+                    rated_kg: g.rated_kg,
                 });
             }
         }

@@ -67,7 +67,10 @@ fn fly(crane: &Arc<CraneModel>, payload_kg: f64, hooked: bool) -> Log {
     let faults = if hooked {
         vec![
             ScheduledFault {
-                fault: Fault::Pick { kg: KG },
+                fault: Fault::Pick {
+                    kg: KG,
+                    spill_kg_s: 0.0,
+                },
                 t: 1.0,
             },
             ScheduledFault {

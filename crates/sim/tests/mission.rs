@@ -165,3 +165,72 @@ fn bad_missions_are_refused_in_one_line_naming_what_is_wrong() {
         .to_string();
     assert!(e.contains("K's path") && e.contains("K at ("), "{e}");
 }
+
+#[test]
+fn a_spilling_payload_is_tracked_by_the_cranes_estimate_within_five_percent() {
+    // 20 kg of regolith losing 40 g/s in the air: about a quarter of it is gone by the place.
+    let text = example("pick_and_place.toml").replace("kg = 20.0", "kg = 20.0\nspill_kg_s = 0.04");
+    let r = fly_text(&text, ProfileKind::Hardware);
+    assert!(r.completed, "{:?} {:?}", r.error, r.held);
+    let mut checked = 0;
+    for l in r
+        .legs
+        .iter()
+        .filter(|l| matches!(l.kind.as_str(), "lift" | "carry" | "dwell"))
+    {
+        let (Some(m), Some(e)) = (l.payload_kg, l.payload_estimate_kg) else {
+            continue;
+        };
+        assert!(
+            (e - m).abs() <= 0.05 * m,
+            "leg at {} s: estimate {e} kg of {m} kg",
+            l.t0_s
+        );
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} loaded legs");
+    let p = &r.places[0];
+    assert!(
+        p.payload_kg < 0.8 * p.declared_kg,
+        "{} of {} kg left",
+        p.payload_kg,
+        p.declared_kg
+    );
+    assert!(p.placement_error_mm.unwrap() <= 10.0);
+    eprintln!(
+        "spill: {:.2} of {} kg set down; estimates at the loaded legs' ends: {:?}",
+        p.payload_kg,
+        p.declared_kg,
+        r.legs
+            .iter()
+            .filter_map(|l| Some((l.payload_kg?, l.payload_estimate_kg?)))
+            .collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn a_payload_heavier_than_the_rating_is_caught_by_the_estimate_and_the_crane_held() {
+    // Declared 30 kg (within the 35 kg rating), really 45 kg.
+    let text = example("pick_and_place.toml").replace("kg = 20.0", "kg = 30.0\nactual_kg = 45.0");
+    let r = fly_text(&text, ProfileKind::Hardware);
+    assert!(!r.completed);
+    let held = r.held.as_deref().unwrap();
+    assert!(
+        held.contains("overload") && held.contains("rated 35 kg"),
+        "{held}"
+    );
+    // Held during the lift, before the carry began: the payload was never carried.
+    let lift = r.legs.iter().find(|l| l.kind == "lift").unwrap();
+    let t: f64 = held[4..held.find(" s:").unwrap()].trim().parse().unwrap();
+    assert!(
+        t >= lift.t0_s && t <= lift.t0_s + lift.duration_s,
+        "held at {t} s"
+    );
+    assert!(r.places[0].placement_error_mm.is_none());
+    // The same payload declared honestly is refused before the flight.
+    let honest = example("pick_and_place.toml").replace("kg = 20.0", "kg = 45.0");
+    assert!(refused(&honest).contains("rated load of 35 kg"));
+    // A declared 30 kg that is 30 kg flies.
+    let fine = example("pick_and_place.toml").replace("kg = 20.0", "kg = 30.0");
+    assert!(fly_text(&fine, ProfileKind::Hardware).completed);
+}

@@ -138,7 +138,13 @@ pub struct HookedPayload {
     pub pad_force: f64,
     /// Whether it has left its pad since it was hooked.
     pub lifted: bool,
+    /// The rate (kg/s) at which it loses mass while in the air (regolith spilling from a scoop;
+    /// 0 for a rigid payload). It never spills below [`MIN_PAYLOAD_KG`].
+    pub spill_kg_s: f64,
 }
+
+/// The least mass (kg) a spilling payload keeps.
+pub const MIN_PAYLOAD_KG: f64 = 0.1;
 
 /// What the hook stage leaves for the multibody: the sling's pull on K and its generalized force.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -158,9 +164,9 @@ pub enum HookError {
         /// The mass on it (kg).
         kg: f64,
     },
-    /// The mass is not positive and finite.
-    #[error("payload mass {0} kg: must be positive and finite")]
-    BadMass(f64),
+    /// The mass is not positive and finite, or the spill rate not finite and ≥ 0.
+    #[error("payload mass {0} kg, spilling {1} kg/s: the mass must be positive and finite, the rate finite and >= 0")]
+    BadMass(f64, f64),
     /// No pad under K to take the payload from.
     #[error("no pad under K at ({:.4}, {:.4}) m to pick a payload from", .0[0], .0[1])]
     NoPad([f64; 2]),
@@ -191,15 +197,15 @@ pub(crate) fn k_point(m: &TwinModel, d: &TwinData) -> (Vector3<f64>, Vector3<f64
 /// Close the hook on a payload of `kg` resting on the pad under K, from 0 to [`HOOK_REACH_M`] above
 /// it: it starts at rest on the pad's surface, in equilibrium with the pad, the sling rigged with
 /// the slack K's height leaves (at least [`SLING_LENGTH_M`] long).
-pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64) -> Result<(), HookError> {
+pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64, spill_kg_s: f64) -> Result<(), HookError> {
     if let Some(h) = &d.hook {
         return Err(HookError::Occupied { kg: h.kg });
     }
     if d.payload_kg > 0.0 {
         return Err(HookError::FixedPayload(d.payload_kg));
     }
-    if !(kg > 0.0 && kg.is_finite()) {
-        return Err(HookError::BadMass(kg));
+    if !(kg >= MIN_PAYLOAD_KG && kg.is_finite() && spill_kg_s >= 0.0 && spill_kg_s.is_finite()) {
+        return Err(HookError::BadMass(kg, spill_kg_s));
     }
     let (k, _) = k_point(m, d);
     let Some(surface) = m.opts.terrain.surface_under(k.x, k.y) else {
@@ -220,6 +226,7 @@ pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64) -> Result<(), HookError> {
         sling_tension: 0.0,
         pad_force: kg * m.opts.gravity,
         lifted: false,
+        spill_kg_s,
     });
     d.events.push(TwinEvent::PayloadHooked { kg });
     Ok(())
@@ -301,6 +308,10 @@ pub fn hook(m: &TwinModel, d: &mut TwinData) {
     }
     h.velocity += on_payload * (m.dt / h.kg);
     h.position += h.velocity * m.dt;
+    if normal == 0.0 && h.spill_kg_s > 0.0 {
+        // Spilled mass leaves with the payload's velocity: no force on what stays.
+        h.kg = (h.kg - h.spill_kg_s * m.dt).max(MIN_PAYLOAD_KG);
+    }
     h.sling_tension = tension;
     h.pad_force = normal;
     d.hook = Some(h);

@@ -411,9 +411,10 @@ impl Twin {
         self.data.payload_kg()
     }
 
-    /// Close the hook on a payload of `kg` resting on the pad under K, [`hook::pick`].
-    pub fn pick(&mut self, kg: f64) -> Result<(), hook::HookError> {
-        hook::pick(&self.model, &mut self.data, kg)
+    /// Close the hook on a payload of `kg` resting on the pad under K, spilling `spill_kg_s` kg/s
+    /// in the air, [`hook::pick`].
+    pub fn pick(&mut self, kg: f64, spill_kg_s: f64) -> Result<(), hook::HookError> {
+        hook::pick(&self.model, &mut self.data, kg, spill_kg_s)
     }
 
     /// Open the hook, [`hook::release`]: the payload as it was at the release.
