@@ -194,7 +194,10 @@ fn print_report(r: &MissionReport) {
             let err = p
                 .placement_error_mm
                 .map_or("not released".to_string(), |e| {
-                    format!("{e:.2} mm from the target")
+                    format!(
+                        "{e:.2} mm from the target (Theorems 1–2 allow {:.2} mm there)",
+                        p.theorem_bound_mm
+                    )
                 });
             let est = p
                 .payload_estimate_kg

@@ -45,6 +45,7 @@ from ._lsms import fly as _fly
 from ._lsms import suite_json as _suite_json
 from ._lsms import montecarlo_csv as _montecarlo_csv
 from ._lsms import validate_json as _validate_json
+from ._lsms import mission_json as _mission_json
 
 __all__ = [
     "MAX_STEPS_PER_CALL",
@@ -59,6 +60,7 @@ __all__ = [
     "TwinData",
     "TwinModel",
     "fly",
+    "mission",
     "montecarlo",
     "Study",
     "step",
@@ -159,6 +161,21 @@ def validate(**options: Any) -> Report:
     pulleys), ``ea_scale``, ``damping_scale``, ``rate_deg_s`` (the sweep's mean joint rate),
     ``payload_kg``, ``gravity``, ``physics_hz``, ``model`` (``"point"`` or ``"sheave"``)."""
     return Report(json.loads(_validate_json(**options)))
+
+
+def mission(file_or_text: Any, **options: Any) -> Report:
+    """Fly a pick-and-place mission (``lsms mission --json``): a path to its TOML file, or the TOML
+    text itself. Keyword arguments: ``crane``, ``profile`` (``"hardware"`` or ``"ideal"``),
+    ``gravity``, ``seed``, ``supervise``. The report gives each leg and each place
+    (``placement_error_mm``, ``payload_kg``, ``payload_estimate_kg``); a mission refused before the
+    flight raises ValueError."""
+    import os
+
+    text = str(file_or_text)
+    if isinstance(file_or_text, os.PathLike) or (len(text) < 4096 and "\n" not in text and os.path.exists(text)):
+        with open(file_or_text, encoding="utf-8") as f:
+            text = f.read()
+    return Report(json.loads(_mission_json(text, **options)))
 
 
 class Study:

@@ -1012,6 +1012,40 @@ pub fn validate_json(
     serde_json::to_string(&summary).map_err(runtime_error)
 }
 
+/// Fly a pick-and-place mission (the CLI's `mission --json`): the mission's TOML text, on the
+/// profile, with the supervisor (and its overload guard) unless `supervise` is false. A mission
+/// refused before the flight raises ValueError with the CLI's one line.
+#[pyfunction]
+#[pyo3(signature = (text, *, crane = None, profile = "hardware", gravity = 1.62, seed = 0, supervise = true))]
+pub fn mission_json(
+    py: Python<'_>,
+    text: &str,
+    crane: Option<&PyCrane>,
+    profile: &str,
+    gravity: f64,
+    seed: u64,
+    supervise: bool,
+) -> PyResult<String> {
+    use lsms_sim::mission::{fly, Mission, MissionError};
+    let crane = crane_or_builtin(crane);
+    let profile = profile_of(profile)?;
+    let refused = |e: MissionError| match e {
+        MissionError::Twin(e) => runtime_error(e),
+        e => value_error(e.to_string()),
+    };
+    let control_hz = lsms_sim::runner::LoopOptions::default().control_hz;
+    let plan = Mission::from_toml(text)
+        .and_then(|m| m.plan(&crane, gravity, control_hz))
+        .map_err(refused)?;
+    let (spec, branch) = plan
+        .spec(&crane, profile, seed, supervise)
+        .map_err(refused)?;
+    let (report, _) = py
+        .detach(|| fly(&plan, &spec, branch, &mut (), false))
+        .map_err(refused)?;
+    serde_json::to_string(&report).map_err(runtime_error)
+}
+
 /// A Monte Carlo study (the CLI's `montecarlo`): `runs` runs of a test on dispersed copies of the
 /// crane (hardware twin, the law believing the nominal crane), on `jobs` threads. Returns the rows as
 /// CSV (the study's `runs.csv`) and the summary as JSON (its `summary.json`).
@@ -1131,6 +1165,7 @@ fn _lsms(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fly, m)?)?;
     m.add_function(wrap_pyfunction!(suite_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_json, m)?)?;
+    m.add_function(wrap_pyfunction!(mission_json, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_csv, m)?)?;
     m.add("MAX_STEPS_PER_CALL", MAX_STEPS_PER_CALL)?;
     Ok(())

@@ -189,3 +189,31 @@ def test_a_trajectory_file_flies_as_the_clis_run(lsms_cli, tmp_path):
     bad.write_text("t,theta0_deg,theta1_deg,theta2_deg\n0,0,0,0\n1,0,170,0\n")
     with pytest.raises(ValueError, match="bad.csv"):
         lsms.fly(trajectory=str(bad))
+
+
+def test_a_mission_from_python_matches_the_cli(lsms_cli):
+    """`lsms.mission` flies the same assembly as `lsms mission --json`: the same report."""
+    from conftest import ROOT
+
+    path = ROOT / "examples" / "missions" / "surface_sample.toml"
+    r = lsms.mission(path, profile="ideal")
+    assert r.schema == "lsms.mission/1" and r.completed
+    assert r.branch == "minus"
+    (place,) = r.places
+    assert place["placement_error_mm"] < 1.0
+    assert abs(place["payload_estimate_kg"] - place["payload_kg"]) < 0.02 * place["payload_kg"]
+    out = subprocess.run(
+        [str(lsms_cli), "mission", str(path), "--profile", "ideal", "--json"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    cli = json.loads(out)
+    for key in ("wall_s",):
+        cli.pop(key)
+        r.pop(key)
+    assert dict(r) == cli
+    # The text works as well as the path; a bad mission raises with the CLI's line.
+    text = path.read_text().replace("kg = 8.0", "kg = 80.0")
+    with pytest.raises(ValueError, match="rated load of 35 kg"):
+        lsms.mission(text)

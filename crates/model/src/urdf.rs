@@ -1843,7 +1843,7 @@ impl CraneModel {
     ) -> Result<lsms_control::payload::PayloadEstimator, lsms_control::SheaveError> {
         use lsms_control::payload::LengthGradients;
         let cables = match pulley_radius {
-            Some(r) if r == 0.0 => LengthGradients::Point(self.analytic()),
+            Some(0.0) => LengthGradients::Point(self.analytic()),
             Some(r) => LengthGradients::Sheave(
                 self.sheave(Some(lsms_control::sheave::PulleyRadii::uniform(r)))?,
             ),

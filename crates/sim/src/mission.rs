@@ -388,7 +388,7 @@ impl Mission {
                         None => kg,
                     };
                     let spill_kg_s = match spill_kg_s {
-                        Some(r) if r == 0.0 => 0.0,
+                        Some(0.0) => 0.0,
                         Some(r) => positive(n, "spill_kg_s", r, "kg/s").map_err(as_leg)?,
                         None => 0.0,
                     };
@@ -792,6 +792,11 @@ pub struct PlaceReport {
     pub payload_kg: f64,
     /// The mass the mission declared at its pick (kg).
     pub declared_kg: f64,
+    /// What the paper's bounds allow K at the place: the ultimate bounds of Theorem 1 (waist) and
+    /// Theorem 2 (shoulder–elbow) for the profile's disturbances and the mission's largest
+    /// ‖θ̇_d‖, ‖(b0, b12)‖, through the largest singular value of K's Jacobian at the place's pose
+    /// (mm); 0 on the ideal profile.
+    pub theorem_bound_mm: f64,
     /// The crane's estimate of it (kg) from its tension readings and encoders
     /// ([`lsms_control::payload`]) at the end of the leg before the place's lowering (the carry's
     /// end, at rest); `None` without a reading.
@@ -982,11 +987,32 @@ pub fn fly(
             base_moment_max_n_m: s.base_moment_max,
         })
         .collect();
+    // The paper's ultimate bounds for this flight's disturbances and its largest ‖θ̇_d‖.
+    let path = spec.path();
+    let (t_start, t_end) = (path.start_time(), path.end_time());
+    let n = ((t_end - t_start) / TASK_DT).ceil().max(1.0) as usize;
+    let theta_d_bar = (0..=n)
+        .map(|k| {
+            let d = path.sample(t_start + (t_end - t_start) * k as f64 / n as f64);
+            d.theta_dot[1].hypot(d.theta_dot[2])
+        })
+        .fold(0.0, f64::max);
+    let (t1, t2) = crate::profile::theorem_bounds(
+        crane,
+        spec.belief().controller(),
+        spec.profile(),
+        theta_d_bar,
+    );
+    let joint_bound = t1.ultimate_bound.hypot(t2.ultimate_bound);
     let places = plan
         .places
         .iter()
         .zip(&watch.released)
         .map(|(p, at)| {
+            let pose = path.sample(plan.legs[p.leg].t0).theta;
+            let sigma_max = lsms_control::ik::jacobian(&crane.geometry.points, &pose)
+                .singular_values()
+                .max();
             // The estimate at the end of the last leg between the pick and the place that does not
             // lower K (the carry's end, at rest before the set-down).
             let before = (p.pick_leg + 1..p.leg)
@@ -1001,6 +1027,7 @@ pub fn fly(
                     .map(|(a, _)| 1e3 * (a[0] - p.target[0]).hypot(a[1] - p.target[1])),
                 payload_kg: at.map_or(p.kg, |(_, kg)| kg),
                 declared_kg: p.kg,
+                theorem_bound_mm: 1e3 * sigma_max * joint_bound,
                 payload_estimate_kg: before.and_then(|k| watch.estimate_at_end[k]),
             }
         })

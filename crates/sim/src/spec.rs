@@ -939,20 +939,18 @@ impl RunSpec {
                 ..SupervisorConfig::for_profile(&self.crane, *law_model, self.profile, control_hz)
             })
         });
-        if let (true, Some(rated), Some(s)) = (
-            self.overload_guard,
-            self.crane.rated_load_kg,
-            supervisor.take(),
-        ) {
-            let est = self
-                .crane
-                .payload_estimator_for(
-                    self.scenario.gravity,
-                    crate::supervisor::OVERLOAD_TAU_S,
-                    opts.pulley_radius,
-                )
-                .map_err(|e| TwinError::Model(e.to_string()))?;
-            supervisor = Some(s.with_overload_guard(est, rated));
+        if let Some(rated) = self.crane.rated_load_kg.filter(|_| self.overload_guard) {
+            if let Some(s) = supervisor.take() {
+                let est = self
+                    .crane
+                    .payload_estimator_for(
+                        self.scenario.gravity,
+                        crate::supervisor::OVERLOAD_TAU_S,
+                        opts.pulley_radius,
+                    )
+                    .map_err(|e| TwinError::Model(e.to_string()))?;
+                supervisor = Some(s.with_overload_guard(est, rated));
+            }
         }
         let speed_error = match opts.motors {
             MotorModel::FirstOrder { speed_error, .. } => speed_error.bound,

@@ -45,6 +45,15 @@ fn check_example(name: &str, places: usize, branch: Option<&str>, mm: f64) {
         for p in &r.places {
             let e = p.placement_error_mm.expect("released");
             assert!(e <= bound, "{name} {profile:?} leg {}: {e} mm", p.leg);
+            // Within what Theorems 1–2 allow K there through the Jacobian (hardware profile).
+            if profile == ProfileKind::Hardware {
+                assert!(
+                    e <= p.theorem_bound_mm,
+                    "{name} leg {}: {e} mm > {} mm",
+                    p.leg,
+                    p.theorem_bound_mm
+                );
+            }
             let m = p.payload_estimate_kg.expect("estimated");
             assert!(
                 (m - p.payload_kg).abs() <= 0.02 * p.payload_kg,
@@ -60,9 +69,10 @@ fn check_example(name: &str, places: usize, branch: Option<&str>, mm: f64) {
             assert!(l.omega_s_margin_min_deg > 0.0, "{name}: leg {l:?} left Ω_s");
         }
         eprintln!(
-            "{name} {profile:?}: branch {}, K max {:.2} mm, placements {:?} mm, estimates {:?} kg, {:.2} s wall",
+            "{name} {profile:?}: branch {}, K max {:.2} mm, bounds {:?} mm, placements {:?} mm, estimates {:?} kg, {:.2} s wall",
             r.branch,
             r.k_error_max_mm,
+            r.places.iter().map(|p| p.theorem_bound_mm).collect::<Vec<_>>(),
             r.places.iter().map(|p| p.placement_error_mm.unwrap()).collect::<Vec<_>>(),
             r.places.iter().map(|p| p.payload_estimate_kg.unwrap()).collect::<Vec<_>>(),
             r.wall_s
