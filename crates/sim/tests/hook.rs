@@ -16,16 +16,26 @@ const G: f64 = 1.62;
 const KG: f64 = 20.0;
 const POSE: [f64; 3] = [0.0, 0.1, -0.3];
 
-/// Per tick: time, cable tensions, sling tension and pad force (NaN when the hook is empty).
-#[derive(Default)]
-struct Log(Vec<(f64, [f64; 2], f64, f64)>);
+/// Per tick: time, cable tensions, sling tension and pad force (NaN when the hook is empty); and
+/// the crane's payload estimate from its readings, with the time of the lift-off.
+struct Log(
+    Vec<(f64, [f64; 2], f64, f64)>,
+    lsms_control::payload::PayloadEstimator,
+    Vec<(f64, f64)>,
+    Option<f64>,
+);
 
 impl Observer for Log {
     fn tick(&mut self, tick: &Tick, plant: &dyn Plant) {
-        let (s, p) = plant
-            .hooked()
-            .map_or((f64::NAN, f64::NAN), |h| (h.sling_tension, h.pad_force));
+        let h = plant.hooked();
+        let (s, p) = h.map_or((f64::NAN, f64::NAN), |h| (h.sling_tension, h.pad_force));
         self.0.push((tick.t, tick.tension, s, p));
+        if let Some(m) = self.1.update(&plant.observe_tick().readings) {
+            self.2.push((tick.t, m));
+        }
+        if self.3.is_none() && h.is_some_and(|h| h.lifted) {
+            self.3 = Some(tick.t);
+        }
     }
 }
 
@@ -92,7 +102,12 @@ fn fly(crane: &Arc<CraneModel>, payload_kg: f64, hooked: bool) -> Log {
     .faults(faults)
     .build()
     .unwrap();
-    let mut log = Log::default();
+    let mut log = Log(
+        Vec::new(),
+        crane.payload_estimator(G, 0.5).unwrap(),
+        Vec::new(),
+        None,
+    );
     let mut law = *spec.belief().controller();
     let flight = spec.fly(&mut law, &mut log).unwrap();
     assert!(flight.run.error.is_none(), "{:?}", flight.run.error);
@@ -183,7 +198,23 @@ fn the_cables_take_the_load_as_k_rises_and_give_it_back_at_the_set_down() {
             "cable {c}: {h} N hooked, {b} N bare"
         );
     }
+    // What the crane can tell of its load: held after the lift (which ends at 6 s), from 2 s on,
+    // its estimate from the tension readings and encoders is within 2 % of the mass.
+    let lift_off = hooked.3.expect("lifted");
+    let worst = hooked
+        .2
+        .iter()
+        .filter(|(t, _)| *t >= 8.0 && *t <= 12.0)
+        .map(|(_, m)| (m - KG).abs() / KG)
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst <= 0.02,
+        "the estimate strays {:.2} % from {KG} kg",
+        100.0 * worst
+    );
     eprintln!(
-        "first pull at {first:.3} s, full load at {full:.3} s; held: sling {sling:.3} N of {weight:.3} N"
+        "first pull at {first:.3} s, full load at {full:.3} s, lift-off at {lift_off:.3} s; held: \
+         sling {sling:.3} N of {weight:.3} N; estimate within {:.2} % from 2 s after the lift",
+        100.0 * worst
     );
 }

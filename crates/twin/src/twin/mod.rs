@@ -14,6 +14,8 @@
 //! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]);
 //! 2. [`stages::choose_step_path`]: the [`direct`] joint-space step while no joint limit is within
 //!    reach, else Rapier's pipeline with the limits that can act ([`StepPath`]);
+//!    then [`hook::hook`]: a payload on the hook (its sling to K and the pad under it) advances, and
+//!    its pull on K is kept for stages 3 and 4;
 //! 3. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
 //!    the pulley tangent points and the attachment points (linearly implicit, see below);
 //! 4. [`stages::multibody`]: the multibody advances by semi-implicit Euler (gravity along +z of {G},
@@ -23,12 +25,15 @@
 //! 5. [`stages::spools`]: ℓ0 ← ℓ0 − ω i r dt (Eq. 13);
 //! 6. [`stages::cable_paths`]: new paths over the pulleys (contact emerges from the geometry),
 //!    ℓ̇ = ∇ℓ·θ̇, tension T = max(0, EA/ℓ0 (ℓ − ℓ0) + c/ℓ0 (ℓ̇ − ℓ̇0)) while ℓ > ℓ0, else 0;
+//!    then [`stages::structure_loads`], when the options ask for them: the force and moment at each
+//!    joint over the step, by Newton–Euler ([`loads`]);
 //! 7. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
 //!
 //! The modules below, each importing only those before it: `kinematics` (link frames from θ),
 //! [`dynamics`] (M, h, Q_g), `events`, `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`]
-//! (cable force nodes, implicit tensions), [`direct`] (the direct step), [`inject`] (faults),
-//! [`stages`], and `build` (a model from the URDF, its template data placed by the stages).
+//! (cable force nodes, implicit tensions), [`hook`] (a payload on the hook, pads), [`loads`] (the
+//! loads on the structure), [`direct`] (the direct step), [`inject`] (faults), [`stages`], and
+//! `build` (a model from the URDF, its template data placed by the stages).
 //!
 //! Faults are injected between steps: [`stages::cut_cable`] and the operations of [`inject`]
 //! (a stalled motor, a frozen or spiking encoder, a payload that falls off K).

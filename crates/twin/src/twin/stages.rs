@@ -22,7 +22,8 @@ const LIMIT_TOL: f64 = 1.0e-3;
 const LIMIT_ARM_MARGIN: f64 = 0.01;
 
 /// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → step
-/// path → hook ([`hook::hook`]) → cable forces → multibody → spools → cable paths → sensors. No allocation.
+/// path → hook ([`hook::hook`]) → cable forces → multibody → spools → cable paths → structure loads
+/// → sensors. No allocation.
 pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
     d.events.clear();
     const WC: [&str; 3] = ["omega_c[0]", "omega_c[1]", "omega_c[2]"];
