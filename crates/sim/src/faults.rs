@@ -59,14 +59,14 @@ pub enum Fault {
     /// The payload at K falls off: its mass goes to zero.
     PayloadDrop,
     /// A mission's pick: the hook closes on a payload of `kg` resting on the pad under K
-    /// (`lsms_twin::twin::hook::pick`).
+    /// (`lsms_twin::twin::inject::pick`).
     Pick {
         /// The payload's mass (kg).
         kg: f64,
         /// The mass it loses in the air (kg/s; 0 for a rigid payload).
         spill_kg_s: f64,
     },
-    /// A mission's place: the hook opens (`lsms_twin::twin::hook::release`).
+    /// A mission's place: the hook opens (`lsms_twin::twin::inject::release`).
     Release,
 }
 

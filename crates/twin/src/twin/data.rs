@@ -100,7 +100,7 @@ pub struct TwinData {
     pub(crate) encoder_stuck: [Option<f64>; 3],
     /// The payload on the hook, if one is ([`super::hook`]).
     pub(crate) hook: Option<HookedPayload>,
-    /// The sling's pull on K at the current step's start ([`super::hook::hook`]).
+    /// The sling's pull on K at the current step's start ([`super::stages::hook`]).
     pub(crate) hook_load: HookLoad,
     /// The current step's start, kept for its loads ([`super::loads`]), when they are asked for.
     pub(crate) step_start: Option<StepStart>,

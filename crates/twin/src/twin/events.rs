@@ -56,7 +56,7 @@ pub enum TwinEvent {
         /// The mass that fell (kg).
         kg: f64,
     },
-    /// The hook closed on a payload resting on a pad ([`super::hook::pick`]).
+    /// The hook closed on a payload resting on a pad ([`super::inject::pick`]).
     PayloadHooked {
         /// Its mass (kg).
         kg: f64,
@@ -68,7 +68,7 @@ pub enum TwinEvent {
         /// Time (s).
         t: f64,
     },
-    /// The hook opened ([`super::hook::release`]).
+    /// The hook opened ([`super::inject::release`]).
     PayloadReleased {
         /// Its mass (kg).
         kg: f64,

@@ -6,7 +6,7 @@
 //! payload touches a pad, the sling goes slack, and the hook opens with no load on it.
 //!
 //! The sling is a tension-only spring–damper between K and the payload (rigged with the slack K's
-//! height leaves when the hook closes, [`pick`]), whose pivot damps the payload's swing ([`SWING_DAMPING_RATIO`]); a pad is a horizontal
+//! height leaves when the hook closes, [`super::inject::pick`]), whose pivot damps the payload's swing ([`SWING_DAMPING_RATIO`]); a pad is a horizontal
 //! square whose surface pushes up on a payload below it (a penalty spring–damper,
 //! [`PAD_STIFFNESS`]) with regularized Coulomb friction. Both dampers engage in proportion to the
 //! stretch or depth up to that of the payload's weight (δ/δ_w, δ_w = m g / k), so a force starts
@@ -14,11 +14,11 @@
 //! advanced by the semi-implicit Euler step of the multibody; the sling's pull on K enters the
 //! multibody as a generalized force Q_hook,j = (a_j × (K − o_j)) · F_K (both step paths).
 //!
+//! This module holds the payload's physics; the twin's data meets it in the hook stage
+//! ([`super::stages::hook`]) and in [`super::inject::pick`] and [`super::inject::release`].
+//!
 //! Nothing here allocates.
 
-use super::data::TwinData;
-use super::events::TwinEvent;
-use super::model::TwinModel;
 use nalgebra::Vector3;
 
 /// Shortest rest length of the sling between K and the payload's lifting point (m): the hook
@@ -184,31 +184,21 @@ pub enum HookError {
     FixedPayload(f64),
 }
 
-/// K in {G} and its velocity (m, m/s) at the data's current pose and rates.
-pub(crate) fn k_point(m: &TwinModel, d: &TwinData) -> (Vector3<f64>, Vector3<f64>) {
-    let k = d.frames.point(2, &m.payload_local);
-    let mut v = Vector3::zeros();
-    for j in 0..3 {
-        v += d.frames.axis[j].cross(&(k - d.frames.origin[j])) * d.state.theta_dot[j];
-    }
-    (k, v)
-}
-
-/// Close the hook on a payload of `kg` resting on the pad under K, from 0 to [`HOOK_REACH_M`] above
-/// it: it starts at rest on the pad's surface, in equilibrium with the pad, the sling rigged with
-/// the slack K's height leaves (at least [`SLING_LENGTH_M`] long).
-pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64, spill_kg_s: f64) -> Result<(), HookError> {
-    if let Some(h) = &d.hook {
-        return Err(HookError::Occupied { kg: h.kg });
-    }
-    if d.payload_kg > 0.0 {
-        return Err(HookError::FixedPayload(d.payload_kg));
-    }
+/// The payload of `kg`, spilling `spill_kg_s` kg/s in the air, that the hook at `k` (m, in {G})
+/// closes on: resting on the pad under K, from 0 to [`HOOK_REACH_M`] below it, at rest on the pad's
+/// surface in equilibrium with it, the sling rigged with the slack K's height leaves (at least
+/// [`SLING_LENGTH_M`] long); in `gravity` (m/s²) over `terrain`.
+pub(crate) fn grip(
+    kg: f64,
+    spill_kg_s: f64,
+    k: Vector3<f64>,
+    terrain: &Terrain,
+    gravity: f64,
+) -> Result<HookedPayload, HookError> {
     if !(kg >= MIN_PAYLOAD_KG && kg.is_finite() && spill_kg_s >= 0.0 && spill_kg_s.is_finite()) {
         return Err(HookError::BadMass(kg, spill_kg_s));
     }
-    let (k, _) = k_point(m, d);
-    let Some(surface) = m.opts.terrain.surface_under(k.x, k.y) else {
+    let Some(surface) = terrain.surface_under(k.x, k.y) else {
         return Err(HookError::NoPad([k.x, k.y]));
     };
     let gap_m = surface - k.z;
@@ -216,46 +206,33 @@ pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64, spill_kg_s: f64) -> Result
         return Err(HookError::OutOfReach { gap_m });
     }
     // At rest on the pad: the weight pressed into the surface by m g / k_pad.
-    let sink = kg * m.opts.gravity / PAD_STIFFNESS;
+    let sink = kg * gravity / PAD_STIFFNESS;
     let position = Vector3::new(k.x, k.y, surface + sink);
-    d.hook = Some(HookedPayload {
+    Ok(HookedPayload {
         kg,
         sling_m: (position - k).norm().max(SLING_LENGTH_M),
         position,
         velocity: Vector3::zeros(),
         sling_tension: 0.0,
-        pad_force: kg * m.opts.gravity,
+        pad_force: kg * gravity,
         lifted: false,
         spill_kg_s,
-    });
-    d.events.push(TwinEvent::PayloadHooked { kg });
-    Ok(())
+    })
 }
 
-/// Open the hook: the payload stays where it is (on a pad, or it falls if it is in the air) and
-/// leaves the twin; the event gives its mass, position and the sling's tension at the release.
-pub fn release(_m: &TwinModel, d: &mut TwinData) -> Result<HookedPayload, HookError> {
-    let Some(h) = d.hook.take() else {
-        return Err(HookError::Empty);
-    };
-    d.hook_load = HookLoad::default();
-    d.events.push(TwinEvent::PayloadReleased {
-        kg: h.kg,
-        position: [h.position.x, h.position.y, h.position.z],
-        sling_tension: h.sling_tension,
-    });
-    Ok(h)
-}
-
-/// Stage 2b: the forces between K, the payload and the pads at the step's start, and the payload
-/// advanced by dt under them (semi-implicit Euler); the sling's pull on K is left in the data for
-/// the cable and multibody stages. Nothing if the hook is empty.
-pub fn hook(m: &TwinModel, d: &mut TwinData) {
-    let Some(mut h) = d.hook else {
-        return;
-    };
-    let g = m.opts.gravity;
-    let (k, vk) = k_point(m, d);
+/// Advance the hooked payload `h` by `dt` (s) under the forces at the step's start, with K at `k`
+/// moving at `vk` (m, m/s), in `gravity` over `terrain` (module docs): the sling's and the pad's
+/// forces, then semi-implicit Euler, then the spill. Returns the sling's force on K (N, in {G}) and
+/// whether the payload left its pad in this step.
+pub(crate) fn advance(
+    h: &mut HookedPayload,
+    k: Vector3<f64>,
+    vk: Vector3<f64>,
+    terrain: &Terrain,
+    gravity: f64,
+    dt: f64,
+) -> (Vector3<f64>, bool) {
+    let g = gravity;
     // Sling: tension-only along r = K − p, spring plus a damper on the stretch rate while taut.
     let r = k - h.position;
     let len = r.norm();
@@ -282,7 +259,7 @@ pub fn hook(m: &TwinModel, d: &mut TwinData) {
     }
     // Pad: the highest surface under the payload pushes up on it while it is below that surface.
     let mut normal = 0.0;
-    if let Some(surface) = m.opts.terrain.surface_under(h.position.x, h.position.y) {
+    if let Some(surface) = terrain.surface_under(h.position.x, h.position.y) {
         let depth = h.position.z - surface;
         if depth > 0.0 {
             let engaged = (depth / weight_depth(PAD_STIFFNESS)).min(1.0);
@@ -294,36 +271,20 @@ pub fn hook(m: &TwinModel, d: &mut TwinData) {
             if speed > 0.0 {
                 let f = PAD_FRICTION * normal * (speed / PAD_STICK_SPEED).min(1.0);
                 // No more than what stops the slide in this step (the friction cannot reverse it).
-                let f = f.min(h.kg * speed / m.dt);
+                let f = f.min(h.kg * speed / dt);
                 on_payload -= slide * (f / speed);
             }
         }
     }
-    if normal == 0.0 && !h.lifted && tension > 0.0 {
-        h.lifted = true;
-        d.events.push(TwinEvent::PayloadLiftOff {
-            kg: h.kg,
-            t: d.state.t,
-        });
-    }
-    h.velocity += on_payload * (m.dt / h.kg);
-    h.position += h.velocity * m.dt;
+    let lift_off = normal == 0.0 && !h.lifted && tension > 0.0;
+    h.lifted |= lift_off;
+    h.velocity += on_payload * (dt / h.kg);
+    h.position += h.velocity * dt;
     if normal == 0.0 && h.spill_kg_s > 0.0 {
         // Spilled mass leaves with the payload's velocity: no force on what stays.
-        h.kg = (h.kg - h.spill_kg_s * m.dt).max(MIN_PAYLOAD_KG);
+        h.kg = (h.kg - h.spill_kg_s * dt).max(MIN_PAYLOAD_KG);
     }
     h.sling_tension = tension;
     h.pad_force = normal;
-    d.hook = Some(h);
-    let force_on_k = -sling;
-    let mut q = Vector3::zeros();
-    for j in 0..3 {
-        q[j] = d.frames.axis[j]
-            .cross(&(k - d.frames.origin[j]))
-            .dot(&force_on_k);
-    }
-    d.hook_load = HookLoad {
-        force_on_k,
-        generalized: q,
-    };
+    (-sling, lift_off)
 }

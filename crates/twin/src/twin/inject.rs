@@ -6,6 +6,7 @@
 use super::data::TwinData;
 use super::dynamics::with_payload;
 use super::events::TwinEvent;
+use super::hook::{grip, HookError, HookLoad, HookedPayload};
 use super::model::TwinModel;
 use crate::convert::{to_rapier_mat, to_rapier_vec};
 use lsms_control::Joint;
@@ -91,4 +92,35 @@ fn set_forearm_mass(
         rb.set_additional_mass_properties(mp, true);
         rb.recompute_mass_properties_from_colliders(&w.colliders);
     }
+}
+
+/// Close the hook on a payload of `kg` resting on the pad under K, spilling `spill_kg_s` kg/s in
+/// the air ([`super::hook`]): refused with a payload already on the hook, with a fixed payload at
+/// K, off a pad or out of the hook's reach.
+pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64, spill_kg_s: f64) -> Result<(), HookError> {
+    if let Some(h) = &d.hook {
+        return Err(HookError::Occupied { kg: h.kg });
+    }
+    if d.payload_kg > 0.0 {
+        return Err(HookError::FixedPayload(d.payload_kg));
+    }
+    let k = d.frames.point(2, &m.payload_local);
+    d.hook = Some(grip(kg, spill_kg_s, k, &m.opts.terrain, m.opts.gravity)?);
+    d.events.push(TwinEvent::PayloadHooked { kg });
+    Ok(())
+}
+
+/// Open the hook: the payload stays where it is (on a pad, or it falls if it is in the air) and
+/// leaves the twin; the event gives its mass, position and the sling's tension at the release.
+pub fn release(_m: &TwinModel, d: &mut TwinData) -> Result<HookedPayload, HookError> {
+    let Some(h) = d.hook.take() else {
+        return Err(HookError::Empty);
+    };
+    d.hook_load = HookLoad::default();
+    d.events.push(TwinEvent::PayloadReleased {
+        kg: h.kg,
+        position: [h.position.x, h.position.y, h.position.z],
+        sling_tension: h.sling_tension,
+    });
+    Ok(h)
 }

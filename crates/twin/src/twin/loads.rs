@@ -15,11 +15,8 @@
 //! (θ̈ = (θ̇⁺ − θ̇)/dt), so on a direct step the loads satisfy the twin's own joint-space dynamics.
 //! Computed only when [`super::TwinOptions::structure_loads`] asks for it. Nothing here allocates.
 
-use super::data::TwinData;
 use super::dynamics::{body_motion, body_world_inertia, LinkMasses};
-use super::forces::for_each_node;
 use super::kinematics::LinkFrames;
-use super::model::TwinModel;
 use nalgebra::Vector3;
 
 /// A force and a moment in {G}: what one body exerts on another at a joint.
@@ -67,49 +64,6 @@ pub(crate) struct StepStart {
     pub external: [(Vector3<f64>, Vector3<f64>); 3],
 }
 
-/// The external forces on each body at the data's current state with cable tensions `tension`
-/// (N): weights, cable nodes, the sling at K.
-pub(crate) fn external_wrenches(
-    m: &TwinModel,
-    d: &TwinData,
-    tension: &[f64; 2],
-) -> [(Vector3<f64>, Vector3<f64>); 3] {
-    let g = Vector3::new(0.0, 0.0, m.opts.gravity);
-    let mut ext = [(Vector3::zeros(), Vector3::zeros()); 3];
-    for (b, e) in ext.iter_mut().enumerate() {
-        let w = g * d.links.mass[b];
-        let c = d.frames.point(b, &d.links.com_local[b]);
-        *e = (w, c.cross(&w));
-    }
-    for c in 0..2 {
-        if tension[c] <= 0.0 || d.cables[c].cut {
-            continue;
-        }
-        for_each_node(&m.cables[c], d, c, |body, point, u| {
-            let f = u * tension[c];
-            ext[body].0 += f;
-            ext[body].1 += point.cross(&f);
-        });
-    }
-    if d.hook.is_some() {
-        let f = d.hook_load.force_on_k;
-        let k = d.frames.point(2, &m.payload_local);
-        ext[2].0 += f;
-        ext[2].1 += k.cross(&f);
-    }
-    ext
-}
-
-/// The start of the coming step, for [`loads`] (stage 3b, after the cable forces).
-pub(crate) fn step_start(m: &TwinModel, d: &TwinData) -> StepStart {
-    StepStart {
-        frames: d.frames,
-        links: d.links,
-        theta_dot: d.state.theta_dot,
-        external: external_wrenches(m, d, &d.state.applied_tension),
-    }
-}
-
 /// Newton–Euler inward (module docs) at the pose, rates and external forces of `s`, with the joint
 /// accelerations θ̈ = `theta_ddot`.
 pub(crate) fn reactions(s: &StepStart, theta_ddot: &[f64; 3], t: f64) -> StructureLoads {
@@ -147,16 +101,4 @@ pub(crate) fn reactions(s: &StepStart, theta_ddot: &[f64; 3], t: f64) -> Structu
         child_origin = origins[b];
     }
     out
-}
-
-/// The loads of the data's current state at rest-accelerations θ̈ = `theta_ddot`, with the cables
-/// at their current tensions: for a held crane (θ̇ = θ̈ = 0, the statics) or a check.
-pub fn loads_at(m: &TwinModel, d: &TwinData, theta_ddot: &[f64; 3]) -> StructureLoads {
-    let s = StepStart {
-        frames: d.frames,
-        links: d.links,
-        theta_dot: d.state.theta_dot,
-        external: external_wrenches(m, d, &d.state.tension),
-    };
-    reactions(&s, theta_ddot, d.state.t)
 }

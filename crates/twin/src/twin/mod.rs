@@ -14,7 +14,7 @@
 //! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]);
 //! 2. [`stages::choose_step_path`]: the [`direct`] joint-space step while no joint limit is within
 //!    reach, else Rapier's pipeline with the limits that can act ([`StepPath`]);
-//!    then [`hook::hook`]: a payload on the hook (its sling to K and the pad under it) advances, and
+//!    then [`stages::hook`]: a payload on the hook (its sling to K and the pad under it) advances, and
 //!    its pull on K is kept for stages 3 and 4;
 //! 3. [`stages::cable_forces`]: the cable tensions of the current state act at the spools (kingpost),
 //!    the pulley tangent points and the attachment points (linearly implicit, see below);
@@ -30,10 +30,11 @@
 //! 7. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
 //!
 //! The modules below, each importing only those before it: `kinematics` (link frames from θ),
-//! [`dynamics`] (M, h, Q_g), `events`, `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`]
-//! (cable force nodes, implicit tensions), [`hook`] (a payload on the hook, pads), [`loads`] (the
-//! loads on the structure), [`direct`] (the direct step), [`inject`] (faults), [`stages`], and
-//! `build` (a model from the URDF, its template data placed by the stages).
+//! [`dynamics`] (M, h, Q_g), [`loads`] (Newton–Euler reactions), `events`, [`hook`] (a payload on
+//! the hook and the pads), `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`] (cable force
+//! nodes, implicit tensions, the bodies' external forces), [`direct`] (the direct step), [`inject`]
+//! (faults, picks and releases), [`stages`], and `build` (a model from the URDF, its template data
+//! placed by the stages).
 //!
 //! Faults are injected between steps: [`stages::cut_cable`] and the operations of [`inject`]
 //! (a stalled motor, a frozen or spiking encoder, a payload that falls off K).
@@ -417,14 +418,14 @@ impl Twin {
     }
 
     /// Close the hook on a payload of `kg` resting on the pad under K, spilling `spill_kg_s` kg/s
-    /// in the air, [`hook::pick`].
+    /// in the air, [`inject::pick`].
     pub fn pick(&mut self, kg: f64, spill_kg_s: f64) -> Result<(), hook::HookError> {
-        hook::pick(&self.model, &mut self.data, kg, spill_kg_s)
+        inject::pick(&self.model, &mut self.data, kg, spill_kg_s)
     }
 
-    /// Open the hook, [`hook::release`]: the payload as it was at the release.
+    /// Open the hook, [`inject::release`]: the payload as it was at the release.
     pub fn release(&mut self) -> Result<hook::HookedPayload, hook::HookError> {
-        hook::release(&self.model, &mut self.data)
+        inject::release(&self.model, &mut self.data)
     }
 
     /// The payload on the hook, if one is.
@@ -438,9 +439,9 @@ impl Twin {
     }
 
     /// The loads on the structure at the current state with joint accelerations `theta_ddot`
-    /// (rad/s²) and the cables at their current tensions, [`loads::loads_at`].
+    /// (rad/s²) and the cables at their current tensions, [`forces::loads_at`].
     pub fn loads_at(&self, theta_ddot: &[f64; 3]) -> loads::StructureLoads {
-        loads::loads_at(&self.model, &self.data, theta_ddot)
+        forces::loads_at(&self.model, &self.data, theta_ddot)
     }
 
     /// Put the twin at rest at θ at static tension, [`stages::set_pose`].

@@ -3,7 +3,8 @@
 
 use super::data::{StepPath, TwinData};
 use super::events::TwinEvent;
-use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions};
+use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions, step_start};
+use super::hook::HookLoad;
 use super::kinematics::{link_frames, LinkFrames};
 use super::model::{TwinModel, WAIST_SERVO_GAIN};
 use super::{direct, hook, inject, loads, Stepper, TwinError};
@@ -22,7 +23,7 @@ const LIMIT_TOL: f64 = 1.0e-3;
 const LIMIT_ARM_MARGIN: f64 = 0.01;
 
 /// One physics step with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc) (rad/s): the stages motors → step
-/// path → hook ([`hook::hook`]) → cable forces → multibody → spools → cable paths → structure loads
+/// path → hook → cable forces → multibody → spools → cable paths → structure loads
 /// → sensors. No allocation.
 pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
     d.events.clear();
@@ -38,16 +39,50 @@ pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), T
     }
     let speeds = motors(m, d, omega_c);
     d.path = choose_step_path(m, d);
-    hook::hook(m, d);
+    hook(m, d);
     cable_forces(m, d, &speeds);
     if m.opts.structure_loads {
-        d.step_start = Some(loads::step_start(m, d));
+        d.step_start = Some(step_start(m, d));
     }
     multibody(m, d, &speeds.mean);
     spools(m, d, &speeds);
     cable_paths(m, d, true)?;
     structure_loads(m, d);
     sensors(m, d, true)
+}
+
+/// Stage 2b: the payload on the hook, if there is one ([`mod@hook`]): the forces between K, the
+/// payload and the pads at the step's start, and the payload advanced by dt under them; the
+/// sling's pull on K and its generalized force Q_hook,j = (a_j × (K − o_j)) · F_K are left in the
+/// data for the cable and multibody stages.
+pub fn hook(m: &TwinModel, d: &mut TwinData) {
+    let Some(mut h) = d.hook else {
+        return;
+    };
+    let k = d.frames.point(2, &m.payload_local);
+    let mut vk = Vector3::zeros();
+    for j in 0..3 {
+        vk += d.frames.axis[j].cross(&(k - d.frames.origin[j])) * d.state.theta_dot[j];
+    }
+    let (force_on_k, lift_off) =
+        hook::advance(&mut h, k, vk, &m.opts.terrain, m.opts.gravity, m.dt);
+    if lift_off {
+        d.events.push(TwinEvent::PayloadLiftOff {
+            kg: h.kg,
+            t: d.state.t,
+        });
+    }
+    d.hook = Some(h);
+    let mut generalized = Vector3::zeros();
+    for j in 0..3 {
+        generalized[j] = d.frames.axis[j]
+            .cross(&(k - d.frames.origin[j]))
+            .dot(&force_on_k);
+    }
+    d.hook_load = HookLoad {
+        force_on_k,
+        generalized,
+    };
 }
 
 /// Stage 6b: the loads on the structure over the step just taken ([`loads`]): the external forces
