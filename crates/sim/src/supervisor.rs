@@ -21,7 +21,8 @@
 //! - **growing tension oscillation**: a cable's tension through a band-pass ([`OSC_FILTER_S`])
 //!   swings with [`OSC_HALF_CYCLES`] half-cycles in a row at a steady period
 //!   ([`OSC_PERIOD_SPREAD`]) and a frequency within [`OSC_BAND_HZ`], each peak larger than the last
-//!   one of its sign, the last above [`OSC_MIN_N`], the envelope growing at a rate within
+//!   one of its sign, the last above [`OSC_MIN_N`] and [`OSC_MIN_FRACTION`] of the mean tension,
+//!   the envelope growing at a rate within
 //!   [`OSC_GROWTH`]: an unstable loop (`lsms stability`) ringing up before a cable goes slack,
 //!   reported with its frequency and growth rate;
 //! - **tension lost**: a cable's tension reading below [`TENSION_LOST_N`] for [`TENSION_LOST_S`],
@@ -80,6 +81,13 @@ pub const OSC_HALF_CYCLES: usize = 8;
 pub const OSC_PERIOD_SPREAD: f64 = 0.25;
 /// Smallest last half-cycle peak (N) of a reported tension oscillation.
 pub const OSC_MIN_N: f64 = 20.0;
+/// Smallest last half-cycle peak of a reported tension oscillation as a fraction of the cable's
+/// mean tension (the band-pass's slow running mean): a ring of a few percent of the tension is far
+/// from slackening the cable. The hardware elbow test with 50 Hz encoders rings cable A at 3.1 Hz
+/// by 10–24 N on 440 N (5 %), waxing and waning all run long, and a stable loop's beat meets the
+/// growth test; the unstable 3× crane's ring is reported at 19 % of its tension, 2.1 s before the
+/// slack.
+pub const OSC_MIN_FRACTION: f64 = 0.1;
 /// Frequencies (Hz) of a reported tension oscillation: the cable modes of the family's cranes
 /// (1.5–3.8 Hz for the L35 and its 3× member, `lsms stability`), with room on both sides.
 pub const OSC_BAND_HZ: [f64; 2] = [0.5, 10.0];
@@ -248,6 +256,8 @@ pub enum Detection {
         growth_per_s: f64,
         /// Its last half-cycle peak about the running mean (N).
         amplitude_n: f64,
+        /// The cable's mean tension then (N): the band-pass's slow running mean.
+        mean_n: f64,
     },
     /// One or both cables' tension readings vanished (cut or slack).
     TensionLost {
@@ -331,10 +341,12 @@ impl fmt::Display for Detection {
                 frequency_hz,
                 growth_per_s,
                 amplitude_n,
+                mean_n,
             } => write!(
                 f,
                 "cable {cable}'s tension oscillates at {frequency_hz:.2} Hz, its envelope growing at \
-                 {growth_per_s:.2} /s (now ±{amplitude_n:.0} N): the loop is unstable (lsms stability)"
+                 {growth_per_s:.2} /s (now ±{amplitude_n:.0} N on {mean_n:.0} N): the loop is \
+                 unstable (lsms stability)"
             ),
             Detection::TensionLost { lost, tension } => match lost {
                 [true, true] => write!(
@@ -674,7 +686,7 @@ impl Supervisor {
         }
         for c in Cable::ALL {
             let tn = obs.tension[c.index()];
-            if let Some((frequency_hz, growth_per_s, amplitude_n)) =
+            if let Some((frequency_hz, growth_per_s, amplitude_n, mean_n)) =
                 self.oscillation[c.index()].add(obs.t, tn, self.h)
             {
                 return Some(Detection::TensionOscillation {
@@ -682,6 +694,7 @@ impl Supervisor {
                     frequency_hz,
                     growth_per_s,
                     amplitude_n,
+                    mean_n,
                 });
             }
         }
@@ -772,8 +785,9 @@ struct OscillationWatch {
 
 impl OscillationWatch {
     /// Take in the tension reading `tn` (N) at `t` (s), ticks of `h` (s): the oscillation's frequency
-    /// (Hz), growth rate (1/s) and amplitude (N) when it now meets the detector's conditions.
-    fn add(&mut self, t: f64, tn: f64, h: f64) -> Option<(f64, f64, f64)> {
+    /// (Hz), growth rate (1/s), amplitude (N) and the mean tension (N) when it now meets the
+    /// detector's conditions.
+    fn add(&mut self, t: f64, tn: f64, h: f64) -> Option<(f64, f64, f64, f64)> {
         if !tn.is_finite() {
             return None;
         }
@@ -798,7 +812,7 @@ impl OscillationWatch {
                 self.peaks[OSC_HALF_CYCLES - 1] = self.peak;
                 self.ends[OSC_HALF_CYCLES - 1] = t;
                 self.n = (self.n + 1).min(OSC_HALF_CYCLES);
-                out = self.verdict();
+                out = self.verdict(m[1]);
             }
             self.counting = true;
             self.peak = 0.0;
@@ -808,8 +822,9 @@ impl OscillationWatch {
         out
     }
 
-    /// Whether the last half-cycles show a growing oscillation: (frequency, growth, amplitude).
-    fn verdict(&self) -> Option<(f64, f64, f64)> {
+    /// Whether the last half-cycles show a growing oscillation about the mean tension `mean` (N):
+    /// (frequency, growth, amplitude, mean).
+    fn verdict(&self, mean: f64) -> Option<(f64, f64, f64, f64)> {
         if self.n < OSC_HALF_CYCLES {
             return None;
         }
@@ -817,7 +832,8 @@ impl OscillationWatch {
         let last = p[OSC_HALF_CYCLES - 1];
         // Peaks of the same sign compared (every other half-cycle): the running mean lags a tension
         // that also drifts with the pose, which biases the two signs' peaks apart.
-        if !(last >= OSC_MIN_N) || !p.windows(3).all(|w| w[2] > w[0]) || !(p[0] > 0.0) {
+        let floor = OSC_MIN_N.max(OSC_MIN_FRACTION * mean.abs());
+        if !(last >= floor) || !p.windows(3).all(|w| w[2] > w[0]) || !(p[0] > 0.0) {
             return None;
         }
         // Half-cycle k spans ends[k−1]..ends[k]: the first peak's half-cycle ended at ends[0].
@@ -842,7 +858,7 @@ impl OscillationWatch {
         let growth = (latest / first).ln() / (self.ends[OSC_HALF_CYCLES - 2] - self.ends[0]);
         let in_band = (OSC_BAND_HZ[0]..=OSC_BAND_HZ[1]).contains(&frequency);
         let growing = (OSC_GROWTH[0]..=OSC_GROWTH[1]).contains(&growth);
-        (in_band && growing).then_some((frequency, growth, last))
+        (in_band && growing).then_some((frequency, growth, last, mean))
     }
 }
 

@@ -553,7 +553,7 @@ fn a_slow_encoders_held_sample_is_not_a_frozen_encoder() {
     use lsms_sim::estimation::{EstimationSpec, EstimatorKind, SensorTiming};
     use lsms_sim::spec::{ReferenceSpec, RunSpec};
     let c = std::sync::Arc::new(crane());
-    let spec = |faults: Vec<ScheduledFault>| {
+    let spec_with = |kind: EstimatorKind, faults: Vec<ScheduledFault>| {
         RunSpec::builder(
             c.clone(),
             ReferenceSpec::Test {
@@ -562,7 +562,7 @@ fn a_slow_encoders_held_sample_is_not_a_frozen_encoder() {
             },
         )
         .estimation(EstimationSpec {
-            kind: EstimatorKind::None,
+            kind,
             timing: SensorTiming {
                 encoder_hz: Some(50.0),
                 latency_s: 0.0,
@@ -574,12 +574,23 @@ fn a_slow_encoders_held_sample_is_not_a_frozen_encoder() {
         .build()
         .unwrap()
     };
+    let spec = |faults: Vec<ScheduledFault>| spec_with(EstimatorKind::None, faults);
+    // No false alarm, with or without a filter: the 50 Hz samples ring cable A by about 5 % of its
+    // tension at 3.1 Hz all run long (a stable, lightly damped loop whose beat once met the growth
+    // test of the oscillation detector, `supervisor::OSC_MIN_FRACTION`).
+    for kind in [
+        EstimatorKind::None,
+        EstimatorKind::Ukf,
+        EstimatorKind::Hybrid,
+    ] {
+        let s = spec_with(kind, Vec::new());
+        let run = s.fly(&mut *s.law(), &mut ()).unwrap().run;
+        assert!(run.error.is_none(), "{kind:?}: {:?}", run.error);
+        assert!(run.detection().is_none(), "{kind:?}: {:?}", run.events);
+        let stats = lsms_sim::runner::error_stats(&run.ticks, s.path().start_time());
+        assert!(stats.max_deg[2] < 0.2, "{kind:?}: {:?}", stats.max_deg);
+    }
     let s = spec(Vec::new());
-    let run = s.fly(&mut *s.law(), &mut ()).unwrap().run;
-    assert!(run.error.is_none(), "{:?}", run.error);
-    assert!(run.detection().is_none(), "{:?}", run.events);
-    let stats = lsms_sim::runner::error_stats(&run.ticks, s.path().start_time());
-    assert!(stats.max_deg[2] < 0.2, "{:?}", stats.max_deg);
 
     // The elbow's encoder sticks where the elbow turns fastest.
     let path = s.path();
