@@ -290,15 +290,21 @@ pub struct ScenarioArgs {
     pub physics_hz: Option<f64>,
 }
 
+/// A `--gravity` value: `lunar` (or `moon`), `mars`, `earth`, or m/s²; NaN for anything else (the
+/// range is checked by [`Scenario::new`]).
+pub(crate) fn gravity_of(name: &str) -> f64 {
+    match name.trim().to_ascii_lowercase().as_str() {
+        "lunar" | "moon" => LUNAR_GRAVITY,
+        "mars" => MARS_GRAVITY,
+        "earth" => EARTH_GRAVITY,
+        other => other.parse::<f64>().unwrap_or(f64::NAN),
+    }
+}
+
 impl ScenarioArgs {
     /// The scenario: the gravity's name parsed here, every value checked by [`Scenario::new`].
     pub fn scenario(&self) -> Result<Scenario, Failure> {
-        let gravity = match self.gravity.trim().to_ascii_lowercase().as_str() {
-            "lunar" | "moon" => LUNAR_GRAVITY,
-            "mars" => MARS_GRAVITY,
-            "earth" => EARTH_GRAVITY,
-            other => other.parse::<f64>().unwrap_or(f64::NAN),
-        };
+        let gravity = gravity_of(&self.gravity);
         Scenario::new(self.payload, gravity, self.physics_hz).map_err(|e| {
             let n = lsms_control::short_num;
             Failure::usage(match e {

@@ -21,9 +21,14 @@ pub struct MissionArgs {
     /// URDF of the crane (default: the built-in LSMS-L35, as `lsms export-urdf` writes it).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
-    /// Gravity (m/s², lunar by default).
-    #[arg(long, default_value_t = lsms_twin::twin::LUNAR_GRAVITY)]
-    pub gravity: f64,
+    /// Gravity: lunar, mars, earth, or a value in m/s² (0 to 30).
+    #[arg(
+        long,
+        value_name = "G",
+        default_value = "lunar",
+        allow_hyphen_values = true
+    )]
+    pub gravity: String,
     /// Seed of the sensor noise and the motors' speed errors.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -72,9 +77,10 @@ fn refused(file: &std::path::Path, e: MissionError) -> Failure {
 
 /// `lsms mission FILE`.
 pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
-    if !(a.gravity.is_finite() && (0.0..=lsms_sim::spec::MAX_GRAVITY).contains(&a.gravity)) {
+    let gravity = crate::fly::gravity_of(&a.gravity);
+    if !(gravity.is_finite() && (0.0..=lsms_sim::spec::MAX_GRAVITY).contains(&gravity)) {
         return Err(Failure::usage(format!(
-            "--gravity {}: must be in [0, {}] m/s²",
+            "--gravity {}: expected lunar, mars, earth or m/s² in [0, {}]",
             a.gravity,
             lsms_sim::spec::MAX_GRAVITY
         )));
@@ -87,7 +93,7 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
     let plan = mission
         .plan(
             &crane,
-            a.gravity,
+            gravity,
             lsms_sim::runner::LoopOptions::default().control_hz,
         )
         .map_err(|e| refused(&a.file, e))?;

@@ -181,9 +181,31 @@ pub struct CraneModel {
     pub encoders: [EncoderSpec; 3],
     /// The waist drive.
     pub waist: WaistSpec,
-    /// The crane's rated load (kg) in the gravity it is rated for (`<lsms><rated_load kg>`), if
-    /// declared: the most a mission may pick.
-    pub rated_load_kg: Option<f64>,
+    /// The crane's rated load (`<lsms><rated_load kg gravity>`), if declared: the most a mission
+    /// may pick.
+    pub rated_load: Option<RatedLoad>,
+}
+
+/// A crane's rated load: a mass in the gravity it is rated for. What it may lift elsewhere weighs
+/// the same: [`RatedLoad::capacity_kg`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RatedLoad {
+    /// The rated mass (kg).
+    pub kg: f64,
+    /// The gravity it is rated in (m/s²; the Moon's, 1.62, unless declared).
+    pub gravity_m_s2: f64,
+}
+
+impl RatedLoad {
+    /// The most the crane may lift (kg) in `gravity` (m/s²): the rated weight over g (the rated
+    /// mass in its own gravity; unbounded without gravity).
+    pub fn capacity_kg(&self, gravity: f64) -> f64 {
+        if gravity > 0.0 {
+            self.kg * self.gravity_m_s2 / gravity
+        } else {
+            f64::INFINITY
+        }
+    }
 }
 
 /// The name of the fixed-joint link of a point: `point_X`.
@@ -720,8 +742,9 @@ fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
 /// for 1000 kg (Section I), the payload bound of a run.
 pub const MAX_RATED_LOAD_KG: f64 = 1000.0;
 
-/// The rated load of `<lsms><rated_load kg>` (kg, in (0, [`MAX_RATED_LOAD_KG`]]), if declared.
-fn extension_rated_load(ext: Node) -> Result<Option<f64>, ModelError> {
+/// The rated load of `<lsms><rated_load kg gravity>` (kg in (0, [`MAX_RATED_LOAD_KG`]]; gravity in
+/// (0, 30] m/s², lunar if not given), if declared.
+fn extension_rated_load(ext: Node) -> Result<Option<RatedLoad>, ModelError> {
     let Some(n) = elements(ext).find(|n| n.has_tag_name("rated_load")) else {
         return Ok(None);
     };
@@ -733,13 +756,21 @@ fn extension_rated_load(ext: Node) -> Result<Option<f64>, ModelError> {
             message: format!("{} must be a mass > 0 kg", num(kg)),
         });
     }
-    Ok(Some(in_range(
-        &format!("{what} kg"),
-        kg,
-        0.0,
-        MAX_RATED_LOAD_KG,
-        "kg",
-    )?))
+    let kg = in_range(&format!("{what} kg"), kg, 0.0, MAX_RATED_LOAD_KG, "kg")?;
+    let gravity_m_s2 = match n.attribute("gravity") {
+        None => 1.62,
+        Some(_) => {
+            let g = attr_f64(n, "gravity", what)?;
+            if !(g > 0.0) {
+                return Err(ModelError::Invalid {
+                    element: format!("{what} gravity"),
+                    message: format!("{} must be a gravity > 0 m/s²", num(g)),
+                });
+            }
+            in_range(&format!("{what} gravity"), g, 0.0, 30.0, "m/s²")?
+        }
+    };
+    Ok(Some(RatedLoad { kg, gravity_m_s2 }))
 }
 
 fn parse_extension(
@@ -1708,7 +1739,7 @@ impl CraneModel {
         let ext = extension(&doc)?;
         let accel = extension_accels(ext)?;
         let encoders = extension_encoders(ext)?;
-        let rated_load_kg = extension_rated_load(ext)?;
+        let rated_load = extension_rated_load(ext)?;
         let limits = [
             check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU, accel[0])?,
             check_revolute(
@@ -1774,7 +1805,7 @@ impl CraneModel {
             cables,
             encoders,
             waist,
-            rated_load_kg,
+            rated_load,
         })
     }
 

@@ -24,7 +24,7 @@ use lsms_control::Vec3;
 use lsms_model::tomlfile::{error_line, line_at};
 use lsms_model::CraneModel;
 use lsms_twin::twin::hook::{
-    Pad, Terrain, HOOK_REACH_M, MAX_PADS, SLING_LENGTH_M, SLING_STIFFNESS,
+    Pad, Terrain, HOOK_REACH_M, MAX_PADS, MIN_PAYLOAD_KG, SLING_LENGTH_M, SLING_STIFFNESS,
 };
 use lsms_twin::TwinError;
 use serde::{Deserialize, Serialize};
@@ -522,21 +522,35 @@ impl Mission {
                 Leg::Dwell(s) => hold = s,
                 Leg::Pick(pick) => {
                     let kg = pick.kg;
+                    if pick.actual_kg < MIN_PAYLOAD_KG {
+                        return Err(refuse(format!(
+                            "{} kg: the twin's payloads weigh at least {MIN_PAYLOAD_KG} kg",
+                            pick.actual_kg
+                        )));
+                    }
                     if let Some(held) = hook {
                         return Err(refuse(format!(
                             "the hook already holds {held} kg (place it first)"
                         )));
                     }
-                    match crane.rated_load_kg {
+                    match crane.rated_load {
                         None => {
                             return Err(refuse(
                                 "the crane declares no rated load (<lsms><rated_load kg=…/>): it may not pick".into(),
                             ))
                         }
-                        Some(rated) if kg > rated => {
-                            return Err(refuse(format!(
-                                "{kg} kg is over the crane's rated load of {rated} kg"
-                            )))
+                        Some(rated) if kg > rated.capacity_kg(gravity) => {
+                            let why = if gravity == rated.gravity_m_s2 {
+                                format!("{kg} kg is over the crane's rated load of {} kg", rated.kg)
+                            } else {
+                                format!(
+                                    "{kg} kg is over what the crane's rated load of {} kg at {} m/s² comes to at {gravity} m/s², {:.2} kg",
+                                    rated.kg,
+                                    rated.gravity_m_s2,
+                                    rated.capacity_kg(gravity)
+                                )
+                            };
+                            return Err(refuse(why));
                         }
                         Some(_) => {}
                     }

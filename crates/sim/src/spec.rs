@@ -939,7 +939,7 @@ impl RunSpec {
                 ..SupervisorConfig::for_profile(&self.crane, *law_model, self.profile, control_hz)
             })
         });
-        if let Some(rated) = self.crane.rated_load_kg.filter(|_| self.overload_guard) {
+        if let Some(rated) = self.crane.rated_load.filter(|_| self.overload_guard) {
             if let Some(s) = supervisor.take() {
                 let est = self
                     .crane
@@ -949,7 +949,8 @@ impl RunSpec {
                         opts.pulley_radius,
                     )
                     .map_err(|e| TwinError::Model(e.to_string()))?;
-                supervisor = Some(s.with_overload_guard(est, rated));
+                let capacity = rated.capacity_kg(self.scenario.gravity);
+                supervisor = Some(s.with_overload_guard(est, capacity));
             }
         }
         let speed_error = match opts.motors {

@@ -165,6 +165,17 @@ fn bad_missions_are_refused_in_one_line_naming_what_is_wrong() {
             assert!(e.contains(w), "{e:?} lacks {w:?}");
         }
     }
+    // The rating is a weight: 20 kg is within the L35's 35 kg on the Moon, not on Mars (15.28 kg).
+    let crane = CraneModel::builtin();
+    let e = Mission::from_toml(BASE)
+        .unwrap()
+        .plan(&crane, 3.711, LoopOptions::default().control_hz)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("35 kg at 1.62 m/s²") && e.contains("15.28 kg"),
+        "{e}"
+    );
     // A target out of reach is refused when the path is solved, naming its time and point.
     let far = BASE.replace("by = 0.2", "by = 2.0");
     let crane = Arc::new(CraneModel::builtin());
