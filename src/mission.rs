@@ -41,6 +41,10 @@ pub struct MissionArgs {
     /// Write the control-tick log to FILE (CSV, as `lsms run --csv`).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Write the loads on the structure per control tick to FILE (CSV: the force and moment at the
+    /// kingpost's base, the shoulder and the elbow in {G}, and the hook load).
+    #[arg(long = "loads-csv", value_name = "FILE")]
+    pub loads_csv: Option<PathBuf>,
     /// Write a Rerun recording to FILE (.rrd).
     #[arg(long, value_name = "FILE")]
     pub rrd: Option<PathBuf>,
@@ -102,6 +106,7 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
         .map_err(|e| refused(&a.file, e))?;
     // Every output is checked before the flight and all are put in place together at the end.
     let csv = a.csv.as_deref().map(Output::file).transpose()?;
+    let loads_csv = a.loads_csv.as_deref().map(Output::file).transpose()?;
     let session = Session::open(&RecordOptions {
         rrd: a.rrd.clone(),
         ..RecordOptions::default()
@@ -119,7 +124,12 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
             Err(e) => return Err(fail(session, runtime(e))),
         }
     }
-    let (report, flight) = match fly(&plan, &spec, branch, &mut hooks, csv.is_some()) {
+    let log = csv.is_some() || loads_csv.is_some();
+    let lsms_sim::mission::MissionRun {
+        report,
+        flight,
+        loads,
+    } = match fly(&plan, &spec, branch, &mut hooks, log) {
         Ok(r) => r,
         Err(e) => return Err(fail(session, refused(&a.file, e))),
     };
@@ -136,6 +146,9 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
     let mut outputs = Outputs::new();
     if let Some(out) = &csv {
         outputs.write(out, tick_csv(&flight.run.ticks).as_bytes())?;
+    }
+    if let Some(out) = &loads_csv {
+        outputs.write(out, lsms_sim::mission::loads_csv(&loads).as_bytes())?;
     }
     if let Some(ses) = session {
         ses.close_into(&mut outputs).map_err(runtime)?;

@@ -19,12 +19,15 @@ fn scratch(name: &str) -> PathBuf {
 fn the_json_report_gives_each_place_its_error_and_estimate() {
     let d = scratch("json");
     let csv = d.join("ticks.csv");
+    let loads = d.join("loads.csv");
     let (code, out, err) = lsms(&[
         "mission",
         &example("pick_and_place.toml"),
         "--json",
         "--csv",
         csv.to_str().unwrap(),
+        "--loads-csv",
+        loads.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -46,6 +49,39 @@ fn the_json_report_gives_each_place_its_error_and_estimate() {
     assert!(
         (rows as f64 - 400.0 * duration).abs() <= 2.0,
         "{rows} rows for {duration} s"
+    );
+    // The loads: a row per tick; held with the box in the air (the dwell), the kingpost's base
+    // carries the whole crane and the box (z down: the base pushes up).
+    let text = std::fs::read_to_string(&loads).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 20);
+    let fz = header.iter().position(|c| *c == "base_fz_n").unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!((rows.len() as f64 - 400.0 * duration).abs() <= 2.0);
+    let dwell = v["legs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["kind"] == "dwell")
+        .unwrap();
+    let (t0, dt) = (
+        dwell["t0_s"].as_f64().unwrap(),
+        dwell["duration_s"].as_f64().unwrap(),
+    );
+    let held: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] >= t0 + 0.5 && r[0] <= t0 + dt)
+        .map(|r| r[fz])
+        .collect();
+    let mean = held.iter().sum::<f64>() / held.len() as f64;
+    let crane = lsms_model::CraneModel::builtin();
+    let weight = (crane.links.iter().map(|l| l.mass).sum::<f64>() + 20.0) * 1.62;
+    assert!(
+        (mean + weight).abs() <= 0.01 * weight,
+        "base fz {mean} N, weight {weight} N"
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -72,6 +108,7 @@ fn a_refused_mission_exits_2_in_one_line_and_writes_nothing() {
     ];
     let csv = d.join("ticks.csv");
     let rrd = d.join("run.rrd");
+    let loads = d.join("loads.csv");
     for (k, (mission, needle)) in cases.iter().enumerate() {
         let f = d.join(format!("m{k}.toml"));
         std::fs::write(&f, mission).unwrap();
@@ -83,10 +120,15 @@ fn a_refused_mission_exits_2_in_one_line_and_writes_nothing() {
                 csv.to_str().unwrap(),
                 "--rrd",
                 rrd.to_str().unwrap(),
+                "--loads-csv",
+                loads.to_str().unwrap(),
             ],
             needle,
         );
-        assert!(!csv.exists() && !rrd.exists(), "case {k} wrote an output");
+        assert!(
+            !csv.exists() && !rrd.exists() && !loads.exists(),
+            "case {k} wrote an output"
+        );
     }
     assert_bad(
         &["mission", d.join("none.toml").to_str().unwrap()],

@@ -1040,10 +1040,10 @@ pub fn mission_json(
     let (spec, branch) = plan
         .spec(&crane, profile, seed, supervise)
         .map_err(refused)?;
-    let (report, _) = py
+    let run = py
         .detach(|| fly(&plan, &spec, branch, &mut (), false))
         .map_err(refused)?;
-    serde_json::to_string(&report).map_err(runtime_error)
+    serde_json::to_string(&run.report).map_err(runtime_error)
 }
 
 /// A Monte Carlo study (the CLI's `montecarlo`): `runs` runs of a test on dispersed copies of the

@@ -866,6 +866,9 @@ struct Watch<'a> {
     last_hooked: Option<([f64; 3], f64)>,
     /// The true mass on the hook at the end of each leg.
     mass_at_end: Vec<Option<f64>>,
+    /// The loads per tick, when they are logged.
+    loads: Vec<LoadRow>,
+    log: bool,
 }
 
 #[derive(Clone, Copy)]
@@ -917,6 +920,13 @@ impl Observer for Watch<'_> {
         if let Some(l) = plant.structure_loads() {
             s.base_force_max = s.base_force_max.max(l.joint[0].force.norm());
             s.base_moment_max = s.base_moment_max.max(l.joint[0].moment.norm());
+            if self.log {
+                self.loads.push(LoadRow {
+                    t: tick.t,
+                    joint: l.joint,
+                    hook_n: hooked.map_or(0.0, |h| h.sling_tension),
+                });
+            }
         }
         // A place's release is at the first tick at or after its leg's end: the payload as seen
         // at the tick before.
@@ -934,16 +944,79 @@ impl Observer for Watch<'_> {
     }
 }
 
+/// The loads on the structure at one control tick of a mission (N, N m, in {G}).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadRow {
+    /// Time (s).
+    pub t: f64,
+    /// Base on kingpost (the kingpost's base), kingpost on arm, arm on forearm: force and moment
+    /// about the joint's origin ([`lsms_twin::twin::loads`]).
+    pub joint: [lsms_twin::twin::loads::Wrench; 3],
+    /// The sling's tension: the hook load (N; 0 with the hook empty).
+    pub hook_n: f64,
+}
+
+/// The columns of [`loads_csv`].
+pub const LOAD_COLUMNS: [&str; 20] = [
+    "t",
+    "base_fx_n",
+    "base_fy_n",
+    "base_fz_n",
+    "base_mx_n_m",
+    "base_my_n_m",
+    "base_mz_n_m",
+    "shoulder_fx_n",
+    "shoulder_fy_n",
+    "shoulder_fz_n",
+    "shoulder_mx_n_m",
+    "shoulder_my_n_m",
+    "shoulder_mz_n_m",
+    "elbow_fx_n",
+    "elbow_fy_n",
+    "elbow_fz_n",
+    "elbow_mx_n_m",
+    "elbow_my_n_m",
+    "elbow_mz_n_m",
+    "hook_n",
+];
+
+/// The loads of a mission's ticks as CSV ([`LOAD_COLUMNS`], {G}: z down).
+pub fn loads_csv(rows: &[LoadRow]) -> String {
+    use lsms_model::table::{csv_text, Fixed};
+    let v = |x: nalgebra::Vector3<f64>| [x.x, x.y, x.z].map(|c| Fixed(c, 4));
+    csv_text(
+        LOAD_COLUMNS,
+        rows.iter().map(|r| {
+            (
+                Fixed(r.t, 4),
+                r.joint.map(|w| [v(w.force), v(w.moment)]),
+                Fixed(r.hook_n, 4),
+            )
+        }),
+    )
+}
+
+/// A mission flown ([`fly`]): its report, the flight, and the loads on the structure per control
+/// tick (when the tick log was kept).
+pub struct MissionRun {
+    /// The report.
+    pub report: MissionReport,
+    /// The flight (its tick log when kept).
+    pub flight: Flight,
+    /// The loads per control tick (empty without the tick log).
+    pub loads: Vec<LoadRow>,
+}
+
 /// Fly `plan` as `spec` (from [`Plan::spec`], on `branch`) with the paper's law, keeping the tick
-/// log if `log`; `observer` sees every tick too (a recorder, a progress bar). The report and the
-/// flight.
+/// log and the loads per tick if `log`; `observer` sees every tick too (a recorder, a progress
+/// bar).
 pub fn fly(
     plan: &Plan,
     spec: &RunSpec,
     branch: Branch,
     observer: &mut dyn Observer,
     log: bool,
-) -> Result<(MissionReport, Flight), MissionError> {
+) -> Result<MissionRun, MissionError> {
     let crane = spec.crane();
     // The estimator believes in the pulleys the twin flies (the ideal profile's point pulleys).
     let estimator = crane
@@ -957,6 +1030,12 @@ pub fn fly(
         stats: vec![LegStats::default(); plan.legs.len()],
         estimate_at_end: vec![None; plan.legs.len()],
         mass_at_end: vec![None; plan.legs.len()],
+        loads: Vec::with_capacity(if log {
+            (plan.legs.last().map_or(0.0, |l| l.t1) * plan.control_hz) as usize + 2
+        } else {
+            0
+        }),
+        log,
         released: vec![None; plan.places.len()],
         next_place: 0,
         last_hooked: None,
@@ -1088,5 +1167,9 @@ pub fn fly(
         base_moment_max_n_m,
         wall_s,
     };
-    Ok((report, flight))
+    Ok(MissionRun {
+        report,
+        flight,
+        loads: watch.loads,
+    })
 }

@@ -23,8 +23,7 @@ fn fly_text(text: &str, profile: ProfileKind) -> MissionReport {
     let crane = Arc::new(CraneModel::builtin());
     let plan = plan_of(text).unwrap();
     let (spec, branch) = plan.spec(&crane, profile, 1, true).unwrap();
-    let (report, _) = fly(&plan, &spec, branch, &mut (), false).unwrap();
-    report
+    fly(&plan, &spec, branch, &mut (), false).unwrap().report
 }
 
 /// Each example: flown to its end, every payload released within `mm` of its target on the
