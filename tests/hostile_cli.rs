@@ -1,6 +1,7 @@
 //! Hostile input other than the URDF (tests/hostile_urdf.rs has that): trajectory files
 //! (`lsms run --trajectory`, `lsms montecarlo --trajectory`), dispersion files
-//! (`lsms montecarlo --dispersions`) and every numeric command-line flag of every subcommand.
+//! (`lsms montecarlo --dispersions`), mission files (`lsms mission`) and every numeric
+//! command-line flag of every subcommand.
 //! Cases are mutations of valid inputs, grouped in classes. Every hostile case must end within
 //! [`TIMEOUT`] with exit code 2, exactly one line on stderr naming the input (the file and its line,
 //! or the flag and its value), no panic, and leave every output file given to it (pre-existing, with
@@ -530,6 +531,117 @@ fn toml_numbers(text: &str) -> Vec<(std::ops::Range<usize>, usize, String)> {
         offset += line.len() + 1;
     }
     out
+}
+
+/// The valid mission the mission cases mutate (the surface-sample example).
+const MISSION: &str = include_str!("../examples/missions/surface_sample.toml");
+
+fn mission_case(class: &'static str, label: String, text: Vec<u8>, out: &mut Vec<Case>) -> usize {
+    let args = strings(&[
+        "mission",
+        "{in}",
+        "--csv",
+        "{out}/ticks.csv",
+        "--loads-csv",
+        "{out}/loads.csv",
+    ]);
+    out.push(
+        Case::new(class, label, args, Input::Bytes("mission.toml", text)).needle("mission.toml"),
+    );
+    out.len() - 1
+}
+
+/// Mission files: any number made non-finite or of the wrong type, tables and lines deleted or
+/// duplicated, keys and leg kinds misspelt, delimiters deleted, and missions that cannot be flown
+/// (over the rated load, a place before a pick, a pick from too high).
+fn missions(rng: &mut Rng, out: &mut Vec<Case>) {
+    let nums = toml_numbers(MISSION);
+    assert!(nums.len() > 20, "the scanner finds the mission's numbers");
+    for v in [
+        "nan", "inf", "-inf", "+inf", "1e400", "\"0.5\"", "true", "[]", "{}", "0x", "1e", "1..2",
+        "--1", "0.5.5", "1_",
+    ] {
+        for _ in 0..2 {
+            let (range, line, key) = rng.pick(&nums).clone();
+            let mut text = MISSION.to_string();
+            text.replace_range(range.clone(), v);
+            let k = mission_case(
+                "mission-value",
+                format!("line {line} ({key}): {} -> {v}", &MISSION[range]),
+                text.into_bytes(),
+                out,
+            );
+            out[k].needles.push("line".into());
+        }
+    }
+    let lines: Vec<&str> = MISSION.lines().collect();
+    let with = |f: &dyn Fn(&mut Vec<String>)| {
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        f(&mut l);
+        l.join("\n") + "\n"
+    };
+    for (i, l) in lines.iter().enumerate() {
+        if l.trim().is_empty() || l.starts_with('#') {
+            continue;
+        }
+        if l.starts_with('[') {
+            let t = with(&|v| {
+                v.remove(i);
+            });
+            mission_case(
+                "mission-structure",
+                format!("table header {l} deleted"),
+                t.into_bytes(),
+                out,
+            );
+        }
+        let t = with(&|v| v.insert(i, lines[i].to_string()));
+        mission_case(
+            "mission-structure",
+            format!("line {} duplicated", i + 1),
+            t.into_bytes(),
+            out,
+        );
+    }
+    for (from, to) in [
+        ("kind", "kinds"),
+        ("kg =", "mass ="),
+        ("\"lift\"", "\"hoist\""),
+        ("start =", "begin ="),
+        ("surface_z", "surface"),
+        ("to =", "at ="),
+        ("by =", "up ="),
+        ("[[leg]]", "[[legs]]"),
+        ("[[pad]]", "[pad]"),
+        ("kg = 8.0", "kg = 80.0"),
+        ("kind = \"pick\"\nkg = 8.0", "kind = \"place\""),
+        ("kind = \"lower\"", "kind = \"dwell\"\ns = 1.0"),
+        ("speed_m_s = 0.04", "speed_m_s = 0"),
+        ("name = \"regolith\"", "name = \"sample box\""),
+    ] {
+        assert!(MISSION.contains(from), "{from}");
+        mission_case(
+            "mission-structure",
+            format!("{from} -> {to}"),
+            MISSION.replacen(from, to, 1).into_bytes(),
+            out,
+        );
+    }
+    for delim in ["[", "]", "=", ",", "\""] {
+        for _ in 0..2 {
+            let at: Vec<usize> = MISSION.match_indices(delim).map(|(i, _)| i).collect();
+            let i = *rng.pick(&at);
+            let mut t = MISSION.to_string();
+            t.replace_range(i..i + 1, "");
+            let line = MISSION[..i].matches('\n').count() + 1;
+            mission_case(
+                "mission-structure",
+                format!("'{delim}' deleted on line {line}"),
+                t.into_bytes(),
+                out,
+            );
+        }
+    }
 }
 
 fn dispersions(rng: &mut Rng, out: &mut Vec<Case>) {
@@ -1442,6 +1554,7 @@ fn hostile_files_and_flags_are_refused_with_one_line_and_leave_outputs_alone() {
     let mut cases = Vec::new();
     trajectories(&mut rng, &mut cases);
     dispersions(&mut rng, &mut cases);
+    missions(&mut rng, &mut cases);
     flag_cases(&mut cases);
 
     let root = std::env::temp_dir().join(format!("lsms-hostile-cli-{}", std::process::id()));
@@ -1609,6 +1722,15 @@ fn the_unmutated_inputs_are_accepted() {
             &format!("{}/mc-{name}", dir.display()),
         ]));
     }
+    let mission = write("mission.toml", MISSION.as_bytes());
+    runs.push(strings(&["mission", &mission]));
+    runs.push(strings(&[
+        "mission",
+        &write(
+            "crlf-mission.toml",
+            MISSION.replace('\n', "\r\n").as_bytes(),
+        ),
+    ]));
     // Boundary values of flags: -0 is 0.
     runs.push(strings(&[
         "sweep",
