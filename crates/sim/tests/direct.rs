@@ -287,3 +287,81 @@ fn direct_link_poses_are_rapiers_forward_kinematics() {
         assert!(dp < 1e-12 && dr < 1e-12, "body {b}: {dp} m, {dr} rad");
     }
 }
+
+/// With a payload on the hook (`lsms_twin::twin::hook`), picked from a pad and lifted by the
+/// paper's controller, the direct step and Rapier's pipeline still agree step by step: the sling's
+/// pull on K enters the direct step as Jᵀ F_K and Rapier's as a force and torque on the forearm.
+/// They differ by Rapier's semi-implicit Coriolis term, which scales with θ̈: measured 3.5e-7 rad/s
+/// at a largest θ̈ of 1.43 rad/s² (the lift-off rings the sling), 1e-4 of the largest velocity
+/// change in a step; with the payload fixed at K on the same path, 4.8e-8 rad/s at 0.36 rad/s².
+/// A force or torque applied wrongly on one path would differ by the step's whole change.
+#[test]
+fn with_a_payload_on_the_hook_both_steppers_agree_step_by_step() {
+    use lsms_control::trajectory::Row;
+    use lsms_twin::twin::hook::{Pad, Terrain, SLING_LENGTH_M};
+    let c = crane();
+    let theta0 = [0.0, 0.1, -0.3];
+    let k = lsms_control::geometry::forward_kinematics(&c.geometry.points, &theta0).k;
+    let terrain = Terrain::new(&[Pad {
+        centre: [k.x, k.y],
+        half_side: 0.3,
+        surface_z: k.z + SLING_LENGTH_M,
+    }])
+    .unwrap();
+    let opts = |stepper| TwinOptions {
+        payload_kg: 0.0,
+        terrain,
+        ..hardware(theta0, 400.0, stepper)
+    };
+    let direct = TwinModel::new(&c, opts(Stepper::Direct)).unwrap();
+    let rapier = TwinModel::new(&c, opts(Stepper::RapierPipeline)).unwrap();
+    let row = |t: f64, theta: [f64; 3]| Row {
+        t,
+        theta,
+        theta_dot: None,
+    };
+    // The shoulder rises 3° over 4 s after a second's hold: K lifts the payload off its pad.
+    let up = [0.0, 0.1 + 3f64.to_radians(), -0.3];
+    let traj = Trajectory::from_rows(&[
+        row(0.0, theta0),
+        row(1.0, theta0),
+        row(5.0, up),
+        row(7.0, up),
+    ])
+    .unwrap();
+    let ctl = Controller::new(nominal_model(&c, 0.0).unwrap(), Gains::PAPER);
+    let mut d = rapier.make_data();
+    lsms_twin::twin::inject::pick(&rapier, &mut d, 20.0, 0.0).unwrap();
+    let dt = rapier.dt();
+    let n = (7.0 / dt).round() as usize;
+    let (mut worst_v, mut max_change, mut lifted) = (0.0f64, 0.0f64, false);
+    for k in 0..n {
+        let s = traj.sample(k as f64 * dt);
+        let omega_c = ctl
+            .command(&d.state().theta_sensed, &s.theta, &s.theta_dot)
+            .omega_c;
+        let mut probe = d.clone();
+        let v0 = d.state().theta_dot;
+        step(&direct, &mut probe, &omega_c).unwrap();
+        step(&rapier, &mut d, &omega_c).unwrap();
+        lifted |= d.hooked().unwrap().lifted;
+        for j in 0..3 {
+            let v = d.state().theta_dot[j];
+            max_change = max_change.max((v - v0[j]).abs());
+            worst_v = worst_v.max((probe.state().theta_dot[j] - v).abs());
+        }
+    }
+    let held = d.hooked().unwrap();
+    eprintln!(
+        "{n} steps: max |dtheta_dot| {worst_v:.3e} rad/s, largest change in a step {max_change:.3e} rad/s; \
+         sling {:.3} N at the end",
+        held.sling_tension
+    );
+    assert!(lifted, "the payload left its pad");
+    assert!((held.sling_tension - 20.0 * 1.62).abs() < 0.05 * 20.0 * 1.62);
+    assert!(
+        worst_v < 1e-3 * max_change,
+        "velocities differ by {worst_v} rad/s, {} of a step's change",
+        worst_v / max_change
+    );
+}
