@@ -118,6 +118,23 @@ pub fn straight_lines(
     waypoints: &[TaskWaypoint],
     branch: Option<Branch>,
 ) -> Result<(Trajectory, Branch), TaskError> {
+    moves(p, envelope, waypoints, &[], branch)
+}
+
+/// [`straight_lines`], except that the segments `k` with `joint[k]` (missing entries are false)
+/// are joint-interpolated: from the pose the last segment ended at to the inverse kinematics of the
+/// next waypoint, every joint on the same minimum-jerk law. Ω_s is a box, so a joint move between
+/// two poses inside it stays inside it, through any pose on the way (a singular one included); it
+/// may also change the branch (to the other one, when the current branch is outside Ω_s at its end
+/// and `branch` does not fix it). A waist turn at a fixed arm pose moves K along a circle about the
+/// waist axis. The branch returned is the one the move starts on.
+pub fn moves(
+    p: &CranePoints,
+    envelope: &SafeEnvelope,
+    waypoints: &[TaskWaypoint],
+    joint: &[bool],
+    branch: Option<Branch>,
+) -> Result<(Trajectory, Branch), TaskError> {
     if waypoints.len() < 2 || waypoints.windows(2).any(|w| !(w[1].t > w[0].t)) {
         return Err(TaskError::TooFewPoints);
     }
@@ -126,13 +143,13 @@ pub fn straight_lines(
         return Err(TaskError::TooLong { duration_s });
     }
     if let Some(b) = branch {
-        return on_branch(p, envelope, waypoints, Some(b));
+        return on_branch(p, envelope, waypoints, joint, b, true);
     }
-    let plus = match on_branch(p, envelope, waypoints, Some(Branch::Plus)) {
+    let plus = match on_branch(p, envelope, waypoints, joint, Branch::Plus, false) {
         Ok(done) => return Ok(done),
         Err(e) => e,
     };
-    match on_branch(p, envelope, waypoints, Some(Branch::Minus)) {
+    match on_branch(p, envelope, waypoints, joint, Branch::Minus, false) {
         Ok(done) => Ok(done),
         Err(minus) => Err(TaskError::NeitherBranch {
             plus: Box::new(plus),
@@ -141,12 +158,14 @@ pub fn straight_lines(
     }
 }
 
-/// [`straight_lines`] on one branch.
+/// [`moves`] starting on `start`; joint moves may change the branch unless it is `fixed`.
 fn on_branch(
     p: &CranePoints,
     envelope: &SafeEnvelope,
     waypoints: &[TaskWaypoint],
-    branch: Option<Branch>,
+    joint: &[bool],
+    start: Branch,
+    fixed: bool,
 ) -> Result<(Trajectory, Branch), TaskError> {
     let solve = |t: f64, x: Vec3| {
         inverse_kinematics(p, envelope, x).map_err(|source| TaskError::Unreachable {
@@ -155,21 +174,42 @@ fn on_branch(
             source,
         })
     };
-    let first = waypoints[0];
-    let sols = solve(first.t, first.p)?;
-    let branch = match branch {
-        Some(b) => b,
-        None => sols
-            .iter()
-            .find(|s| s.feasible())
-            .map_or(Branch::Plus, |s| s.branch),
-    };
+    let mut branch = start;
     let mut rows: Vec<Row> = Vec::new();
     let mut last_theta0: Option<f64> = None;
     for (k, w) in waypoints.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
         let span = b.t - a.t;
         let n = ((span / TASK_DT).ceil() as usize).max(4);
+        if joint.get(k).copied().unwrap_or(false) {
+            let from = match rows.last() {
+                Some(r) => r.theta,
+                None => pick(&solve(a.t, a.p)?, branch, a.t, a.p)?,
+            };
+            let sols = solve(b.t, b.p)?;
+            if !fixed && pick(&sols, branch, b.t, b.p).is_err() {
+                branch = match branch {
+                    Branch::Plus => Branch::Minus,
+                    Branch::Minus => Branch::Plus,
+                };
+            }
+            let mut to = pick(&sols, branch, b.t, b.p)?;
+            // The waist turns the short way round.
+            to[0] += ((from[0] - to[0]) / TAU).round() * TAU;
+            for j in usize::from(k > 0)..=n {
+                let tau = j as f64 / n as f64;
+                let (s, ds) = min_jerk(tau);
+                let theta: [f64; 3] = std::array::from_fn(|i| from[i] + s * (to[i] - from[i]));
+                let rate: [f64; 3] = std::array::from_fn(|i| ds / span * (to[i] - from[i]));
+                rows.push(Row {
+                    t: a.t + tau * span,
+                    theta,
+                    theta_dot: Some(rate),
+                });
+            }
+            last_theta0 = Some(to[0]);
+            continue;
+        }
         // Every segment's samples, its first one only on the first segment (shared knots).
         for j in usize::from(k > 0)..=n {
             let tau = j as f64 / n as f64;
@@ -204,7 +244,7 @@ fn on_branch(
             });
         }
     }
-    Ok((Trajectory::from_rows(&rows)?, branch))
+    Ok((Trajectory::from_rows(&rows)?, start))
 }
 
 /// The solution of `branch` among `sols`, if it is inside Ω_s; else why not.
@@ -281,6 +321,66 @@ mod tests {
         let end = end_effector(&p, &traj.sample(6.0).theta);
         assert!((end - b).norm() < 1e-9);
         assert!(traj.sample(1.0).theta_dot.iter().all(|r| r.abs() < 1e-12));
+    }
+
+    /// A joint move reaches a point the start's branch cannot, changing the branch: it ends on the
+    /// inverse kinematics of its target, stays inside Ω_s all the way (a box), and starts and ends
+    /// at rest; with the branch fixed it is refused.
+    #[test]
+    fn a_joint_move_changes_branch_inside_omega_s() {
+        let p = crane();
+        let wide = SafeEnvelope {
+            theta_min: [-3.0, -0.7, -1.2],
+            theta_max: [3.0, 0.7, 1.2],
+        };
+        let a = end_effector(&p, &[0.0, 0.3, -0.5]);
+        // The branch the move starts on unfixed: plus, if it is inside Ω_s at the start.
+        let sols_a = inverse_kinematics(&p, &wide, a).unwrap();
+        let branch_a = if sols_a
+            .iter()
+            .any(|s| s.branch == Branch::Plus && s.feasible())
+        {
+            Branch::Plus
+        } else {
+            Branch::Minus
+        };
+        let b = (0..50)
+            .flat_map(|i| {
+                (0..50).map(move |j| [0.4, -0.7 + 1.4 * i as f64 / 49.0, 1.2 * j as f64 / 49.0])
+            })
+            .map(|th| end_effector(&p, &th))
+            .find(|b| {
+                inverse_kinematics(&p, &wide, *b).is_ok_and(|s| {
+                    let own = s.iter().find(|x| x.branch == branch_a).unwrap();
+                    let other = s.iter().find(|x| x.branch != branch_a).unwrap();
+                    !own.feasible() && other.feasible()
+                })
+            })
+            .expect("a point only the other branch reaches");
+        let wps = [
+            TaskWaypoint { t: 0.0, p: a },
+            TaskWaypoint { t: 5.0, p: b },
+            TaskWaypoint { t: 6.0, p: b },
+        ];
+        let (traj, start) =
+            moves(&p, &wide, &wps, &[true], Some(branch_a).filter(|_| false)).unwrap();
+        assert_eq!(start, branch_a);
+        for k in 0..=600 {
+            let s = traj.sample(k as f64 * 0.01);
+            // Inside Ω_s, to the closed form's rounding at its boundary (ik::BOUNDARY_RAD).
+            assert!(
+                wide.margin(&s.theta) >= -crate::ik::BOUNDARY_RAD,
+                "{:?} leaves Ω_s",
+                s.theta
+            );
+        }
+        assert!((end_effector(&p, &traj.sample(5.0).theta) - b).norm() < 1e-9);
+        assert!((end_effector(&p, &traj.sample(0.0).theta) - a).norm() < 1e-9);
+        for t in [0.0, 5.0] {
+            assert!(traj.sample(t).theta_dot.iter().all(|r| r.abs() < 1e-9));
+        }
+        let e = moves(&p, &wide, &wps, &[true], Some(branch_a)).unwrap_err();
+        assert!(matches!(e, TaskError::BranchChange { .. }), "{e}");
     }
 
     /// A line that crosses to the other branch (through the elbow-straight pose) is refused, naming

@@ -19,7 +19,7 @@ use crate::spec::{Flight, PlantOverrides, ReferenceSpec, RunSpec, Scenario, Spec
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::ik::Branch;
 use lsms_control::payload::PayloadEstimator;
-use lsms_control::task::{straight_lines, TaskError, TaskWaypoint, TASK_DT};
+use lsms_control::task::{moves, TaskError, TaskWaypoint, TASK_DT};
 use lsms_control::Vec3;
 use lsms_model::tomlfile::{error_line, line_at};
 use lsms_model::CraneModel;
@@ -83,11 +83,12 @@ struct PadFile {
     surface_z: f64,
 }
 
-#[derive(Deserialize, Clone, Copy)]
+#[derive(Deserialize, Clone)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 enum LegFile {
     Move {
         to: [f64; 3],
+        path: Option<String>,
     },
     Lower {
         to: Option<[f64; 3]>,
@@ -102,6 +103,7 @@ enum LegFile {
     },
     Carry {
         to: [f64; 3],
+        path: Option<String>,
     },
     Place {},
     Dwell {
@@ -124,11 +126,22 @@ impl LegFile {
     }
 }
 
+/// How a move or a carry takes K to its target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathKind {
+    /// A straight line in {G} (`path = "line"`, the default).
+    Line,
+    /// Every joint on one minimum-jerk law between the inverse kinematics of the two ends
+    /// (`path = "joint"`): stays inside Ω_s, may change the branch, and a waist turn at a fixed arm
+    /// pose moves K around the waist axis ([`lsms_control::task::moves`]).
+    Joint,
+}
+
 /// One leg of a mission, as checked.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Leg {
-    /// Move K in a straight line to a point (m, in {G}).
-    Move(Vec3),
+    /// Move K to a point (m, in {G}) along the path.
+    Move(Vec3, PathKind),
     /// Lower K straight down: to a point, or (`None`) onto the pad below it — to just above the
     /// lifting point of a payload resting there with the hook empty, to [`SET_DOWN_DEPTH_M`] below
     /// the touch with a payload on the hook.
@@ -137,8 +150,8 @@ pub enum Leg {
     Pick(PickSpec),
     /// Lift K straight up by this much (m).
     Lift(f64),
-    /// Move K, with the payload on the hook, in a straight line to a point (m, in {G}).
-    Carry(Vec3),
+    /// Move K, with the payload on the hook, to a point (m, in {G}) along the path.
+    Carry(Vec3, PathKind),
     /// Hold K on the pad and open the hook.
     Place,
     /// Hold K still for this long (s).
@@ -149,11 +162,11 @@ impl Leg {
     /// The leg's kind as in the file.
     pub fn kind(&self) -> &'static str {
         match self {
-            Leg::Move(_) => "move",
+            Leg::Move(..) => "move",
             Leg::Lower(_) => "lower",
             Leg::Pick(_) => "pick",
             Leg::Lift(_) => "lift",
-            Leg::Carry(_) => "carry",
+            Leg::Carry(..) => "carry",
             Leg::Place => "place",
             Leg::Dwell(_) => "dwell",
         }
@@ -370,8 +383,23 @@ impl Mission {
                 },
                 e => e,
             };
-            let leg = match *l.get_ref() {
-                LegFile::Move { to } => Leg::Move(finite3(n, "to", to).map_err(as_leg)?),
+            let path_of = |p: &Option<String>| match p {
+                None => Ok(PathKind::Line),
+                Some(v) => match v.as_str() {
+                    "line" => Ok(PathKind::Line),
+                    "joint" => Ok(PathKind::Joint),
+                    other => Err(as_leg(MissionError::Value {
+                        line: n,
+                        key: "path",
+                        value: format!("{other:?}"),
+                        why: "must be \"line\" or \"joint\"".into(),
+                    })),
+                },
+            };
+            let leg = match l.get_ref().clone() {
+                LegFile::Move { to, path } => {
+                    Leg::Move(finite3(n, "to", to).map_err(as_leg)?, path_of(&path)?)
+                }
                 LegFile::Lower { to } => Leg::Lower(
                     to.map(|v| finite3(n, "to", v))
                         .transpose()
@@ -399,7 +427,9 @@ impl Mission {
                     })
                 }
                 LegFile::Lift { by } => Leg::Lift(positive(n, "by", by, "m").map_err(as_leg)?),
-                LegFile::Carry { to } => Leg::Carry(finite3(n, "to", to).map_err(as_leg)?),
+                LegFile::Carry { to, path } => {
+                    Leg::Carry(finite3(n, "to", to).map_err(as_leg)?, path_of(&path)?)
+                }
                 LegFile::Place {} => Leg::Place,
                 LegFile::Dwell { s } => Leg::Dwell(positive(n, "s", s, "s").map_err(as_leg)?),
             };
@@ -450,6 +480,8 @@ impl Mission {
         let mut t = 0.0;
         let mut hook: Option<f64> = None;
         let mut waypoints = vec![TaskWaypoint { t, p }];
+        // Per segment between waypoints: whether it is a joint move.
+        let mut joint: Vec<bool> = Vec::new();
         let mut legs = Vec::with_capacity(self.legs.len());
         let mut faults = Vec::new();
         let mut places = Vec::new();
@@ -467,15 +499,20 @@ impl Mission {
             // A loaded lower's point above the touch, from which it goes on at the set-down speed.
             let mut approach: Option<Vec3> = None;
             let mut hold = 0.0;
+            let mut joint_move = false;
             match *leg {
-                Leg::Move(to) => target = to,
-                Leg::Carry(to) => {
+                Leg::Move(to, path) => {
+                    target = to;
+                    joint_move = path == PathKind::Joint;
+                }
+                Leg::Carry(to, path) => {
                     if hook.is_none() {
                         return Err(refuse(
                             "nothing on the hook to carry (pick first, or move)".into(),
                         ));
                     }
                     target = to;
+                    joint_move = path == PathKind::Joint;
                 }
                 Leg::Lower(to) => {
                     target = match to {
@@ -612,10 +649,16 @@ impl Mission {
                     hook = None;
                 }
             }
-            // A rest-to-rest line's duration at peak speed `v` and acceleration `acc`, in whole
-            // sampling steps (so that the legs' ends fall on the samples).
+            // A rest-to-rest move's duration at peak speed `v` and acceleration `acc`, in whole
+            // sampling steps (so that the legs' ends fall on the samples). A joint move's path is
+            // taken as π/2 times its chord: the length of a half circle on it.
+            let scale = if joint_move {
+                std::f64::consts::FRAC_PI_2
+            } else {
+                1.0
+            };
             let span = |a: Vec3, b: Vec3, v: f64, acc: f64| {
-                let d = (b - a).norm();
+                let d = scale * (b - a).norm();
                 let s = (MIN_JERK_PEAK_SPEED * d / v)
                     .max((MIN_JERK_PEAK_ACCEL * d / acc).sqrt())
                     .max(MIN_MOVE_S);
@@ -624,6 +667,7 @@ impl Mission {
             if let Some(a) = approach {
                 t += span(p, a, self.speed_m_s, self.accel_m_s2);
                 waypoints.push(TaskWaypoint { t, p: a });
+                joint.push(false);
                 t += span(a, target, SET_DOWN_SPEED_M_S, self.accel_m_s2);
             } else if target != p {
                 t += span(p, target, self.speed_m_s, self.accel_m_s2);
@@ -640,6 +684,7 @@ impl Mission {
             }
             if t > t0 {
                 waypoints.push(TaskWaypoint { t, p: target });
+                joint.push(joint_move);
             }
             p = target;
             legs.push(PlannedLeg {
@@ -653,6 +698,7 @@ impl Mission {
             name: self.name.clone(),
             branch: self.branch,
             waypoints,
+            joint,
             legs,
             faults,
             places,
@@ -698,8 +744,10 @@ pub struct Plan {
     pub name: String,
     /// Its branch (`None`: the first that flies it).
     pub branch: Option<Branch>,
-    /// K's waypoints (rest-to-rest straight lines between them).
+    /// K's waypoints (rest-to-rest moves between them).
     pub waypoints: Vec<TaskWaypoint>,
+    /// Per segment between two waypoints: whether it is a joint move ([`PathKind::Joint`]).
+    pub joint: Vec<bool>,
     /// The legs with their times.
     pub legs: Vec<PlannedLeg>,
     /// The picks and releases.
@@ -726,10 +774,11 @@ impl Plan {
         seed: u64,
         supervise: bool,
     ) -> Result<(RunSpec, Branch), MissionError> {
-        let (trajectory, branch) = straight_lines(
+        let (trajectory, branch) = moves(
             &crane.geometry.points,
             &crane.envelope,
             &self.waypoints,
+            &self.joint,
             self.branch,
         )?;
         let scenario = Scenario::new(0.0, self.gravity, None)?.with_terrain(self.terrain);
@@ -826,7 +875,7 @@ pub struct MissionReport {
     pub mission: String,
     /// The profile.
     pub profile: String,
-    /// The branch it flew on (`plus` or `minus`).
+    /// The branch it starts on (`plus` or `minus`; a joint move may change it).
     pub branch: String,
     /// Simulated duration (s).
     pub duration_s: f64,

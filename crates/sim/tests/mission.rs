@@ -105,6 +105,22 @@ fn the_surface_sample_needs_the_minus_branch_and_the_planner_finds_it() {
 }
 
 #[test]
+fn deck_to_surface_changes_branch_in_a_joint_move_and_a_line_is_refused() {
+    check_example("deck_to_surface.toml", 1, Some("plus"), 10.0);
+    // The same carry as a straight line needs the other branch on the way: refused, naming it.
+    let line = example("deck_to_surface.toml").replace("path = \"joint\"", "path = \"line\"");
+    let crane = Arc::new(CraneModel::builtin());
+    let err = plan_of(&line)
+        .unwrap()
+        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("needs a branch change"), "{err}");
+    let bad = example("deck_to_surface.toml").replace("path = \"joint\"", "path = \"arc\"");
+    assert!(refused(&bad).contains("path = \"arc\""));
+}
+
+#[test]
 fn the_survey_sets_its_instrument_down_on_five_pads() {
     check_example("survey.toml", 5, None, 10.0);
 }
