@@ -226,6 +226,10 @@
     <limit acceleration> (URDF 1.2's is still read from files that declare version="1.2").
     encoder: each joint's angle sensor as the controller receives it: noise (rad, 1 sigma),
     quantum (rad; 2 pi / 65536 for a 16-bit absolute encoder), rate (Hz), latency (s).
+    rated_load: the most the crane may lift (kg, in the gravity it is rated for; lunar by default).
+    end_effector: the point inverse kinematics and missions place: point="K" (the forearm's tip; a
+    picked payload hangs on a 0.02 m sling below it), or point="hook" below_k="d" (a hook on a
+    sling d m below K, hanging plumb).
   -->
   <lsms model="LSMS-L35">
     <joint_limit joint="waist" acceleration="0.5"/>
@@ -235,6 +239,7 @@
     <encoder joint="shoulder" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <encoder joint="elbow" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <rated_load kg="35"/>
+    <end_effector point="K"/>
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>
     <cable name="A" spool="point_A" spool_radius="0.025" gear_ratio="0.01"
            ea="2.0e6" damping="3.0e4" mass_per_length="0.03"

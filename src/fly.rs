@@ -443,9 +443,7 @@ impl Setup {
     /// over the poses of `references` ([`lsms_sim::stability::auto_gains`]), said on stderr; the
     /// belief as it is otherwise, or for a plant without cables to analyse.
     fn tune(&mut self, references: &[ReferenceSpec]) -> Result<(), Failure> {
-        use lsms_sim::stability::{
-            auto_gains, loop_params, poses_along, AUTO_GAIN_MARGIN, CHECK_POSES,
-        };
+        use lsms_sim::stability::{auto_gains, poses_along, AUTO_GAIN_MARGIN, CHECK_POSES};
         if self.gains != GainsArg::Auto {
             return Ok(());
         }
@@ -457,7 +455,7 @@ impl Setup {
                 .force(true)
                 .build()
                 .map_err(|e| spec_failure(e, None, "the run"))?;
-            if let Some(p) = loop_params(&spec) {
+            if let Some(p) = spec.loop_params() {
                 params = Some(p);
                 poses.extend(poses_along(spec.path(), CHECK_POSES));
             }

@@ -676,7 +676,9 @@ fn ik(target: [f64; 3], urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Fai
         }
     }
     let crane = load(urdf)?;
-    let p = nalgebra::Vector3::from(target);
+    let ee = crane.end_effector;
+    // The end effector at the target is K there less the hook's drop (it hangs plumb below K).
+    let p = ee.k_for(nalgebra::Vector3::from(target));
     let sols = lsms_control::ik::inverse_kinematics(&crane.geometry.points, &crane.envelope, p)
         .map_err(|e| {
             Failure::usage(format!(
@@ -685,11 +687,12 @@ fn ik(target: [f64; 3], urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Fai
             ))
         })?;
     if as_json {
-        let o = lsms_sim::report::IkSummary::of(target, &sols);
+        let o = lsms_sim::report::IkSummary::of(&ee, target, &sols);
         out!("{}", serde_json::to_string_pretty(&o)?);
     } else {
         out!(
-            "end effector K at ({}, {}, {}) m in {{G}}:",
+            "end effector {} at ({}, {}, {}) m in {{G}}:",
+            ee.describe(),
             target[0],
             target[1],
             target[2]
@@ -720,7 +723,8 @@ fn ik(target: [f64; 3], urdf: &Option<PathBuf>, as_json: bool) -> Result<(), Fai
     Ok(())
 }
 
-/// `lsms workspace`: the set K reaches inside Ω_s, with its branches.
+/// `lsms workspace`: the set the end effector (K, or the crane's hook below K) reaches inside Ω_s,
+/// with its branches.
 fn workspace(
     n: usize,
     png: Option<&std::path::Path>,
@@ -734,14 +738,19 @@ fn workspace(
     let png = png.map(lsms_model::files::Output::file).transpose()?;
     let crane = load(urdf)?;
     let (p, env) = (&crane.geometry.points, &crane.envelope);
-    let pts = ik::workspace(p, env, n);
+    // K's workspace, lowered by the hook's drop when the end effector hangs below K.
+    let drop = crane.end_effector.below_k_m();
+    let mut pts = ik::workspace(p, env, n);
+    for q in &mut pts {
+        q.height_m -= drop;
+    }
     let straight = ik::straight_elbow(p);
     let summary = lsms_sim::report::WorkspaceSummary::of(n, straight, &pts);
     if let Some(out) = &png {
         // The image of Ω_s's boundary, and the singular curve where it crosses Ω_s.
         let k = |t1: f64, t2: f64| {
             let q = ik::end_effector(p, &[0.0, t1, t2]);
-            (q.x.hypot(q.y), -q.z)
+            (q.x.hypot(q.y), -q.z - drop)
         };
         let (lo, hi) = (
             [env.theta_min[1], env.theta_min[2]],
@@ -761,7 +770,11 @@ fn workspace(
         };
         let xy: Vec<(f64, f64)> = pts.iter().map(|q| (q.reach_m, q.height_m)).collect();
         let plus: Vec<bool> = pts.iter().map(|q| q.branch == ik::Branch::Plus).collect();
-        let title = format!("{}: where K reaches inside Ω_s (θ0 = 0)", crane.name);
+        let title = format!(
+            "{}: where {} reaches inside Ω_s (θ0 = 0)",
+            crane.name,
+            crane.end_effector.describe()
+        );
         let bytes =
             lsms_record::study_figures::workspace_png(&title, &xy, &plus, &boundary, &singular)
                 .map_err(runtime)?;
@@ -773,8 +786,9 @@ fn workspace(
         out!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         out!(
-            "{} end effector K inside Ω_s (arm plane, {n} × {n} poses):",
-            crane.name
+            "{} end effector {} inside Ω_s (arm plane, {n} × {n} poses):",
+            crane.name,
+            crane.end_effector.describe()
         );
         out!(
             "  reach  {:.4} to {:.4} m from the waist axis",

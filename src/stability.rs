@@ -151,7 +151,7 @@ states it does not model",
         .force(true)
         .build()
         .map_err(|e| Failure::usage(e.to_string()))?;
-    let params = lsms_sim::stability::loop_params(&spec).expect("the twin with wrap cables");
+    let params = spec.loop_params().expect("the twin with wrap cables");
     let ctl = spec.belief().controller();
     let (what, worst) = match a.grid {
         Some(n) => (

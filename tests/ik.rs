@@ -52,6 +52,82 @@ fn fk_of_ik_is_the_identity_over_the_safe_envelope() {
     );
 }
 
+/// Uniform draws in [0, 1) from a seeded xoshiro256++ (53 bits of one `next_u64`).
+struct Uniform(rand_xoshiro::Xoshiro256PlusPlus);
+
+impl Uniform {
+    fn new(seed: u64) -> Self {
+        use rand_xoshiro::rand_core::SeedableRng;
+        Uniform(rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
+    fn in_range(&mut self, lo: f64, hi: f64) -> f64 {
+        use rand_xoshiro::rand_core::RngCore;
+        lo + (hi - lo) * ((self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+#[test]
+fn ik_round_trips_at_random_points_on_both_branches() {
+    let crane = CraneModel::builtin();
+    let (p, env) = (&crane.geometry.points, &crane.envelope);
+    let mut rng = Uniform::new(20261221);
+    // Random poses inside Ω_s: the pose is one of the two solutions, on either branch, and the
+    // other solution reaches the same point.
+    let (mut worst, mut on) = (0.0f64, [0usize; 2]);
+    for _ in 0..20_000 {
+        let theta: [f64; 3] = std::array::from_fn(|j| {
+            rng.in_range(env.theta_min[j].max(-3.1), env.theta_max[j].min(3.1))
+        });
+        let target = end_effector(p, &theta);
+        let sols = inverse_kinematics(p, env, target).unwrap();
+        for s in &sols {
+            worst = worst.max(s.residual_m);
+            let reached = end_effector(p, &s.theta);
+            assert!((reached - target).norm() <= 1e-9, "{theta:?}: {s:?}");
+        }
+        let back = sols
+            .iter()
+            .find(|s| (0..3).all(|j| (s.theta[j] - theta[j]).abs() < 1e-7))
+            .unwrap_or_else(|| panic!("{theta:?} not among {sols:?}"));
+        assert!(back.feasible(), "{theta:?}: {back:?}");
+        on[back.branch as usize] += 1;
+    }
+    assert!(worst <= 1e-9, "largest FK∘IK residual {worst} m");
+    // Both branches hold a fair share of Ω_s (the elbow's range spans the straight pose).
+    assert!(on[0] > 2_000 && on[1] > 2_000, "poses per branch {on:?}");
+    // Random targets in {G} over the crane's reach: wherever IK has a real solution, both
+    // solutions (feasible or not) reach the target to 10⁻⁹ m; feasibility is what Ω_s says.
+    let (mut solved, mut feasible) = (0usize, [0usize; 2]);
+    for _ in 0..20_000 {
+        let target = lsms_control::Vec3::new(
+            rng.in_range(-3.5, 3.5),
+            rng.in_range(-3.5, 3.5),
+            rng.in_range(-2.0, 4.0),
+        );
+        let Ok(sols) = inverse_kinematics(p, env, target) else {
+            continue;
+        };
+        solved += 1;
+        for s in &sols {
+            assert!(s.residual_m <= 1e-9, "{target:?}: {s:?}");
+            assert!((end_effector(p, &s.theta) - target).norm() <= 1e-9);
+            // (A pose within rounding of Ω_s's boundary may fall either way.)
+            let margin = env.margin(&s.theta);
+            if margin.abs() > 1e-9 {
+                assert_eq!(s.feasible(), margin > 0.0, "{target:?}: {s:?}");
+            }
+            if s.feasible() {
+                feasible[s.branch as usize] += 1;
+            }
+        }
+    }
+    assert!(
+        solved > 2_000 && feasible[0] > 500 && feasible[1] > 500,
+        "{solved} solved, feasible per branch {feasible:?}"
+    );
+    eprintln!("random poses per branch {on:?}, worst residual {worst:.1e} m; random targets: {solved} solved, feasible per branch {feasible:?}");
+}
+
 #[test]
 fn ik_json_lists_both_solutions_with_their_feasibility() {
     let crane = CraneModel::builtin();

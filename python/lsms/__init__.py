@@ -62,6 +62,7 @@ __all__ = [
     "fly",
     "mission",
     "montecarlo",
+    "run",
     "Study",
     "step",
     "step_n",
@@ -145,6 +146,18 @@ def fly(law: Any = None, **spec: Any) -> Flight:
     Rerun viewer into that ``.rrd`` file, written whole at the end or not at all).
     """
     return Flight(_fly(law, **spec))
+
+
+def run(trajectory: Any, law: Any = None, **spec: Any) -> Flight:
+    """Fly a trajectory file as ``lsms run --trajectory FILE`` does (a CSV of ``t`` and
+    ``theta0_deg`` ... ``theta2_deg``, optionally rates), with ``law`` (the paper's by default).
+    Keyword arguments as :func:`fly`, without ``test`` and ``time_scale``; ``flight.summary`` is the
+    ``run --json`` report."""
+    import os
+
+    if "test" in spec:
+        raise ValueError("run flies a trajectory file; for one of the paper's tests use fly(test=...)")
+    return fly(law, trajectory=os.fspath(trajectory), **spec)
 
 
 def suite(law: Any = None, **spec: Any) -> SuiteReport:

@@ -47,17 +47,19 @@ class JacobianPd:
                 -(jb[0] * u[1] + jb[1] * u[2]) / (m.i_b * m.r_b))
 
 
-def test_a_python_law_flies_as_the_rust_law(custom_controller):
-    """The Python PD law and the Rust one, each on the same twin: Table III figures to 1e-12."""
-    rust = json.loads(subprocess.run([str(custom_controller), "shoulder", "--json"],
+@pytest.mark.parametrize("test", ["waist", "shoulder", "elbow", "all"])
+def test_a_python_law_flies_as_the_rust_law(custom_controller, test):
+    """The Python PD law and the Rust one, each on the same twin, on each of the suite's four
+    tests: Table III figures to 1e-12."""
+    rust = json.loads(subprocess.run([str(custom_controller), test, "--json"],
                                      check=True, capture_output=True, text=True).stdout)
     crane = lsms.Crane.load()
     law = JacobianPd(crane.analytic("hardware"), 1.0 / 400.0)
-    flight = lsms.fly(law, test="shoulder", supervise=False)
+    flight = lsms.fly(law, test=test, supervise=False)
     for key in ("max_deg", "mean_deg", "std_deg"):
         np.testing.assert_allclose(flight.stats[key], rust["custom"][key], rtol=1e-12, atol=1e-12)
     # The paper's law by name on the same run: the Rust example's second row.
-    paper = lsms.fly("paper", test="shoulder", supervise=False)
+    paper = lsms.fly("paper", test=test, supervise=False)
     for key in ("max_deg", "mean_deg", "std_deg"):
         np.testing.assert_allclose(paper.stats[key], rust["paper"][key], rtol=1e-12, atol=1e-12)
     # The two laws differ (the comparison above would hold for two copies of one law only).
@@ -183,6 +185,10 @@ def test_a_trajectory_file_flies_as_the_clis_run(lsms_cli, tmp_path):
                                     check=True, capture_output=True, text=True).stdout)
     assert dict(py.summary) == cli
     assert py.ticks["t"][-1] == pytest.approx(14.0)
+    # lsms.run is the CLI's `run` by name: the same flight.
+    assert dict(lsms.run(traj).summary) == cli
+    with pytest.raises(ValueError, match="fly\\(test="):
+        lsms.run(traj, test="waist")
     with pytest.raises(ValueError, match="not both"):
         lsms.fly(test="waist", trajectory=str(traj))
     bad = tmp_path / "bad.csv"

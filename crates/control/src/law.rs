@@ -1,6 +1,5 @@
 //! The trajectory-tracking control law of Eq. (23), (24) and (27).
 
-use crate::augment::MotorMap;
 use crate::cables::{CableAConfig, CableBConfig};
 use crate::model::{AnalyticModel, CableState};
 use crate::readings::Readings;
@@ -128,7 +127,7 @@ impl Controller {
     /// ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B)
     /// with m = d_BC sin ν_B / (i_B r_B), where sin ν of Eq. (36) carries the d_CX sin α / ℓ factors
     /// of each configuration (for sheaves, d sin ν = −∂ℓ/∂θ, the moment arm of the tangent span).
-    /// The motor map is the one the augmented laws share (`augment::MotorMap`). No allocation.
+    /// The motor map is the one the augmented laws share ([`MotorMap`]). No allocation.
     #[inline]
     pub fn command(
         &self,
@@ -202,5 +201,66 @@ impl ControlLaw for Controller {
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
         Controller::command(self, &readings.theta, theta_d, theta_d_dot)
+    }
+}
+
+/// The linear map u ↦ ω_c of Eq. (23), (24), (27) at one pose: ω_0c = u0 / i0,
+/// ω_Ac = d_AC sin ν_A u1 / (i_A r_A), ω_Bc = (d_BC sin ν_B u1 + d_FG sin ν_F u2) / (i_B r_B).
+///
+/// [`Controller::command`] evaluates its commands through it, and the augmented laws add to u
+/// before the same map.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MotorMap {
+    i0: f64,
+    /// d_AC sin ν_A (m), Eq. (24)/(36).
+    da: f64,
+    /// d_BC sin ν_B (m), Eq. (27)/(36).
+    db: f64,
+    /// d_FG sin ν_F (m), Eq. (27)/(36).
+    df: f64,
+    ir_a: f64,
+    ir_b: f64,
+    /// Cable A configuration at the pose (Eq. 24's switch).
+    pub config_a: CableAConfig,
+    /// Cable B configuration at the pose (Eq. 27's switch).
+    pub config_b: CableBConfig,
+}
+
+impl MotorMap {
+    /// The map at θ in the geometry the controller believes (its cables: point or sheave).
+    #[inline]
+    pub fn at(ctl: &Controller, theta: &[f64; 3]) -> Self {
+        let m = &ctl.model;
+        let c = ctl.believed_cables(theta[1], theta[2]);
+        MotorMap {
+            i0: m.act.i0,
+            da: m.s.d_ac * c.a.sin_nu_a,
+            db: m.s.d_bc * c.b.sin_nu_b,
+            df: m.s.d_fg * c.b.sin_nu_f,
+            ir_a: m.act.i_a * m.act.r_a,
+            ir_b: m.act.i_b * m.act.r_b,
+            config_a: c.a.config,
+            config_b: c.b.config,
+        }
+    }
+
+    /// ω_c for the joint-rate command u (rad/s), the expressions of [`Controller::command`].
+    #[inline]
+    pub fn omega(&self, u: &[f64; 3]) -> [f64; 3] {
+        [
+            u[0] / self.i0,
+            self.da * u[1] / self.ir_a,
+            (self.db * u[1] + self.df * u[2]) / self.ir_b,
+        ]
+    }
+
+    /// ∂ω_j/∂u_i as a matrix (row j = motor, column i = joint): lower triangular.
+    #[inline]
+    pub fn jacobian(&self) -> [[f64; 3]; 3] {
+        [
+            [1.0 / self.i0, 0.0, 0.0],
+            [0.0, self.da / self.ir_a, 0.0],
+            [0.0, self.db / self.ir_b, self.df / self.ir_b],
+        ]
     }
 }

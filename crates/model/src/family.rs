@@ -48,6 +48,13 @@ pub fn scale_urdf_text(text: &str, s: f64) -> Result<String, ModelError> {
             {
                 (&["spool_radius", "ea", "damping"], 1)
             }
+            "end_effector"
+                if node
+                    .parent_element()
+                    .is_some_and(|p| p.has_tag_name("lsms")) =>
+            {
+                (&["below_k"], 1)
+            }
             _ => continue,
         };
         let factor = s.powi(power);

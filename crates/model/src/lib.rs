@@ -10,4 +10,4 @@ pub mod stability;
 pub mod table;
 pub mod tomlfile;
 pub mod urdf;
-pub use urdf::{default_urdf_path, CraneModel, ModelError, BUILTIN_URDF};
+pub use urdf::{default_urdf_path, CraneModel, EndEffector, ModelError, BUILTIN_URDF};

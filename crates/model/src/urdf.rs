@@ -184,6 +184,71 @@ pub struct CraneModel {
     /// The crane's rated load (`<lsms><rated_load kg gravity>`), if declared: the most a mission
     /// may pick.
     pub rated_load: Option<RatedLoad>,
+    /// The end effector the inverse kinematics and missions place (`<lsms><end_effector>`): K, or
+    /// a hook hung below K; K where none is declared.
+    pub end_effector: EndEffector,
+}
+
+/// Shortest sling (m) between K and a hooked payload's lifting point when the end effector is K
+/// itself: the hook closed right on K.
+pub const K_SLING_M: f64 = 0.02;
+
+/// Longest hook drop below K (m) a crane may declare: a bound on the rigging, a few of the
+/// family's largest reach.
+pub const MAX_HOOK_DROP_M: f64 = 20.0;
+
+/// The point the crane places (`<lsms><end_effector point="K"/>` or
+/// `<end_effector point="hook" below_k="…"/>`): K, the forearm's tip, or a hook hung on a sling
+/// below K, which hangs plumb at rest: the hook point is K + d ẑ in {G} (z is down), so its
+/// inverse kinematics is K's at the target less d ẑ and its Jacobian is K's.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum EndEffector {
+    /// K itself; a hooked payload hangs [`K_SLING_M`] below it.
+    #[default]
+    K,
+    /// A hook whose lifting point hangs `below_k_m` (m, in [[`K_SLING_M`], [`MAX_HOOK_DROP_M`]])
+    /// below K; a hooked payload hangs there.
+    Hook {
+        /// The sling's length from K to the hook's lifting point (m).
+        below_k_m: f64,
+    },
+}
+
+impl EndEffector {
+    /// How far below K the end effector is at rest (m): 0 for K, d for a hook.
+    pub fn below_k_m(&self) -> f64 {
+        match self {
+            EndEffector::K => 0.0,
+            EndEffector::Hook { below_k_m } => *below_k_m,
+        }
+    }
+
+    /// The sling's rest length between K and a hooked payload's lifting point (m): [`K_SLING_M`]
+    /// for K, the hook's drop for a hook.
+    pub fn sling_m(&self) -> f64 {
+        match self {
+            EndEffector::K => K_SLING_M,
+            EndEffector::Hook { below_k_m } => *below_k_m,
+        }
+    }
+
+    /// K's position (m, in {G}) for the end effector at `p` at rest: p − d ẑ.
+    pub fn k_for(&self, p: lsms_control::Vec3) -> lsms_control::Vec3 {
+        p - lsms_control::Vec3::new(0.0, 0.0, self.below_k_m())
+    }
+
+    /// The end effector's position at rest (m, in {G}) with K at `k`: k + d ẑ.
+    pub fn at(&self, k: lsms_control::Vec3) -> lsms_control::Vec3 {
+        k + lsms_control::Vec3::new(0.0, 0.0, self.below_k_m())
+    }
+
+    /// Its name in reports: `K`, or `hook 0.3 m below K`.
+    pub fn describe(&self) -> String {
+        match self {
+            EndEffector::K => "K".into(),
+            EndEffector::Hook { below_k_m } => format!("hook {below_k_m} m below K"),
+        }
+    }
 }
 
 /// A crane's rated load: a mass in the gravity it is rated for. What it may lift elsewhere weighs
@@ -569,9 +634,11 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     let mut joint_limits: [Option<Node>; 3] = [None, None, None];
     let mut encoders: [Option<Node>; 3] = [None, None, None];
     let mut rated_load: Option<Node> = None;
+    let mut end_effector: Option<Node> = None;
     for n in elements(ext) {
         let slot = match (n.tag_name().name(), n.attribute("name")) {
             ("waist", _) => &mut waist,
+            ("end_effector", _) => &mut end_effector,
             ("joint_limit", _) => &mut joint_limits[joint_index(n)?],
             ("encoder", _) => &mut encoders[joint_index(n)?],
             ("rated_load", _) => &mut rated_load,
@@ -592,7 +659,7 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                     n,
                     None,
                     format!(
-                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit>, <encoder> and <rated_load>)",
+                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit>, <encoder>, <rated_load> and <end_effector>)",
                     show(tag)
                 ),
                 ))
@@ -771,6 +838,56 @@ fn extension_rated_load(ext: Node) -> Result<Option<RatedLoad>, ModelError> {
         }
     };
     Ok(Some(RatedLoad { kg, gravity_m_s2 }))
+}
+
+/// The end effector of `<lsms><end_effector point="K"/>` or `<end_effector point="hook"
+/// below_k="…"/>` (m, in [[`K_SLING_M`], [`MAX_HOOK_DROP_M`]]); K if none is declared.
+fn extension_end_effector(ext: Node) -> Result<EndEffector, ModelError> {
+    let Some(n) = elements(ext).find(|n| n.has_tag_name("end_effector")) else {
+        return Ok(EndEffector::K);
+    };
+    let what = "<end_effector>";
+    for a in n.attributes() {
+        if !matches!(a.name(), "point" | "below_k") {
+            return Err(invalid(
+                n,
+                Some(a.name()),
+                format!(
+                    "unknown attribute '{}' (expected point and below_k)",
+                    show(a.name())
+                ),
+            ));
+        }
+    }
+    match n.attribute("point") {
+        Some("K") => match n.attribute("below_k") {
+            None => Ok(EndEffector::K),
+            Some(_) => Err(invalid(
+                n,
+                Some("below_k"),
+                "K is the forearm's tip: below_k belongs to point=\"hook\"",
+            )),
+        },
+        Some("hook") => {
+            let d = attr_f64(n, "below_k", what)?;
+            let d = in_range(
+                &format!("{what} below_k"),
+                d,
+                K_SLING_M,
+                MAX_HOOK_DROP_M,
+                "m",
+            )?;
+            Ok(EndEffector::Hook { below_k_m: d })
+        }
+        other => Err(invalid(
+            n,
+            Some("point"),
+            format!(
+                "'{}' is not an end effector (K, or hook with below_k)",
+                show(other.unwrap_or(""))
+            ),
+        )),
+    }
 }
 
 fn parse_extension(
@@ -1740,6 +1857,7 @@ impl CraneModel {
         let accel = extension_accels(ext)?;
         let encoders = extension_encoders(ext)?;
         let rated_load = extension_rated_load(ext)?;
+        let end_effector = extension_end_effector(ext)?;
         let limits = [
             check_revolute(&robot, "waist", "base", "kingpost", [0.0; 3], TAU, accel[0])?,
             check_revolute(
@@ -1806,6 +1924,7 @@ impl CraneModel {
             encoders,
             waist,
             rated_load,
+            end_effector,
         })
     }
 

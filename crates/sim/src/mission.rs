@@ -1,6 +1,7 @@
-//! Missions: pick and place with the end effector. A mission file (TOML) gives K's start, the pads
-//! payloads rest on, and a list of legs — move to, lower onto a pad, pick, lift, carry, place,
-//! dwell. [`Mission::plan`] checks it and turns it into K's timed waypoints in {G} (straight lines
+//! Missions: pick and place with the end effector (K, or the hook a crane declares below K:
+//! `<lsms><end_effector>`; the file's points are the end effector's). A mission file (TOML) gives
+//! its start, the pads payloads rest on, and a list of legs — move to, lower onto a pad, pick,
+//! lift, carry, place, dwell. [`Mission::plan`] checks it and turns it into K's timed waypoints in {G} (straight lines
 //! at the mission's speed and acceleration limits), the pick and release events and the terrain;
 //! [`Plan::spec`] makes it a [`RunSpec`] like any other run (the task-space trajectory through
 //! both-branch inverse kinematics, [`lsms_control::task`]), and [`fly`] flies it with the paper's
@@ -24,7 +25,7 @@ use lsms_control::Vec3;
 use lsms_model::tomlfile::{error_line, line_at};
 use lsms_model::CraneModel;
 use lsms_twin::twin::hook::{
-    Pad, Terrain, HOOK_REACH_M, MAX_PADS, MIN_PAYLOAD_KG, SLING_LENGTH_M, SLING_STIFFNESS,
+    closing_gaps, Pad, Terrain, MAX_PADS, MIN_PAYLOAD_KG, SLING_STIFFNESS,
 };
 use lsms_twin::TwinError;
 use serde::{Deserialize, Serialize};
@@ -41,8 +42,9 @@ pub const SET_DOWN_APPROACH_M: f64 = 0.005;
 /// K's peak speed (m/s) over the last [`SET_DOWN_APPROACH_M`] + [`SET_DOWN_DEPTH_M`] of a place's
 /// lowering: the pad takes the load gently, not in a snatch that sets the cables ringing.
 pub const SET_DOWN_SPEED_M_S: f64 = 0.003;
-/// How far (m) above the payload's lifting point an empty hook is lowered for a pick: inside
-/// [`HOOK_REACH_M`], clear of K's tracking error.
+/// How far (m) below its rest point an empty hook is lowered onto a payload's lifting point for a
+/// pick: inside the hook's closing gaps ([`closing_gaps`], `HOOK_REACH_M`), clear of K's
+/// tracking error.
 pub const PICK_CLEARANCE_M: f64 = 0.005;
 /// How long (s) a pick holds K still while the hook closes (the hook closes at the pick's start).
 pub const PICK_DWELL_S: f64 = 1.0;
@@ -201,7 +203,8 @@ pub struct NamedPad {
 pub struct Mission {
     /// Its name.
     pub name: String,
-    /// K's start (m, in {G}): the crane starts at rest there.
+    /// The end effector's start (m, in {G}; K, or the crane's hook below K): the crane starts at
+    /// rest there.
     pub start: Vec3,
     /// K's speed limit (m/s).
     pub speed_m_s: f64,
@@ -476,7 +479,11 @@ impl Mission {
                     why: e.to_string(),
                 }
             })?;
-        let mut p = self.start;
+        // The file's points are the end effector's (K, or the crane's hook below K): K's are
+        // those less the hook's drop, and a hooked payload hangs the sling's length below K.
+        let ee = crane.end_effector;
+        let sling = ee.sling_m();
+        let mut p = ee.k_for(self.start);
         let mut t = 0.0;
         let mut hook: Option<f64> = None;
         let mut waypoints = vec![TaskWaypoint { t, p }];
@@ -502,7 +509,7 @@ impl Mission {
             let mut joint_move = false;
             match *leg {
                 Leg::Move(to, path) => {
-                    target = to;
+                    target = ee.k_for(to);
                     joint_move = path == PathKind::Joint;
                 }
                 Leg::Carry(to, path) => {
@@ -511,12 +518,13 @@ impl Mission {
                             "nothing on the hook to carry (pick first, or move)".into(),
                         ));
                     }
-                    target = to;
+                    target = ee.k_for(to);
                     joint_move = path == PathKind::Joint;
                 }
                 Leg::Lower(to) => {
                     target = match to {
                         Some(to) => {
+                            let to = ee.k_for(to);
                             if (to.x - p.x).hypot(to.y - p.y) > 1e-3 {
                                 return Err(refuse(format!(
                                     "({:.4}, {:.4}, {:.4}) is not straight below K at ({:.4}, {:.4}, {:.4})",
@@ -533,10 +541,9 @@ impl Mission {
                                 )));
                             };
                             let z = match hook {
-                                None => surface - SLING_LENGTH_M - PICK_CLEARANCE_M,
+                                None => surface - sling - PICK_CLEARANCE_M,
                                 Some(kg) => {
-                                    let touch =
-                                        surface - SLING_LENGTH_M - kg * gravity / SLING_STIFFNESS;
+                                    let touch = surface - sling - kg * gravity / SLING_STIFFNESS;
                                     // At the mission's speed to just above the touch, then slowly.
                                     let above = touch - SET_DOWN_APPROACH_M;
                                     if above > p.z {
@@ -598,10 +605,13 @@ impl Mission {
                         )));
                     };
                     let gap = surface - p.z;
-                    if !(0.0..=HOOK_REACH_M).contains(&gap) {
+                    let gaps = closing_gaps(sling);
+                    if !gaps.contains(&gap) {
                         return Err(refuse(format!(
-                            "K is {gap:.4} m above pad {:?}: the hook closes from 0 to {HOOK_REACH_M} m above a payload (lower first)",
-                            pad.name
+                            "K is {gap:.4} m above pad {:?}: the hook closes from {:.4} to {:.4} m below K (lower first)",
+                            pad.name,
+                            gaps.start(),
+                            gaps.end()
                         )));
                     }
                     faults.push(ScheduledFault {
@@ -627,7 +637,7 @@ impl Mission {
                             p.x, p.y
                         )));
                     };
-                    let hang = surface - (p.z + SLING_LENGTH_M + kg * gravity / SLING_STIFFNESS);
+                    let hang = surface - (p.z + sling + kg * gravity / SLING_STIFFNESS);
                     if hang > 0.0 {
                         return Err(refuse(format!(
                             "the payload would hang {hang:.4} m above pad {:?} (lower first)",

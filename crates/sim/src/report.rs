@@ -755,11 +755,14 @@ pub struct IkSolutionSummary {
     pub residual_m: f64,
 }
 
-/// Both inverse-kinematics solutions of the end effector K for a target in {G} (`lsms ik --json`).
+/// Both inverse-kinematics solutions of the end effector (K, or the crane's hook below K) for a
+/// target in {G} (`lsms ik --json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IkSummary {
     /// [`IK_SCHEMA`].
     pub schema: String,
+    /// The end effector placed at the target (`K`, or `hook 0.3 m below K`).
+    pub end_effector: String,
     /// The target (m, in {G}).
     pub target: [f64; 3],
     /// The two solutions, feasible or not.
@@ -767,10 +770,15 @@ pub struct IkSummary {
 }
 
 impl IkSummary {
-    /// The solutions `sols` for `target` (m) in degrees.
-    pub fn of(target: [f64; 3], sols: &[lsms_control::ik::IkSolution]) -> Self {
+    /// The solutions `sols` that place `end_effector` at `target` (m), in degrees.
+    pub fn of(
+        end_effector: &lsms_model::EndEffector,
+        target: [f64; 3],
+        sols: &[lsms_control::ik::IkSolution],
+    ) -> Self {
         IkSummary {
             schema: IK_SCHEMA.to_string(),
+            end_effector: end_effector.describe(),
             target,
             solutions: sols
                 .iter()
@@ -791,9 +799,9 @@ impl IkSummary {
 pub struct WorkspacePointSummary {
     /// θ1, θ2 (deg).
     pub theta_deg: [f64; 2],
-    /// K's distance from the waist axis (m).
+    /// The end effector's distance from the waist axis (m).
     pub reach_m: f64,
-    /// K's height above the base (m).
+    /// The end effector's height above the base (m).
     pub height_m: f64,
     /// The inverse-kinematics branch: "plus" or "minus".
     pub branch: String,

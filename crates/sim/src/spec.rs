@@ -15,11 +15,13 @@ use crate::runner::{
     fly_loop, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
     TwinPlant, MAX_TICKS,
 };
+use crate::stability;
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
 use lsms_control::{short_num, AnalyticModel, Cables, ControlLaw, Controller, Gains};
 use lsms_model::belief::{nominal_controller, CableGeometry};
+use lsms_model::stability::{LoopParams, StabilityError, StabilityReport};
 use lsms_model::{CraneModel, ModelError};
 use lsms_twin::beads::{BeadOptions, BeadTwin};
 use lsms_twin::twin::hook::Terrain;
@@ -103,7 +105,7 @@ pub enum SpecError {
     #[error("the controller's model: {0}")]
     Belief(#[from] ModelError),
     /// The linearized sampled closed loop is unstable at poses of the reference
-    /// ([`crate::stability::check`]).
+    /// ([`RunSpec::stability_check`]).
     #[error(
         "the closed loop is unstable at {unstable} of {poses} poses along the reference: at θ = ({:.2}°, {:.2}°, {:.2}°) a mode of {frequency_hz:.2} Hz grows at {growth_per_s:.3} /s (the cable mode there: {cable_mode_hz:.2} Hz, ζ = {cable_mode_zeta:.3}); the gains would need a cut to {gain_margin:.2}× (lsms stability; --force flies it anyway)",
         theta_deg[0], theta_deg[1], theta_deg[2]
@@ -577,7 +579,7 @@ impl RunSpecBuilder {
         self.law = law;
         self
     }
-    /// Fly even a loop that the stability analysis finds unstable ([`crate::stability::check`];
+    /// Fly even a loop that the stability analysis finds unstable ([`RunSpec::stability_check`];
     /// default: refuse it).
     pub fn force(mut self, on: bool) -> Self {
         self.check_stability = !on;
@@ -691,7 +693,7 @@ impl RunSpecBuilder {
         if self.check_stability {
             // A pose the linear model cannot take (a cable slack at rest there, e.g. without
             // gravity) leaves the verdict to the flight.
-            if let Ok(Some(w)) = crate::stability::check(&spec) {
+            if let Ok(Some(w)) = spec.stability_check() {
                 if let Some(r) = &w.report {
                     return Err(SpecError::Unstable {
                         theta_deg: r.theta.map(f64::to_degrees),
@@ -866,6 +868,37 @@ impl RunSpec {
             _ => PLANT_HZ,
         };
         self.scenario.physics_hz.unwrap_or(default_hz)
+    }
+
+    /// The loop parameters of the stability analysis for this run's plant, if it has the elastic
+    /// cables the analysis models (the twin with wrap cables); `None` for the analytic plant and
+    /// the bead chains.
+    pub fn loop_params(&self) -> Option<LoopParams> {
+        (self.plant == PlantKind::Twin(CableKind::Wrap))
+            .then(|| stability::loop_params_of(&self.twin_options(), self.control.control_hz))
+    }
+
+    /// The closed loop of this run (the paper's law on its belief, its plant's loop parameters) at
+    /// [`stability::CHECK_POSES`] poses along its reference ([`stability::check`]): the largest
+    /// |z| and where, or `None` for a plant the analysis does not model.
+    pub fn stability_check(&self) -> Result<Option<stability::Check>, StabilityError> {
+        let Some(params) = self.loop_params() else {
+            return Ok(None);
+        };
+        stability::check(&self.crane, self.belief.controller(), &params, self.path()).map(Some)
+    }
+
+    /// The stability report of this run's loop at one pose `theta` (as
+    /// [`RunSpec::stability_check`] evaluates it), or `None` for a plant the analysis does not
+    /// model.
+    pub fn stability_at(&self, theta: [f64; 3]) -> Option<Result<StabilityReport, StabilityError>> {
+        let params = self.loop_params()?;
+        Some(lsms_model::stability::analyse(
+            &self.crane,
+            self.belief.controller(),
+            &params,
+            theta,
+        ))
     }
 
     /// The twin's options of this run: the profile's, with the scenario, the seed and the overrides,

@@ -1,14 +1,14 @@
-//! Stability before flight for a run specification: the loop parameters of its plant
-//! ([`loop_params`]: the profile's motors and cables, the scenario's payload and gravity, the control
-//! rate) and the linearized sampled closed loop of `lsms_model::stability` at poses along its
-//! reference ([`check`]). [`crate::spec::RunSpecBuilder::build`] refuses a twin run the analysis
-//! finds unstable unless forced.
+//! Stability before flight: the loop parameters of a twin ([`loop_params_of`]: the profile's motors
+//! and cables, the scenario's payload and gravity, the control rate) and the linearized sampled
+//! closed loop of `lsms_model::stability` at poses along a reference ([`check`]). A run
+//! specification applies them to itself (`RunSpec::loop_params`, `RunSpec::stability_check`,
+//! `RunSpec::stability_at`), and `RunSpecBuilder::build` refuses a twin run the analysis finds
+//! unstable unless forced. This module sits below `spec` and knows nothing of it.
 
 use crate::reference::Reference;
-use crate::spec::{CableKind, PlantKind, RunSpec};
 use lsms_control::{Controller, Gains};
 use lsms_model::stability::{
-    analyse, dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
+    dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
     StabilityReport, MIN_GAIN_FACTOR,
 };
 use lsms_model::CraneModel;
@@ -31,13 +31,6 @@ pub fn loop_params_of(opts: &TwinOptions, control_hz: f64) -> LoopParams {
         gravity: opts.gravity,
         pulley_radius: opts.pulley_radius,
     }
-}
-
-/// The loop parameters of `spec`'s plant, if it has elastic cables the analysis models (the twin
-/// with wrap cables); `None` for the analytic plant and the bead chains.
-pub fn loop_params(spec: &RunSpec) -> Option<LoopParams> {
-    (spec.plant() == PlantKind::Twin(CableKind::Wrap))
-        .then(|| loop_params_of(&spec.twin_options(), spec.control().control_hz))
 }
 
 /// `n` poses (≥ 2) of `path` evenly in time, both ends included.
@@ -64,23 +57,24 @@ pub struct Check {
     /// Its |z|.
     pub worst_modulus: f64,
     /// The full report of the worst pose (margins included) when the loop is unstable there; a
-    /// stable loop's margins are left to [`at_pose`] (they cost as much as the check itself).
+    /// stable loop's margins are left to `RunSpec::stability_at` (they cost as much as the check
+    /// itself).
     pub report: Option<StabilityReport>,
 }
 
-/// The closed loop of `spec` (the paper's law on its belief, its plant's loop parameters) at
-/// [`CHECK_POSES`] poses along its reference: the largest |z| and where, or `None` for a plant the
-/// analysis does not model.
-pub fn check(spec: &RunSpec) -> Result<Option<Check>, StabilityError> {
-    let Some(params) = loop_params(spec) else {
-        return Ok(None);
-    };
-    let ctl = spec.belief().controller();
+/// The closed loop of `ctl` (the paper's law on the belief) on `crane` with the plant's loop
+/// parameters `params`, at [`CHECK_POSES`] poses along `path`: the largest |z| and where.
+pub fn check(
+    crane: &CraneModel,
+    ctl: &Controller,
+    params: &LoopParams,
+    path: &dyn Reference,
+) -> Result<Check, StabilityError> {
     let mut worst: Option<(f64, lsms_model::stability::Linearization)> = None;
     let mut unstable = 0;
-    let poses = poses_along(spec.path(), CHECK_POSES);
+    let poses = poses_along(path, CHECK_POSES);
     for theta in &poses {
-        let lin = linearize(spec.crane(), ctl, &params, *theta)?;
+        let lin = linearize(crane, ctl, params, *theta)?;
         let r = dominant_eigenvalue(lin.closed_loop(1.0))?.norm();
         unstable += usize::from(!(r < 1.0));
         if worst.as_ref().is_none_or(|w| r > w.0) {
@@ -88,7 +82,7 @@ pub fn check(spec: &RunSpec) -> Result<Option<Check>, StabilityError> {
         }
     }
     let (worst_modulus, lin) = worst.ok_or(StabilityError::NoPoses)?;
-    Ok(Some(Check {
+    Ok(Check {
         poses: poses.len(),
         unstable,
         worst_theta: lin.theta,
@@ -98,18 +92,7 @@ pub fn check(spec: &RunSpec) -> Result<Option<Check>, StabilityError> {
         } else {
             None
         },
-    }))
-}
-
-/// The report at one pose `theta` of `spec`'s loop (as [`check`] evaluates it).
-pub fn at_pose(spec: &RunSpec, theta: [f64; 3]) -> Option<Result<StabilityReport, StabilityError>> {
-    let params = loop_params(spec)?;
-    Some(analyse(
-        spec.crane(),
-        spec.belief().controller(),
-        &params,
-        theta,
-    ))
+    })
 }
 
 /// The gain margin `--gains auto` leaves at the worst pose: 2 (6 dB), the classical margin of a

@@ -104,3 +104,64 @@ fn in_motion_the_loads_satisfy_the_twins_dynamics_step_by_step() {
     );
     eprintln!("{checked} steps: largest axial moment at shoulder or elbow {worst:.2e} of the gravity moment");
 }
+
+/// The base in motion, by an independent route: the whole crane's momentum. The cables are internal
+/// to the crane, so the base's force less its force at rest (the crane's weight) is the rate of
+/// the crane's linear momentum, Σ m_b a_c,b. Here a_c,b comes from second differences of the
+/// bodies' centres of mass over the twin's steps, not from the Newton–Euler recursion.
+#[test]
+fn in_motion_the_base_force_is_the_rate_of_the_cranes_momentum() {
+    let theta = [0.0, 0.1, -0.3];
+    let mut t = twin(theta, 35.0);
+    t.set_pose(theta).unwrap();
+    let rest = t.loads_at(&[0.0; 3]).joint[0].force;
+    let dt = t.dt();
+    let total_mass: f64 = (0..3).map(|b| t.body_mass(b).0).sum();
+    let weight = total_mass * G;
+    let momentum_point = |t: &Twin| -> Vector3<f64> {
+        (0..3)
+            .map(|b| {
+                let (m, c) = t.body_mass(b);
+                c * m
+            })
+            .sum()
+    };
+    let mut mc = vec![momentum_point(&t)];
+    let mut base = Vec::new();
+    let mut direct = Vec::new();
+    for k in 0..4000 {
+        let s = (k as f64 * 0.003).sin();
+        let paths = t.step_paths().pipeline;
+        t.step(&[10.0 * s, 40.0 * s, -30.0 * s]).unwrap();
+        direct.push(t.step_paths().pipeline == paths);
+        base.push(t.structure_loads().expect("asked for").joint[0].force);
+        mc.push(momentum_point(&t));
+    }
+    // Step n starts at state n: its loads use θ_n and θ̈_n = (θ̇_{n+1} − θ̇_n)/dt, and the second
+    // difference of the positions about state n is dt² θ̈_n to first order in dt.
+    let (mut worst, mut largest, mut checked): (f64, f64, usize) = (0.0, 0.0, 0);
+    for n in 1..base.len() {
+        if !(direct[n] && direct[n - 1]) {
+            continue;
+        }
+        let ma = (mc[n + 1] - mc[n] * 2.0 + mc[n - 1]) / (dt * dt);
+        let dynamic = base[n] - rest;
+        worst = worst.max((ma - dynamic).norm());
+        largest = largest.max(dynamic.norm());
+        checked += 1;
+    }
+    assert!(checked > 3000, "{checked} direct steps");
+    // The motion must load the base beyond its weight for the check to say anything.
+    assert!(
+        largest > 0.05 * weight,
+        "largest dynamic base force {largest} N"
+    );
+    assert!(
+        worst <= 5e-4 * weight,
+        "base force and momentum rate differ by {worst} N (weight {weight} N, dynamic up to {largest} N)"
+    );
+    eprintln!(
+        "{checked} steps: dynamic base force up to {largest:.2} N; it and Σ m a differ by at most {worst:.2e} N ({:.1e} of the weight)",
+        worst / weight
+    );
+}

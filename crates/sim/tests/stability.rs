@@ -5,7 +5,6 @@
 use lsms_model::CraneModel;
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::spec::{ReferenceSpec, RunSpec, SpecError};
-use lsms_sim::stability::{at_pose, check};
 use std::sync::Arc;
 
 /// The L35 scaled 3× in every length (inertias × 9, spools and pulleys × 3) on the L35's own
@@ -35,10 +34,10 @@ fn shoulder(crane: CraneModel) -> lsms_sim::spec::RunSpecBuilder {
 #[test]
 fn the_stable_l35_passes_the_check() {
     let spec = shoulder(CraneModel::builtin()).build().unwrap();
-    let w = check(&spec).unwrap().unwrap();
+    let w = spec.stability_check().unwrap().unwrap();
     assert_eq!((w.unstable, w.poses), (0, lsms_sim::stability::CHECK_POSES));
     assert!(w.report.is_none() && w.worst_modulus < 1.0);
-    let r = at_pose(&spec, w.worst_theta).unwrap().unwrap();
+    let r = spec.stability_at(w.worst_theta).unwrap().unwrap();
     assert_eq!(r.max_modulus, w.worst_modulus);
     assert!(r.stable && r.growth_rate < 0.0, "{r:?}");
     assert!(r.gain_margin > 1.0);
@@ -109,7 +108,7 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
         .collect();
     let predicted = poses
         .iter()
-        .map(|p| at_pose(&spec, *p).unwrap().unwrap().growth_rate)
+        .map(|p| spec.stability_at(*p).unwrap().unwrap().growth_rate)
         .sum::<f64>()
         / poses.len() as f64;
     eprintln!(
@@ -128,7 +127,7 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
 /// within 1° on every joint, the supervisor never acting.
 #[test]
 fn auto_gains_fly_the_unstable_crane_within_one_degree() {
-    use lsms_sim::stability::{auto_gains, loop_params, poses_along, CHECK_POSES};
+    use lsms_sim::stability::{auto_gains, poses_along, CHECK_POSES};
     let crane = Arc::new(scaled_on_l35_cables());
     let specs: Vec<RunSpec> = SuiteTest::ALL
         .iter()
@@ -145,7 +144,7 @@ fn auto_gains_fly_the_unstable_crane_within_one_degree() {
             .unwrap()
         })
         .collect();
-    let params = loop_params(&specs[0]).unwrap();
+    let params = specs[0].loop_params().unwrap();
     let poses: Vec<[f64; 3]> = specs
         .iter()
         .flat_map(|s| poses_along(s.path(), CHECK_POSES))
@@ -205,7 +204,7 @@ fn the_supervisor_reports_a_growing_oscillation_before_the_slack() {
     else {
         panic!("expected a tension oscillation, got {d}");
     };
-    let predicted = at_pose(&spec, ticks[0].theta).unwrap().unwrap();
+    let predicted = spec.stability_at(ticks[0].theta).unwrap().unwrap();
     eprintln!(
         "detected at {t:.2} s (slack at {slack_t:.2} s without the supervisor): {d}; predicted {:.2} Hz, {:.3} /s",
         predicted.frequency_hz, predicted.growth_rate

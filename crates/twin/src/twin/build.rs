@@ -103,6 +103,7 @@ impl TwinModel {
             friction_cfm,
             forearm_bare,
             payload_local: Point3::from(crane.point(Point::K)),
+            sling_m: crane.end_effector.sling_m(),
             cables,
             template,
         };

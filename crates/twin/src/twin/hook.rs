@@ -1,4 +1,5 @@
-//! A payload on the hook at K: a point mass hung from K by a short sling and, until it is lifted,
+//! A payload on the hook: a point mass hung from K by a sling (short for the end effector K, the
+//! declared drop for a hook below K) and, until it is lifted,
 //! resting on a pad of the [`Terrain`]. The crane takes its load through physics, not by a step in
 //! a mass: when the hook is closed on a resting payload the sling is slack and the pad carries the
 //! weight; as K rises the sling stretches, its tension grows while the pad's contact force falls,
@@ -21,12 +22,23 @@
 
 use nalgebra::Vector3;
 
-/// Shortest rest length of the sling between K and the payload's lifting point (m): the hook
-/// closed right on it. A hook closed farther above its lifting point (up to [`HOOK_REACH_M`]) rigs
-/// the sling with the slack it finds.
-pub const SLING_LENGTH_M: f64 = 0.02;
-/// Farthest above a payload's lifting point K can be for the hook to close on it (m).
+/// Shortest rest length of the sling between K and the payload's lifting point (m) when the end
+/// effector is K: the hook closed right on it (`lsms_model::urdf::K_SLING_M`). A crane whose end
+/// effector is a hook below K declares its own sling (`<lsms><end_effector point="hook"
+/// below_k>`). A hook closed farther above its lifting point (up to [`HOOK_REACH_M`]) rigs the
+/// sling with the slack it finds.
+pub const SLING_LENGTH_M: f64 = lsms_model::urdf::K_SLING_M;
+/// How far (m) beyond the sling's shortest reach, [`SLING_LENGTH_M`] short of its rest length,
+/// a payload's lifting point may lie below K for the hook to close on it ([`closing_gaps`]).
 pub const HOOK_REACH_M: f64 = 0.05;
+
+/// The gaps (m) from K down to a payload's lifting point at which a hook on a sling of rest length
+/// `sling_m` closes on it: from `sling_m` − [`SLING_LENGTH_M`] to that plus [`HOOK_REACH_M`] (for
+/// the end effector K, 0 to [`HOOK_REACH_M`]).
+pub fn closing_gaps(sling_m: f64) -> std::ops::RangeInclusive<f64> {
+    let near = sling_m - SLING_LENGTH_M;
+    near..=near + HOOK_REACH_M
+}
 /// Axial stiffness of the sling (N/m): 35 kg in lunar gravity stretch it by 0.57 mm.
 pub const SLING_STIFFNESS: f64 = 1.0e5;
 /// Damping ratio of the sling's axial mode with the payload's mass.
@@ -125,8 +137,8 @@ impl Terrain {
 pub struct HookedPayload {
     /// Mass (kg), > 0.
     pub kg: f64,
-    /// The sling's rest length (m): [`SLING_LENGTH_M`], or the gap K had to the lifting point when
-    /// the hook closed, if longer.
+    /// The sling's rest length (m): the crane's (the end effector's sling; [`SLING_LENGTH_M`] for
+    /// K), or the gap K had to the lifting point when the hook closed, if longer.
     pub sling_m: f64,
     /// Position of its lifting point in {G} (m).
     pub position: Vector3<f64>,
@@ -170,11 +182,15 @@ pub enum HookError {
     /// No pad under K to take the payload from.
     #[error("no pad under K at ({:.4}, {:.4}) m to pick a payload from", .0[0], .0[1])]
     NoPad([f64; 2]),
-    /// The payload to pick would be more than [`HOOK_REACH_M`] below K, or above it.
-    #[error("the pad's surface is {gap_m:.4} m below K: the hook closes on a payload from 0 to {HOOK_REACH_M} m above it")]
+    /// The payload to pick lies outside the hook's [`closing_gaps`] below K.
+    #[error("the pad's surface is {gap_m:.4} m below K: the hook closes on a payload from {near_m:.4} to {far_m:.4} m below K")]
     OutOfReach {
         /// Surface z minus K's z (m).
         gap_m: f64,
+        /// The nearest gap it closes at (m).
+        near_m: f64,
+        /// The farthest (m).
+        far_m: f64,
     },
     /// The hook is empty.
     #[error("the hook holds no payload")]
@@ -184,14 +200,16 @@ pub enum HookError {
     FixedPayload(f64),
 }
 
-/// The payload of `kg`, spilling `spill_kg_s` kg/s in the air, that the hook at `k` (m, in {G})
-/// closes on: resting on the pad under K, from 0 to [`HOOK_REACH_M`] below it, at rest on the pad's
-/// surface in equilibrium with it, the sling rigged with the slack K's height leaves (at least
-/// [`SLING_LENGTH_M`] long); in `gravity` (m/s²) over `terrain`.
+/// The payload of `kg`, spilling `spill_kg_s` kg/s in the air, that the hook on a sling of rest
+/// length `sling_m` from K at `k` (m, in {G}) closes on: resting on the pad under K, within
+/// [`closing_gaps`] below it (1 mm nearer allowed for rounding), at rest on the pad's surface in
+/// equilibrium with it, the sling rigged with the slack K's height leaves (at least `sling_m`
+/// long); in `gravity` (m/s²) over `terrain`.
 pub(crate) fn grip(
     kg: f64,
     spill_kg_s: f64,
     k: Vector3<f64>,
+    sling_m: f64,
     terrain: &Terrain,
     gravity: f64,
 ) -> Result<HookedPayload, HookError> {
@@ -202,15 +220,20 @@ pub(crate) fn grip(
         return Err(HookError::NoPad([k.x, k.y]));
     };
     let gap_m = surface - k.z;
-    if !(-1.0e-3..=HOOK_REACH_M).contains(&gap_m) {
-        return Err(HookError::OutOfReach { gap_m });
+    let gaps = closing_gaps(sling_m);
+    if !(gaps.start() - 1.0e-3..=*gaps.end()).contains(&gap_m) {
+        return Err(HookError::OutOfReach {
+            gap_m,
+            near_m: *gaps.start(),
+            far_m: *gaps.end(),
+        });
     }
     // At rest on the pad: the weight pressed into the surface by m g / k_pad.
     let sink = kg * gravity / PAD_STIFFNESS;
     let position = Vector3::new(k.x, k.y, surface + sink);
     Ok(HookedPayload {
         kg,
-        sling_m: (position - k).norm().max(SLING_LENGTH_M),
+        sling_m: (position - k).norm().max(sling_m),
         position,
         velocity: Vector3::zeros(),
         sling_tension: 0.0,

@@ -105,7 +105,14 @@ pub fn pick(m: &TwinModel, d: &mut TwinData, kg: f64, spill_kg_s: f64) -> Result
         return Err(HookError::FixedPayload(d.payload_kg));
     }
     let k = d.frames.point(2, &m.payload_local);
-    d.hook = Some(grip(kg, spill_kg_s, k, &m.opts.terrain, m.opts.gravity)?);
+    d.hook = Some(grip(
+        kg,
+        spill_kg_s,
+        k,
+        m.sling_m,
+        &m.opts.terrain,
+        m.opts.gravity,
+    )?);
     d.events.push(TwinEvent::PayloadHooked { kg });
     Ok(())
 }

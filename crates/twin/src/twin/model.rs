@@ -86,6 +86,9 @@ pub struct TwinModel {
     pub(crate) forearm_bare: (f64, Point3<f64>, Matrix3<f64>),
     /// K in the forearm frame {2}, where the payload hangs.
     pub(crate) payload_local: Point3<f64>,
+    /// The sling's rest length from K to a hooked payload (m): the crane's end effector's
+    /// (`lsms_model::EndEffector::sling_m`).
+    pub(crate) sling_m: f64,
     pub(crate) cables: [CableRig; 2],
     /// The data [`TwinModel::make_data`] clones: at rest at the initial pose, no step taken.
     pub(super) template: TwinData,
