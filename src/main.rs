@@ -139,8 +139,9 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "table")]
         format: Format,
     },
-    /// The inverse kinematics of the end effector K: both solutions for a target in {G} (m), in
-    /// degrees, each marked inside or outside Ω_s.
+    /// The inverse kinematics of the end effector (K, or the hook the crane declares below K in
+    /// `<lsms><end_effector>`): both solutions for a target in {G} (m), in degrees, each marked
+    /// inside or outside Ω_s.
     Ik {
         /// Target x in {G} (m, north).
         #[arg(allow_hyphen_values = true)]
@@ -158,8 +159,9 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
-    /// The workspace of the end effector K inside Ω_s, in the arm's plane: a grid of poses with
-    /// their inverse-kinematics branch, as a table of its extent, JSON, or a PNG figure.
+    /// The workspace of the end effector (K, or the crane's hook below K) inside Ω_s, in the arm's
+    /// plane: a grid of poses with their inverse-kinematics branch, as a table of its extent, JSON,
+    /// or a PNG figure.
     Workspace {
         /// Samples per joint (2 to 1000; the grid is N × N over θ1 and θ2).
         #[arg(long, default_value_t = 61)]

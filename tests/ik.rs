@@ -162,6 +162,57 @@ fn ik_json_lists_both_solutions_with_their_feasibility() {
 }
 
 #[test]
+fn a_hook_below_k_is_the_end_effector_ik_and_the_workspace_place() {
+    let d = std::env::temp_dir().join(format!("lsms-ik-hook-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let urdf = d.join("hooked.urdf");
+    let drop = 0.75;
+    std::fs::write(
+        &urdf,
+        lsms_model::BUILTIN_URDF.replace(
+            r#"<end_effector point="K"/>"#,
+            &format!(r#"<end_effector point="hook" below_k="{drop}"/>"#),
+        ),
+    )
+    .unwrap();
+    let urdf = urdf.to_str().unwrap();
+    let crane = CraneModel::builtin();
+    let theta = [0.3, -0.2, 0.4];
+    let k = end_effector(&crane.geometry.points, &theta);
+    // The hook hangs `drop` below K (z is down): the pose that puts K at k puts the hook there.
+    let hook = k + lsms_control::Vec3::new(0.0, 0.0, drop);
+    let (x, y, z) = (hook.x.to_string(), hook.y.to_string(), hook.z.to_string());
+    let (code, out, err) = lsms(&["ik", &x, &y, &z, "--urdf", urdf, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["end_effector"], format!("hook {drop} m below K"));
+    let (kx, ky, kz) = (k.x.to_string(), k.y.to_string(), k.z.to_string());
+    let (_, on_k, _) = lsms(&["ik", &kx, &ky, &kz, "--json"]);
+    let on_k: serde_json::Value = serde_json::from_str(&on_k).unwrap();
+    assert_eq!(on_k["end_effector"], "K");
+    assert_eq!(v["solutions"], on_k["solutions"], "{out}");
+    // The workspace: K's, lowered by the drop.
+    let ws = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["workspace", "--n", "7", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = lsms(&args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let (a, b) = (ws(&[]), ws(&["--urdf", urdf]));
+    for i in 0..2 {
+        let (ha, hb) = (
+            a["height_range_m"][i].as_f64().unwrap(),
+            b["height_range_m"][i].as_f64().unwrap(),
+        );
+        assert!((ha - hb - drop).abs() < 1e-12, "{ha} vs {hb}");
+        assert_eq!(a["reach_range_m"][i], b["reach_range_m"][i]);
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn workspace_gives_the_grid_its_extent_and_a_figure() {
     let d = std::env::temp_dir().join(format!("lsms-ik-ws-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

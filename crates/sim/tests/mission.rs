@@ -270,3 +270,101 @@ fn a_payload_heavier_than_the_rating_is_caught_by_the_estimate_and_the_crane_hel
     let fine = example("pick_and_place.toml").replace("kg = 20.0", "kg = 30.0");
     assert!(fly_text(&fine, ProfileKind::Hardware).completed);
 }
+
+/// The built-in crane with its end effector declared as a hook `below_k` m below K.
+fn hooked_crane(below_k: f64) -> CraneModel {
+    let text = lsms_model::BUILTIN_URDF.replace(
+        r#"<end_effector point="K"/>"#,
+        &format!(r#"<end_effector point="hook" below_k="{below_k}"/>"#),
+    );
+    assert_ne!(
+        text,
+        lsms_model::BUILTIN_URDF,
+        "the built-in crane declares its end effector"
+    );
+    CraneModel::from_urdf_str(&text).unwrap()
+}
+
+#[test]
+fn a_crane_with_a_hook_below_k_places_the_hook_where_the_mission_says() {
+    let d = 0.5;
+    let crane = hooked_crane(d);
+    assert_eq!(
+        crane.end_effector,
+        lsms_model::EndEffector::Hook { below_k_m: d }
+    );
+    let text = example("pick_and_place.toml");
+    let mission = Mission::from_toml(&text).unwrap();
+    let hz = LoopOptions::default().control_hz;
+    let on_k = mission.plan(&CraneModel::builtin(), G, hz).unwrap();
+    let on_hook = mission.plan(&crane, G, hz).unwrap();
+    // The same mission for the hook: K flies through the same points d higher (z is down). The
+    // lowers onto a pad end where the payload touches it, which the K crane's short sling puts
+    // K_SLING_M nearer: so those legs (and the clock after them) differ by that.
+    let sling_k = lsms_model::urdf::K_SLING_M;
+    assert_eq!(on_k.waypoints.len(), on_hook.waypoints.len());
+    for (a, b) in on_k.waypoints.iter().zip(&on_hook.waypoints) {
+        let dz = a.p.z - b.p.z;
+        assert!((a.p.xy() - b.p.xy()).norm() < 1e-12);
+        // The start and the free moves: the hook's drop; a lower onto a pad: the drop less the K
+        // crane's own sling (both hang their payload on the pad).
+        assert!(
+            (dz - d).abs() < 1e-9 || (dz - (d - sling_k)).abs() < 1e-9,
+            "K {dz} m higher at t = {}",
+            a.t
+        );
+    }
+    let crane = Arc::new(crane);
+    let (spec, branch) = on_hook
+        .spec(&crane, ProfileKind::Hardware, 1, true)
+        .unwrap();
+    let run = fly(&on_hook, &spec, branch, &mut (), false).unwrap();
+    let r = run.report;
+    assert!(r.completed, "{:?}", r.error);
+    let place = &r.places[0];
+    let e = place.placement_error_mm.unwrap();
+    assert!(e <= 10.0 && e <= place.theorem_bound_mm, "{e} mm");
+    // Set down on the drop zone's surface (z = −0.35 m).
+    let at = place.released_at_m.unwrap();
+    assert!((at[2] - (-0.35)).abs() < 2e-3, "released at z = {}", at[2]);
+    let carry = r.legs.iter().find(|l| l.kind == "carry").unwrap();
+    assert!(carry.hook_load_max_n > 0.9 * 20.0 * G);
+    let m = place.payload_estimate_kg.unwrap();
+    assert!((m - 20.0).abs() <= 0.02 * 20.0, "estimate {m} kg");
+    eprintln!(
+        "hook {d} m below K: placement {e:.2} mm (bound {:.2} mm), K max {:.2} mm, estimate {m:.2} kg, base moment {:.1} N m",
+        place.theorem_bound_mm, r.k_error_max_mm, r.base_moment_max_n_m
+    );
+}
+
+#[test]
+fn a_bad_end_effector_is_refused_naming_it() {
+    for (decl, needle) in [
+        (r#"<end_effector point="hook"/>"#, "below_k"),
+        (r#"<end_effector point="hook" below_k="0.001"/>"#, "below_k"),
+        (r#"<end_effector point="hook" below_k="NaN"/>"#, "below_k"),
+        (r#"<end_effector point="hook" below_k="500"/>"#, "below_k"),
+        (r#"<end_effector point="K" below_k="0.3"/>"#, "below_k"),
+        (r#"<end_effector point="J"/>"#, "'J' is not an end effector"),
+        (
+            r#"<end_effector point="hook" below_k="0.3" drop="1"/>"#,
+            "drop",
+        ),
+        (
+            r#"<end_effector point="K"/><end_effector point="K"/>"#,
+            "twice",
+        ),
+    ] {
+        let text = lsms_model::BUILTIN_URDF.replace(r#"<end_effector point="K"/>"#, decl);
+        let e = CraneModel::from_urdf_str(&text).unwrap_err().to_string();
+        assert!(e.contains(needle) && !e.contains('\n'), "{decl}: {e}");
+    }
+    // The family scales the hook's drop with every other length.
+    let text = lsms_model::BUILTIN_URDF.replace(
+        r#"<end_effector point="K"/>"#,
+        r#"<end_effector point="hook" below_k="0.4"/>"#,
+    );
+    let big = lsms_model::family::scale_urdf_text(&text, 3.0).unwrap();
+    let big = CraneModel::from_urdf_str(&big).unwrap();
+    assert!((big.end_effector.below_k_m() - 1.2).abs() < 1e-12);
+}
