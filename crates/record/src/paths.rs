@@ -37,7 +37,8 @@ pub(crate) const SLING: &str = "world/sling";
 pub(crate) const PLACED: &str = "world/placed";
 /// The pads payloads rest on (a mission's terrain).
 pub(crate) const PADS: &str = "world/pads";
-/// The force and moment at the kingpost's base, as arrows from the waist's origin.
+/// The force and moment at the kingpost's base, the shoulder and the elbow (what each joint's
+/// parent exerts on its child), as arrows from the joints' origins (0.01 m per N or N m).
 pub(crate) const LOADS: &str = "world/loads";
 /// The loads on the structure: the base's force and moment, the shoulder's and elbow's bending
 /// moments, the hook load (N, N m).

@@ -845,7 +845,15 @@ pub struct LegReport {
     pub base_force_max_n: f64,
     /// The largest moment at the kingpost's base (N m): what the base must carry.
     pub base_moment_max_n_m: f64,
+    /// The estimate's largest error (% of the true mass, which a spilling payload loses) over the
+    /// leg's ticks on which the payload has hung free of its pad for [`ESTIMATE_SETTLE_S`] or more:
+    /// how the estimate tracks it in motion; `None` if there are none.
+    pub payload_estimate_error_max_pct: Option<f64>,
 }
+
+/// How long (s) after a payload leaves its pad the estimate's in-flight error counts: 4 time
+/// constants of the estimator's filter (0.5 s) and the lift-off's swing.
+pub const ESTIMATE_SETTLE_S: f64 = 2.0;
 
 /// Per place, as flown.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -928,6 +936,8 @@ struct Watch<'a> {
     /// The loads per tick, when they are logged.
     loads: Vec<LoadRow>,
     log: bool,
+    /// Since when (s) the payload on the hook has hung free of its pad, if it does.
+    airborne_since: Option<f64>,
 }
 
 #[derive(Clone, Copy)]
@@ -940,6 +950,9 @@ struct LegStats {
     hook_max: f64,
     base_force_max: f64,
     base_moment_max: f64,
+    /// The largest |estimate − true mass| / true mass over the ticks the payload has hung free for
+    /// at least [`ESTIMATE_SETTLE_S`].
+    estimate_error_max: Option<f64>,
 }
 
 impl Default for LegStats {
@@ -953,6 +966,7 @@ impl Default for LegStats {
             hook_max: 0.0,
             base_force_max: 0.0,
             base_moment_max: 0.0,
+            estimate_error_max: None,
         }
     }
 }
@@ -999,6 +1013,19 @@ impl Observer for Watch<'_> {
         self.last_hooked = now;
         if let Some(est) = &mut self.estimator {
             est.update(&plant.observe_tick().readings);
+        }
+        // The estimate against the true mass while the payload hangs free, once settled.
+        match hooked.filter(|h| h.lifted && h.pad_force == 0.0) {
+            Some(h) => {
+                let since = *self.airborne_since.get_or_insert(tick.t);
+                let estimate = self.estimator.as_ref().and_then(|e| e.estimate());
+                if let (true, Some(m)) = (tick.t - since >= ESTIMATE_SETTLE_S, estimate) {
+                    let err = (m - h.kg).abs() / h.kg;
+                    let s = &mut self.stats[self.leg];
+                    s.estimate_error_max = Some(s.estimate_error_max.map_or(err, |e| e.max(err)));
+                }
+            }
+            None => self.airborne_since = None,
         }
     }
 }
@@ -1095,6 +1122,7 @@ pub fn fly(
             0
         }),
         log,
+        airborne_since: None,
         released: vec![None; plan.places.len()],
         next_place: 0,
         last_hooked: None,
@@ -1137,6 +1165,7 @@ pub fn fly(
             payload_estimate_kg: watch.mass_at_end[k].and(watch.estimate_at_end[k]),
             base_force_max_n: s.base_force_max,
             base_moment_max_n_m: s.base_moment_max,
+            payload_estimate_error_max_pct: s.estimate_error_max.map(|e| 100.0 * e),
         })
         .collect();
     // The paper's ultimate bounds for this flight's disturbances and its largest ‖θ̇_d‖.

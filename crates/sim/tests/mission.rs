@@ -61,6 +61,28 @@ fn check_example(name: &str, places: usize, branch: Option<&str>, mm: f64) {
                 p.payload_kg
             );
         }
+        // The estimate follows the payload in the air, tick by tick. It is a static balance of
+        // the sensed tensions and angles, so the links' accelerations enter it in motion: within
+        // 6 % on every example (the lightest payloads, 8 kg, stray most; docs/missions.md).
+        let tracking = r
+            .legs
+            .iter()
+            .filter_map(|l| l.payload_estimate_error_max_pct)
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{name} {profile:?}: in-air estimate error per leg {:?}",
+            r.legs
+                .iter()
+                .filter_map(|l| Some((
+                    l.kind.as_str(),
+                    (l.payload_estimate_error_max_pct? * 100.0).round() / 100.0
+                )))
+                .collect::<Vec<_>>()
+        );
+        assert!(
+            tracking <= 6.0,
+            "{name} {profile:?}: the estimate strayed {tracking} %"
+        );
         // The loaded legs pull harder than the empty ones: the payload is on the cables.
         let carry = r.legs.iter().find(|l| l.kind == "carry").unwrap();
         assert!(carry.hook_load_max_n > 0.9 * r.places[0].payload_kg * G);
@@ -68,12 +90,13 @@ fn check_example(name: &str, places: usize, branch: Option<&str>, mm: f64) {
             assert!(l.omega_s_margin_min_deg > 0.0, "{name}: leg {l:?} left Ω_s");
         }
         eprintln!(
-            "{name} {profile:?}: branch {}, K max {:.2} mm, bounds {:?} mm, placements {:?} mm, estimates {:?} kg, {:.2} s wall",
+            "{name} {profile:?}: branch {}, K max {:.2} mm, bounds {:?} mm, placements {:?} mm, estimates {:?} kg (in the air within {tracking:.2} %), base moment {:.2} N m, {:.2} s wall",
             r.branch,
             r.k_error_max_mm,
             r.places.iter().map(|p| p.theorem_bound_mm).collect::<Vec<_>>(),
             r.places.iter().map(|p| p.placement_error_mm.unwrap()).collect::<Vec<_>>(),
             r.places.iter().map(|p| p.payload_estimate_kg.unwrap()).collect::<Vec<_>>(),
+            r.base_moment_max_n_m,
             r.wall_s
         );
     }
@@ -225,6 +248,19 @@ fn a_spilling_payload_is_tracked_by_the_cranes_estimate_within_five_percent() {
         checked += 1;
     }
     assert!(checked >= 5, "{checked} loaded legs");
+    // In motion too: on every tick of the carries, once the payload has hung free for 2 s, the
+    // estimate is within 5 % of what is left on the hook.
+    let mut worst: f64 = 0.0;
+    for l in r.legs.iter().filter(|l| l.kind == "carry") {
+        let e = l
+            .payload_estimate_error_max_pct
+            .expect("the payload hangs free on a carry");
+        worst = worst.max(e);
+    }
+    assert!(
+        worst <= 5.0,
+        "the estimate strayed {worst} % from the spilling mass in a carry"
+    );
     let p = &r.places[0];
     assert!(
         p.payload_kg < 0.8 * p.declared_kg,
@@ -234,7 +270,7 @@ fn a_spilling_payload_is_tracked_by_the_cranes_estimate_within_five_percent() {
     );
     assert!(p.placement_error_mm.unwrap() <= 10.0);
     eprintln!(
-        "spill: {:.2} of {} kg set down; estimates at the loaded legs' ends: {:?}",
+        "spill: {:.2} of {} kg set down; in the carries the estimate within {worst:.2} % of the mass on every tick; estimates at the loaded legs' ends: {:?}",
         p.payload_kg,
         p.declared_kg,
         r.legs

@@ -232,8 +232,22 @@ pub(super) fn log_scene_styles(rec: &RecordingStream) -> Result<(), RecordError>
     rec.log_static(
         LOADS,
         &Arrows3D::update_fields()
-            .with_colors([Color::from_rgb(240, 60, 60), Color::from_rgb(60, 120, 240)])
-            .with_labels(["force at the base", "moment at the base"])
+            .with_colors([
+                Color::from_rgb(240, 60, 60),
+                Color::from_rgb(60, 120, 240),
+                Color::from_rgb(240, 140, 60),
+                Color::from_rgb(60, 190, 220),
+                Color::from_rgb(220, 60, 160),
+                Color::from_rgb(120, 80, 230),
+            ])
+            .with_labels([
+                "force at the base",
+                "moment at the base",
+                "force at the shoulder",
+                "moment at the shoulder",
+                "force at the elbow",
+                "moment at the elbow",
+            ])
             .with_radii([0.01f32]),
     )?;
     rec.log_static(

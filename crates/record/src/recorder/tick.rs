@@ -297,13 +297,16 @@ impl Recorder {
             self.push_scene(tick, &sc)?;
             let f = &mut self.frames;
             if let Some(l) = &loads {
-                let o = f3(&l.origin[0]);
-                f.arrow_origins.extend([o, o]);
-                f.arrows.extend([
-                    f3(&(l.joint[0].force * LOAD_ARROW_M_PER_N as f64)),
-                    f3(&(l.joint[0].moment * LOAD_ARROW_M_PER_N as f64)),
-                ]);
-                f.arrow_counts.push(2);
+                // Base, shoulder, elbow: each joint's force and moment from its origin.
+                for (o, w) in l.origin.iter().zip(&l.joint) {
+                    let o = f3(o);
+                    f.arrow_origins.extend([o, o]);
+                    f.arrows.extend([
+                        f3(&(w.force * LOAD_ARROW_M_PER_N as f64)),
+                        f3(&(w.moment * LOAD_ARROW_M_PER_N as f64)),
+                    ]);
+                }
+                f.arrow_counts.push(2 * l.joint.len());
             } else {
                 f.arrow_counts.push(0);
             }
