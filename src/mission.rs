@@ -35,6 +35,10 @@ pub struct MissionArgs {
     /// Fly without the fault supervisor.
     #[arg(long = "no-supervisor")]
     pub no_supervisor: bool,
+    /// The control law on the converted joint trajectory: paper (Eq. 23, 24, 27), l1 (with an L1
+    /// adaptive augmentation) or integral (with a nonlinear integral term); docs/laws.md.
+    #[arg(long, value_name = "LAW", default_value = "paper")]
+    pub law: String,
     /// Machine-readable JSON report (schema lsms.mission/1) instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -89,6 +93,10 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
             lsms_sim::spec::MAX_GRAVITY
         )));
     }
+    let law: lsms_sim::spec::LawKind = a
+        .law
+        .parse()
+        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
     let text = lsms_model::files::read_input(&a.file)
         .map_err(|e| Failure::usage(format!("{}: {e}", a.file.display())))?;
     let crane = Arc::new(load(&a.urdf)?);
@@ -102,7 +110,7 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
         )
         .map_err(|e| refused(&a.file, e))?;
     let (spec, branch) = plan
-        .spec(&crane, profile, a.seed, !a.no_supervisor)
+        .spec(&crane, profile, a.seed, !a.no_supervisor, law)
         .map_err(|e| refused(&a.file, e))?;
     // Every output is checked before the flight and all are put in place together at the end.
     let csv = a.csv.as_deref().map(Output::file).transpose()?;
@@ -165,10 +173,11 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
 /// The report as tables.
 fn print_report(r: &MissionReport) {
     out!(
-        "mission {:?} on the {} profile, {} branch: {:.1} s simulated in {:.1} s",
+        "mission {:?} on the {} profile, {} branch, law {}: {:.1} s simulated in {:.1} s",
         r.mission,
         r.profile,
         r.branch,
+        r.law,
         r.duration_s,
         r.wall_s
     );

@@ -33,6 +33,7 @@ fn the_json_report_gives_each_place_its_error_and_estimate() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["schema"], "lsms.mission/1");
     assert_eq!(v["completed"], true);
+    assert_eq!(v["law"], "paper");
     let places = v["places"].as_array().unwrap();
     assert_eq!(places.len(), 1);
     let p = &places[0];
@@ -109,6 +110,19 @@ fn a_refused_mission_exits_2_in_one_line_and_writes_nothing() {
     let csv = d.join("ticks.csv");
     let rrd = d.join("run.rrd");
     let loads = d.join("loads.csv");
+    // An unknown law is a usage error before anything is flown.
+    assert_bad(
+        &[
+            "mission",
+            &example("pick_and_place.toml"),
+            "--law",
+            "pid",
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+        "--law",
+    );
+    assert!(!csv.exists());
     for (k, (mission, needle)) in cases.iter().enumerate() {
         let f = d.join(format!("m{k}.toml"));
         std::fs::write(&f, mission).unwrap();

@@ -179,7 +179,7 @@ def validate(**options: Any) -> Report:
 def mission(file_or_text: Any, **options: Any) -> Report:
     """Fly a pick-and-place mission (``lsms mission --json``): a path to its TOML file, or the TOML
     text itself. Keyword arguments: ``crane``, ``profile`` (``"hardware"`` or ``"ideal"``),
-    ``gravity``, ``seed``, ``supervise``. The report gives each leg and each place
+    ``gravity``, ``seed``, ``supervise``, ``law`` (``"paper"``, ``"l1"`` or ``"integral"``). The report gives each leg and each place
     (``placement_error_mm``, ``payload_kg``, ``payload_estimate_kg``); a mission refused before the
     flight raises ValueError."""
     import os

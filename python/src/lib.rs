@@ -1016,7 +1016,8 @@ pub fn validate_json(
 /// profile, with the supervisor (and its overload guard) unless `supervise` is false. A mission
 /// refused before the flight raises ValueError with the CLI's one line.
 #[pyfunction]
-#[pyo3(signature = (text, *, crane = None, profile = "hardware", gravity = 1.62, seed = 0, supervise = true))]
+#[pyo3(signature = (text, *, crane = None, profile = "hardware", gravity = 1.62, seed = 0, supervise = true, law = "paper"))]
+#[allow(clippy::too_many_arguments)] // the mission command's options as keyword arguments
 pub fn mission_json(
     py: Python<'_>,
     text: &str,
@@ -1025,10 +1026,12 @@ pub fn mission_json(
     gravity: f64,
     seed: u64,
     supervise: bool,
+    law: &str,
 ) -> PyResult<String> {
     use lsms_sim::mission::{fly, Mission, MissionError};
     let crane = crane_or_builtin(crane);
     let profile = profile_of(profile)?;
+    let law: LawKind = law.parse().map_err(value_error)?;
     let refused = |e: MissionError| match e {
         MissionError::Twin(e) => runtime_error(e),
         e => value_error(e.to_string()),
@@ -1038,7 +1041,7 @@ pub fn mission_json(
         .and_then(|m| m.plan(&crane, gravity, control_hz))
         .map_err(refused)?;
     let (spec, branch) = plan
-        .spec(&crane, profile, seed, supervise)
+        .spec(&crane, profile, seed, supervise, law)
         .map_err(refused)?;
     let run = py
         .detach(|| fly(&plan, &spec, branch, &mut (), false))

@@ -202,14 +202,14 @@ def test_a_mission_from_python_matches_the_cli(lsms_cli):
     from conftest import ROOT
 
     path = ROOT / "examples" / "missions" / "surface_sample.toml"
-    r = lsms.mission(path, profile="ideal")
+    r = lsms.mission(path, profile="ideal", law="integral")
     assert r.schema == "lsms.mission/1" and r.completed
-    assert r.branch == "minus"
+    assert r.branch == "minus" and r.law.startswith("integral")
     (place,) = r.places
     assert place["placement_error_mm"] < 1.0
     assert abs(place["payload_estimate_kg"] - place["payload_kg"]) < 0.02 * place["payload_kg"]
     out = subprocess.run(
-        [str(lsms_cli), "mission", str(path), "--profile", "ideal", "--json"],
+        [str(lsms_cli), "mission", str(path), "--profile", "ideal", "--law", "integral", "--json"],
         check=True,
         capture_output=True,
         text=True,

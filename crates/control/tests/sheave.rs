@@ -30,17 +30,20 @@ fn deg3(t: &Transitions) -> [f64; 3] {
     [t.theta1_star, t.theta2_star, t.theta2_star2].map(f64::to_degrees)
 }
 
-/// Deterministic splitmix64 samples for the measured figures (proptest covers the property).
-struct Rng(u64);
+/// Deterministic uniform samples for the measured figures (proptest covers the property): the
+/// project's one seeded generator, xoshiro256++, as the twin draws.
+struct Rng(rand_xoshiro::Xoshiro256PlusPlus);
 
 impl Rng {
+    fn new(seed: u64) -> Self {
+        use rand_xoshiro::rand_core::SeedableRng;
+        Rng(rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
     fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        use rand_distr::Distribution;
+        rand_distr::Uniform::new(lo, hi)
+            .expect("a finite range")
+            .sample(&mut self.0)
     }
 }
 
@@ -163,7 +166,7 @@ fn derivative_error(m: &SheaveModel, t1: f64, t2: f64) -> f64 {
 #[test]
 fn derivatives_equal_central_differences() {
     let env = envelope();
-    let mut rng = Rng(14);
+    let mut rng = Rng::new(14);
     let mut worst = 0.0f64;
     for _ in 0..2000 {
         let r = PulleyRadii {

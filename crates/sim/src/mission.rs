@@ -16,7 +16,7 @@ use crate::faults::{Fault, ScheduledFault};
 use crate::profile::ProfileKind;
 use crate::report::EventSummary;
 use crate::runner::{max_duration, Observer, Plant, Tick};
-use crate::spec::{Flight, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
+use crate::spec::{Flight, LawKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::ik::Branch;
 use lsms_control::payload::PayloadEstimator;
@@ -783,6 +783,7 @@ impl Plan {
         profile: ProfileKind,
         seed: u64,
         supervise: bool,
+        law: LawKind,
     ) -> Result<(RunSpec, Branch), MissionError> {
         let (trajectory, branch) = moves(
             &crane.geometry.points,
@@ -809,6 +810,7 @@ impl Plan {
         .seed(seed)
         .supervise(supervise)
         .overload_guard(supervise)
+        .law(law)
         .build()?;
         Ok((spec, branch))
     }
@@ -895,6 +897,8 @@ pub struct MissionReport {
     pub profile: String,
     /// The branch it starts on (`plus` or `minus`; a joint move may change it).
     pub branch: String,
+    /// The control law and its parameters (`paper`, `l1 (…)`, `integral (…)`).
+    pub law: String,
     /// Simulated duration (s).
     pub duration_s: f64,
     /// Whether the run flew to its end.
@@ -1093,9 +1097,9 @@ pub struct MissionRun {
     pub loads: Vec<LoadRow>,
 }
 
-/// Fly `plan` as `spec` (from [`Plan::spec`], on `branch`) with the paper's law, keeping the tick
-/// log and the loads per tick if `log`; `observer` sees every tick too (a recorder, a progress
-/// bar).
+/// Fly `plan` as `spec` (from [`Plan::spec`], on `branch`) with its law (`RunSpec::law`: the
+/// paper's unless the plan asked for another), keeping the tick log and the loads per tick if
+/// `log`; `observer` sees every tick too (a recorder, a progress bar).
 pub fn fly(
     plan: &Plan,
     spec: &RunSpec,
@@ -1127,14 +1131,15 @@ pub fn fly(
         next_place: 0,
         last_hooked: None,
     };
-    let mut law = *spec.belief().controller();
+    let mut law = spec.law();
+    let law_name = law.describe();
     let wall = std::time::Instant::now();
     let flight: Flight = {
         let mut both = crate::runner::FanOut(vec![&mut watch, observer]);
         if log {
-            spec.fly(&mut law, &mut both)?
+            spec.fly(&mut *law, &mut both)?
         } else {
-            spec.fly_unlogged(&mut law, &mut both)?
+            spec.fly_unlogged(&mut *law, &mut both)?
         }
     };
     let wall_s = wall.elapsed().as_secs_f64();
@@ -1242,6 +1247,7 @@ pub fn fly(
             Branch::Minus => "minus",
         }
         .into(),
+        law: law_name,
         duration_s: plan.legs.last().map_or(0.0, |l| l.t1),
         // A run the supervisor ended holding (an overload, a cut cable) did not complete its
         // mission; one it recovered from (a slack cable taut again) did.

@@ -5,6 +5,7 @@ use lsms_model::CraneModel;
 use lsms_sim::mission::{fly, Mission, MissionError, MissionReport};
 use lsms_sim::profile::ProfileKind;
 use lsms_sim::runner::LoopOptions;
+use lsms_sim::spec::LawKind;
 use std::sync::Arc;
 
 const G: f64 = 1.62;
@@ -22,7 +23,7 @@ fn plan_of(text: &str) -> Result<lsms_sim::mission::Plan, MissionError> {
 fn fly_text(text: &str, profile: ProfileKind) -> MissionReport {
     let crane = Arc::new(CraneModel::builtin());
     let plan = plan_of(text).unwrap();
-    let (spec, branch) = plan.spec(&crane, profile, 1, true).unwrap();
+    let (spec, branch) = plan.spec(&crane, profile, 1, true, LawKind::Paper).unwrap();
     fly(&plan, &spec, branch, &mut (), false).unwrap().report
 }
 
@@ -118,7 +119,7 @@ fn the_surface_sample_needs_the_minus_branch_and_the_planner_finds_it() {
     let crane = Arc::new(CraneModel::builtin());
     let err = plan_of(&forced)
         .unwrap()
-        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .spec(&crane, ProfileKind::Hardware, 0, true, LawKind::Paper)
         .unwrap_err()
         .to_string();
     assert!(
@@ -135,7 +136,7 @@ fn deck_to_surface_changes_branch_in_a_joint_move_and_a_line_is_refused() {
     let crane = Arc::new(CraneModel::builtin());
     let err = plan_of(&line)
         .unwrap()
-        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .spec(&crane, ProfileKind::Hardware, 0, true, LawKind::Paper)
         .unwrap_err()
         .to_string();
     assert!(err.contains("needs a branch change"), "{err}");
@@ -219,7 +220,7 @@ fn bad_missions_are_refused_in_one_line_naming_what_is_wrong() {
     let crane = Arc::new(CraneModel::builtin());
     let e = plan_of(&far)
         .unwrap()
-        .spec(&crane, ProfileKind::Hardware, 0, true)
+        .spec(&crane, ProfileKind::Hardware, 0, true, LawKind::Paper)
         .unwrap_err()
         .to_string();
     assert!(e.contains("K's path") && e.contains("K at ("), "{e}");
@@ -352,7 +353,7 @@ fn a_crane_with_a_hook_below_k_places_the_hook_where_the_mission_says() {
     }
     let crane = Arc::new(crane);
     let (spec, branch) = on_hook
-        .spec(&crane, ProfileKind::Hardware, 1, true)
+        .spec(&crane, ProfileKind::Hardware, 1, true, LawKind::Paper)
         .unwrap();
     let run = fly(&on_hook, &spec, branch, &mut (), false).unwrap();
     let r = run.report;
@@ -403,4 +404,28 @@ fn a_bad_end_effector_is_refused_naming_it() {
     let big = lsms_model::family::scale_urdf_text(&text, 3.0).unwrap();
     let big = CraneModel::from_urdf_str(&big).unwrap();
     assert!((big.end_effector.below_k_m() - 1.2).abs() < 1e-12);
+}
+
+#[test]
+fn a_mission_flies_under_each_law_and_its_report_names_it() {
+    let text = example("pick_and_place.toml");
+    let crane = Arc::new(CraneModel::builtin());
+    let plan = plan_of(&text).unwrap();
+    for law in LawKind::ALL {
+        let (spec, branch) = plan
+            .spec(&crane, ProfileKind::Hardware, 1, true, law)
+            .unwrap();
+        let r = fly(&plan, &spec, branch, &mut (), false).unwrap().report;
+        assert!(r.completed, "{law:?}: {:?} {:?}", r.error, r.held);
+        assert!(r.law.starts_with(law.key()), "{} for {law:?}", r.law);
+        let e = r.places[0].placement_error_mm.unwrap();
+        assert!(e <= 10.0, "{law:?}: {e} mm");
+        eprintln!(
+            "{}: K max {:.2} mm, mean over legs {:.2} mm, placement {e:.2} mm, base moment {:.2} N m",
+            r.law,
+            r.k_error_max_mm,
+            r.legs.iter().map(|l| l.k_error_mean_mm).sum::<f64>() / r.legs.len() as f64,
+            r.base_moment_max_n_m
+        );
+    }
 }
