@@ -127,7 +127,7 @@ impl Controller {
     /// ω_Ac = d_AC sin ν_A u_1 / (i_A r_A) and Eq. (27) is ω_Bc = m u_1 + d_FG sin ν_F u_2 / (i_B r_B)
     /// with m = d_BC sin ν_B / (i_B r_B), where sin ν of Eq. (36) carries the d_CX sin α / ℓ factors
     /// of each configuration (for sheaves, d sin ν = −∂ℓ/∂θ, the moment arm of the tangent span).
-    /// The motor map is the one the augmented laws share ([`MotorMap`]). No allocation.
+    /// The motor map is the one the augmented laws share (`MotorMap`). No allocation.
     #[inline]
     pub fn command(
         &self,
