@@ -181,6 +181,22 @@ pub struct Dispersions {
     pub speed_error_fraction: Distribution,
     /// Initial offset of each joint from θ_d(t0) (deg).
     pub initial_offset_deg: Distribution,
+    /// Factor on the noise σ of every joint encoder the crane declares (`<lsms><encoder noise>`),
+    /// one draw for the three; fixed at 1 by default.
+    #[serde(default = "one")]
+    pub encoder_noise_scale: Distribution,
+    /// Latency (s) added to every joint encoder's declared latency, one draw for the three; fixed
+    /// at 0 by default.
+    #[serde(default = "zero")]
+    pub encoder_latency_s: Distribution,
+}
+
+fn one() -> Distribution {
+    Distribution::Fixed(1.0)
+}
+
+fn zero() -> Distribution {
+    Distribution::Fixed(0.0)
 }
 
 /// Physical range of each parameter (support of its distribution must lie in it).
@@ -193,6 +209,8 @@ const RANGES: Ranges = Ranges {
     motor_lag_s: [0.0, 1.0],
     speed_error_fraction: [0.0, 10.0],
     initial_offset_deg: [-10.0, 10.0],
+    encoder_noise_scale: [0.0, 100.0],
+    encoder_latency_s: [0.0, 0.1],
 };
 
 struct Ranges {
@@ -204,6 +222,8 @@ struct Ranges {
     motor_lag_s: [f64; 2],
     speed_error_fraction: [f64; 2],
     initial_offset_deg: [f64; 2],
+    encoder_noise_scale: [f64; 2],
+    encoder_latency_s: [f64; 2],
 }
 
 impl Default for Dispersions {
@@ -223,6 +243,10 @@ impl Default for Dispersions {
                 min: -0.2,
                 max: 0.2,
             },
+            // The sensors as declared: a fixed draw takes nothing from a run's generator, so the
+            // studies without sensor dispersions draw what they drew before these existed.
+            encoder_noise_scale: one(),
+            encoder_latency_s: zero(),
         }
     }
 }
@@ -243,6 +267,8 @@ struct File {
     motors: MotorsT,
     #[serde(default)]
     initial: InitialT,
+    #[serde(default)]
+    encoders: EncodersT,
 }
 
 #[derive(Deserialize, Default)]
@@ -277,6 +303,12 @@ struct MotorsT {
 struct InitialT {
     offset_deg: Option<Distribution>,
 }
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct EncodersT {
+    noise_scale: Option<Distribution>,
+    latency_s: Option<Distribution>,
+}
 
 /// Why a dispersion file was refused (one line).
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -305,6 +337,8 @@ impl Dispersions {
                 .speed_error_fraction
                 .unwrap_or(d.speed_error_fraction),
             initial_offset_deg: file.initial.offset_deg.unwrap_or(d.initial_offset_deg),
+            encoder_noise_scale: file.encoders.noise_scale.unwrap_or(d.encoder_noise_scale),
+            encoder_latency_s: file.encoders.latency_s.unwrap_or(d.encoder_latency_s),
         };
         out.check()?;
         Ok(out)
@@ -338,6 +372,16 @@ impl Dispersions {
                 self.initial_offset_deg,
                 r.initial_offset_deg,
             ),
+            (
+                "encoders.noise_scale",
+                self.encoder_noise_scale,
+                r.encoder_noise_scale,
+            ),
+            (
+                "encoders.latency_s",
+                self.encoder_latency_s,
+                r.encoder_latency_s,
+            ),
         ];
         for (key, dist, range) in items {
             dist.check(range)
@@ -357,6 +401,8 @@ impl Dispersions {
             "payload.kg" => r.payload_kg,
             "motors.lag_s" => r.motor_lag_s,
             "motors.speed_error_fraction" => r.speed_error_fraction,
+            "encoders.noise_scale" => r.encoder_noise_scale,
+            "encoders.latency_s" => r.encoder_latency_s,
             _ => r.initial_offset_deg,
         };
         if v.is_finite() && (range[0]..=range[1]).contains(&v) {
@@ -391,6 +437,9 @@ lag_s = { uniform = [0.010, 0.020] }
 speed_error_fraction = { uniform = [0.0, 1.0] }
 [initial]
 offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.2 } }
+[encoders]
+noise_scale = { fixed = 1.0 }
+latency_s = { fixed = 0.0 }
 "#;
         assert_eq!(
             Dispersions::from_toml(text).unwrap(),
@@ -409,6 +458,9 @@ offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.
             ("[cables]\nea_scale = { fixed = nan }\n", "cables.ea_scale"),
             ("[cables]\nea_scale = { fixed = inf }\n", "cables.ea_scale"),
             ("[wind]\nspeed = { fixed = 1.0 }\n", "wind"),
+            ("[encoders]\nnoise_scale = { uniform = [-1.0, 2.0] }\n", "encoders.noise_scale"),
+            ("[encoders]\nlatency_s = { fixed = 0.5 }\n", "encoders.latency_s"),
+            ("[encoders]\nrate_hz = { fixed = 100.0 }\n", "rate_hz"),
             (
                 "[initial]\noffset_deg = { truncated_normal = { mean = 0.0, std = 0.01, min = 1.0, max = 2.0 } }\n",
                 "initial.offset_deg",

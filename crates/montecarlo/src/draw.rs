@@ -43,6 +43,10 @@ pub struct Draw {
     pub delta_bar: [f64; 3],
     /// Initial offset of each joint from θ_d(t0) (deg).
     pub initial_offset_deg: [f64; 3],
+    /// Factor on the joint encoders' declared noise σ.
+    pub encoder_noise_scale: f64,
+    /// Latency added to the joint encoders' declared latency (s).
+    pub encoder_latency_s: f64,
 }
 
 /// The generator of run k of a study seeded `seed`: independent of every other run, of the number of
@@ -108,6 +112,9 @@ pub fn draw(
     for o in initial_offset_deg.iter_mut() {
         *o = take(&mut rng, &d.initial_offset_deg, "initial.offset_deg")?;
     }
+    // Last, so that the draws before them do not depend on whether the sensors are dispersed.
+    let encoder_noise_scale = take(&mut rng, &d.encoder_noise_scale, "encoders.noise_scale")?;
+    let encoder_latency_s = take(&mut rng, &d.encoder_latency_s, "encoders.latency_s")?;
     Ok(Draw {
         run: k,
         twin_seed,
@@ -119,6 +126,8 @@ pub fn draw(
         motor_lag_s,
         delta_bar,
         initial_offset_deg,
+        encoder_noise_scale,
+        encoder_latency_s,
     })
 }
 
@@ -148,8 +157,8 @@ fn shift_vector(p: Point, s: [f64; 2]) -> Vec3 {
 }
 
 /// The crane of a draw: `nominal` with its points moved (the URDF's fixed joints and the geometry),
-/// its pulley cylinders resized and its cables' EA and damping set; checked to have its transitions
-/// (Eq. 4–12), else the reason.
+/// its pulley cylinders resized, its cables' EA and damping set and its encoders' noise and latency
+/// dispersed; checked to have its transitions (Eq. 4–12), else the reason.
 pub fn dispersed_crane(nominal: &CraneModel, d: &Draw) -> Result<CraneModel, String> {
     let mut crane = nominal.clone();
     for (k, p) in MOVED_POINTS.iter().enumerate() {
@@ -192,6 +201,11 @@ pub fn dispersed_crane(nominal: &CraneModel, d: &Draw) -> Result<CraneModel, Str
     for c in Cable::ALL {
         crane.cables[c.index()].ea = d.ea_n[c.index()];
         crane.cables[c.index()].damping = d.damping_ns[c.index()];
+    }
+    // The encoders the hardware twin reads and the loop's timing follow (`<lsms><encoder>`).
+    for e in crane.encoders.iter_mut() {
+        e.noise *= d.encoder_noise_scale;
+        e.latency_s += d.encoder_latency_s;
     }
     AnalyticModel::new(&crane.geometry)
         .map_err(|e| format!("impossible geometry: the dispersed crane has no transitions: {e}"))?;
@@ -258,6 +272,46 @@ mod tests {
         assert_eq!(x, draw(&d, &c, b, 42, 7).unwrap());
         assert_ne!(x, draw(&d, &c, b, 42, 8).unwrap());
         assert_ne!(x, draw(&d, &c, b, 43, 7).unwrap());
+    }
+
+    #[test]
+    fn dispersed_encoders_reach_the_crane_and_leave_the_other_draws_alone() {
+        let c = crane();
+        let d = Dispersions {
+            encoder_noise_scale: Distribution::Uniform([0.5, 4.0]),
+            encoder_latency_s: Distribution::Uniform([0.0, 0.02]),
+            ..Dispersions::default()
+        };
+        let b = [0.3, 3.0, 3.0];
+        let mut scales = Vec::new();
+        for k in 0..50 {
+            let plain = draw(&Dispersions::default(), &c, b, 3, k).unwrap();
+            let x = draw(&d, &c, b, 3, k).unwrap();
+            // Drawn last: every other value is the one the default dispersions draw.
+            assert_eq!(
+                Draw {
+                    encoder_noise_scale: 1.0,
+                    encoder_latency_s: 0.0,
+                    ..x
+                },
+                plain
+            );
+            assert_eq!(
+                (plain.encoder_noise_scale, plain.encoder_latency_s),
+                (1.0, 0.0)
+            );
+            assert!((0.5..=4.0).contains(&x.encoder_noise_scale));
+            assert!((0.0..=0.02).contains(&x.encoder_latency_s));
+            let real = dispersed_crane(&c, &x).unwrap();
+            for (e, e0) in real.encoders.iter().zip(&c.encoders) {
+                assert!((e.noise - e0.noise * x.encoder_noise_scale).abs() <= 1e-18);
+                assert!((e.latency_s - e0.latency_s - x.encoder_latency_s).abs() <= 1e-15);
+                assert_eq!((e.quantum, e.rate_hz), (e0.quantum, e0.rate_hz));
+            }
+            scales.push(x.encoder_noise_scale);
+        }
+        // Drawn, not fixed.
+        assert!(scales.iter().any(|&s| s > 2.5) && scales.iter().any(|&s| s < 1.5));
     }
 
     #[test]

@@ -499,34 +499,38 @@ pub mod col {
     pub const DELTA: usize = 26;
     /// Initial offsets.
     pub const OFFSET: usize = 29;
+    /// Factor on the encoders' noise.
+    pub const ENCODER_NOISE: usize = 32;
+    /// Latency added to the encoders.
+    pub const ENCODER_LATENCY: usize = 33;
     /// Number of drawn columns (every column before it is a drawn value).
-    pub const N_DRAWN: usize = 32;
+    pub const N_DRAWN: usize = 34;
     /// Realized ε of Assumption 4.
-    pub const EPSILON: usize = 32;
+    pub const EPSILON: usize = 34;
     /// max |e_i|.
-    pub const MAX_E: usize = 33;
+    pub const MAX_E: usize = 35;
     /// mean |e_i|.
-    pub const MEAN_E: usize = 36;
+    pub const MEAN_E: usize = 38;
     /// std |e_i|.
-    pub const STD_E: usize = 39;
+    pub const STD_E: usize = 41;
     /// Position-hold max |e_i|.
-    pub const HOLD_E: usize = 42;
+    pub const HOLD_E: usize = 44;
     /// Theorem 1 bound.
-    pub const BOUND_E0: usize = 45;
+    pub const BOUND_E0: usize = 47;
     /// Measured max |e0|.
-    pub const MEASURED_E0: usize = 46;
+    pub const MEASURED_E0: usize = 48;
     /// Theorem 2 bound.
-    pub const BOUND_E12: usize = 47;
+    pub const BOUND_E12: usize = 49;
     /// Measured max ‖(e1, e2)‖.
-    pub const MEASURED_E12: usize = 48;
+    pub const MEASURED_E12: usize = 50;
     /// Smallest tension.
-    pub const MIN_TENSION: usize = 49;
+    pub const MIN_TENSION: usize = 51;
     /// Switch lag.
-    pub const SWITCH_LAG: usize = 50;
+    pub const SWITCH_LAG: usize = 52;
     /// Wall time.
-    pub const WALL_S: usize = 51;
+    pub const WALL_S: usize = 53;
     /// Number of f64 columns.
-    pub const N: usize = 52;
+    pub const N: usize = 54;
 }
 
 /// Name and meaning of each f64 column of [`RunRow::values`], in order.
@@ -582,6 +586,14 @@ pub fn value_columns() -> Vec<(String, String)> {
             format!("drawn: initial offset of θ{} from θ_d(t0) (deg)", j.index()),
         ));
     }
+    out.push((
+        "encoder_noise_scale".into(),
+        "drawn: factor on the joint encoders' declared noise σ".into(),
+    ));
+    out.push((
+        "encoder_latency_s".into(),
+        "drawn: latency added to the joint encoders' declared latency (s)".into(),
+    ));
     out.push((
         "epsilon".into(),
         "derived: tolerance ε of Assumption 4 (Eq. 28) of the nominal model against this crane"
@@ -707,6 +719,8 @@ impl RunRow {
         v[col::LAG] = d.motor_lag_s;
         v[col::DELTA..col::DELTA + 3].copy_from_slice(&d.delta_bar);
         v[col::OFFSET..col::OFFSET + 3].copy_from_slice(&d.initial_offset_deg);
+        v[col::ENCODER_NOISE] = d.encoder_noise_scale;
+        v[col::ENCODER_LATENCY] = d.encoder_latency_s;
     }
 }
 

@@ -67,7 +67,7 @@ fn right() -> Vertical {
                 .into(),
         ])
         .into(),
-        StateTimelineView::new("spreader configurations (believed / plant)")
+        StateTimelineView::new("spreader configurations (believed / filter / plant)")
             .with_origin(BARS)
             .into(),
     ])

@@ -62,6 +62,10 @@ pub(crate) const BARS: &str = "bars";
 pub(crate) const BAR_BELIEVED_A: &str = "bars/believed/cable_a";
 /// The configuration of cable B that the controller believes.
 pub(crate) const BAR_BELIEVED_B: &str = "bars/believed/cable_b";
+/// The configuration of cable A the state estimator believes (with `--estimator`).
+pub(crate) const BAR_FILTER_A: &str = "bars/filter/cable_a";
+/// The configuration of cable B the state estimator believes (with `--estimator`).
+pub(crate) const BAR_FILTER_B: &str = "bars/filter/cable_b";
 /// The configuration of cable A in the plant (from its pulley contacts).
 pub(crate) const BAR_PLANT_A: &str = "bars/plant/cable_a";
 /// The configuration of cable B in the plant (from its pulley contacts).
@@ -73,6 +77,8 @@ pub(crate) const EVENTS: &str = "events";
 pub(crate) const LINKS: [&str; CARRIERS.len()] = [BASE, KINGPOST, ARM, FOREARM];
 /// The believed configuration bars of cables A and B.
 pub(crate) const BARS_BELIEVED: [&str; 2] = [BAR_BELIEVED_A, BAR_BELIEVED_B];
+/// The state estimator's configuration bars of cables A and B.
+pub(crate) const BARS_FILTER: [&str; 2] = [BAR_FILTER_A, BAR_FILTER_B];
 /// The plant's configuration bars of cables A and B.
 pub(crate) const BARS_PLANT: [&str; 2] = [BAR_PLANT_A, BAR_PLANT_B];
 /// A link's URDF boxes, below the link's path.
@@ -84,7 +90,7 @@ pub(crate) const VISUAL_SPHERES: &str = "visual/spheres";
 
 /// The entity paths a [`Recorder`](crate::Recorder) logs, besides the URDF's visuals under
 /// `world/<link>/visual/…`.
-pub const ENTITY_PATHS: [&str; 28] = [
+pub const ENTITY_PATHS: [&str; 30] = [
     MODEL,
     WORLD,
     KINGPOST,
@@ -110,6 +116,8 @@ pub const ENTITY_PATHS: [&str; 28] = [
     PLOT_LOADS,
     BAR_BELIEVED_A,
     BAR_BELIEVED_B,
+    BAR_FILTER_A,
+    BAR_FILTER_B,
     BAR_PLANT_A,
     BAR_PLANT_B,
     EVENTS,
@@ -133,7 +141,7 @@ mod tests {
 
     #[test]
     fn bars_are_under_bars_and_paths_are_distinct() {
-        for p in BARS_BELIEVED.iter().chain(&BARS_PLANT) {
+        for p in BARS_BELIEVED.iter().chain(&BARS_FILTER).chain(&BARS_PLANT) {
             assert!(p.starts_with(&format!("{BARS}/")), "{p}");
         }
         let mut all = ENTITY_PATHS.to_vec();

@@ -484,3 +484,77 @@ fn every_entity_has_the_rows_that_its_run_implies() {
         "{trail} trail rows in {dur} s"
     );
 }
+
+/// With a state estimator in the loop, the filter's own belief of the spreader configuration is a
+/// third pair of bars beside the law's and the plant's: a row at the first tick and one at each
+/// change.
+#[test]
+fn a_filtered_run_records_the_filters_configuration_bars() {
+    use lsms_sim::estimation::{EstimationSpec, EstimatorKind};
+    use lsms_sim::spec::{ReferenceSpec, RunSpec};
+    let d = scratch("filter");
+    let rrd = d.join("filter.rrd");
+    let c = std::sync::Arc::new(crane());
+    let spec = RunSpec::builder(
+        std::sync::Arc::clone(&c),
+        ReferenceSpec::Test {
+            test: SuiteTest::Elbow,
+            time_scale: 1.0,
+        },
+    )
+    .estimation(EstimationSpec {
+        kind: EstimatorKind::Hybrid,
+        ..EstimationSpec::default()
+    })
+    .build()
+    .unwrap();
+    let opts = RecordOptions {
+        rrd: Some(rrd.clone()),
+        ..RecordOptions::default()
+    };
+    let session = Session::open(&opts).unwrap().expect("a session for --rrd");
+    let mut rec = session.recorder("elbow", &c).unwrap();
+    let mut law = spec.law();
+    let flight = spec.fly(&mut *law, &mut rec).unwrap();
+    rec.finish(Some(&flight.run)).unwrap();
+    session.close().unwrap();
+    let ticks = &flight.run.ticks;
+    let configs: Vec<_> = ticks
+        .iter()
+        .map(|t| t.filter_config.expect("a filtered run"))
+        .collect();
+    let changes = |f: &dyn Fn(&(lsms_control::CableAConfig, CableBConfig)) -> u8| {
+        1 + configs.windows(2).filter(|w| f(&w[0]) != f(&w[1])).count()
+    };
+    let (rows_a, rows_b) = (changes(&|c| c.0 as u8), changes(&|c| c.1 as u8));
+    // The elbow test crosses b ↔ c both ways, and the filter follows.
+    assert!(rows_b >= 3, "{rows_b} rows");
+    let r = &read_rrd(&rrd).unwrap()[0];
+    assert_eq!(r.entities["bars/filter/cable_a"].rows, rows_a);
+    assert_eq!(r.entities["bars/filter/cable_b"].rows, rows_b);
+    // Away from the switch surfaces (farther than the IMM's 5° band from θ1*, θ2*, θ2** at θ̂) the
+    // filter believes what the law does at θ̂; inside the bands it may hedge.
+    let tr = c.analytic().tr;
+    let band = 5f64.to_radians();
+    let far = |t: &&Tick| {
+        (t.theta_hat[1] - tr.theta1_star).abs() > band
+            && (t.theta_hat[2] - tr.theta2_star).abs() > band
+            && (t.theta_hat[2] - tr.theta2_star2).abs() > band
+    };
+    let away: Vec<&Tick> = ticks.iter().filter(far).collect();
+    let agrees = |t: &Tick| t.filter_config == Some((t.config_a, t.config_b));
+    let same_away = away.iter().filter(|t| agrees(t)).count();
+    let same = ticks.iter().filter(|t| agrees(t)).count();
+    eprintln!(
+        "hybrid on the elbow test: {rows_a} and {rows_b} rows of the filter's bars A and B; it agrees with the law's belief on {same} of {} ticks, and on {same_away} of the {} away from the switch bands",
+        ticks.len(),
+        away.len()
+    );
+    assert!(
+        away.len() > ticks.len() / 4,
+        "{} ticks away from the bands",
+        away.len()
+    );
+    assert_eq!(same_away, away.len());
+    std::fs::remove_dir_all(&d).unwrap();
+}

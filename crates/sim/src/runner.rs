@@ -403,6 +403,10 @@ pub struct Tick {
     pub config_a: CableAConfig,
     /// Cable B configuration the controller believes.
     pub config_b: CableBConfig,
+    /// The configurations of cables A and B the state estimator believes
+    /// ([`lsms_control::estimator::Estimate`]'s: the IMM's most probable mode, the UKF's at its
+    /// mean); `None` without an estimator.
+    pub filter_config: Option<(CableAConfig, CableBConfig)>,
     /// Physical contacts D, H, I in the plant.
     pub contact: [bool; 3],
 }
@@ -872,6 +876,7 @@ fn control_tick(
         tension: obs.tension,
         config_a: out.config_a,
         config_b: out.config_b,
+        filter_config: estimation.estimate().map(|e| (e.config_a, e.config_b)),
         contact: obs.spreader_contact,
     };
     if let Some(ticks) = ticks {

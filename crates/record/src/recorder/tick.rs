@@ -3,9 +3,10 @@
 
 use super::{Recorder, FLUSH_WALL, SCALAR_BATCH};
 use crate::paths::{
-    BARS_BELIEVED, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_PLANT_A, BAR_PLANT_B, CABLES,
-    HOOKED, LINKS, LOADS, PAYLOAD, PLACED, PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE,
-    PLOT_LOADS, PLOT_MOTORS, PLOT_TENSIONS, PULLEYS, SLING, TARGET, TRAIL,
+    BARS_BELIEVED, BARS_FILTER, BARS_PLANT, BAR_BELIEVED_A, BAR_BELIEVED_B, BAR_FILTER_A,
+    BAR_FILTER_B, BAR_PLANT_A, BAR_PLANT_B, CABLES, HOOKED, LINKS, LOADS, PAYLOAD, PLACED,
+    PLOT_ANGLES, PLOT_CONFIGS, PLOT_ERRORS, PLOT_ESTIMATE, PLOT_LOADS, PLOT_MOTORS, PLOT_TENSIONS,
+    PULLEYS, SLING, TARGET, TRAIL,
 };
 use crate::visuals::{f3, q4};
 use crate::{paths, RecordError, SIM_TIME};
@@ -238,7 +239,7 @@ pub(super) fn log_plot_styles(rec: &RecordingStream) -> Result<(), RecordError> 
 
 /// Log the states (a, b, c, ?) of the configuration bars, with their labels and colours.
 pub(super) fn log_bar_styles(rec: &RecordingStream) -> Result<(), RecordError> {
-    for path in BARS_BELIEVED.iter().chain(&BARS_PLANT) {
+    for path in BARS_BELIEVED.iter().chain(&BARS_FILTER).chain(&BARS_PLANT) {
         rec.log_static(
             *path,
             &StateConfiguration::new()
@@ -352,6 +353,16 @@ impl Recorder {
                 if plant_b(&p.contact) != b {
                     self.state(t, BAR_PLANT_B, b)?;
                 }
+            }
+        }
+        // The estimator's belief, when the loop has one: at its first tick and at every change.
+        if let Some((fa, fb)) = tick.filter_config {
+            let before = self.prev.and_then(|p| p.filter_config);
+            if before.is_none_or(|(pa, _)| pa != fa) {
+                self.state(t, BAR_FILTER_A, fa.letter().to_string())?;
+            }
+            if before.is_none_or(|(_, pb)| pb != fb) {
+                self.state(t, BAR_FILTER_B, fb.letter().to_string())?;
             }
         }
         Ok(())
