@@ -237,11 +237,6 @@ impl EndEffector {
         p - lsms_control::Vec3::new(0.0, 0.0, self.below_k_m())
     }
 
-    /// The end effector's position at rest (m, in {G}) with K at `k`: k + d ẑ.
-    pub fn at(&self, k: lsms_control::Vec3) -> lsms_control::Vec3 {
-        k + lsms_control::Vec3::new(0.0, 0.0, self.below_k_m())
-    }
-
     /// Its name in reports: `K`, or `hook 0.3 m below K`.
     pub fn describe(&self) -> String {
         match self {
