@@ -496,13 +496,16 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
         .collect()
 }
 
+/// The law of `--law NAME` (paper, l1, integral), or a usage error naming the flag.
+pub(crate) fn law_arg(name: &str) -> Result<LawKind, Failure> {
+    name.parse()
+        .map_err(|e| Failure::usage(format!("--law: {e}")))
+}
+
 fn setup(a: &FlyArgs) -> Result<Setup, Failure> {
     let scenario = a.scenario.scenario()?;
     let estimation = a.estimator.spec()?;
-    let law: LawKind = a
-        .law
-        .parse()
-        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
+    let law = law_arg(&a.law)?;
     let faults = parse_faults(a)?;
     let model = crate::load(&a.urdf)?;
     let kind: ProfileKind = a.profile.into();

@@ -93,10 +93,7 @@ pub fn mission(a: &MissionArgs) -> Result<(), Failure> {
             lsms_sim::spec::MAX_GRAVITY
         )));
     }
-    let law: lsms_sim::spec::LawKind = a
-        .law
-        .parse()
-        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
+    let law = crate::fly::law_arg(&a.law)?;
     let text = lsms_model::files::read_input(&a.file)
         .map_err(|e| Failure::usage(format!("{}: {e}", a.file.display())))?;
     let crane = Arc::new(load(&a.urdf)?);

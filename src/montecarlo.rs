@@ -14,7 +14,6 @@ use lsms_record::study_figures::{histograms_png, scatter_png, HistogramPanel};
 use lsms_record::{RecordOptions, Session};
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{Observer, Plant, Tick};
-use lsms_sim::spec::LawKind;
 use std::path::{Path, PathBuf};
 
 /// `lsms montecarlo` arguments.
@@ -128,10 +127,7 @@ fn suite_test(t: TestArg) -> SuiteTest {
 /// The study the flags describe, every input checked, and its metadata.
 fn study(a: &StudyArgs) -> Result<(Study, StudyMeta), Failure> {
     crate::fly::time_scale(a.time_scale)?;
-    let law: LawKind = a
-        .law
-        .parse()
-        .map_err(|e| Failure::usage(format!("--law: {e}")))?;
+    let law = crate::fly::law_arg(&a.law)?;
     let estimation = a.estimator.spec()?;
     let (label, text) = crate::urdf_text(&a.urdf)?;
     let crane =

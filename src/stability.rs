@@ -97,10 +97,7 @@ struct StabilitySummary {
 /// `lsms stability`.
 pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
     if a.law != "paper" {
-        let _: lsms_sim::spec::LawKind = a
-            .law
-            .parse()
-            .map_err(|e| Failure::usage(format!("--law: {e}")))?;
+        crate::fly::law_arg(&a.law)?;
         return Err(Failure::usage(format!(
             "--law {}: the analysis linearizes the paper's law (Eq. 23, 24, 27); the augmentations add \
 states it does not model",
