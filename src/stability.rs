@@ -1,4 +1,5 @@
-//! `lsms stability`: the linearized sampled closed loop of a crane and the paper's law at poses
+//! `lsms stability`: the linearized sampled closed loop of a crane and its law (the paper's or an
+//! augmentation of it) at poses
 //! along a trajectory (a test of the suite, a trajectory file) or over a grid of Ω_s, before any
 //! flight (`lsms_model::stability`, `lsms_sim::stability`).
 
@@ -24,8 +25,8 @@ pub struct StabilityArgs {
     /// The cable geometry of the controller's belief.
     #[arg(long, value_enum, default_value = "point")]
     pub model: ModelArg,
-    /// The control law: only the paper's is linearized (the augmentations add states the analysis
-    /// does not model).
+    /// The control law: paper, l1 or integral (an augmentation's own states, its predictor,
+    /// filter or integrator, enter the linearized loop).
     #[arg(long, default_value = "paper")]
     pub law: String,
     /// Analyse poses along this test of the suite (default: all joints).
@@ -86,6 +87,10 @@ struct StabilitySummary {
     schema: &'static str,
     crane: String,
     profile: &'static str,
+    /// The law and its parameters (`paper`, `l1 (a_s 5 1/s, C(s) 0.1 Hz, …)`, …).
+    law: String,
+    /// Dimension of the sampled closed loop's state (10 for the paper's law).
+    states: usize,
     control_hz: f64,
     motor_tau_s: f64,
     what: String,
@@ -96,14 +101,7 @@ struct StabilitySummary {
 
 /// `lsms stability`.
 pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
-    if a.law != "paper" {
-        crate::fly::law_arg(&a.law)?;
-        return Err(Failure::usage(format!(
-            "--law {}: the analysis linearizes the paper's law (Eq. 23, 24, 27); the augmentations add \
-states it does not model",
-            a.law
-        )));
-    }
+    let law_kind = crate::fly::law_arg(&a.law)?;
     if !(2..=2000).contains(&a.poses) {
         return Err(Failure::usage(format!(
             "--poses {} must be in [2, 2000]",
@@ -145,11 +143,22 @@ states it does not model",
         .belief(belief)
         .profile(kind)
         .scenario(scenario)
+        .law(law_kind)
         .force(true)
         .build()
         .map_err(|e| Failure::usage(e.to_string()))?;
     let params = spec.loop_params().expect("the twin with wrap cables");
-    let ctl = spec.belief().controller();
+    let law = spec.law();
+    let Some(ctl) = law.linearizable() else {
+        return Err(Failure::usage(format!(
+            "--law {}: the analysis cannot linearize this law",
+            a.law
+        )));
+    };
+    let states = lsms_model::stability::N_STATE
+        + ctl
+            .sampled_augmentation(params.period())
+            .map_or(0, |aug| aug.states());
     let (what, worst) = match a.grid {
         Some(n) => (
             format!("an {n} × {n} grid of (θ1, θ2) over Ω_s"),
@@ -177,6 +186,8 @@ states it does not model",
             schema: "lsms.stability/1",
             crane: crane.name.clone(),
             profile: kind.key(),
+            law: law.describe(),
+            states,
             control_hz: params.control_hz,
             motor_tau_s: params.motor_tau,
             what,
@@ -188,9 +199,10 @@ states it does not model",
         return Ok(());
     }
     out!(
-        "{}, profile {}: the sampled closed loop of the paper's law at {} Hz (motor lag {} ms), {what}",
+        "{}, profile {}: the sampled closed loop of law {} ({states} states) at {} Hz (motor lag {} ms), {what}",
         crane.name,
         kind.key(),
+        law.describe(),
         params.control_hz,
         params.motor_tau * 1e3
     );

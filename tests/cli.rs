@@ -599,3 +599,33 @@ fn a_fault_and_its_detection_are_reported_in_the_json_events() {
     let (t0, t1) = (ev[0]["t"].as_f64().unwrap(), ev[1]["t"].as_f64().unwrap());
     assert!(t0 == 3.0 && (t0..t0 + 0.05).contains(&t1), "{t0} {t1}");
 }
+
+/// `lsms stability --json` per law: the paper's loop has the plant's 10 states, the L1
+/// augmentation adds 5 per joint and the integral term 1; each names its law, and on the hardware
+/// L35 each is stable along the all-joints test. The paper's worst pose is the one
+/// docs/stability.md quotes.
+#[test]
+fn stability_json_names_the_law_and_its_states() {
+    for (law, states) in [("paper", 10), ("l1", 25), ("integral", 13)] {
+        let (code, out, err) = lsms(&["stability", "--law", law, "--json"]);
+        assert_eq!(code, 0, "{law}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["schema"], "lsms.stability/1");
+        assert!(v["law"].as_str().unwrap().starts_with(law), "{v}");
+        assert_eq!(v["states"], states, "{law}");
+        assert_eq!(v["unstable"], 0, "{law}");
+        assert!(v["worst"]["max_modulus"].as_f64().unwrap() < 1.0, "{law}");
+        if law == "paper" {
+            let th: Vec<f64> = v["worst"]["theta_deg"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert!((th[1] + 34.0).abs() < 1e-9 && (th[2] - 42.0).abs() < 1e-9, "{th:?}");
+        }
+    }
+    assert_bad(&["stability", "--law", "pid"], "--law");
+    assert_bad(&["stability", "--poses", "1"], "--poses 1");
+    assert_bad(&["stability", "--grid", "61"], "--grid 61");
+}

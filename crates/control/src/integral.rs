@@ -314,6 +314,9 @@ impl ControlLaw for IntegralAugmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
     }
+    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+        Some(self)
+    }
     fn reset(&mut self) {
         IntegralAugmented::reset(self)
     }

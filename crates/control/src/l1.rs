@@ -324,6 +324,9 @@ impl ControlLaw for L1Augmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
     }
+    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+        Some(self)
+    }
     fn reset(&mut self) {
         L1Augmented::reset(self)
     }

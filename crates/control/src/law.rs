@@ -121,6 +121,12 @@ impl Controller {
         (e, u)
     }
 
+    /// The motor map of Eq. (23), (24), (27) at θ: ∂ω_c/∂u, row j the motor (ω0, ω_A, ω_B), column
+    /// i the joint (lower triangular), in the geometry the controller believes.
+    pub fn motor_jacobian(&self, theta: &[f64; 3]) -> [[f64; 3]; 3] {
+        MotorMap::at(self, theta).jacobian()
+    }
+
     /// Eq. (23), (24), (27): motor speed commands for sensed θ, desired θ_d and θ̇_d (rad, rad/s).
     ///
     /// With u_i := θ̇_di − κ_i e_θi ([`Controller::tracking`]), Eq. (24) is
@@ -169,6 +175,11 @@ pub trait ControlLaw {
     fn describe(&self) -> String {
         "custom".into()
     }
+    /// The law as the stability analysis linearizes it ([`crate::sampled`]), when it can: the
+    /// paper's law and its augmentations; `None` for a law the analysis does not know.
+    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+        None
+    }
     /// Motor speed commands for the crane's `readings` (only what it senses), desired θ_d and θ̇_d
     /// (rad, rad/s); the configurations in the output are the ones the law believes (for the switch
     /// log).
@@ -183,6 +194,9 @@ pub trait ControlLaw {
 impl ControlLaw for Controller {
     fn model(&self) -> &AnalyticModel {
         &self.model
+    }
+    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+        Some(self)
     }
     fn describe(&self) -> String {
         "paper".into()

@@ -53,6 +53,18 @@
 //! For ideal motors and rigid cables Φ_cl has the joint poles z_i = 1 − κ_i T_s (the forward-Euler
 //! image of Lemma 1's ė = −κ e, within (κ T_s)²/2 of e^{−κ_i T_s}).
 //!
+//! An augmented law (L1, integral: `lsms_control::sampled`) brings its own states z, linearized at
+//! rest and sampled at T_s in its joint-rate channel, z_{k+1} = F z_k + G e_k, u_aug = H z_k + D e_k,
+//! added to the paper's u before the motor map M(θ*). In the plant's coordinates (e = C x, C the θ
+//! columns) the closed loop on (x, z) is
+//!
+//! ```text
+//! [x; z]_{k+1} = [ Φ + Γ (K + M D C)   Γ M H ] [x; z]_k
+//!                [ G C                 F     ]
+//! ```
+//!
+//! and the margins scale and delay the law's whole command, augmentation included.
+//!
 //! # Report
 //!
 //! The largest |z| of Φ_cl and its eigenvalue, the continuous-equivalent growth rate ln|z|/T_s and
@@ -80,7 +92,7 @@
 use crate::urdf::{CraneModel, LinkInertia};
 use lsms_control::geometry::link_frames;
 use lsms_control::sheave::PulleyRadii;
-use lsms_control::{Cable, Controller, SheaveModel, Vec3};
+use lsms_control::{Cable, Controller, Linearizable, SheaveModel, Vec3};
 use nalgebra::allocator::Allocator;
 use nalgebra::{
     Complex, DMatrix, DefaultAllocator, Dim, DimDiff, DimSub, Matrix2, Matrix3, OMatrix, Rotation3,
@@ -277,8 +289,22 @@ pub struct CableMode {
     pub damping_ratio: f64,
 }
 
+/// An augmented law's own states in the sampled loop (`lsms_control::sampled`), in the plant's
+/// coordinates: z_{k+1} = F z_k + G x_k, and the law adds H z_k + D x_k to its command ω_c.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LawStates {
+    /// F (n × n).
+    pub f: DMatrix<f64>,
+    /// G (n × 10): the augmentation's G on the θ columns.
+    pub g: DMatrix<f64>,
+    /// H (3 × n): the motor map M(θ*) times the augmentation's H.
+    pub h: DMatrix<f64>,
+    /// D (3 × 10): M(θ*) times the augmentation's D, on the θ columns.
+    pub d: GainMatrix,
+}
+
 /// The loop linearized and sampled at one pose (see the module docs for the equations).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Linearization {
     /// The pose θ* (rad).
     pub theta: [f64; 3],
@@ -300,8 +326,10 @@ pub struct Linearization {
     pub phi: StateMatrix,
     /// Γ of the zero-order-hold discretization.
     pub gamma: InputMatrix,
-    /// The law's gain matrix K = ∂ω_c/∂x at θ_d = θ*, θ̇_d = 0 (Eq. 23–27).
+    /// The paper law's gain matrix K = ∂ω_c/∂x at θ_d = θ*, θ̇_d = 0 (Eq. 23–27).
     pub k: GainMatrix,
+    /// The augmentation's states, when the law has one (`None`: the paper's law).
+    pub law_states: Option<LawStates>,
 }
 
 /// The stability of the sampled closed loop at one pose.
@@ -450,11 +478,12 @@ fn world_inertia(rot: &Matrix3<f64>, li: &LinkInertia) -> Matrix3<f64> {
     r * local * r.transpose()
 }
 
-/// Linearize and sample the loop of `crane` flown by `controller` with `params` at the pose `theta`
-/// (module docs: A, B of the plant, K of Eq. 23–27, Φ, Γ by the exact zero-order hold).
+/// Linearize and sample the loop of `crane` flown by `law` with `params` at the pose `theta`
+/// (module docs: A, B of the plant, K of Eq. 23–27 and the augmentation's states, Φ, Γ by the
+/// exact zero-order hold).
 pub fn linearize(
     crane: &CraneModel,
-    controller: &Controller,
+    law: &dyn Linearizable,
     params: &LoopParams,
     theta: [f64; 3],
 ) -> Result<Linearization, StabilityError> {
@@ -551,7 +580,25 @@ pub fn linearize(
             gamma[(X_OMEGA0 + i, i)] = 1.0;
         }
     }
+    let controller = law.paper_law();
     let k = law_gain(controller, theta);
+    let law_states = law.sampled_augmentation(ts).map(|aug| {
+        let jm = controller.motor_jacobian(&theta);
+        let m = Matrix3::from_fn(|r, c| jm[r][c]);
+        // The θ columns of the plant state: e = θ − θ* = C x.
+        let mut sel = SMatrix::<f64, 3, N_STATE>::zeros();
+        for j in 0..3 {
+            sel[(j, X_THETA0 + j)] = 1.0;
+        }
+        let sel_d = DMatrix::from_column_slice(3, N_STATE, sel.as_slice());
+        let m_d = DMatrix::from_column_slice(3, 3, m.as_slice());
+        LawStates {
+            g: &aug.g * sel_d,
+            h: m_d * &aug.h,
+            d: m * aug.d * sel,
+            f: aug.f,
+        }
+    });
     Ok(Linearization {
         theta,
         ts,
@@ -564,6 +611,7 @@ pub fn linearize(
         phi,
         gamma,
         k,
+        law_states,
     })
 }
 
@@ -601,31 +649,68 @@ pub fn law_gain(controller: &Controller, theta: [f64; 3]) -> GainMatrix {
 }
 
 impl Linearization {
-    /// Φ + k Γ K: the sampled closed loop with the law's gain matrix multiplied by `k`.
-    pub fn closed_loop(&self, k: f64) -> StateMatrix {
-        self.phi + self.gamma * (self.k * k)
+    /// Dimension of the sampled closed loop's state: the plant's 10, plus the augmentation's.
+    pub fn closed_loop_dim(&self) -> usize {
+        N_STATE + self.law_states.as_ref().map_or(0, |l| l.f.nrows())
     }
 
-    /// The closed loop with `d` whole periods of extra delay, u_k = K x_{k−d}, on the state
-    /// (x_k, u_{k−1}, …, u_{k−d}) of dimension 10 + 3d.
+    /// The sampled closed loop with the law's command multiplied by `k`: Φ + k Γ K for the
+    /// paper's law; with an augmentation's states z (`law_states`), on (x, z),
+    ///
+    /// ```text
+    /// [ Φ + k Γ (K + D)   k Γ H ]
+    /// [ G                 F     ]
+    /// ```
+    pub fn closed_loop(&self, k: f64) -> DMatrix<f64> {
+        self.delayed_closed_loop_scaled(0, k)
+    }
+
+    /// The closed loop with `d` whole periods of extra delay on the law's command,
+    /// u_k = (law output)_{k−d}, on the state (x_k, z_k, u_{k−1}, …, u_{k−d}) of dimension
+    /// [`Linearization::closed_loop_dim`] + 3d.
     pub fn delayed_closed_loop(&self, d: usize) -> DMatrix<f64> {
+        self.delayed_closed_loop_scaled(d, 1.0)
+    }
+
+    /// The closed loop with `d` periods of extra delay and the command multiplied by `k`.
+    fn delayed_closed_loop_scaled(&self, d: usize, k: f64) -> DMatrix<f64> {
         let (n, m) = (N_STATE, N_INPUT);
-        let dim = n + m * d;
-        let mut z = DMatrix::zeros(dim, dim);
-        if d == 0 {
-            z.copy_from(&self.closed_loop(1.0));
-            return z;
+        let nz = self.closed_loop_dim() - n;
+        let dim = n + nz + m * d;
+        let mut out = DMatrix::zeros(dim, dim);
+        // The law's command from (x, z): (K + D) x + H z, times k.
+        let mut kx = self.k;
+        if let Some(l) = &self.law_states {
+            kx += l.d;
         }
-        z.view_mut((0, 0), (n, n)).copy_from(&self.phi);
-        z.view_mut((0, n + m * (d - 1)), (n, m))
-            .copy_from(&self.gamma);
-        z.view_mut((n, 0), (m, n)).copy_from(&self.k);
-        for slot in 1..d {
-            for i in 0..m {
-                z[(n + m * slot + i, n + m * (slot - 1) + i)] = 1.0;
+        let kx = kx * k;
+        // Where the plant takes its command from: the law now, or the oldest slot of the delay line.
+        if d == 0 {
+            out.view_mut((0, 0), (n, n))
+                .copy_from(&(self.phi + self.gamma * kx));
+        } else {
+            out.view_mut((0, 0), (n, n)).copy_from(&self.phi);
+            out.view_mut((0, n + nz + m * (d - 1)), (n, m))
+                .copy_from(&self.gamma);
+            out.view_mut((n + nz, 0), (m, n)).copy_from(&kx);
+            for slot in 1..d {
+                for i in 0..m {
+                    out[(n + nz + m * slot + i, n + nz + m * (slot - 1) + i)] = 1.0;
+                }
             }
         }
-        z
+        if let Some(l) = &self.law_states {
+            let hz = &l.h * k;
+            if d == 0 {
+                let g_h = DMatrix::from_column_slice(n, m, self.gamma.as_slice()) * hz;
+                out.view_mut((0, n), (n, nz)).copy_from(&g_h);
+            } else {
+                out.view_mut((n + nz, n), (m, nz)).copy_from(&hz);
+            }
+            out.view_mut((n, 0), (nz, n)).copy_from(&l.g);
+            out.view_mut((n, n), (nz, nz)).copy_from(&l.f);
+        }
+        out
     }
 
     /// The open-loop modes of the arm on its cables (motors held): M φ̈ + C φ̇ + K_θ φ = 0 by modal
@@ -696,7 +781,7 @@ where
     Ok(best)
 }
 
-/// The largest eigenvalue modulus of Φ + k Γ K.
+/// The largest eigenvalue modulus of the closed loop with the law's command × k.
 fn radius_at_gain(lin: &Linearization, k: f64) -> Result<f64, StabilityError> {
     Ok(dominant_eigenvalue(lin.closed_loop(k))?.norm())
 }
@@ -774,29 +859,29 @@ pub fn report(lin: &Linearization) -> Result<StabilityReport, StabilityError> {
     })
 }
 
-/// The stability of the sampled closed loop of `crane` and `controller` with `params` at the pose
+/// The stability of the sampled closed loop of `crane` and `law` with `params` at the pose
 /// `theta` (rad): [`linearize`] then [`report`].
 pub fn analyse(
     crane: &CraneModel,
-    controller: &Controller,
+    law: &dyn Linearizable,
     params: &LoopParams,
     theta: [f64; 3],
 ) -> Result<StabilityReport, StabilityError> {
-    report(&linearize(crane, controller, params, theta)?)
+    report(&linearize(crane, law, params, theta)?)
 }
 
 /// The worst (largest |z|) of the poses `poses` (e.g. sampled along a trajectory by the caller); a
 /// pose where a cable is slack or the model fails is an error naming it.
 pub fn analyse_trajectory(
     crane: &CraneModel,
-    controller: &Controller,
+    law: &dyn Linearizable,
     params: &LoopParams,
     poses: &[[f64; 3]],
 ) -> Result<WorstPose, StabilityError> {
     let mut worst: Option<WorstPose> = None;
     let mut unstable = 0;
     for (i, theta) in poses.iter().enumerate() {
-        let r = analyse(crane, controller, params, *theta)?;
+        let r = analyse(crane, law, params, *theta)?;
         unstable += usize::from(!r.stable);
         if worst.is_none_or(|w| r.max_modulus > w.report.max_modulus) {
             worst = Some(WorstPose {
@@ -817,7 +902,7 @@ pub fn analyse_trajectory(
 /// included; one point is the box's centre) at θ0 = 0 (the waist decouples).
 pub fn analyse_grid(
     crane: &CraneModel,
-    controller: &Controller,
+    law: &dyn Linearizable,
     params: &LoopParams,
     n1: usize,
     n2: usize,
@@ -839,7 +924,7 @@ pub fn analyse_grid(
     for i1 in 0..n1 {
         for i2 in 0..n2 {
             let theta = [0.0, at(1, i1, n1), at(2, i2, n2)];
-            let r = analyse(crane, controller, params, theta)?;
+            let r = analyse(crane, law, params, theta)?;
             unstable += usize::from(!r.stable);
             if worst.is_none_or(|w| r.max_modulus > w.report.max_modulus) {
                 worst = Some(WorstPose {

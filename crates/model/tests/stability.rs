@@ -40,7 +40,7 @@ fn scaled_on_l35_cables() -> CraneModel {
 }
 
 /// Every eigenvalue of a closed loop, largest modulus first.
-fn spectrum(m: &StateMatrix) -> Vec<nalgebra::Complex<f64>> {
+fn spectrum(m: &nalgebra::DMatrix<f64>) -> Vec<nalgebra::Complex<f64>> {
     let mut z: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
     z.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
     z
@@ -173,6 +173,63 @@ fn rigid_cables_and_ideal_motors_give_lemma_1s_poles() {
             "{th:?}: {:?}",
             &z[..4]
         );
+    }
+}
+
+/// An augmented law's states enter the loop as the law's own sampled model says: with ideal motors
+/// and cables 10³ × stiffer the plant is θ[k+1] = θ[k] + T_s u[k] per joint, and every slow pole
+/// (|z| > 0.9) of that plant under the paper's term plus the augmentation's F, G, H, D
+/// (`lsms_control::sampled`, itself checked against the laws in `lsms-control`'s tests) is a pole
+/// of the assembled loop, to the cables' residual compliance; the delayed loop at d = 0 is the
+/// loop itself, and each period of delay adds three states.
+#[test]
+fn an_augmented_laws_states_enter_the_loop_as_its_sampled_model_says() {
+    use lsms_control::{IntegralAugmented, IntegralParams, L1Augmented, L1Params, Linearizable};
+    let crane = l35();
+    let paper = nominal_controller(&crane, 0.0, CableGeometry::Point, Gains::PAPER).unwrap();
+    let p = LoopParams {
+        ea_scale: 1e3,
+        damping_scale: 1e3,
+        motor_tau: 0.0,
+        pulley_radius: Some(0.0),
+        ..LoopParams::HARDWARE
+    };
+    let ts = p.period();
+    let l1 = L1Augmented::new(paper, L1Params::default()).unwrap();
+    let integral = IntegralAugmented::new(paper, IntegralParams::default()).unwrap();
+    let laws: [(&str, &dyn Linearizable); 2] = [("l1", &l1), ("integral", &integral)];
+    let kappa = Gains::PAPER.as_array();
+    for (name, law) in laws {
+        let aug = law.sampled_augmentation(ts).unwrap();
+        let n = aug.states() / 3;
+        // Joint i alone: (e_i, z_i) with e' = e + T_s (−κ e + H z + D e), z' = F z + G e.
+        let mut want = Vec::new();
+        for i in 0..3 {
+            let mut m = nalgebra::DMatrix::<f64>::zeros(1 + n, 1 + n);
+            m[(0, 0)] = 1.0 + ts * (-kappa[i] + aug.d[(i, i)]);
+            for c in 0..n {
+                m[(0, 1 + c)] = ts * aug.h[(i, n * i + c)];
+                m[(1 + c, 0)] = aug.g[(n * i + c, i)];
+                for r in 0..n {
+                    m[(1 + r, 1 + c)] = aug.f[(n * i + r, n * i + c)];
+                }
+            }
+            want.extend(spectrum(&m).into_iter().filter(|z| z.norm() > 0.9));
+        }
+        assert!(want.len() >= 6, "{name}: {want:?}");
+        for th in POSES {
+            let lin = linearize(&crane, law, &p, th).unwrap();
+            assert_eq!(lin.closed_loop_dim(), N_STATE + 3 * n);
+            let cl = lin.closed_loop(1.0);
+            assert_eq!((lin.delayed_closed_loop(0) - &cl).norm(), 0.0);
+            assert_eq!(lin.delayed_closed_loop(2).nrows(), N_STATE + 3 * n + 6);
+            let got = spectrum(&cl);
+            for w in &want {
+                let d = got.iter().map(|g| (g - w).norm()).fold(f64::INFINITY, f64::min);
+                assert!(d < 1e-5, "{name} at {th:?}: pole {w} is {d} from the loop's");
+            }
+            assert!(got[0].norm() < 1.0, "{name} at {th:?}: {}", got[0]);
+        }
     }
 }
 

@@ -19,7 +19,7 @@ use crate::stability;
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
 use lsms_control::trajectory::{Trajectory, TrajectoryError};
-use lsms_control::{short_num, AnalyticModel, Cables, ControlLaw, Controller, Gains};
+use lsms_control::{short_num, AnalyticModel, Cables, ControlLaw, Controller, Gains, Linearizable};
 use lsms_model::belief::{nominal_controller, CableGeometry};
 use lsms_model::stability::{LoopParams, StabilityError, StabilityReport};
 use lsms_model::{CraneModel, ModelError};
@@ -878,14 +878,23 @@ impl RunSpec {
             .then(|| stability::loop_params_of(&self.twin_options(), self.control.control_hz))
     }
 
-    /// The closed loop of this run (the paper's law on its belief, its plant's loop parameters) at
-    /// [`stability::CHECK_POSES`] poses along its reference ([`stability::check`]): the largest
-    /// |z| and where, or `None` for a plant the analysis does not model.
+    /// The closed loop of this run (its law on its belief, augmentation included; its plant's
+    /// loop parameters) at [`stability::CHECK_POSES`] poses along its reference
+    /// ([`stability::check`]): the largest |z| and where, or `None` for a plant the analysis does
+    /// not model.
     pub fn stability_check(&self) -> Result<Option<stability::Check>, StabilityError> {
         let Some(params) = self.loop_params() else {
             return Ok(None);
         };
-        stability::check(&self.crane, self.belief.controller(), &params, self.path()).map(Some)
+        let law = self.law();
+        stability::check(&self.crane, self.linearizable(&*law), &params, self.path()).map(Some)
+    }
+
+    /// `law` as the stability analysis linearizes it: every [`LawKind`] is linearizable
+    /// (`lsms_control::sampled`; a test holds them to it), and the belief's paper law stands in
+    /// for one that were not.
+    fn linearizable<'a>(&'a self, law: &'a (dyn ControlLaw + Send)) -> &'a dyn Linearizable {
+        law.linearizable().unwrap_or(self.belief.controller())
     }
 
     /// The stability report of this run's loop at one pose `theta` (as
@@ -893,9 +902,10 @@ impl RunSpec {
     /// model.
     pub fn stability_at(&self, theta: [f64; 3]) -> Option<Result<StabilityReport, StabilityError>> {
         let params = self.loop_params()?;
+        let law = self.law();
         Some(lsms_model::stability::analyse(
             &self.crane,
-            self.belief.controller(),
+            self.linearizable(&*law),
             &params,
             theta,
         ))

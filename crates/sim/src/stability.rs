@@ -6,7 +6,7 @@
 //! unstable unless forced. This module sits below `spec` and knows nothing of it.
 
 use crate::reference::Reference;
-use lsms_control::{Controller, Gains};
+use lsms_control::{Controller, Gains, Linearizable};
 use lsms_model::stability::{
     dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
     StabilityReport, MIN_GAIN_FACTOR,
@@ -62,11 +62,12 @@ pub struct Check {
     pub report: Option<StabilityReport>,
 }
 
-/// The closed loop of `ctl` (the paper's law on the belief) on `crane` with the plant's loop
-/// parameters `params`, at [`CHECK_POSES`] poses along `path`: the largest |z| and where.
+/// The closed loop of `law` (the paper's law or an augmentation of it, on the belief) on `crane`
+/// with the plant's loop parameters `params`, at [`CHECK_POSES`] poses along `path`: the largest
+/// |z| and where.
 pub fn check(
     crane: &CraneModel,
-    ctl: &Controller,
+    law: &dyn Linearizable,
     params: &LoopParams,
     path: &dyn Reference,
 ) -> Result<Check, StabilityError> {
@@ -74,7 +75,7 @@ pub fn check(
     let mut unstable = 0;
     let poses = poses_along(path, CHECK_POSES);
     for theta in &poses {
-        let lin = linearize(crane, ctl, params, *theta)?;
+        let lin = linearize(crane, law, params, *theta)?;
         let r = dominant_eigenvalue(lin.closed_loop(1.0))?.norm();
         unstable += usize::from(!(r < 1.0));
         if worst.as_ref().is_none_or(|w| r > w.0) {

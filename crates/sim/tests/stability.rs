@@ -1,11 +1,68 @@
 //! Stability before flight against the twin: a run the linearized loop finds unstable is refused
 //! with the pose, the mode and its growth rate; flown anyway (`force`), its tension oscillation grows
-//! in the twin at the predicted rate (within 20 %); the stable L35 passes the check and flies.
+//! in the twin at the predicted rate (within 20 %); the stable L35 passes the check and flies. The
+//! same holds for a law's own states: an L1 filter too wide for the L35's cables is predicted
+//! unstable and grows in the twin at the predicted rate, its default is predicted stable.
 
+use lsms_control::{L1Augmented, L1Params};
 use lsms_model::CraneModel;
 use lsms_sim::reference::SuiteTest;
-use lsms_sim::spec::{ReferenceSpec, RunSpec, SpecError};
+use lsms_sim::runner::Tick;
+use lsms_sim::spec::{LawKind, ReferenceSpec, RunSpec, SpecError};
 use std::sync::Arc;
+
+/// The growth rate (1/s) of cable B's tension envelope until it first goes slack, and the span
+/// (s) it is fitted over: the tension about its 1 s running mean, its largest deviation in each
+/// 0.5 s window, ln of it against time by least squares over the windows whose envelope stands
+/// above `floor_n` (the growth, not the noise floor).
+fn envelope_growth(ticks: &[Tick], floor_n: f64) -> (f64, f64, f64) {
+    let slack = ticks
+        .iter()
+        .position(|t| t.tension[1] < 1.0)
+        .expect("the oscillation slackens cable B");
+    assert!(slack > 800, "slack at tick {slack}");
+    let half = 200; // 0.5 s at 400 Hz
+    let dev: Vec<(f64, f64)> = (half..slack - half)
+        .map(|k| {
+            let mean = ticks[k - half..k + half]
+                .iter()
+                .map(|t| t.tension[1])
+                .sum::<f64>()
+                / (2 * half) as f64;
+            (ticks[k].t, (ticks[k].tension[1] - mean).abs())
+        })
+        .collect();
+    let mut env = Vec::new();
+    for w in dev.chunks(half) {
+        let (t, a) = w
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+        if a > floor_n {
+            env.push((t, a.ln()));
+        }
+    }
+    assert!(env.len() >= 4, "{} envelope points", env.len());
+    let n = env.len() as f64;
+    let (st, sy) = env.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
+    let (mt, my) = (st / n, sy / n);
+    let (sxy, sxx) = env.iter().fold((0.0, 0.0), |s, p| {
+        (s.0 + (p.0 - mt) * (p.1 - my), s.1 + (p.0 - mt) * (p.0 - mt))
+    });
+    (env[0].0, env[env.len() - 1].0, sxy / sxx)
+}
+
+/// The predicted growth rate over a fitted span: `growth` at the poses the ticks pass through
+/// from `t0` to `t1` (every 0.1 s), averaged.
+fn predicted_growth(ticks: &[Tick], t0: f64, t1: f64, growth: impl Fn([f64; 3]) -> f64) -> f64 {
+    let poses: Vec<[f64; 3]> = ticks
+        .iter()
+        .filter(|t| t.t >= t0 && t.t <= t1)
+        .step_by(40)
+        .map(|t| t.theta)
+        .collect();
+    poses.iter().map(|p| growth(*p)).sum::<f64>() / poses.len() as f64
+}
 
 /// The L35 scaled 3× in every length (inertias × 9, spools and pulleys × 3) on the L35's own
 /// cables: not an exact copy of the family (whose cables scale too), and the crane the issue found
@@ -61,61 +118,72 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
     let mut law = *spec.belief().controller();
     let run = spec.fly(&mut law, &mut ()).unwrap().run;
     let ticks = &run.ticks;
-    // The tension of cable B about its 1 s running mean, until it first goes slack.
-    let slack = ticks
-        .iter()
-        .position(|t| t.tension[1] < 1.0)
-        .expect("the oscillation slackens cable B");
-    assert!(slack > 800, "slack at tick {slack}");
-    let half = 200; // 0.5 s at 400 Hz
-    let dev: Vec<(f64, f64)> = (half..slack - half)
-        .map(|k| {
-            let mean = ticks[k - half..k + half]
-                .iter()
-                .map(|t| t.tension[1])
-                .sum::<f64>()
-                / (2 * half) as f64;
-            (ticks[k].t, (ticks[k].tension[1] - mean).abs())
-        })
-        .collect();
-    // The envelope: the largest deviation in each 0.5 s window, ln of it against time by least
-    // squares over the windows whose envelope stands above 1 N (the growth, not the noise floor).
-    let mut env = Vec::new();
-    for w in dev.chunks(half) {
-        let (t, a) = w
-            .iter()
-            .copied()
-            .fold((0.0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
-        if a > 1.0 {
-            env.push((t, a.ln()));
-        }
-    }
-    assert!(env.len() >= 4, "{} envelope points", env.len());
-    let n = env.len() as f64;
-    let (st, sy) = env.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
-    let (mt, my) = (st / n, sy / n);
-    let (sxy, sxx) = env.iter().fold((0.0, 0.0), |s, p| {
-        (s.0 + (p.0 - mt) * (p.1 - my), s.1 + (p.0 - mt) * (p.0 - mt))
+    let (t_first, t_last, measured) = envelope_growth(ticks, 1.0);
+    let slack = ticks.iter().position(|t| t.tension[1] < 1.0).unwrap();
+    let predicted = predicted_growth(ticks, t_first, t_last, |p| {
+        spec.stability_at(p).unwrap().unwrap().growth_rate
     });
-    let measured = sxy / sxx;
-    // The prediction: the growth of the unstable mode at the poses the fit spans, averaged.
-    let (t_first, t_last) = (env[0].0, env[env.len() - 1].0);
-    let poses: Vec<[f64; 3]> = ticks
-        .iter()
-        .filter(|t| t.t >= t_first && t.t <= t_last)
-        .step_by(40)
-        .map(|t| t.theta)
-        .collect();
-    let predicted = poses
-        .iter()
-        .map(|p| spec.stability_at(*p).unwrap().unwrap().growth_rate)
-        .sum::<f64>()
-        / poses.len() as f64;
     eprintln!(
         "tension envelope of cable B over t = {t_first:.2}–{t_last:.2} s: measured growth {measured:.3} /s, predicted {predicted:.3} /s (slack at {:.2} s)",
         ticks[slack].t
     );
     assert!(predicted > 0.0);
+    assert!(
+        (measured - predicted).abs() <= 0.2 * predicted,
+        "measured {measured} /s vs predicted {predicted} /s"
+    );
+}
+
+/// The L1 augmentation's states in the analysis, against the twin, on the hardware L35's shoulder
+/// test: the default filter (0.1 Hz) passes the run's check; at 0.3 Hz the analysis finds the loop
+/// unstable in configuration (b), and the twin flown anyway grows a tension oscillation at the
+/// cable mode's frequency until cable B goes slack, at the predicted rate within 20 %.
+#[test]
+fn an_l1_filter_too_wide_for_the_cables_grows_in_the_twin_at_the_predicted_rate() {
+    let shoulder_l35 = || {
+        RunSpec::builder(
+            Arc::new(CraneModel::builtin()),
+            ReferenceSpec::Test {
+                test: SuiteTest::Shoulder,
+                time_scale: 1.0,
+            },
+        )
+    };
+    let default = shoulder_l35().law(LawKind::L1).build().unwrap();
+    let w = default.stability_check().unwrap().unwrap();
+    assert_eq!(w.unstable, 0, "{w:?}");
+    let spec = shoulder_l35().force(true).build().unwrap();
+    let params = spec.loop_params().unwrap();
+    let wide = L1Augmented::new(
+        *spec.belief().controller(),
+        L1Params {
+            cutoff_hz: 0.3,
+            motor_limits: Some(spec.crane().motor_max_speeds()),
+            ..L1Params::default()
+        },
+    )
+    .unwrap();
+    let analyse = |p: [f64; 3]| {
+        lsms_model::stability::analyse(spec.crane(), &wide, &params, p).unwrap()
+    };
+    let poses = lsms_sim::stability::poses_along(spec.path(), 61);
+    let unstable = poses.iter().filter(|p| !analyse(**p).stable).count();
+    assert!(unstable > 0, "the 0.3 Hz filter is predicted stable");
+    let mut law = wide;
+    let run = spec.fly(&mut law, &mut ()).unwrap().run;
+    let ticks = &run.ticks;
+    let (t_first, t_last, measured) = envelope_growth(ticks, 25.0);
+    let predicted = predicted_growth(ticks, t_first, t_last, |p| analyse(p).growth_rate);
+    let mode = analyse(ticks.iter().find(|t| t.t >= t_last).unwrap().theta);
+    eprintln!(
+        "L1 at 0.3 Hz: unstable at {unstable} of {} poses; tension envelope of cable B over t = \
+         {t_first:.2}–{t_last:.2} s: measured growth {measured:.3} /s, predicted {predicted:.3} /s \
+         (mode at the end: {:.2} Hz, {:.3} /s)",
+        poses.len(),
+        mode.frequency_hz,
+        mode.growth_rate
+    );
+    assert!(predicted > 0.0 && !mode.stable);
     assert!(
         (measured - predicted).abs() <= 0.2 * predicted,
         "measured {measured} /s vs predicted {predicted} /s"
