@@ -7,8 +7,15 @@
 //! a cut of the other (the joints have no friction) is caught by its cable and damped by it.
 //! A lost tension is first taken for a slack cable: once both cables read above [`RESUME_N`] for
 //! [`RESUME_S`] the supervisor resumes tracking along a [`RecoveryBlend`] from the held pose back
-//! onto the trajectory (at most [`MAX_RECOVERIES`] times); a cable still slack after
-//! [`REEL_IN_MAX_M`] of reeling is cut, and the crane stays held. While
+//! onto the trajectory (at most [`MAX_RECOVERIES`] times). Meanwhile it keeps the cable's length
+//! balance from what it senses: the cable the spool paid out since the cable last read taut
+//! (the measured motor speeds through Eq. 13) against the change of its path (the encoders through
+//! the believed model's lengths, Eq. 2, 36), with the stretch it last had (tension · length / EA).
+//! A slack cable is longer than its path; a cable whose path has grown [`CUT_MARGIN_M`] beyond
+//! its length and still reads no tension cannot be slack: it is reported cut
+//! ([`Detection::CableCut`]), and the crane stays held. (Cut, the joint the cable held falls
+//! under gravity and lengthens its path at once: ℓ̈ = G M⁻¹ Gᵀ T* > 0 from rest.) A cable still
+//! slack after [`REEL_IN_MAX_M`] of reeling is taken for cut too, and the crane stays held. While
 //! nothing is detected it passes the law's commands through untouched (the tracking is bit-identical to a run
 //! without it).
 //!
@@ -134,6 +141,11 @@ pub const RESUME_S: f64 = 0.2;
 pub const BLEND_MIN_S: f64 = 2.0;
 /// Most recoveries from lost tension in one run; after them a lost tension holds the crane.
 pub const MAX_RECOVERIES: u32 = 3;
+/// A cable that reads no tension while its path is this much (m) longer than the cable (the
+/// length the spool paid out and the stretch it last had) is cut, not slack: 2 mm is 2.7 kN of
+/// tension on the L35's cables (EA 2 MN over 1.5 m), and 50 times the path's noise from the
+/// encoders' (0.005° on moment arms under 0.5 m).
+pub const CUT_MARGIN_M: f64 = 0.002;
 /// How far (fraction) the estimated payload may exceed the rated load before it is an overload:
 /// the estimate's error in the slow moves of a mission (0.3 % at rest, a few % at a lift-off's
 /// ring, which [`OVERLOAD_S`] rides out).
@@ -179,6 +191,9 @@ pub struct SupervisorConfig {
     /// Whether a lost tension that comes back (a slack cable, not a cut) is recovered from: the
     /// slack reeled in, then tracking resumed along a blend; otherwise every fault holds for good.
     pub recover: bool,
+    /// The cables' EA (N) of A and B, the URDF's: the stretch in the length balance that tells a
+    /// cut from a slack.
+    pub cable_ea: [f64; 2],
 }
 
 impl SupervisorConfig {
@@ -222,6 +237,7 @@ impl SupervisorConfig {
             rate_max: crane.limits.rate_max,
             step_speed: max_speed.map(|w| COMMAND_STEP * w),
             recover: true,
+            cable_ea: [crane.cables[0].ea, crane.cables[1].ea],
         }
     }
 }
@@ -259,12 +275,23 @@ pub enum Detection {
         /// The cable's mean tension then (N): the band-pass's slow running mean.
         mean_n: f64,
     },
-    /// One or both cables' tension readings vanished (cut or slack).
+    /// One or both cables' tension readings vanished: slack, until the length balance says cut
+    /// ([`Detection::CableCut`]) or both read taut again ([`Detection::Resumed`]).
     TensionLost {
         /// Which of A, B read below [`TENSION_LOST_N`] for [`TENSION_LOST_S`] (at least one).
         lost: [bool; 2],
         /// The readings of A, B (N).
         tension: [f64; 2],
+    },
+    /// After a lost tension: the cable reads no tension while its path has grown longer than the
+    /// cable by more than [`CUT_MARGIN_M`] (module docs), so it cannot be slack: it is cut.
+    CableCut {
+        /// The cable.
+        cable: Cable,
+        /// By how much its path exceeds the cable, stretch included (m).
+        path_over_cable_m: f64,
+        /// The cable's tension reading (N).
+        tension: f64,
     },
     /// A motor does not turn as commanded.
     MotorStall {
@@ -310,6 +337,7 @@ impl Detection {
             Detection::EncoderFrozen { .. } => "encoder-frozen",
             Detection::TensionOscillation { .. } => "tension-oscillation",
             Detection::TensionLost { .. } => "tension-lost",
+            Detection::CableCut { .. } => "cable-cut",
             Detection::MotorStall { .. } => "motor-stall",
             Detection::PayloadLost { .. } => "payload-lost",
             Detection::Resumed { .. } => "resumed",
@@ -352,18 +380,29 @@ impl fmt::Display for Detection {
                 [true, true] => write!(
                     f,
                     "cables A and B lost their tension in the same tick ({:.2} N, {:.2} N): \
-                     either cut, or both slack",
+                     held as slack until they read taut again or their lengths say cut",
                     tension[0], tension[1]
                 ),
                 _ => {
                     let c = if lost[0] { Cable::A } else { Cable::B };
                     write!(
                         f,
-                        "cable {c} lost its tension ({:.2} N): cut or slack",
+                        "cable {c} lost its tension ({:.2} N): held as slack until it reads taut \
+                         again or its length says cut",
                         tension[c.index()]
                     )
                 }
             },
+            Detection::CableCut {
+                cable,
+                path_over_cable_m,
+                tension,
+            } => write!(
+                f,
+                "cable {cable} is cut: it reads {tension:.2} N while the encoders and its spool put \
+                 its path {:.1} mm longer than the cable (a slack cable is longer than its path)",
+                path_over_cable_m * 1e3
+            ),
             Detection::MotorStall {
                 motor,
                 expected,
@@ -497,6 +536,21 @@ pub struct Supervisor {
     k: TickConstants,
     /// The overload guard, if given the rated load.
     overload: Option<OverloadGuard>,
+    /// The length balance of each cable (module docs).
+    balance: [LengthBalance; 2],
+    /// The motor speed readings of the last tick, for the balance's trapezoid.
+    balance_omega: Option<[f64; 3]>,
+}
+
+/// One cable's length balance: the cable its spool has paid out over the run (m, from the measured
+/// motor speeds, Eq. 13), and the last tick on which it read a tension.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LengthBalance {
+    /// Cable paid out since the start (m): −i r ∫ω dt, trapezoidal over the ticks.
+    paid: f64,
+    /// At the last tick with a tension reading ≥ [`TENSION_LOST_N`]: paid out then, the sensed
+    /// (θ1, θ2) and the tension (N).
+    taut: Option<(f64, [f64; 2], f64)>,
 }
 
 /// The overload detector: the payload estimate and how long it has been over the rated load.
@@ -555,7 +609,48 @@ impl Supervisor {
             slack_ticks: [0; 2],
             k,
             overload: None,
+            balance: [LengthBalance::default(); 2],
+            balance_omega: None,
         }
+    }
+
+    /// Advance the cables' length balance by one tick of readings `obs` (the motor speeds of the
+    /// last tick `prev_omega` and this one, trapezoidal).
+    fn advance_balance(&mut self, obs: &Readings, prev_omega: Option<[f64; 3]>) {
+        let act = &self.cfg.model.act;
+        let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
+        for c in 0..2 {
+            let w = obs.omega[1 + c];
+            let mean = prev_omega.map_or(w, |p| 0.5 * (p[1 + c] + w));
+            // ℓ̇0 = −i r ω (Eq. 13).
+            self.balance[c].paid -= ir[c] * mean * self.h;
+            if obs.tension[c] >= TENSION_LOST_N {
+                self.balance[c].taut = Some((
+                    self.balance[c].paid,
+                    [obs.theta[1], obs.theta[2]],
+                    obs.tension[c],
+                ));
+            }
+        }
+    }
+
+    /// By how much the path of cable `c` now exceeds the cable (m, stretch included; negative: the
+    /// cable is longer than its path, slack), from the readings `obs`; `None` before it ever read
+    /// a tension.
+    fn path_over_cable(&self, c: usize, obs: &Readings) -> Option<f64> {
+        let (paid_then, th, t_then) = self.balance[c].taut?;
+        let length = |t1: f64, t2: f64| {
+            let cs = self.cfg.model.cables(t1, t2);
+            if c == 0 {
+                cs.a.length
+            } else {
+                cs.b.length
+            }
+        };
+        let then = length(th[0], th[1]);
+        let now = length(obs.theta[1], obs.theta[2]);
+        let stretch = t_then * then / self.cfg.cable_ea[c];
+        Some((now - then) - (self.balance[c].paid - paid_then) + stretch)
     }
 
     /// The supervisor with the overload detector (module docs): `estimator` estimates the payload
@@ -876,6 +971,8 @@ impl Supervise for Supervisor {
         omega_c: &mut [f64; 3],
     ) -> Option<Detection> {
         let mut report = None;
+        let prev_omega = self.balance_omega.replace(obs.omega);
+        self.advance_balance(obs, prev_omega);
         match self.mode {
             Mode::Watching | Mode::Blending(_) => {
                 let target = self.desired(t, *desired);
@@ -900,7 +997,19 @@ impl Supervise for Supervisor {
             Mode::Recovering => {
                 let taut = obs.tension.iter().all(|&x| x >= RESUME_N);
                 self.taut_ticks = if taut { self.taut_ticks + 1 } else { 0 };
-                if self.reeled.iter().any(|&r| r >= REEL_IN_MAX_M) {
+                let cut = (0..2).find_map(|c| {
+                    let lost = obs.tension[c].is_finite() && obs.tension[c] < TENSION_LOST_N;
+                    let over = self.path_over_cable(c, obs).filter(|_| lost)?;
+                    (over > CUT_MARGIN_M).then_some(Detection::CableCut {
+                        cable: Cable::ALL[c],
+                        path_over_cable_m: over,
+                        tension: obs.tension[c],
+                    })
+                });
+                if let Some(d) = cut {
+                    report = Some(d);
+                    self.mode = Mode::Holding;
+                } else if self.reeled.iter().any(|&r| r >= REEL_IN_MAX_M) {
                     // A cable reeled in as far as the hold reels and still slack: cut.
                     self.mode = Mode::Holding;
                 } else if self.taut_ticks >= self.ticks(RESUME_S) {

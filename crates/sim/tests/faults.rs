@@ -238,6 +238,60 @@ fn a_cut_cable_is_detected_and_the_crane_held() {
     check_fault_run(&c, Fault::Cut(Cable::B), 0.05, names_b);
 }
 
+/// A cut is told from a slack by the cable's length balance: after the lost tension, the joint the
+/// cut cable held falls and its path outgrows the cable by more than `CUT_MARGIN_M` within a
+/// quarter second, with no tension; the supervisor reports the cable cut (naming it) and holds,
+/// never resuming.
+#[test]
+fn a_cut_cable_is_told_from_a_slack_one_and_named() {
+    use lsms_sim::runner::LoopEvent;
+    use lsms_sim::supervisor::CUT_MARGIN_M;
+    let c = crane();
+    for cable in Cable::ALL {
+        let (run, _) = fly_fault(&c, Fault::Cut(cable), 35.0);
+        let detections: Vec<(f64, Detection)> = run
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                LoopEvent::Detected { t, detection } => Some((*t, *detection)),
+                _ => None,
+            })
+            .collect();
+        eprintln!("cut {cable}: {detections:?}");
+        assert!(
+            matches!(detections.first(), Some((_, Detection::TensionLost { .. }))),
+            "{detections:?}"
+        );
+        let (t_cut, over) = detections
+            .iter()
+            .find_map(|(t, d)| match d {
+                Detection::CableCut {
+                    cable: named,
+                    path_over_cable_m,
+                    tension,
+                } => {
+                    assert_eq!(*named, cable, "{detections:?}");
+                    assert!(*tension < 2.0);
+                    Some((*t, *path_over_cable_m))
+                }
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("cut {cable}: never reported cut: {detections:?}"));
+        assert!(over > CUT_MARGIN_M);
+        assert!(
+            t_cut - T_FAULT <= 0.25,
+            "cut {cable} told {} s after it",
+            t_cut - T_FAULT
+        );
+        assert!(
+            !detections
+                .iter()
+                .any(|(_, d)| matches!(d, Detection::Resumed { .. })),
+            "{detections:?}"
+        );
+    }
+}
+
 #[test]
 fn a_stalled_motor_is_detected_and_the_crane_held() {
     let c = crane();
@@ -542,6 +596,60 @@ fn an_unexplained_slack_is_held_and_tracking_resumes() {
         seen[1].0
     );
     assert!(!sup.holding());
+}
+
+/// The length balance on readings fed directly, the spools still: cable B's tension vanishes for
+/// 0.1 s at rest. If meanwhile the encoders show the forearm moving so that B's path shortens by
+/// 3 mm (the forearm pushed up: the cable is longer than its path, slack), or nothing moves, the
+/// supervisor holds and resumes; if they show B's path growing by 3 mm (the forearm falling off a
+/// cut cable), it reports B cut and stays held.
+#[test]
+fn the_length_balance_tells_a_cut_from_a_slack_on_readings() {
+    use lsms_control::trajectory::Sample;
+    use lsms_control::Readings;
+    use lsms_sim::supervisor::Supervise;
+    let c = crane();
+    let model = nominal_model(&c, HARDWARE_EPSILON).unwrap();
+    let theta = [0.0, -0.3, 0.3];
+    // dℓ_B/dθ2 at the pose (m/rad), for the forearm's fall that lengthens B's path.
+    let lb = |t2: f64| model.cables(theta[1], t2).b.length;
+    let slope = (lb(theta[2] + 1e-6) - lb(theta[2] - 1e-6)) / 2e-6;
+    // The growth of B's path during the loss per case (m).
+    for (name, grow) in [("pushed up", -0.003), ("still", 0.0), ("cut", 0.003)] {
+        let mut sup = supervisor(&c);
+        let desired = Sample {
+            theta,
+            theta_dot: [0.0; 3],
+            theta_ddot: [0.0; 3],
+        };
+        let mut seen = Vec::new();
+        for k in 0..2400 {
+            let t = k as f64 / 400.0;
+            let lost = (5.0..5.1).contains(&t);
+            let n = 1e-5 * (k as f64 * 1.7).sin();
+            let mut th = theta.map(|x| x + n);
+            if t >= 5.0 {
+                th[2] += (grow / slope) * ((t - 5.0) / 0.1).min(1.0);
+            }
+            let r = Readings {
+                t,
+                theta: th,
+                omega: [0.0; 3],
+                tension: [450.0, if lost { 0.0 } else { 260.0 }],
+            };
+            let mut omega_c = [0.0; 3];
+            if let Some(d) = sup.review(t, &r, &desired, &mut omega_c) {
+                seen.push((t, d));
+            }
+        }
+        eprintln!("{name}: {seen:?}");
+        assert!(matches!(seen[0].1, Detection::TensionLost { .. }), "{name}: {seen:?}");
+        let cut = seen.iter().any(|(_, d)| matches!(d, Detection::CableCut { cable: Cable::B, .. }));
+        let resumed = seen.iter().any(|(_, d)| matches!(d, Detection::Resumed { .. }));
+        assert_eq!(cut, name == "cut", "{name}: {seen:?}");
+        assert_eq!(resumed, name != "cut", "{name}: {seen:?}");
+        assert_eq!(sup.holding(), name == "cut");
+    }
 }
 
 /// Encoders slower than the control rate (50 Hz against 400 Hz): a reading held between two samples
