@@ -21,8 +21,14 @@ fn envelope_growth(ticks: &[Tick], floor_n: f64) -> (f64, f64, f64) {
         .position(|t| t.tension[1] < 1.0)
         .expect("the oscillation slackens cable B");
     assert!(slack > 800, "slack at tick {slack}");
+    envelope_fit(&ticks[..slack], floor_n)
+}
+
+/// The growth rate (1/s) of cable B's tension envelope over `ticks` (as [`envelope_growth`]), and
+/// the span it is fitted over.
+fn envelope_fit(ticks: &[Tick], floor_n: f64) -> (f64, f64, f64) {
     let half = 200; // 0.5 s at 400 Hz
-    let dev: Vec<(f64, f64)> = (half..slack - half)
+    let dev: Vec<(f64, f64)> = (half..ticks.len() - half)
         .map(|k| {
             let mean = ticks[k - half..k + half]
                 .iter()
@@ -131,6 +137,90 @@ fn an_unstable_loop_is_refused_and_its_growth_is_the_twins() {
     assert!(
         (measured - predicted).abs() <= 0.2 * predicted,
         "measured {measured} /s vs predicted {predicted} /s"
+    );
+}
+
+/// The stable L35 against the twin: held at the all-joints test's least stable pose (hardware
+/// motors and cables, noise-free encoders and motors so that the ring is the loop's own), started
+/// 0.2° off on arm and forearm, cable B's tension rings at the frequency of the analysis's
+/// dominant mode (within 10 %) and its envelope decays at the predicted rate (within 20 %), under
+/// the paper's law and under the L1 augmentation (whose filter slows the decay threefold).
+#[test]
+fn the_stable_l35s_cable_mode_rings_down_at_the_predicted_rate() {
+    for kind in [LawKind::Paper, LawKind::L1] {
+        ring_down(kind);
+    }
+}
+
+fn ring_down(kind: LawKind) {
+    use lsms_control::trajectory::{Blend, Trajectory, Waypoint};
+    use lsms_sim::spec::PlantOverrides;
+    use lsms_twin::{MotorModel, SpeedError};
+    let pose = [20.0f64, -34.0, 42.0].map(f64::to_radians);
+    let mut crane = CraneModel::builtin();
+    for e in &mut crane.encoders {
+        e.noise = 0.0;
+        e.quantum = 0.0;
+    }
+    let hold = Trajectory::through_waypoints(
+        &[Waypoint { t: 0.0, theta: pose }, Waypoint { t: 16.0, theta: pose }],
+        Blend::Stop,
+    )
+    .unwrap();
+    let spec = RunSpec::builder(
+        Arc::new(crane),
+        ReferenceSpec::Trajectory {
+            name: "hold".into(),
+            trajectory: Arc::new(hold),
+        },
+    )
+    .overrides(PlantOverrides {
+        initial_offset: Some([0.0, 0.2f64.to_radians(), 0.2f64.to_radians()]),
+        motors: Some(MotorModel::FirstOrder {
+            tau: 0.015,
+            speed_error: SpeedError::NONE,
+        }),
+        ..PlantOverrides::default()
+    })
+    .law(kind)
+    .build()
+    .unwrap();
+    let predicted = spec.stability_at(pose).unwrap().unwrap();
+    assert!(predicted.stable && predicted.growth_rate < 0.0, "{predicted:?}");
+    let mut law = spec.law();
+    let ticks = spec.fly(&mut *law, &mut ()).unwrap().run.ticks;
+    // From 1 s on (past the joints' own first response), while the ring stands above 0.05 N.
+    let ring: Vec<Tick> = ticks.iter().filter(|t| t.t >= 1.0).cloned().collect();
+    let (t0, t1, measured) = envelope_fit(&ring, 0.05);
+    // Its frequency: crossings of the tension about its 0.5 s running mean over the fitted span.
+    let k0 = ring.iter().position(|t| t.t >= t0).unwrap();
+    let k1 = ring.iter().position(|t| t.t >= t1).unwrap();
+    let dev: Vec<f64> = (k0.max(100)..k1.min(ring.len() - 100))
+        .map(|k| {
+            let m = ring[k - 100..k + 100].iter().map(|t| t.tension[1]).sum::<f64>() / 200.0;
+            ring[k].tension[1] - m
+        })
+        .collect();
+    let crossings = dev.windows(2).filter(|w| w[0] < 0.0 && w[1] >= 0.0).count();
+    let frequency = crossings as f64 / (dev.len() as f64 / 400.0);
+    eprintln!(
+        "{}, L35 at (20°, −34°, 42°): cable B rings at {frequency:.2} Hz, envelope decaying at \
+         {measured:.3} /s over t = {:.2}–{:.2} s; predicted {:.2} Hz, {:.3} /s",
+        kind.key(),
+        t0,
+        t1,
+        predicted.frequency_hz,
+        predicted.growth_rate
+    );
+    assert!(
+        (frequency - predicted.frequency_hz).abs() <= 0.1 * predicted.frequency_hz,
+        "{frequency} Hz vs {} Hz",
+        predicted.frequency_hz
+    );
+    assert!(
+        (measured - predicted.growth_rate).abs() <= 0.2 * predicted.growth_rate.abs(),
+        "measured {measured} /s vs predicted {} /s",
+        predicted.growth_rate
     );
 }
 
