@@ -238,6 +238,12 @@ impl Study {
                 return Flight::failed(row, start);
             }
         };
+        // The loop's stability predicted before flight, for the row (NaN where the linear model
+        // cannot take a pose, e.g. a cable slack at rest there).
+        if let Ok(Some(check)) = spec.stability_check() {
+            row.values[col::STABILITY_MODULUS] = check.worst_modulus;
+            row.values[col::STABILITY_GROWTH] = check.worst_modulus.ln() * spec.control().control_hz;
+        }
         let mut law = spec.law();
         let mut watch = RunWatch::new(self.trajectory().start_time());
         let flown = {
@@ -527,10 +533,14 @@ pub mod col {
     pub const MIN_TENSION: usize = 51;
     /// Switch lag.
     pub const SWITCH_LAG: usize = 52;
+    /// Largest |z| of the run's linearized sampled loop along the trajectory (before flight).
+    pub const STABILITY_MODULUS: usize = 53;
+    /// Its continuous-equivalent growth rate ln|z| · f (1/s).
+    pub const STABILITY_GROWTH: usize = 54;
     /// Wall time.
-    pub const WALL_S: usize = 53;
+    pub const WALL_S: usize = 55;
     /// Number of f64 columns.
-    pub const N: usize = 54;
+    pub const N: usize = 56;
 }
 
 /// Name and meaning of each f64 column of [`RunRow::values`], in order.
@@ -635,6 +645,16 @@ pub fn value_columns() -> Vec<(String, String)> {
     out.push((
         "switch_lag_deg".into(),
         "result: largest lag between a believed switch and the plant's contact change (deg)".into(),
+    ));
+    out.push((
+        "stability_max_modulus".into(),
+        "predicted: largest |z| of this crane's linearized sampled loop under the study's law at \
+         25 poses along the trajectory, before flight (lsms stability); >= 1: unstable"
+            .into(),
+    ));
+    out.push((
+        "stability_growth_per_s".into(),
+        "predicted: the growth rate ln|z| f of that mode (1/s); > 0: unstable".into(),
     ));
     out.push((
         "wall_s".into(),
