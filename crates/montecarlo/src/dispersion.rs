@@ -189,6 +189,11 @@ pub struct Dispersions {
     /// at 0 by default.
     #[serde(default = "zero")]
     pub encoder_latency_s: Distribution,
+    /// Factor on every joint encoder's declared sample rate (`<lsms><encoder rate>`), one draw for
+    /// the three, at most 1 (a crane's encoders cannot sample faster than it declares); fixed at 1
+    /// by default.
+    #[serde(default = "one")]
+    pub encoder_rate_scale: Distribution,
 }
 
 fn one() -> Distribution {
@@ -211,6 +216,7 @@ const RANGES: Ranges = Ranges {
     initial_offset_deg: [-10.0, 10.0],
     encoder_noise_scale: [0.0, 100.0],
     encoder_latency_s: [0.0, 0.1],
+    encoder_rate_scale: [0.01, 1.0],
 };
 
 struct Ranges {
@@ -224,6 +230,7 @@ struct Ranges {
     initial_offset_deg: [f64; 2],
     encoder_noise_scale: [f64; 2],
     encoder_latency_s: [f64; 2],
+    encoder_rate_scale: [f64; 2],
 }
 
 impl Default for Dispersions {
@@ -247,6 +254,7 @@ impl Default for Dispersions {
             // studies without sensor dispersions draw what they drew before these existed.
             encoder_noise_scale: one(),
             encoder_latency_s: zero(),
+            encoder_rate_scale: one(),
         }
     }
 }
@@ -308,6 +316,7 @@ struct InitialT {
 struct EncodersT {
     noise_scale: Option<Distribution>,
     latency_s: Option<Distribution>,
+    rate_scale: Option<Distribution>,
 }
 
 /// Why a dispersion file was refused (one line).
@@ -339,6 +348,7 @@ impl Dispersions {
             initial_offset_deg: file.initial.offset_deg.unwrap_or(d.initial_offset_deg),
             encoder_noise_scale: file.encoders.noise_scale.unwrap_or(d.encoder_noise_scale),
             encoder_latency_s: file.encoders.latency_s.unwrap_or(d.encoder_latency_s),
+            encoder_rate_scale: file.encoders.rate_scale.unwrap_or(d.encoder_rate_scale),
         };
         out.check()?;
         Ok(out)
@@ -382,6 +392,11 @@ impl Dispersions {
                 self.encoder_latency_s,
                 r.encoder_latency_s,
             ),
+            (
+                "encoders.rate_scale",
+                self.encoder_rate_scale,
+                r.encoder_rate_scale,
+            ),
         ];
         for (key, dist, range) in items {
             dist.check(range)
@@ -403,6 +418,7 @@ impl Dispersions {
             "motors.speed_error_fraction" => r.speed_error_fraction,
             "encoders.noise_scale" => r.encoder_noise_scale,
             "encoders.latency_s" => r.encoder_latency_s,
+            "encoders.rate_scale" => r.encoder_rate_scale,
             _ => r.initial_offset_deg,
         };
         if v.is_finite() && (range[0]..=range[1]).contains(&v) {
@@ -440,6 +456,7 @@ offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.
 [encoders]
 noise_scale = { fixed = 1.0 }
 latency_s = { fixed = 0.0 }
+rate_scale = { fixed = 1.0 }
 "#;
         assert_eq!(
             Dispersions::from_toml(text).unwrap(),
@@ -461,6 +478,8 @@ latency_s = { fixed = 0.0 }
             ("[encoders]\nnoise_scale = { uniform = [-1.0, 2.0] }\n", "encoders.noise_scale"),
             ("[encoders]\nlatency_s = { fixed = 0.5 }\n", "encoders.latency_s"),
             ("[encoders]\nrate_hz = { fixed = 100.0 }\n", "rate_hz"),
+            ("[encoders]\nrate_scale = { uniform = [0.5, 2.0] }\n", "encoders.rate_scale"),
+            ("[encoders]\nrate_scale = { fixed = 0.0 }\n", "encoders.rate_scale"),
             (
                 "[initial]\noffset_deg = { truncated_normal = { mean = 0.0, std = 0.01, min = 1.0, max = 2.0 } }\n",
                 "initial.offset_deg",

@@ -47,6 +47,8 @@ pub struct Draw {
     pub encoder_noise_scale: f64,
     /// Latency added to the joint encoders' declared latency (s).
     pub encoder_latency_s: f64,
+    /// Factor on the joint encoders' declared sample rate.
+    pub encoder_rate_scale: f64,
 }
 
 /// The generator of run k of a study seeded `seed`: independent of every other run, of the number of
@@ -115,6 +117,7 @@ pub fn draw(
     // Last, so that the draws before them do not depend on whether the sensors are dispersed.
     let encoder_noise_scale = take(&mut rng, &d.encoder_noise_scale, "encoders.noise_scale")?;
     let encoder_latency_s = take(&mut rng, &d.encoder_latency_s, "encoders.latency_s")?;
+    let encoder_rate_scale = take(&mut rng, &d.encoder_rate_scale, "encoders.rate_scale")?;
     Ok(Draw {
         run: k,
         twin_seed,
@@ -128,6 +131,7 @@ pub fn draw(
         initial_offset_deg,
         encoder_noise_scale,
         encoder_latency_s,
+        encoder_rate_scale,
     })
 }
 
@@ -206,6 +210,7 @@ pub fn dispersed_crane(nominal: &CraneModel, d: &Draw) -> Result<CraneModel, Str
     for e in crane.encoders.iter_mut() {
         e.noise *= d.encoder_noise_scale;
         e.latency_s += d.encoder_latency_s;
+        e.rate_hz *= d.encoder_rate_scale;
     }
     AnalyticModel::new(&crane.geometry)
         .map_err(|e| format!("impossible geometry: the dispersed crane has no transitions: {e}"))?;
@@ -280,6 +285,7 @@ mod tests {
         let d = Dispersions {
             encoder_noise_scale: Distribution::Uniform([0.5, 4.0]),
             encoder_latency_s: Distribution::Uniform([0.0, 0.02]),
+            encoder_rate_scale: Distribution::Uniform([0.125, 1.0]),
             ..Dispersions::default()
         };
         let b = [0.3, 3.0, 3.0];
@@ -292,6 +298,7 @@ mod tests {
                 Draw {
                     encoder_noise_scale: 1.0,
                     encoder_latency_s: 0.0,
+                    encoder_rate_scale: 1.0,
                     ..x
                 },
                 plain
@@ -306,7 +313,9 @@ mod tests {
             for (e, e0) in real.encoders.iter().zip(&c.encoders) {
                 assert!((e.noise - e0.noise * x.encoder_noise_scale).abs() <= 1e-18);
                 assert!((e.latency_s - e0.latency_s - x.encoder_latency_s).abs() <= 1e-15);
-                assert_eq!((e.quantum, e.rate_hz), (e0.quantum, e0.rate_hz));
+                assert_eq!(e.quantum, e0.quantum);
+                assert!((e.rate_hz - e0.rate_hz * x.encoder_rate_scale).abs() <= 1e-12);
+                assert!((0.125..=1.0).contains(&x.encoder_rate_scale));
             }
             scales.push(x.encoder_noise_scale);
         }

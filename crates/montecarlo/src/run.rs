@@ -509,38 +509,40 @@ pub mod col {
     pub const ENCODER_NOISE: usize = 32;
     /// Latency added to the encoders.
     pub const ENCODER_LATENCY: usize = 33;
+    /// Factor on the encoders' sample rate.
+    pub const ENCODER_RATE: usize = 34;
     /// Number of drawn columns (every column before it is a drawn value).
-    pub const N_DRAWN: usize = 34;
+    pub const N_DRAWN: usize = 35;
     /// Realized ε of Assumption 4.
-    pub const EPSILON: usize = 34;
+    pub const EPSILON: usize = 35;
     /// max |e_i|.
-    pub const MAX_E: usize = 35;
+    pub const MAX_E: usize = 36;
     /// mean |e_i|.
-    pub const MEAN_E: usize = 38;
+    pub const MEAN_E: usize = 39;
     /// std |e_i|.
-    pub const STD_E: usize = 41;
+    pub const STD_E: usize = 42;
     /// Position-hold max |e_i|.
-    pub const HOLD_E: usize = 44;
+    pub const HOLD_E: usize = 45;
     /// Theorem 1 bound.
-    pub const BOUND_E0: usize = 47;
+    pub const BOUND_E0: usize = 48;
     /// Measured max |e0|.
-    pub const MEASURED_E0: usize = 48;
+    pub const MEASURED_E0: usize = 49;
     /// Theorem 2 bound.
-    pub const BOUND_E12: usize = 49;
+    pub const BOUND_E12: usize = 50;
     /// Measured max ‖(e1, e2)‖.
-    pub const MEASURED_E12: usize = 50;
+    pub const MEASURED_E12: usize = 51;
     /// Smallest tension.
-    pub const MIN_TENSION: usize = 51;
+    pub const MIN_TENSION: usize = 52;
     /// Switch lag.
-    pub const SWITCH_LAG: usize = 52;
+    pub const SWITCH_LAG: usize = 53;
     /// Largest |z| of the run's linearized sampled loop along the trajectory (before flight).
-    pub const STABILITY_MODULUS: usize = 53;
+    pub const STABILITY_MODULUS: usize = 54;
     /// Its continuous-equivalent growth rate ln|z| · f (1/s).
-    pub const STABILITY_GROWTH: usize = 54;
+    pub const STABILITY_GROWTH: usize = 55;
     /// Wall time.
-    pub const WALL_S: usize = 55;
+    pub const WALL_S: usize = 56;
     /// Number of f64 columns.
-    pub const N: usize = 56;
+    pub const N: usize = 57;
 }
 
 /// Name and meaning of each f64 column of [`RunRow::values`], in order.
@@ -603,6 +605,10 @@ pub fn value_columns() -> Vec<(String, String)> {
     out.push((
         "encoder_latency_s".into(),
         "drawn: latency added to the joint encoders' declared latency (s)".into(),
+    ));
+    out.push((
+        "encoder_rate_scale".into(),
+        "drawn: factor on the joint encoders' declared sample rate".into(),
     ));
     out.push((
         "epsilon".into(),
@@ -741,6 +747,7 @@ impl RunRow {
         v[col::OFFSET..col::OFFSET + 3].copy_from_slice(&d.initial_offset_deg);
         v[col::ENCODER_NOISE] = d.encoder_noise_scale;
         v[col::ENCODER_LATENCY] = d.encoder_latency_s;
+        v[col::ENCODER_RATE] = d.encoder_rate_scale;
     }
 }
 
