@@ -89,6 +89,12 @@ fn rows_do_not_depend_on_jobs_shards_or_rerun() {
     for f in ["summary.json", "hist.png", "scatter.png"] {
         assert!(sh.join(f).metadata().unwrap().len() > 100, "{f}");
     }
+    // The study names its table format, its law and the law's parameters.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sh.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["study"]["format"], lsms_montecarlo::table::FORMAT);
+    assert_eq!(summary["study"]["law"], "paper");
+    assert_eq!(summary["study"]["law_parameters"], "paper");
     // A shard run again reproduces its part.
     let again = d.join("again");
     let (c, _, err) = study(&d, &again, 6, &["--shard", "1/3"]);

@@ -146,6 +146,11 @@ impl Study {
         Ok(self)
     }
 
+    /// The law every run flies with its parameters, as reports print it.
+    pub fn law_description(&self) -> String {
+        self.spec.law().describe()
+    }
+
     /// The law every run flies, and the estimator it acts through.
     pub fn loop_kind(&self) -> (LawKind, &EstimationSpec) {
         (self.spec.law_kind(), self.spec.estimation())

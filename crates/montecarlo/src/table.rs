@@ -18,7 +18,7 @@ use std::sync::Arc;
 pub const META_KEY: &str = "lsms.montecarlo";
 
 /// Version of the table's layout (a change of columns changes it).
-pub const FORMAT: &str = "lsms-montecarlo/1";
+pub const FORMAT: &str = "lsms-montecarlo/2";
 
 /// What a table holds: the study it belongs to and, for a part, which shard.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +40,10 @@ pub struct StudyMeta {
     /// The control law every run flies (`paper`, `l1`, `integral`).
     #[serde(default = "paper")]
     pub law: String,
+    /// That law with its parameters, as the reports print it (`l1 (a_s 5 1/s, C(s) 0.1 Hz,
+    /// motor-limited)`).
+    #[serde(default = "paper")]
+    pub law_parameters: String,
     /// The estimator every run's law acts through (`none`, `ukf`, `hybrid`, with its options).
     #[serde(default = "none")]
     pub estimator: String,
@@ -79,6 +83,7 @@ impl StudyMeta {
             dispersions: serde_json::to_value(study.dispersions)
                 .expect("the dispersions serialize (plain numbers and strings)"),
             law: law.key().into(),
+            law_parameters: study.law_description(),
             estimator: estimation.describe(),
             shard: None,
             shard_command: None,
