@@ -6,10 +6,10 @@
 use crate::fly::{ModelArg, ProfileArg, ScenarioArgs, TestArg};
 use crate::Failure;
 use lsms_control::Gains;
-use lsms_model::stability::{analyse, analyse_grid, StabilityReport};
 use lsms_sim::profile::ProfileKind;
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::spec::{Belief, ReferenceSpec, RunSpec};
+use lsms_sim::stability::StudyPoses;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -48,71 +48,15 @@ pub struct StabilityArgs {
     pub scenario: ScenarioArgs,
 }
 
-/// One pose's verdict (`lsms stability --json`).
-#[derive(serde::Serialize)]
-struct PoseSummary {
-    theta_deg: [f64; 3],
-    stable: bool,
-    max_modulus: f64,
-    growth_per_s: f64,
-    frequency_hz: f64,
-    cable_mode_hz: f64,
-    cable_mode_zeta: f64,
-    tensions_n: [f64; 2],
-    gain_margin: f64,
-    /// Whole control periods of extra delay the loop takes (None: unstable without).
-    delay_margin_periods: Option<usize>,
-}
-
-impl From<&StabilityReport> for PoseSummary {
-    fn from(r: &StabilityReport) -> Self {
-        PoseSummary {
-            theta_deg: r.theta.map(f64::to_degrees),
-            stable: r.stable,
-            max_modulus: r.max_modulus,
-            growth_per_s: r.growth_rate,
-            frequency_hz: r.frequency_hz,
-            cable_mode_hz: r.cable_mode.frequency_hz,
-            cable_mode_zeta: r.cable_mode.damping_ratio,
-            tensions_n: r.tensions,
-            gain_margin: r.gain_margin,
-            delay_margin_periods: r.delay_margin,
-        }
-    }
-}
-
-/// The report of `lsms stability --json`.
-#[derive(serde::Serialize)]
-struct StabilitySummary {
-    schema: &'static str,
-    crane: String,
-    profile: &'static str,
-    /// The law and its parameters (`paper`, `l1 (a_s 5 1/s, C(s) 0.1 Hz, …)`, …).
-    law: String,
-    /// Dimension of the sampled closed loop's state (10 for the paper's law).
-    states: usize,
-    control_hz: f64,
-    motor_tau_s: f64,
-    what: String,
-    poses: usize,
-    unstable: usize,
-    worst: PoseSummary,
-}
-
 /// `lsms stability`.
 pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
     let law_kind = crate::fly::law_arg(&a.law)?;
-    if !(2..=2000).contains(&a.poses) {
-        return Err(Failure::usage(format!(
-            "--poses {} must be in [2, 2000]",
-            a.poses
-        )));
+    let poses = match a.grid {
+        Some(n) => StudyPoses::Grid(n),
+        None => StudyPoses::Along(a.poses),
     }
-    if let Some(n) = a.grid {
-        if !(2..=60).contains(&n) {
-            return Err(Failure::usage(format!("--grid {n} must be in [2, 60]")));
-        }
-    }
+    .check()
+    .map_err(Failure::usage)?;
     let scenario = a.scenario.scenario()?;
     let crane = Arc::new(crate::load(&a.urdf)?);
     let kind: ProfileKind = a.profile.into();
@@ -132,13 +76,6 @@ pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
             time_scale: 1.0,
         },
     };
-    let what = match &reference {
-        ReferenceSpec::Test { test, .. } => {
-            format!("{} poses along the {} test", a.poses, test.key())
-        }
-        ReferenceSpec::Trajectory { name, .. } => format!("{} poses along {name}", a.poses),
-        ReferenceSpec::Sweep(_) => unreachable!("not built here"),
-    };
     let spec = RunSpec::builder(Arc::clone(&crane), reference)
         .belief(belief)
         .profile(kind)
@@ -147,69 +84,29 @@ pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
         .force(true)
         .build()
         .map_err(|e| Failure::usage(e.to_string()))?;
-    let params = spec.loop_params().expect("the twin with wrap cables");
-    let law = spec.law();
-    let Some(ctl) = law.linearizable() else {
-        return Err(Failure::usage(format!(
-            "--law {}: the analysis cannot linearize this law",
-            a.law
-        )));
-    };
-    let states = lsms_model::stability::N_STATE
-        + ctl
-            .sampled_augmentation(params.period())
-            .map_or(0, |aug| aug.states());
-    let (what, worst) = match a.grid {
-        Some(n) => (
-            format!("an {n} × {n} grid of (θ1, θ2) over Ω_s"),
-            analyse_grid(&crane, ctl, &params, n, n),
-        ),
-        None => {
-            let poses = lsms_sim::stability::poses_along(spec.path(), a.poses);
-            (
-                what,
-                lsms_model::stability::analyse_trajectory(&crane, ctl, &params, &poses),
-            )
-        }
-    };
-    let worst = worst.map_err(|e| Failure::runtime(format!("the analysis: {e}")))?;
-    let r = &worst.report;
-    // The report's own pose, analysed again, is the same (a check of the worst-pose bookkeeping).
-    debug_assert_eq!(
-        analyse(&crane, ctl, &params, r.theta)
-            .ok()
-            .map(|x| x.max_modulus),
-        Some(r.max_modulus)
-    );
+    let study = spec
+        .stability_study(poses)
+        .expect("the twin with wrap cables")
+        .map_err(|e| Failure::runtime(format!("the analysis: {e}")))?;
     if a.json {
-        let s = StabilitySummary {
-            schema: "lsms.stability/1",
-            crane: crane.name.clone(),
-            profile: kind.key(),
-            law: law.describe(),
-            states,
-            control_hz: params.control_hz,
-            motor_tau_s: params.motor_tau,
-            what,
-            poses: worst.poses,
-            unstable: worst.unstable,
-            worst: PoseSummary::from(r),
-        };
-        out!("{}", serde_json::to_string_pretty(&s)?);
+        out!("{}", serde_json::to_string_pretty(&study)?);
         return Ok(());
     }
+    let r = &study.report;
     out!(
-        "{}, profile {}: the sampled closed loop of law {} ({states} states) at {} Hz (motor lag {} ms), {what}",
-        crane.name,
-        kind.key(),
-        law.describe(),
-        params.control_hz,
-        params.motor_tau * 1e3
+        "{}, profile {}: the sampled closed loop of law {} ({} states) at {} Hz (motor lag {} ms), {}",
+        study.crane,
+        study.profile,
+        study.law,
+        study.states,
+        study.control_hz,
+        study.motor_tau_s * 1e3,
+        study.what
     );
     out!(
         "{} of {} poses unstable; {} pose θ = ({:.2}°, {:.2}°, {:.2}°):",
-        worst.unstable,
-        worst.poses,
+        study.unstable,
+        study.poses,
         if r.stable {
             "the least stable"
         } else {
@@ -240,7 +137,7 @@ pub fn stability(a: &StabilityArgs) -> Result<(), Failure> {
         }
         Some(d) => format!(
             "{d} control periods ({:.1} ms)",
-            d as f64 * 1e3 / params.control_hz
+            d as f64 * 1e3 / study.control_hz
         ),
         None => "none (unstable without extra delay)".into(),
     };

@@ -46,6 +46,7 @@ from ._lsms import suite_json as _suite_json
 from ._lsms import montecarlo_csv as _montecarlo_csv
 from ._lsms import validate_json as _validate_json
 from ._lsms import mission_json as _mission_json
+from ._lsms import stability_json as _stability_json
 
 __all__ = [
     "MAX_STEPS_PER_CALL",
@@ -63,6 +64,7 @@ __all__ = [
     "mission",
     "montecarlo",
     "run",
+    "stability",
     "Study",
     "step",
     "step_n",
@@ -189,6 +191,16 @@ def mission(file_or_text: Any, **options: Any) -> Report:
         with open(file_or_text, encoding="utf-8") as f:
             text = f.read()
     return Report(json.loads(_mission_json(text, **options)))
+
+
+def stability(law: str = "paper", **options: Any) -> Report:
+    """Stability before flight (``lsms stability --json``): the linearized sampled closed loop of
+    the crane and ``law`` (``"paper"``, ``"l1"`` or ``"integral"``, an augmentation's own states
+    included). Keyword arguments: ``crane``, ``test`` (poses along it, ``"all"`` by default),
+    ``grid`` (an N x N grid of Omega_s instead), ``poses``, ``profile``, ``model``, ``payload_kg``,
+    ``gravity``. The report gives the worst pose (``worst``: its largest ``max_modulus``,
+    ``growth_per_s``, the cable mode and the margins), ``unstable`` poses and ``states``."""
+    return Report(json.loads(_stability_json(law, **options)))
 
 
 class Study:

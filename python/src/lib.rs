@@ -1049,6 +1049,64 @@ pub fn mission_json(
     serde_json::to_string(&run.report).map_err(runtime_error)
 }
 
+/// Stability before flight (the CLI's `stability --json`): the linearized sampled closed loop of
+/// the crane and `law` (`paper`, `l1`, `integral`: an augmentation's states included) at `poses`
+/// poses along a test, or over a `grid` × `grid` grid of Ω_s.
+#[pyfunction]
+#[pyo3(signature = (law = "paper", *, crane = None, test = None, grid = None, poses = 25, profile = "hardware", model = "point", payload_kg = 35.0, gravity = 1.62))]
+#[allow(clippy::too_many_arguments)] // the stability command's options as keyword arguments
+pub fn stability_json(
+    py: Python<'_>,
+    law: &str,
+    crane: Option<&PyCrane>,
+    test: Option<&str>,
+    grid: Option<usize>,
+    poses: usize,
+    profile: &str,
+    model: &str,
+    payload_kg: f64,
+    gravity: f64,
+) -> PyResult<String> {
+    use lsms_sim::stability::StudyPoses;
+    let crane = crane_or_builtin(crane);
+    let kind = profile_of(profile)?;
+    let law: LawKind = law.parse().map_err(value_error)?;
+    if grid.is_some() && test.is_some() {
+        return Err(value_error(
+            "test and grid: analyse along a test or over a grid, not both",
+        ));
+    }
+    let at = match grid {
+        Some(n) => StudyPoses::Grid(n),
+        None => StudyPoses::Along(poses),
+    }
+    .check()
+    .map_err(|e| value_error(e.replace("--", "")))?;
+    let test = test_of(test.unwrap_or("all"))?;
+    let scenario = Scenario::new(payload_kg, gravity, None).map_err(value_error)?;
+    let belief =
+        Belief::new(&crane, kind.epsilon(), cables_of(model)?, Gains::PAPER).map_err(value_error)?;
+    let spec = RunSpec::builder(
+        Arc::clone(&crane),
+        ReferenceSpec::Test {
+            test,
+            time_scale: 1.0,
+        },
+    )
+    .belief(belief)
+    .profile(kind)
+    .scenario(scenario)
+    .law(law)
+    .force(true)
+    .build()
+    .map_err(value_error)?;
+    let study = py
+        .detach(|| spec.stability_study(at))
+        .ok_or_else(|| value_error("the analysis models the twin with wrap cables"))?
+        .map_err(|e| runtime_error(format!("the analysis: {e}")))?;
+    serde_json::to_string(&study).map_err(runtime_error)
+}
+
 /// A Monte Carlo study (the CLI's `montecarlo`): `runs` runs of a test on dispersed copies of the
 /// crane (hardware twin, the law believing the nominal crane), on `jobs` threads. Returns the rows as
 /// CSV (the study's `runs.csv`) and the summary as JSON (its `summary.json`).
@@ -1170,6 +1228,7 @@ fn _lsms(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_json, m)?)?;
     m.add_function(wrap_pyfunction!(mission_json, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(stability_json, m)?)?;
     m.add("MAX_STEPS_PER_CALL", MAX_STEPS_PER_CALL)?;
     Ok(())
 }

@@ -223,3 +223,19 @@ def test_a_mission_from_python_matches_the_cli(lsms_cli):
     text = path.read_text().replace("kg = 8.0", "kg = 80.0")
     with pytest.raises(ValueError, match="rated load of 35 kg"):
         lsms.mission(text)
+
+
+@pytest.mark.parametrize("law,states", [("paper", 10), ("l1", 25), ("integral", 13)])
+def test_stability_from_python_is_the_clis(lsms_cli, law, states):
+    report = lsms.stability(law, test="shoulder")
+    cli = json.loads(
+        subprocess.run(
+            [str(lsms_cli), "stability", "--law", law, "--test", "shoulder", "--json"],
+            check=True, capture_output=True, text=True,
+        ).stdout
+    )
+    assert dict(report) == cli
+    assert report.states == states and report.law.startswith(law)
+    assert report.unstable == 0 and report.worst["max_modulus"] < 1.0
+    with pytest.raises(ValueError, match="grid 61"):
+        lsms.stability(law, grid=61)

@@ -897,6 +897,32 @@ impl RunSpec {
         law.linearizable().unwrap_or(self.belief.controller())
     }
 
+    /// The stability study of this run's loop (its law on its belief, its plant's loop
+    /// parameters) at `poses` along its reference or over a grid of Ω_s ([`stability::study`]),
+    /// or `None` for a plant the analysis does not model.
+    pub fn stability_study(
+        &self,
+        poses: stability::StudyPoses,
+    ) -> Option<Result<stability::StabilitySummary, StabilityError>> {
+        let params = self.loop_params()?;
+        let law = self.law();
+        let reference = match &self.reference {
+            ReferenceSpec::Test { test, .. } => format!("the {} test", test.key()),
+            ReferenceSpec::Trajectory { name, .. } => name.clone(),
+            ReferenceSpec::Sweep(_) => "the sweep".into(),
+        };
+        Some(stability::study(
+            &self.crane,
+            self.linearizable(&*law),
+            law.describe(),
+            self.profile.key(),
+            &params,
+            self.path(),
+            &reference,
+            poses,
+        ))
+    }
+
     /// The stability report of this run's loop at one pose `theta` (as
     /// [`RunSpec::stability_check`] evaluates it), or `None` for a plant the analysis does not
     /// model.

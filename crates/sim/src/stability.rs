@@ -8,8 +8,8 @@
 use crate::reference::Reference;
 use lsms_control::{Controller, Gains, Linearizable};
 use lsms_model::stability::{
-    dominant_eigenvalue, gain_margin, linearize, report, LoopParams, StabilityError,
-    StabilityReport, MIN_GAIN_FACTOR,
+    analyse_grid, analyse_trajectory, dominant_eigenvalue, gain_margin, linearize, report,
+    LoopParams, StabilityError, StabilityReport, MIN_GAIN_FACTOR, N_STATE,
 };
 use lsms_model::CraneModel;
 use lsms_twin::{MotorModel, TwinOptions};
@@ -164,4 +164,150 @@ pub fn auto_gains(
         },
         least,
     ))
+}
+
+/// Schema of [`StabilitySummary`].
+pub const STABILITY_SCHEMA: &str = "lsms.stability/1";
+
+/// Where a stability study looks: poses along the reference, or a grid over Ω_s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StudyPoses {
+    /// This many poses (2 to 2000) evenly in time along the reference.
+    Along(usize),
+    /// An n × n grid (n from 2 to 60) of (θ1, θ2) over Ω_s at θ0 = 0.
+    Grid(usize),
+}
+
+impl StudyPoses {
+    /// Refuse a count outside its range, naming the CLI's flag and the value.
+    pub fn check(self) -> Result<Self, String> {
+        match self {
+            StudyPoses::Along(n) if !(2..=2000).contains(&n) => {
+                Err(format!("--poses {n} must be in [2, 2000]"))
+            }
+            StudyPoses::Grid(n) if !(2..=60).contains(&n) => {
+                Err(format!("--grid {n} must be in [2, 60]"))
+            }
+            ok => Ok(ok),
+        }
+    }
+}
+
+/// One pose's verdict in a [`StabilitySummary`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PoseSummary {
+    /// The pose (deg).
+    pub theta_deg: [f64; 3],
+    /// Whether every |z| < 1.
+    pub stable: bool,
+    /// The largest |z|.
+    pub max_modulus: f64,
+    /// Its growth rate ln|z|/T_s (1/s).
+    pub growth_per_s: f64,
+    /// Its frequency (Hz).
+    pub frequency_hz: f64,
+    /// The least damped cable mode's frequency (Hz).
+    pub cable_mode_hz: f64,
+    /// Its damping ratio.
+    pub cable_mode_zeta: f64,
+    /// The static tensions of A, B (N).
+    pub tensions_n: [f64; 2],
+    /// The gain margin.
+    pub gain_margin: f64,
+    /// Whole control periods of extra delay the loop takes (None: unstable without).
+    pub delay_margin_periods: Option<usize>,
+}
+
+impl From<&StabilityReport> for PoseSummary {
+    fn from(r: &StabilityReport) -> Self {
+        PoseSummary {
+            theta_deg: r.theta.map(f64::to_degrees),
+            stable: r.stable,
+            max_modulus: r.max_modulus,
+            growth_per_s: r.growth_rate,
+            frequency_hz: r.frequency_hz,
+            cable_mode_hz: r.cable_mode.frequency_hz,
+            cable_mode_zeta: r.cable_mode.damping_ratio,
+            tensions_n: r.tensions,
+            gain_margin: r.gain_margin,
+            delay_margin_periods: r.delay_margin,
+        }
+    }
+}
+
+/// A stability study of one crane, law and reference (`lsms stability --json`, Python's
+/// `lsms.stability`): the loop's worst pose among those analysed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StabilitySummary {
+    /// [`STABILITY_SCHEMA`].
+    pub schema: &'static str,
+    /// The crane's name.
+    pub crane: String,
+    /// The profile's key.
+    pub profile: &'static str,
+    /// The law and its parameters (`paper`, `l1 (a_s 5 1/s, C(s) 0.1 Hz, …)`, …).
+    pub law: String,
+    /// Dimension of the sampled closed loop's state (10 for the paper's law).
+    pub states: usize,
+    /// The control rate (Hz).
+    pub control_hz: f64,
+    /// The motors' lag τ (s).
+    pub motor_tau_s: f64,
+    /// What was analysed (`25 poses along the all test`, `an 9 × 9 grid …`).
+    pub what: String,
+    /// Poses analysed.
+    pub poses: usize,
+    /// Poses whose loop is unstable.
+    pub unstable: usize,
+    /// The worst pose (largest |z|).
+    pub worst: PoseSummary,
+    /// The worst pose's full report (for the text output).
+    #[serde(skip)]
+    pub report: StabilityReport,
+}
+
+/// The study of `law` (linearizable) on `crane` with the plant's `params`, at `poses` of
+/// `path` (named `reference` in the report) or over a grid; `profile` and `law_name` name them.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "a study's inputs, which RunSpec::stability_study gathers from one specification"
+)]
+pub fn study(
+    crane: &CraneModel,
+    law: &dyn Linearizable,
+    law_name: String,
+    profile: &'static str,
+    params: &LoopParams,
+    path: &dyn Reference,
+    reference: &str,
+    poses: StudyPoses,
+) -> Result<StabilitySummary, StabilityError> {
+    let states = N_STATE
+        + law
+            .sampled_augmentation(params.period())
+            .map_or(0, |aug| aug.states());
+    let (what, worst) = match poses {
+        StudyPoses::Grid(n) => (
+            format!("an {n} × {n} grid of (θ1, θ2) over Ω_s"),
+            analyse_grid(crane, law, params, n, n)?,
+        ),
+        StudyPoses::Along(n) => (
+            format!("{n} poses along {reference}"),
+            analyse_trajectory(crane, law, params, &poses_along(path, n))?,
+        ),
+    };
+    Ok(StabilitySummary {
+        schema: STABILITY_SCHEMA,
+        crane: crane.name.clone(),
+        profile,
+        law: law_name,
+        states,
+        control_hz: params.control_hz,
+        motor_tau_s: params.motor_tau,
+        what,
+        poses: worst.poses,
+        unstable: worst.unstable,
+        worst: PoseSummary::from(&worst.report),
+        report: worst.report,
+    })
 }
