@@ -622,7 +622,10 @@ fn stability_json_names_the_law_and_its_states() {
                 .iter()
                 .map(|x| x.as_f64().unwrap())
                 .collect();
-            assert!((th[1] + 34.0).abs() < 1e-9 && (th[2] - 42.0).abs() < 1e-9, "{th:?}");
+            assert!(
+                (th[1] + 34.0).abs() < 1e-9 && (th[2] - 42.0).abs() < 1e-9,
+                "{th:?}"
+            );
         }
     }
     assert_bad(&["stability", "--law", "pid"], "--law");

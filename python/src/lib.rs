@@ -1084,8 +1084,8 @@ pub fn stability_json(
     .map_err(|e| value_error(e.replace("--", "")))?;
     let test = test_of(test.unwrap_or("all"))?;
     let scenario = Scenario::new(payload_kg, gravity, None).map_err(value_error)?;
-    let belief =
-        Belief::new(&crane, kind.epsilon(), cables_of(model)?, Gains::PAPER).map_err(value_error)?;
+    let belief = Belief::new(&crane, kind.epsilon(), cables_of(model)?, Gains::PAPER)
+        .map_err(value_error)?;
     let spec = RunSpec::builder(
         Arc::clone(&crane),
         ReferenceSpec::Test {

@@ -9,7 +9,7 @@
 //! z[k+1] = F z[k] + G e[k],   u[k] = −K e[k] + H z[k] + D e[k],   e = θ − θ*,
 //! ```
 //!
-//! ([`SampledAugmentation`]), the law reading e[k] and commanding u[k] at the same tick, as the
+//! ([`SampledAugmentation`]), the law reading e_k and commanding u_k at the same tick, as the
 //! runner does. Near e = 0 every clip, freeze and saturation of the augmented laws is inactive, so
 //! the linear model is theirs exactly to first order (`tests/sampled.rs` drives the laws and the
 //! model side by side).
@@ -20,7 +20,7 @@ use crate::law::Controller;
 use nalgebra::{DMatrix, Matrix3};
 
 /// An augmentation of the paper's law, linearized at rest and sampled at Ts, in the joint-rate
-/// channel (module docs): z[k+1] = F z[k] + G e[k], u_aug[k] = H z[k] + D e[k].
+/// channel (module docs): `z[k+1] = F z[k] + G e[k]`, `u_aug[k] = H z[k] + D e[k]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SampledAugmentation {
     /// F (n × n).

@@ -58,7 +58,15 @@ fn an_estimator_tick_does_not_allocate() {
     };
     let rates = || RateModel::new(model(), Cables::Point);
     let mut filters: Vec<Box<dyn Estimator>> = vec![
-        Box::new(Ukf::new(rates(), noise, SigmaParams::DEFAULT, ConfigPolicy::PerSigmaPoint).unwrap()),
+        Box::new(
+            Ukf::new(
+                rates(),
+                noise,
+                SigmaParams::DEFAULT,
+                ConfigPolicy::PerSigmaPoint,
+            )
+            .unwrap(),
+        ),
         Box::new(Imm::new(rates(), noise, SigmaParams::DEFAULT, ImmParams::DEFAULT).unwrap()),
     ];
     for f in &mut filters {

@@ -54,7 +54,9 @@ fn drive<L: ControlLaw + Linearizable + Clone>(law: &L, theta: [f64; 3], scale: 
         }
         let e = walk * scale;
         let th = [0, 1, 2].map(|j| theta[j] + e[j]);
-        let omega = law.command(&reading(k as f64 * TS, th), &theta, &[0.0; 3]).omega_c;
+        let omega = law
+            .command(&reading(k as f64 * TS, th), &theta, &[0.0; 3])
+            .omega_c;
         let mut u = -kappa.component_mul(&e);
         if let Some(a) = &aug {
             let ed = DVector::from_column_slice(e.as_slice());
@@ -78,7 +80,9 @@ fn check<L: ControlLaw + Linearizable + Clone>(name: &str, law: &L) {
         let (w5, l5) = drive(law, theta, 1e-5);
         let (w6, l6) = drive(law, theta, 1e-6);
         let (r5, r6) = (w5 / l5, w6 / l6);
-        eprintln!("{name} at {theta:?}: relative difference {r5:.2e} at 1e-5 rad, {r6:.2e} at 1e-6 rad");
+        eprintln!(
+            "{name} at {theta:?}: relative difference {r5:.2e} at 1e-5 rad, {r6:.2e} at 1e-6 rad"
+        );
         assert!(l6 > 0.0 && r5 < 1e-3, "{name} at {theta:?}: {r5}");
         assert!(r6 < r5 / 5.0, "{name} at {theta:?}: {r5} then {r6}");
     }

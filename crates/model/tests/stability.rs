@@ -225,8 +225,14 @@ fn an_augmented_laws_states_enter_the_loop_as_its_sampled_model_says() {
             assert_eq!(lin.delayed_closed_loop(2).nrows(), N_STATE + 3 * n + 6);
             let got = spectrum(&cl);
             for w in &want {
-                let d = got.iter().map(|g| (g - w).norm()).fold(f64::INFINITY, f64::min);
-                assert!(d < 1e-5, "{name} at {th:?}: pole {w} is {d} from the loop's");
+                let d = got
+                    .iter()
+                    .map(|g| (g - w).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d < 1e-5,
+                    "{name} at {th:?}: pole {w} is {d} from the loop's"
+                );
             }
             assert!(got[0].norm() < 1.0, "{name} at {th:?}: {}", got[0]);
         }

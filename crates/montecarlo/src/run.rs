@@ -247,7 +247,8 @@ impl Study {
         // cannot take a pose, e.g. a cable slack at rest there).
         if let Ok(Some(check)) = spec.stability_check() {
             row.values[col::STABILITY_MODULUS] = check.worst_modulus;
-            row.values[col::STABILITY_GROWTH] = check.worst_modulus.ln() * spec.control().control_hz;
+            row.values[col::STABILITY_GROWTH] =
+                check.worst_modulus.ln() * spec.control().control_hz;
         }
         let mut law = spec.law();
         let mut watch = RunWatch::new(self.trajectory().start_time());

@@ -643,9 +643,22 @@ fn the_length_balance_tells_a_cut_from_a_slack_on_readings() {
             }
         }
         eprintln!("{name}: {seen:?}");
-        assert!(matches!(seen[0].1, Detection::TensionLost { .. }), "{name}: {seen:?}");
-        let cut = seen.iter().any(|(_, d)| matches!(d, Detection::CableCut { cable: Cable::B, .. }));
-        let resumed = seen.iter().any(|(_, d)| matches!(d, Detection::Resumed { .. }));
+        assert!(
+            matches!(seen[0].1, Detection::TensionLost { .. }),
+            "{name}: {seen:?}"
+        );
+        let cut = seen.iter().any(|(_, d)| {
+            matches!(
+                d,
+                Detection::CableCut {
+                    cable: Cable::B,
+                    ..
+                }
+            )
+        });
+        let resumed = seen
+            .iter()
+            .any(|(_, d)| matches!(d, Detection::Resumed { .. }));
         assert_eq!(cut, name == "cut", "{name}: {seen:?}");
         assert_eq!(resumed, name != "cut", "{name}: {seen:?}");
         assert_eq!(sup.holding(), name == "cut");

@@ -163,7 +163,16 @@ fn ring_down(kind: LawKind) {
         e.quantum = 0.0;
     }
     let hold = Trajectory::through_waypoints(
-        &[Waypoint { t: 0.0, theta: pose }, Waypoint { t: 16.0, theta: pose }],
+        &[
+            Waypoint {
+                t: 0.0,
+                theta: pose,
+            },
+            Waypoint {
+                t: 16.0,
+                theta: pose,
+            },
+        ],
         Blend::Stop,
     )
     .unwrap();
@@ -186,7 +195,10 @@ fn ring_down(kind: LawKind) {
     .build()
     .unwrap();
     let predicted = spec.stability_at(pose).unwrap().unwrap();
-    assert!(predicted.stable && predicted.growth_rate < 0.0, "{predicted:?}");
+    assert!(
+        predicted.stable && predicted.growth_rate < 0.0,
+        "{predicted:?}"
+    );
     let mut law = spec.law();
     let ticks = spec.fly(&mut *law, &mut ()).unwrap().run.ticks;
     // From 1 s on (past the joints' own first response), while the ring stands above 0.05 N.
@@ -197,7 +209,11 @@ fn ring_down(kind: LawKind) {
     let k1 = ring.iter().position(|t| t.t >= t1).unwrap();
     let dev: Vec<f64> = (k0.max(100)..k1.min(ring.len() - 100))
         .map(|k| {
-            let m = ring[k - 100..k + 100].iter().map(|t| t.tension[1]).sum::<f64>() / 200.0;
+            let m = ring[k - 100..k + 100]
+                .iter()
+                .map(|t| t.tension[1])
+                .sum::<f64>()
+                / 200.0;
             ring[k].tension[1] - m
         })
         .collect();
@@ -253,9 +269,8 @@ fn an_l1_filter_too_wide_for_the_cables_grows_in_the_twin_at_the_predicted_rate(
         },
     )
     .unwrap();
-    let analyse = |p: [f64; 3]| {
-        lsms_model::stability::analyse(spec.crane(), &wide, &params, p).unwrap()
-    };
+    let analyse =
+        |p: [f64; 3]| lsms_model::stability::analyse(spec.crane(), &wide, &params, p).unwrap();
     let poses = lsms_sim::stability::poses_along(spec.path(), 61);
     let unstable = poses.iter().filter(|p| !analyse(**p).stable).count();
     assert!(unstable > 0, "the 0.3 Hz filter is predicted stable");
