@@ -41,9 +41,10 @@
 //! or a non-finite θ integrate nothing.
 
 use crate::augment::{bad_limit, Clock, MotorMap, Tick, MOTOR_NAMES};
-use crate::law::{Cables, ControlLaw, ControlOutput, Controller, Gains};
+use crate::law::{Cables, ControlLaw, ControlOutput, Controller, Gains, Linearizable};
 use crate::model::AnalyticModel;
 use crate::readings::Readings;
+use crate::sampled::{JointBlock, SampledAugmentation};
 
 /// A parameter of the integral augmentation that is refused by [`IntegralParams::check`].
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -314,7 +315,7 @@ impl ControlLaw for IntegralAugmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
     }
-    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+    fn linearizable(&self) -> Option<&dyn Linearizable> {
         Some(self)
     }
     fn reset(&mut self) {
@@ -337,6 +338,25 @@ impl ControlLaw for IntegralAugmented {
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
         IntegralAugmented::command(self, readings, theta_d, theta_d_dot)
+    }
+}
+
+impl Linearizable for IntegralAugmented {
+    fn paper_law(&self) -> &Controller {
+        self.controller()
+    }
+
+    /// Per joint, the integral state z (`crate::integral`'s module docs): near the origin
+    /// φ(e) ≈ e and v(z) ≈ κ_I z, and the law integrates before it commands, so
+    /// z' = z + Ts e and u = −κ e − κ_I z' = −κ e − κ_I z − κ_I Ts e.
+    fn sampled_augmentation(&self, ts: f64) -> Option<SampledAugmentation> {
+        let ki = self.kappa_i();
+        Some(SampledAugmentation::per_joint::<1>(|i| JointBlock {
+            f: [[1.0]],
+            g: [ts],
+            h: [-ki[i]],
+            d: -ki[i] * ts,
+        }))
     }
 }
 

@@ -71,9 +71,10 @@
 //! estimate of σ, and the filter is stable, so nothing winds up.
 
 use crate::augment::{bad_limit, clip_toward_limit, Clock, MotorMap, Tick, MOTOR_NAMES};
-use crate::law::{Cables, ControlLaw, ControlOutput, Controller, Gains};
+use crate::law::{Cables, ControlLaw, ControlOutput, Controller, Gains, Linearizable};
 use crate::model::AnalyticModel;
 use crate::readings::Readings;
+use crate::sampled::{JointBlock, SampledAugmentation};
 use std::f64::consts::TAU;
 
 /// A parameter of the L1 augmentation that is refused by [`L1Params::check`].
@@ -324,7 +325,7 @@ impl ControlLaw for L1Augmented {
     fn model(&self) -> &AnalyticModel {
         &self.ctl.model
     }
-    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+    fn linearizable(&self) -> Option<&dyn Linearizable> {
         Some(self)
     }
     fn reset(&mut self) {
@@ -347,6 +348,45 @@ impl ControlLaw for L1Augmented {
         theta_d_dot: &[f64; 3],
     ) -> ControlOutput {
         L1Augmented::command(self, readings, theta_d, theta_d_dot)
+    }
+}
+
+impl Linearizable for L1Augmented {
+    fn paper_law(&self) -> &Controller {
+        self.controller()
+    }
+
+    /// Per joint, the states (θ̂ − θ*, θ_prev − θ*, u_prev, σ̂, x_f) of the predictor, the
+    /// adaptation and the filter (`crate::l1`'s module docs, in the order `adapt` evaluates them):
+    ///
+    /// ```text
+    /// θ̂'  = e^{−a_s Ts} θ̂ + (1 − e^{−a_s Ts}) θ_prev + Ts u_prev + Φ σ̂
+    /// σ̂'  = −Φ⁻¹e^{−a_s Ts} (θ̂' − e)
+    /// x_f' = (1 − w) x_f + w σ̂,   w = 1 − e^{−ω_f Ts}
+    /// u    = −κ e − x_f',   u_prev' = u,   θ_prev' = e
+    /// ```
+    fn sampled_augmentation(&self, ts: f64) -> Option<SampledAugmentation> {
+        let p = self.params();
+        let eas = (-p.a_s * ts).exp();
+        let phi = -(-p.a_s * ts).exp_m1() / p.a_s;
+        let gain = eas / phi;
+        let w = -(-p.omega_f() * ts).exp_m1();
+        let kappa = self.controller().gains.as_array();
+        // θ̂' as a row over (θ̂, θ_prev, u_prev, σ̂, x_f).
+        let hat = [eas, 1.0 - eas, ts, phi, 0.0];
+        let filt = [0.0, 0.0, 0.0, w, 1.0 - w];
+        Some(SampledAugmentation::per_joint::<5>(|i| JointBlock {
+            f: [
+                hat,
+                [0.0; 5],
+                filt.map(|x| -x),
+                hat.map(|x| -gain * x),
+                filt,
+            ],
+            g: [0.0, 1.0, -kappa[i], gain, 0.0],
+            h: filt.map(|x| -x),
+            d: 0.0,
+        }))
     }
 }
 

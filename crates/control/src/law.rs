@@ -3,6 +3,7 @@
 use crate::cables::{CableAConfig, CableBConfig};
 use crate::model::{AnalyticModel, CableState};
 use crate::readings::Readings;
+use crate::sampled::SampledAugmentation;
 use crate::sheave::SheaveModel;
 
 /// Control gains κ0, κ1, κ2 of Eq. (23)–(27) (1/s).
@@ -177,7 +178,7 @@ pub trait ControlLaw {
     }
     /// The law as the stability analysis linearizes it ([`crate::sampled`]), when it can: the
     /// paper's law and its augmentations; `None` for a law the analysis does not know.
-    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+    fn linearizable(&self) -> Option<&dyn Linearizable> {
         None
     }
     /// Motor speed commands for the crane's `readings` (only what it senses), desired θ_d and θ̇_d
@@ -195,7 +196,7 @@ impl ControlLaw for Controller {
     fn model(&self) -> &AnalyticModel {
         &self.model
     }
-    fn linearizable(&self) -> Option<&dyn crate::sampled::Linearizable> {
+    fn linearizable(&self) -> Option<&dyn Linearizable> {
         Some(self)
     }
     fn describe(&self) -> String {
@@ -276,5 +277,24 @@ impl MotorMap {
             [0.0, self.da / self.ir_a, 0.0],
             [0.0, self.db / self.ir_b, self.df / self.ir_b],
         ]
+    }
+}
+
+/// A law the stability analysis can linearize: the paper's law it is built on, and the
+/// augmentation it adds (none for the paper's law itself).
+pub trait Linearizable {
+    /// The paper's law (Eq. 23, 24, 27) underneath, on the law's belief.
+    fn paper_law(&self) -> &Controller;
+    /// Its augmentation linearized at rest and sampled at `ts` (s); `None` when the law is the
+    /// paper's.
+    fn sampled_augmentation(&self, ts: f64) -> Option<SampledAugmentation>;
+}
+
+impl Linearizable for Controller {
+    fn paper_law(&self) -> &Controller {
+        self
+    }
+    fn sampled_augmentation(&self, _ts: f64) -> Option<SampledAugmentation> {
+        None
     }
 }

@@ -13,8 +13,9 @@ use lsms_control::{
     Spreader, Transitions, Vec3,
 };
 use proptest::prelude::*;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+#[path = "common/counting.rs"]
+mod counting;
+use counting::allocations;
 
 const CONFIGS_A: [CableAConfig; 2] = [CableAConfig::A, CableAConfig::B];
 const CONFIGS_B: [CableBConfig; 3] = [CableBConfig::A, CableBConfig::B, CableBConfig::C];
@@ -502,33 +503,13 @@ fn missing_transitions_and_moving_overlaps_are_typed_errors() {
     assert_eq!(m.check_envelope(&narrow), Ok(()));
 }
 
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-/// The system allocator, counting this thread's allocations.
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
 /// Evaluating both cables (every configuration, the point model's view and the details) performs no
 /// heap allocation, so the control step can use it.
 #[test]
 fn evaluation_does_not_allocate() {
     let m = sheave(PulleyRadii::uniform(0.02));
     let points: Vec<(f64, f64)> = grid(&envelope(), 41).collect();
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = allocations();
     let mut sum = 0.0;
     for &(t1, t2) in &points {
         let c = m.cables(t1, t2);
@@ -537,10 +518,10 @@ fn evaluation_does_not_allocate() {
         sum +=
             m.cable_b_in(t1, t2, CableBConfig::C).length + m.cable_a_in(t1, CableAConfig::B).length;
     }
-    let after = ALLOCATIONS.with(Cell::get);
+    let after = allocations();
     // The counter sees this thread's allocations.
     drop(std::hint::black_box(Box::new(sum)));
-    assert_eq!(ALLOCATIONS.with(Cell::get), after + 1);
+    assert_eq!(allocations(), after + 1);
     assert!(sum.is_finite());
     assert_eq!(
         after - before,

@@ -133,6 +133,18 @@ fn the_gain_margin_matches_the_single_mode_routh_bound() {
     }
 }
 
+/// Ideal motors, point pulleys and cables 10³ × stiffer (and damped, c/EA kept): the plant is
+/// Eq. (18)–(20)'s kinematics to 1e-6.
+fn rigid_ideal() -> LoopParams {
+    LoopParams {
+        ea_scale: 1e3,
+        damping_scale: 1e3,
+        motor_tau: 0.0,
+        pulley_radius: Some(0.0),
+        ..LoopParams::HARDWARE
+    }
+}
+
 /// The discretization: with ideal motors and cables 10³ × stiffer (and damped, c/EA kept) the plant
 /// is Eq. (18)–(20)'s kinematics, whose zero-order-hold loop under Eq. (23)–(27) has the poles
 /// z_i = 1 − κ_i T_s exactly (ė = −κ e sampled and held; ε = 0, so the law inverts the plant): the
@@ -142,13 +154,7 @@ fn the_gain_margin_matches_the_single_mode_routh_bound() {
 fn rigid_cables_and_ideal_motors_give_lemma_1s_poles() {
     let crane = l35();
     let law = nominal_controller(&crane, 0.0, CableGeometry::Point, Gains::PAPER).unwrap();
-    let p = LoopParams {
-        ea_scale: 1e3,
-        damping_scale: 1e3,
-        motor_tau: 0.0,
-        pulley_radius: Some(0.0),
-        ..LoopParams::HARDWARE
-    };
+    let p = rigid_ideal();
     let ts = p.period();
     let mut want: Vec<f64> = Gains::PAPER.as_array().to_vec();
     want.sort_by(|a, b| a.total_cmp(b));
@@ -187,13 +193,7 @@ fn an_augmented_laws_states_enter_the_loop_as_its_sampled_model_says() {
     use lsms_control::{IntegralAugmented, IntegralParams, L1Augmented, L1Params, Linearizable};
     let crane = l35();
     let paper = nominal_controller(&crane, 0.0, CableGeometry::Point, Gains::PAPER).unwrap();
-    let p = LoopParams {
-        ea_scale: 1e3,
-        damping_scale: 1e3,
-        motor_tau: 0.0,
-        pulley_radius: Some(0.0),
-        ..LoopParams::HARDWARE
-    };
+    let p = rigid_ideal();
     let ts = p.period();
     let l1 = L1Augmented::new(paper, L1Params::default()).unwrap();
     let integral = IntegralAugmented::new(paper, IntegralParams::default()).unwrap();
