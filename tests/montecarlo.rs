@@ -66,6 +66,16 @@ fn rows_do_not_depend_on_jobs_shards_or_rerun() {
         "{:?}",
         a.iter().map(|r| &r.error).collect::<Vec<_>>()
     );
+    // Each run's loop was analysed before it flew: these dispersed L35s are stable, and the growth
+    // is ln|z| at the control rate.
+    for r in &a {
+        let (z, g) = (
+            r.values[lsms_montecarlo::run::col::STABILITY_MODULUS],
+            r.values[lsms_montecarlo::run::col::STABILITY_GROWTH],
+        );
+        assert!(z > 0.9 && z < 1.0, "run {}: |z| {z}", r.run);
+        assert!((g - 400.0 * z.ln()).abs() < 1e-9 * g.abs().max(1.0), "run {}: {g}", r.run);
+    }
     // Runs differ from each other (the dispersions are drawn), and are equal across job counts.
     assert!(a[0] != a[1]);
     assert_eq!(a, rows(&two.join("runs.parquet")));
