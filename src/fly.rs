@@ -16,7 +16,7 @@ use lsms_sim::runner::{
     error_stats, ErrorStats, LoopEvent, LoopOptions, Observer, Plant, Run, Tick,
 };
 use lsms_sim::spec::{
-    Belief, CableKind, Flight, LawKind, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
+    Belief, CableKind, Flight, LawSpec, PlantKind, ReferenceSpec, RunSpec, Scenario, SpecError,
     MAX_GRAVITY, MAX_PAYLOAD_KG, MAX_PHYSICS_HZ, MIN_PHYSICS_HZ, MIN_TIME_SCALE,
 };
 use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions, SuiteReport};
@@ -147,7 +147,8 @@ pub struct FlyArgs {
     #[command(flatten)]
     pub estimator: EstimatorArgs,
     /// The control law: paper (Eq. 23, 24, 27), l1 (with an L1 adaptive augmentation) or integral
-    /// (with a nonlinear integral term); docs/laws.md.
+    /// (with a nonlinear integral term), optionally with parameters: l1:cutoff_hz=0.05,a_s=5,
+    /// integral:ki_ratio=0.25,authority=0.1; docs/laws.md.
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,
     /// Fly even when the stability analysis (lsms stability) finds the closed loop unstable.
@@ -411,7 +412,7 @@ struct Setup {
     /// The estimator and the encoders' timing.
     estimation: EstimationSpec,
     /// The control law.
-    law: LawKind,
+    law: LawSpec,
     /// Fly an unstable loop anyway.
     force: bool,
     /// `--gains`.
@@ -496,8 +497,9 @@ fn parse_faults(a: &FlyArgs) -> Result<Vec<ScheduledFault>, Failure> {
         .collect()
 }
 
-/// The law of `--law NAME` (paper, l1, integral), or a usage error naming the flag.
-pub(crate) fn law_arg(name: &str) -> Result<LawKind, Failure> {
+/// The law of `--law NAME[:KEY=VALUE,…]` (paper, l1, integral, with parameters), or a usage error
+/// naming the flag.
+pub(crate) fn law_arg(name: &str) -> Result<LawSpec, Failure> {
     name.parse()
         .map_err(|e| Failure::usage(format!("--law: {e}")))
 }

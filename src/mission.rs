@@ -36,7 +36,8 @@ pub struct MissionArgs {
     #[arg(long = "no-supervisor")]
     pub no_supervisor: bool,
     /// The control law on the converted joint trajectory: paper (Eq. 23, 24, 27), l1 (with an L1
-    /// adaptive augmentation) or integral (with a nonlinear integral term); docs/laws.md.
+    /// adaptive augmentation) or integral (with a nonlinear integral term), optionally with
+    /// parameters as on `lsms suite --law`; docs/laws.md.
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,
     /// Machine-readable JSON report (schema lsms.mission/1) instead of tables.

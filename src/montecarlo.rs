@@ -105,7 +105,8 @@ pub struct StudyArgs {
     /// Fly the study even when the stability analysis finds the nominal loop unstable.
     #[arg(long)]
     pub force: bool,
-    /// The control law every run flies: paper, l1 or integral (as `lsms suite --law`).
+    /// The control law every run flies: paper, l1 or integral, optionally with parameters (as
+    /// `lsms suite --law`).
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,
     #[command(flatten)]

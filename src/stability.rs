@@ -25,8 +25,9 @@ pub struct StabilityArgs {
     /// The cable geometry of the controller's belief.
     #[arg(long, value_enum, default_value = "point")]
     pub model: ModelArg,
-    /// The control law: paper, l1 or integral (an augmentation's own states, its predictor,
-    /// filter or integrator, enter the linearized loop).
+    /// The control law: paper, l1 or integral, optionally with parameters (as `lsms suite --law`:
+    /// l1:cutoff_hz=0.3); an augmentation's own states, its predictor, filter or integrator, enter
+    /// the linearized loop.
     #[arg(long, default_value = "paper")]
     pub law: String,
     /// Analyse poses along this test of the suite (default: all joints).

@@ -632,3 +632,49 @@ fn stability_json_names_the_law_and_its_states() {
     assert_bad(&["stability", "--poses", "1"], "--poses 1");
     assert_bad(&["stability", "--grid", "61"], "--grid 61");
 }
+
+/// A law with parameters (`--law l1:cutoff_hz=0.3`): the analysis finds the L1 filter at 0.3 Hz
+/// unstable along the shoulder test, and `suite` and `montecarlo` refuse to fly it (exit 2, naming
+/// the growing mode), unless forced; bad parameters are one-line errors naming them.
+#[test]
+fn a_law_with_parameters_is_analysed_and_refused_before_flight() {
+    let (code, out, err) = lsms(&[
+        "stability",
+        "--law",
+        "l1:cutoff_hz=0.3",
+        "--test",
+        "shoulder",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["law"].as_str().unwrap().contains("C(s) 0.3 Hz"), "{v}");
+    assert!(v["unstable"].as_u64().unwrap() > 0, "{v}");
+    assert!(v["worst"]["growth_per_s"].as_f64().unwrap() > 0.0, "{v}");
+    let (code, _, err) = lsms(&["suite", "--test", "shoulder", "--law", "l1:cutoff_hz=0.3"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("unstable") && err.contains("grows at"),
+        "{err}"
+    );
+    let dir = std::env::temp_dir().join(format!("lsms-cli-law-{}", std::process::id()));
+    let out_dir = dir.join("mc");
+    let (code, _, err) = lsms(&[
+        "montecarlo",
+        "--runs",
+        "1",
+        "--test",
+        "shoulder",
+        "--law",
+        "l1:cutoff_hz=0.3",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("unstable"), "{err}");
+    assert!(!out_dir.exists(), "a refused study writes nothing");
+    assert_bad(&["suite", "--law", "l1:cutoff_hz=0"], "cutoff_hz");
+    assert_bad(&["suite", "--law", "l1:cutof=1"], "cutof");
+    assert_bad(&["suite", "--law", "integral:ki_ratio=x"], "ki_ratio");
+    assert_bad(&["suite", "--law", "paper:a_s=1"], "a_s");
+}

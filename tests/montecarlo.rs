@@ -74,7 +74,11 @@ fn rows_do_not_depend_on_jobs_shards_or_rerun() {
             r.values[lsms_montecarlo::run::col::STABILITY_GROWTH],
         );
         assert!(z > 0.9 && z < 1.0, "run {}: |z| {z}", r.run);
-        assert!((g - 400.0 * z.ln()).abs() < 1e-9 * g.abs().max(1.0), "run {}: {g}", r.run);
+        assert!(
+            (g - 400.0 * z.ln()).abs() < 1e-9 * g.abs().max(1.0),
+            "run {}: {g}",
+            r.run
+        );
     }
     // Runs differ from each other (the dispersions are drawn), and are equal across job counts.
     assert!(a[0] != a[1]);

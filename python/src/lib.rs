@@ -16,7 +16,7 @@ use lsms_sim::profile::ProfileKind;
 use lsms_sim::reference::{Reference, SuiteTest};
 use lsms_sim::report::{RunSummary, SuiteSummary, ValidateSummary};
 use lsms_sim::runner::{end_effector_error, error_stats, Observer, Run, Tick};
-use lsms_sim::spec::{Belief, CableKind, LawKind, PlantKind, ReferenceSpec, RunSpec, Scenario};
+use lsms_sim::spec::{Belief, CableKind, LawSpec, PlantKind, ReferenceSpec, RunSpec, Scenario};
 use lsms_sim::suite::{run_suite, SuiteError, SuiteHooks, SuiteOptions};
 use lsms_sim::validate::{run_validation, ValidateOptions};
 use lsms_twin::{TwinData, TwinModel};
@@ -440,7 +440,7 @@ fn builtin_law(
     plant: PlantKind,
     gains: Gains,
 ) -> PyResult<Box<dyn ControlLaw + Send>> {
-    let kind: LawKind = law.parse().map_err(value_error)?;
+    let kind: LawSpec = law.parse().map_err(value_error)?;
     let belief =
         Belief::new(crane, profile.epsilon(), CableGeometry::Point, gains).map_err(value_error)?;
     let limits = lsms_sim::spec::motors_limited(profile, plant).then(|| crane.motor_max_speeds());
@@ -1031,7 +1031,7 @@ pub fn mission_json(
     use lsms_sim::mission::{fly, Mission, MissionError};
     let crane = crane_or_builtin(crane);
     let profile = profile_of(profile)?;
-    let law: LawKind = law.parse().map_err(value_error)?;
+    let law: LawSpec = law.parse().map_err(value_error)?;
     let refused = |e: MissionError| match e {
         MissionError::Twin(e) => runtime_error(e),
         e => value_error(e.to_string()),
@@ -1070,7 +1070,7 @@ pub fn stability_json(
     use lsms_sim::stability::StudyPoses;
     let crane = crane_or_builtin(crane);
     let kind = profile_of(profile)?;
-    let law: LawKind = law.parse().map_err(value_error)?;
+    let law: LawSpec = law.parse().map_err(value_error)?;
     if grid.is_some() && test.is_some() {
         return Err(value_error(
             "test and grid: analyse along a test or over a grid, not both",
@@ -1141,7 +1141,7 @@ pub fn montecarlo_csv(
         Some(t) => lsms_montecarlo::dispersion::Dispersions::from_toml(t)
             .map_err(|e| value_error(format!("dispersions: {e}")))?,
     };
-    let law: LawKind = law.parse().map_err(value_error)?;
+    let law: LawSpec = law.parse().map_err(value_error)?;
     let estimation = estimation_of(estimator)?;
     let trajectory = test
         .trajectory(time_scale, &crane.envelope, &crane.limits)

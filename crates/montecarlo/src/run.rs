@@ -15,7 +15,8 @@ use lsms_sim::reference::Reference;
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{switches, ErrorAccumulator, Observer, Plant, Run, Switch, SwitchLog, Tick};
 use lsms_sim::spec::{
-    Belief, LawKind, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError,
+    Belief, LawKind, LawSpec, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario,
+    SpecError,
 };
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
@@ -68,6 +69,8 @@ pub struct Study {
     pub seed: u64,
     /// Number of runs.
     pub runs: u64,
+    /// Whether a nominal loop the stability analysis finds unstable flies anyway.
+    force: bool,
 }
 
 /// Why a study could not be set up.
@@ -130,19 +133,24 @@ impl Study {
             dispersions,
             seed,
             runs,
+            force,
         })
     }
 
-    /// The same study flown by `law` through `estimation` (every run on the same draws).
+    /// The same study flown by `law` through `estimation` (every run on the same draws), its
+    /// nominal loop checked again with that law (refused when unstable, unless the study was
+    /// forced).
     pub fn with_loop(
         mut self,
-        law: LawKind,
+        law: impl Into<LawSpec>,
         estimation: EstimationSpec,
     ) -> Result<Study, StudyError> {
-        self.spec = self
-            .spec
-            .with_loop(law, estimation)
-            .map_err(|e| StudyError(format!("{}: {e}", self.reference.key())))?;
+        let refused = |e: SpecError| StudyError(format!("{}: {e}", self.reference.key()));
+        let spec = self.spec.with_loop(law, estimation).map_err(refused)?;
+        if !self.force {
+            spec.refuse_unstable(&*spec.law()).map_err(refused)?;
+        }
+        self.spec = spec;
         Ok(self)
     }
 

@@ -16,7 +16,7 @@ use crate::faults::{Fault, ScheduledFault};
 use crate::profile::ProfileKind;
 use crate::report::EventSummary;
 use crate::runner::{max_duration, Observer, Plant, Tick};
-use crate::spec::{Flight, LawKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
+use crate::spec::{Flight, LawSpec, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::ik::Branch;
 use lsms_control::payload::PayloadEstimator;
@@ -783,7 +783,7 @@ impl Plan {
         profile: ProfileKind,
         seed: u64,
         supervise: bool,
-        law: LawKind,
+        law: impl Into<LawSpec>,
     ) -> Result<(RunSpec, Branch), MissionError> {
         let (trajectory, branch) = moves(
             &crane.geometry.points,

@@ -357,36 +357,136 @@ impl LawKind {
         }
     }
 
-    /// The law of this kind on the belief's controller `ctl`; `motor_limits` (rad/s) are the
-    /// plant's motor speed limits the augmentations respect (None: unlimited motors).
+    /// The law of this kind, with its documented default parameters, on the belief's controller
+    /// `ctl`; `motor_limits` (rad/s) are the plant's motor speed limits the augmentations respect
+    /// (None: unlimited motors).
     pub fn build(
         self,
         ctl: Controller,
         motor_limits: Option<[f64; 3]>,
     ) -> Box<dyn ControlLaw + Send> {
-        match self {
+        LawSpec::from(self).build(ctl, motor_limits)
+    }
+}
+
+/// A run's control law with its parameters: the kind, and the tuning of the augmentations
+/// (`lsms_control::L1Params`, `IntegralParams`; their motor limits are the plant's, set when the
+/// law is built). It reads `paper`, `l1`, `integral`, or a kind with parameters:
+/// `l1:cutoff_hz=0.3`, `l1:a_s=5,cutoff_hz=0.05`, `integral:ki_ratio=0.25,authority=0.1`, each
+/// checked by the augmentation's own rules.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawSpec {
+    /// The law.
+    pub kind: LawKind,
+    /// The L1 augmentation's parameters (used when `kind` is [`LawKind::L1`]).
+    pub l1: lsms_control::L1Params,
+    /// The integral term's parameters (used when `kind` is [`LawKind::Integral`]).
+    pub integral: lsms_control::IntegralParams,
+}
+
+impl From<LawKind> for LawSpec {
+    fn from(kind: LawKind) -> Self {
+        LawSpec {
+            kind,
+            l1: lsms_control::L1Params::default(),
+            integral: lsms_control::IntegralParams::default(),
+        }
+    }
+}
+
+impl Default for LawSpec {
+    fn default() -> Self {
+        LawKind::default().into()
+    }
+}
+
+impl LawSpec {
+    /// The law on the belief's controller `ctl`, respecting `motor_limits` (rad/s; None:
+    /// unlimited motors).
+    pub fn build(
+        &self,
+        ctl: Controller,
+        motor_limits: Option<[f64; 3]>,
+    ) -> Box<dyn ControlLaw + Send> {
+        match self.kind {
             LawKind::Paper => Box::new(ctl),
             LawKind::L1 => Box::new(
                 lsms_control::L1Augmented::new(
                     ctl,
                     lsms_control::L1Params {
                         motor_limits,
-                        ..lsms_control::L1Params::default()
+                        ..self.l1
                     },
                 )
-                .expect("the default L1 parameters and the URDF's motor limits are valid"),
+                .expect("the L1 parameters were checked when read, the motor limits are the URDF's"),
             ),
             LawKind::Integral => Box::new(
                 lsms_control::IntegralAugmented::new(
                     ctl,
                     lsms_control::IntegralParams {
                         motor_limits,
-                        ..lsms_control::IntegralParams::default()
+                        ..self.integral
                     },
                 )
-                .expect("the default integral parameters and the URDF's motor limits are valid"),
+                .expect(
+                    "the integral parameters were checked when read, the motor limits are the URDF's",
+                ),
             ),
         }
+    }
+}
+
+impl std::str::FromStr for LawSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, params) = match s.split_once(':') {
+            Some((n, p)) => (n, Some(p)),
+            None => (s, None),
+        };
+        let mut out = LawSpec::from(name.parse::<LawKind>()?);
+        let Some(params) = params else {
+            return Ok(out);
+        };
+        let keys: &[&str] = match out.kind {
+            LawKind::Paper => &[],
+            LawKind::L1 => &["a_s", "cutoff_hz"],
+            LawKind::Integral => &["ki_ratio", "authority"],
+        };
+        for item in params.split(',') {
+            let (key, value) = item.split_once('=').ok_or_else(|| {
+                format!(
+                    "law parameter {:?}: expected KEY=VALUE",
+                    lsms_control::quote_input(item)
+                )
+            })?;
+            if !keys.contains(&key) {
+                let expected = if keys.is_empty() {
+                    "none".to_string()
+                } else {
+                    keys.join(", ")
+                };
+                return Err(format!(
+                    "law {}: unknown parameter {:?} (expected {expected})",
+                    out.kind.key(),
+                    lsms_control::quote_input(key),
+                ));
+            }
+            let v: f64 = value.parse().map_err(|_| {
+                format!(
+                    "law parameter {key} = {:?}: not a number",
+                    lsms_control::quote_input(value)
+                )
+            })?;
+            match key {
+                "a_s" => out.l1.a_s = v,
+                "cutoff_hz" => out.l1.cutoff_hz = v,
+                "ki_ratio" => out.integral.ki_ratio = v,
+                _ => out.integral.authority = v,
+            }
+        }
+        out.l1.check().map_err(|e| e.to_string())?;
+        out.integral.check().map_err(|e| e.to_string())?;
+        Ok(out)
     }
 }
 
@@ -491,7 +591,7 @@ pub struct RunSpec {
     control: LoopOptions,
     overrides: PlantOverrides,
     estimation: EstimationSpec,
-    law: LawKind,
+    law: LawSpec,
 }
 
 /// Builds a [`RunSpec`]; every setting has the paper's default: the hardware profile, the twin with
@@ -512,7 +612,7 @@ pub struct RunSpecBuilder {
     control: LoopOptions,
     overrides: PlantOverrides,
     estimation: EstimationSpec,
-    law: LawKind,
+    law: LawSpec,
     check_motors: bool,
     check_stability: bool,
 }
@@ -574,9 +674,9 @@ impl RunSpecBuilder {
         self.estimation = estimation;
         self
     }
-    /// The control law on the belief (default: the paper's).
-    pub fn law(mut self, law: LawKind) -> Self {
-        self.law = law;
+    /// The control law on the belief, with its parameters (default: the paper's).
+    pub fn law(mut self, law: impl Into<LawSpec>) -> Self {
+        self.law = law.into();
         self
     }
     /// Fly even a loop that the stability analysis finds unstable ([`RunSpec::stability_check`];
@@ -691,22 +791,7 @@ impl RunSpecBuilder {
             law: self.law,
         };
         if self.check_stability {
-            // A pose the linear model cannot take (a cable slack at rest there, e.g. without
-            // gravity) leaves the verdict to the flight.
-            if let Ok(Some(w)) = spec.stability_check() {
-                if let Some(r) = &w.report {
-                    return Err(SpecError::Unstable {
-                        theta_deg: r.theta.map(f64::to_degrees),
-                        growth_per_s: r.growth_rate,
-                        frequency_hz: r.frequency_hz,
-                        cable_mode_hz: r.cable_mode.frequency_hz,
-                        cable_mode_zeta: r.cable_mode.damping_ratio,
-                        unstable: w.unstable,
-                        poses: w.poses,
-                        gain_margin: r.gain_margin,
-                    });
-                }
-            }
+            spec.refuse_unstable(&*spec.law())?;
         }
         Ok(spec)
     }
@@ -739,7 +824,7 @@ impl RunSpec {
             control: LoopOptions::default(),
             overrides: PlantOverrides::default(),
             estimation: EstimationSpec::default(),
-            law: LawKind::Paper,
+            law: LawSpec::default(),
             check_motors: true,
             check_stability: true,
         }
@@ -787,7 +872,7 @@ impl RunSpec {
     /// its actuator-space check, carry over; the estimation's ranges are checked again).
     pub fn with_loop(
         &self,
-        law: LawKind,
+        law: impl Into<LawSpec>,
         estimation: EstimationSpec,
     ) -> Result<RunSpec, SpecError> {
         self.rebuild(Arc::clone(&self.crane))
@@ -850,6 +935,10 @@ impl RunSpec {
     }
     /// The control law's kind.
     pub fn law_kind(&self) -> LawKind {
+        self.law.kind
+    }
+    /// The control law with its parameters.
+    pub fn law_spec(&self) -> LawSpec {
         self.law
     }
     /// The control law of this run on its belief ([`LawKind::build`]), respecting the plant's motor
@@ -883,17 +972,48 @@ impl RunSpec {
     /// ([`stability::check`]): the largest |z| and where, or `None` for a plant the analysis does
     /// not model.
     pub fn stability_check(&self) -> Result<Option<stability::Check>, StabilityError> {
+        let law = self.law();
+        self.stability_check_of(self.linearizable(&*law))
+    }
+
+    /// [`RunSpec::stability_check`] of this run's loop flown by `law` instead of its own (a law
+    /// object handed to the suite, say), or `None` for a plant the analysis does not model.
+    pub fn stability_check_of(
+        &self,
+        law: &dyn Linearizable,
+    ) -> Result<Option<stability::Check>, StabilityError> {
         let Some(params) = self.loop_params() else {
             return Ok(None);
         };
-        let law = self.law();
-        stability::check(&self.crane, self.linearizable(&*law), &params, self.path()).map(Some)
+        stability::check(&self.crane, law, &params, self.path()).map(Some)
+    }
+
+    /// Refuse this run flown by `law` when the stability analysis finds the loop unstable at a
+    /// pose along its reference ([`SpecError::Unstable`], naming the pose, the mode and its
+    /// growth). A pose the linear model cannot take (a cable slack at rest there, e.g. without
+    /// gravity) leaves the verdict to the flight.
+    pub fn refuse_unstable(&self, law: &dyn ControlLaw) -> Result<(), SpecError> {
+        if let Ok(Some(w)) = self.stability_check_of(self.linearizable(law)) {
+            if let Some(r) = &w.report {
+                return Err(SpecError::Unstable {
+                    theta_deg: r.theta.map(f64::to_degrees),
+                    growth_per_s: r.growth_rate,
+                    frequency_hz: r.frequency_hz,
+                    cable_mode_hz: r.cable_mode.frequency_hz,
+                    cable_mode_zeta: r.cable_mode.damping_ratio,
+                    unstable: w.unstable,
+                    poses: w.poses,
+                    gain_margin: r.gain_margin,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// `law` as the stability analysis linearizes it: every [`LawKind`] is linearizable
     /// (`lsms_control::sampled`; a test holds them to it), and the belief's paper law stands in
     /// for one that were not.
-    fn linearizable<'a>(&'a self, law: &'a (dyn ControlLaw + Send)) -> &'a dyn Linearizable {
+    fn linearizable<'a>(&'a self, law: &'a dyn ControlLaw) -> &'a dyn Linearizable {
         law.linearizable().unwrap_or(self.belief.controller())
     }
 

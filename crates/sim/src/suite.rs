@@ -234,8 +234,15 @@ pub fn run_suite(
             .faults(opts.faults.clone())
             .control(opts.control)
             .estimation(opts.estimation)
-            .force(opts.force)
-            .build();
+            // The check below analyses the law that flies, not the specification's own.
+            .force(true)
+            .build()
+            .and_then(|s| {
+                if !opts.force {
+                    s.refuse_unstable(&*law)?;
+                }
+                Ok(s)
+            });
         let spec = match spec {
             Ok(s) => s,
             Err(SpecError::Trajectory(source)) => {
