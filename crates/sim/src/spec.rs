@@ -356,17 +356,6 @@ impl LawKind {
             LawKind::Integral => "integral",
         }
     }
-
-    /// The law of this kind, with its documented default parameters, on the belief's controller
-    /// `ctl`; `motor_limits` (rad/s) are the plant's motor speed limits the augmentations respect
-    /// (None: unlimited motors).
-    pub fn build(
-        self,
-        ctl: Controller,
-        motor_limits: Option<[f64; 3]>,
-    ) -> Box<dyn ControlLaw + Send> {
-        LawSpec::from(self).build(ctl, motor_limits)
-    }
 }
 
 /// A run's control law with its parameters: the kind, and the tuning of the augmentations
@@ -941,7 +930,7 @@ impl RunSpec {
     pub fn law_spec(&self) -> LawSpec {
         self.law
     }
-    /// The control law of this run on its belief ([`LawKind::build`]), respecting the plant's motor
+    /// The control law of this run on its belief ([`LawSpec::build`]), respecting the plant's motor
     /// speed limits when it has them.
     pub fn law(&self) -> Box<dyn ControlLaw + Send> {
         let limits =

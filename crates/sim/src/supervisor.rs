@@ -615,8 +615,9 @@ impl Supervisor {
     }
 
     /// Advance the cables' length balance by one tick of readings `obs` (the motor speeds of the
-    /// last tick `prev_omega` and this one, trapezoidal).
-    fn advance_balance(&mut self, obs: &Readings, prev_omega: Option<[f64; 3]>) {
+    /// last tick and this one, trapezoidal).
+    fn advance_balance(&mut self, obs: &Readings) {
+        let prev_omega = self.balance_omega.replace(obs.omega);
         let act = &self.cfg.model.act;
         let ir = [act.i_a * act.r_a, act.i_b * act.r_b];
         for c in 0..2 {
@@ -971,8 +972,7 @@ impl Supervise for Supervisor {
         omega_c: &mut [f64; 3],
     ) -> Option<Detection> {
         let mut report = None;
-        let prev_omega = self.balance_omega.replace(obs.omega);
-        self.advance_balance(obs, prev_omega);
+        self.advance_balance(obs);
         match self.mode {
             Mode::Watching | Mode::Blending(_) => {
                 let target = self.desired(t, *desired);
