@@ -107,7 +107,7 @@ pub enum SpecError {
     /// The linearized sampled closed loop is unstable at poses of the reference
     /// ([`RunSpec::stability_check`]).
     #[error(
-        "the closed loop is unstable at {unstable} of {poses} poses along the reference: at θ = ({:.2}°, {:.2}°, {:.2}°) a mode of {frequency_hz:.2} Hz grows at {growth_per_s:.3} /s (the cable mode there: {cable_mode_hz:.2} Hz, ζ = {cable_mode_zeta:.3}); the gains would need a cut to {gain_margin:.2}× (lsms stability; --force flies it anyway)",
+        "the closed loop is unstable at {unstable} of {poses} poses along the reference: at θ = ({:.2}°, {:.2}°, {:.2}°) a mode of {frequency_hz:.2} Hz grows at {growth_per_s:.3} /s (the cable mode there: {cable_mode_hz:.2} Hz, ζ = {cable_mode_zeta:.3}); the law's command (the gains, and an augmentation's output with them) would need a cut to {gain_margin:.2}× (lsms stability; --force flies it anyway)",
         theta_deg[0], theta_deg[1], theta_deg[2]
     )]
     Unstable {
