@@ -601,17 +601,24 @@ fn a_fault_and_its_detection_are_reported_in_the_json_events() {
 }
 
 /// `lsms stability --json` per law: the paper's loop has the plant's 10 states, the L1
-/// augmentation adds 5 per joint and the integral term 1; each names its law, and on the hardware
+/// augmentation adds 6 per joint (5 with a first-order filter) and the integral term 1; each names
+/// its law, and on the hardware
 /// L35 each is stable along the all-joints test. The paper's worst pose is the one
 /// docs/stability.md quotes.
 #[test]
 fn stability_json_names_the_law_and_its_states() {
-    for (law, states) in [("paper", 10), ("l1", 25), ("integral", 13)] {
+    for (law, states) in [
+        ("paper", 10),
+        ("l1", 28),
+        ("l1:order=1,cutoff_hz=0.1", 25),
+        ("integral", 13),
+    ] {
         let (code, out, err) = lsms(&["stability", "--law", law, "--json"]);
         assert_eq!(code, 0, "{law}: {err}");
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         assert_eq!(v["schema"], "lsms.stability/1");
-        assert!(v["law"].as_str().unwrap().starts_with(law), "{v}");
+        let kind = law.split(':').next().unwrap();
+        assert!(v["law"].as_str().unwrap().starts_with(kind), "{v}");
         assert_eq!(v["states"], states, "{law}");
         assert_eq!(v["unstable"], 0, "{law}");
         assert!(v["worst"]["max_modulus"].as_f64().unwrap() < 1.0, "{law}");
@@ -633,7 +640,8 @@ fn stability_json_names_the_law_and_its_states() {
     assert_bad(&["stability", "--grid", "61"], "--grid 61");
 }
 
-/// A law with parameters (`--law l1:cutoff_hz=0.3`): the analysis finds the L1 filter at 0.3 Hz
+/// A law with parameters (`--law l1:order=1,cutoff_hz=0.3`): the analysis finds the first-order L1
+/// filter at 0.3 Hz
 /// unstable along the shoulder test, and `suite` and `montecarlo` refuse to fly it (exit 2, naming
 /// the growing mode), unless forced; bad parameters are one-line errors naming them.
 #[test]
@@ -641,7 +649,7 @@ fn a_law_with_parameters_is_analysed_and_refused_before_flight() {
     let (code, out, err) = lsms(&[
         "stability",
         "--law",
-        "l1:cutoff_hz=0.3",
+        "l1:order=1,cutoff_hz=0.3",
         "--test",
         "shoulder",
         "--json",
@@ -651,7 +659,13 @@ fn a_law_with_parameters_is_analysed_and_refused_before_flight() {
     assert!(v["law"].as_str().unwrap().contains("C(s) 0.3 Hz"), "{v}");
     assert!(v["unstable"].as_u64().unwrap() > 0, "{v}");
     assert!(v["worst"]["growth_per_s"].as_f64().unwrap() > 0.0, "{v}");
-    let (code, _, err) = lsms(&["suite", "--test", "shoulder", "--law", "l1:cutoff_hz=0.3"]);
+    let (code, _, err) = lsms(&[
+        "suite",
+        "--test",
+        "shoulder",
+        "--law",
+        "l1:order=1,cutoff_hz=0.3",
+    ]);
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("unstable") && err.contains("grows at"),
@@ -666,7 +680,7 @@ fn a_law_with_parameters_is_analysed_and_refused_before_flight() {
         "--test",
         "shoulder",
         "--law",
-        "l1:cutoff_hz=0.3",
+        "l1:order=1,cutoff_hz=0.3",
         "--out",
         out_dir.to_str().unwrap(),
     ]);
@@ -675,6 +689,8 @@ fn a_law_with_parameters_is_analysed_and_refused_before_flight() {
     assert!(!out_dir.exists(), "a refused study writes nothing");
     assert_bad(&["suite", "--law", "l1:cutoff_hz=0"], "cutoff_hz");
     assert_bad(&["suite", "--law", "l1:cutof=1"], "cutof");
+    assert_bad(&["suite", "--law", "l1:order=3"], "order = 3");
+    assert_bad(&["suite", "--law", "l1:order=1.5"], "order = 1.5");
     assert_bad(&["suite", "--law", "integral:ki_ratio=x"], "ki_ratio");
     assert_bad(&["suite", "--law", "paper:a_s=1"], "a_s");
 }

@@ -242,10 +242,12 @@ def test_stability_from_python_is_the_clis(lsms_cli, law, states):
 
 
 def test_a_law_with_parameters_from_python():
-    """A law name takes parameters after a colon, as on the CLI: the L1 filter at 0.3 Hz is
-    predicted unstable along the shoulder test, and a bad parameter raises ValueError naming it."""
-    report = lsms.stability("l1:cutoff_hz=0.3", test="shoulder")
+    """A law name takes parameters after a colon, as on the CLI: the L1 filter of first order at
+    0.3 Hz is predicted unstable along the shoulder test (the default second order is not), and a
+    bad parameter raises ValueError naming it."""
+    report = lsms.stability("l1:order=1,cutoff_hz=0.3", test="shoulder")
     assert "C(s) 0.3 Hz" in report.law and report.unstable > 0
+    assert lsms.stability("l1:cutoff_hz=0.3", test="shoulder").unstable == 0
     assert report.worst["growth_per_s"] > 0.0
     with pytest.raises(ValueError, match="cutoff_hz"):
         lsms.stability("l1:cutoff_hz=-1")

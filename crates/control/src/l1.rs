@@ -42,17 +42,37 @@
 //! # Filter
 //!
 //! ```text
-//! u_ad = −C(s) σ̂,   C(s) = ω_f / (s + ω_f),   ω_f = 2π·cutoff_hz,
+//! u_ad = −C(s) σ̂,   C(s) = (ω_f / (s + ω_f))^n,   ω_f = 2π·cutoff_hz,   n = order ∈ {1, 2},
 //! ```
 //!
-//! discretized exactly for the held σ̂:
+//! The order is that of the cable-driven joints, shoulder and elbow; the waist, turned by its
+//! motor through a gear and by no cable, keeps n = 1 (below).
+//!
+//! discretized exactly for the held σ̂ (a = e^{−ω_f Ts}):
 //!
 //! ```text
-//! x_f[k+1] = x_f[k] + (1 − e^{−ω_f Ts}) (σ̂[k] − x_f[k]),   u_ad = −x_f.
+//! n = 1:  x_1[k+1] = x_1[k] + (1 − a) (σ̂[k] − x_1[k]),                          u_ad = −x_1;
+//! n = 2:  x_2[k+1] = a x_2[k] + ω_f Ts a x_1[k] + (1 − a − ω_f Ts a) σ̂[k],  then x_1 as above,
+//!                                                                              u_ad = −x_2.
 //! ```
 //!
 //! Disturbances well inside ω_f are cancelled; the residual is
 //! (1 − C(s)) σ / (s + κ) per joint.
+//!
+//! # Why a second order (docs/laws.md §2)
+//!
+//! In the ideal limit σ̂ = θ̇ − u, and the filter's loop u_ad = −C (θ̇ − u_p − u_ad) closes to
+//! u_ad = −C/(1 − C) (ė + K e). With n = 1, C/(1 − C) = ω_f/s: the augmentation is a PI term whose
+//! proportional part ω_f e adds to κ at every frequency, the cable mode's included, and so eats
+//! the loop's gain margin (κ = 3.5 /s → 3.5 + ω_f). With n = 2, C/(1 − C) = ω_f²/(s (s + 2ω_f)):
+//! the integral action stays (gain ω_f κ/2 at low frequency) but its share at a cable mode ω_c is
+//! ω_f² |jω_c + κ|/ω_c², a few per cent of κ, so the second order reaches a wider bandwidth before
+//! the cables' mode is destabilized. On the ideal plant both orders place the loop's poles at −K
+//! and at the filter's −ω_f.
+//!
+//! The price is a sensitivity above 1 near the cutoff: |1 − C(jω_f)| = √5/2 ≈ 1.12 for n = 2,
+//! 1/√2 for n = 1. The waist has no cable mode to protect, so it keeps n = 1 and its motor speed
+//! error's content near ω_f is attenuated, not amplified.
 //!
 //! # Timing
 //!
@@ -88,6 +108,9 @@ pub enum L1Error {
         /// Its value.
         value: f64,
     },
+    /// The filter order is not 1 or 2.
+    #[error("L1 parameter order = {0} is not 1 or 2")]
+    BadOrder(u8),
     /// A motor speed limit is zero, negative or NaN (+∞ means unlimited).
     #[error("L1 motor limit {motor} = {value} rad/s is not a number > 0")]
     BadMotorLimit {
@@ -106,35 +129,49 @@ pub struct L1Params {
     /// The adaptation gain Φ⁻¹e^{A_s Ts} ≈ 1/Ts hardly depends on it; the settled estimate is
     /// β σ with β = a_s Ts/(e^{a_s Ts} − 1), so a_s Ts ≪ 1 keeps the bias small.
     pub a_s: f64,
-    /// Bandwidth of C(s) = ω_f/(s + ω_f) (Hz), ω_f = 2π·cutoff_hz. Default 0.1 Hz, the widest
-    /// bandwidth measured to keep the hardware twin's loop stable on all four of the paper's tests
-    /// (at 0.3 Hz and above the augmentation feeds a ~1 Hz tension oscillation of the hardware
-    /// profile's elastic cables and lagging motors until a cable goes slack; docs/laws.md). On an
-    /// ideal plant a wider bandwidth rejects faster, e.g. 5 Hz (ω_f = 31.4 rad/s):
+    /// Bandwidth of C(s) = (ω_f/(s + ω_f))^order (Hz), ω_f = 2π·cutoff_hz. Default 0.3 Hz with
+    /// order 2: the widest second-order filter at which the augmentation costs the hardware
+    /// L35's loop at most 2 % of the paper law's gain margin along the all-joints test (1.244
+    /// against 1.259, `lsms stability --law l1`; docs/laws.md §6). A first-order filter feeds the
+    /// cables' 2.7–2.8 Hz mode ω_f of extra gain, and at 0.3 Hz makes the shoulder test's loop
+    /// unstable. On an ideal plant a wider bandwidth rejects faster, e.g. 5 Hz (ω_f = 31.4 rad/s):
     /// about ten times the paper's κ, well below the 400 Hz control rate. Higher rejects faster
     /// and passes more sensor noise (σ̂ ≈ −ẽ/Ts differentiates θ).
     pub cutoff_hz: f64,
     /// Motor speed limits ω̄ = (ω̄0, ω̄_A, ω̄_B) (rad/s, > 0, +∞ = unlimited) that u_ad must not
     /// push a command beyond; None (default) for no clipping.
     pub motor_limits: Option<[f64; 3]>,
+    /// The order n of C(s) = (ω_f/(s + ω_f))^n on the shoulder and elbow: 1 or 2 (module docs,
+    /// "Why a second order"); the waist's filter is first order either way. Default 2.
+    #[cfg_attr(feature = "serde", serde(default = "first_order"))]
+    pub order: u8,
+}
+
+/// The filter order of a parameter set written before `order` existed.
+#[cfg(feature = "serde")]
+fn first_order() -> u8 {
+    1
 }
 
 impl Default for L1Params {
     fn default() -> Self {
         L1Params {
             a_s: 5.0,
-            cutoff_hz: 0.1,
+            cutoff_hz: 0.3,
             motor_limits: None,
+            order: 2,
         }
     }
 }
 
 impl L1Params {
-    /// The law and its parameters for reports: `l1 (a_s 5 1/s, C(s) 0.1 Hz, motor-limited)`.
+    /// The law and its parameters for reports: `l1 (a_s 5 1/s, C(s) 2nd-order 0.3 Hz,
+    /// motor-limited)`, the filter's order named when it is 2.
     pub fn describe(&self) -> String {
         format!(
-            "l1 (a_s {} 1/s, C(s) {} Hz{})",
+            "l1 (a_s {} 1/s, C(s) {}{} Hz{})",
             self.a_s,
+            if self.order == 2 { "2nd-order " } else { "" },
             self.cutoff_hz,
             if self.motor_limits.is_some() {
                 ", motor-limited"
@@ -144,12 +181,16 @@ impl L1Params {
         )
     }
 
-    /// Refuse a non-positive or non-finite a_s or cutoff, and a non-positive or NaN motor limit.
+    /// Refuse a non-positive or non-finite a_s or cutoff, a filter order other than 1 or 2, and a
+    /// non-positive or NaN motor limit.
     pub fn check(&self) -> Result<(), L1Error> {
         for (name, value) in [("a_s", self.a_s), ("cutoff_hz", self.cutoff_hz)] {
             if !(value > 0.0 && value.is_finite()) {
                 return Err(L1Error::NotPositive { name, value });
             }
+        }
+        if !matches!(self.order, 1 | 2) {
+            return Err(L1Error::BadOrder(self.order));
         }
         if let Some(l) = &self.motor_limits {
             if let Some(j) = bad_limit(l) {
@@ -192,8 +233,11 @@ pub struct L1Augmented {
     sigma_hat: [f64; 3],
     /// ẽ = ê − e at the last accepted reading (rad).
     e_tilde: [f64; 3],
-    /// The filter state x_f = C(s)σ̂ (rad/s).
+    /// The first filter section x_1 = ω_f/(s + ω_f) σ̂ (rad/s).
     x_f: [f64; 3],
+    /// The second section x_2 = ω_f/(s + ω_f) x_1 (rad/s), used on the shoulder and elbow when the
+    /// order is 2 (the waist's stays 0).
+    x_f2: [f64; 3],
     /// The u_ad last applied (after clipping) (rad/s).
     u_ad: [f64; 3],
 }
@@ -212,6 +256,7 @@ impl L1Augmented {
             sigma_hat: [0.0; 3],
             e_tilde: [0.0; 3],
             x_f: [0.0; 3],
+            x_f2: [0.0; 3],
             u_ad: [0.0; 3],
         })
     }
@@ -246,6 +291,14 @@ impl L1Augmented {
         *self = L1Augmented::new(self.ctl, self.params).expect("the parameters were checked");
     }
 
+    /// Per joint, whether C(s) is of second order there: on the cable-driven shoulder and elbow
+    /// when the order is 2, never on the waist (module docs).
+    #[inline]
+    fn second_order(&self) -> [bool; 3] {
+        let two = self.params.order == 2;
+        [false, two, two]
+    }
+
     /// One adaptation step over the period `ts` (s) ending at the reading θ: predictor,
     /// filter and piecewise-constant law, in that order.
     #[inline]
@@ -255,11 +308,16 @@ impl L1Augmented {
         let phi = -x.exp_m1() / self.params.a_s; // Φ(Ts)
         let gain = eas / phi; // Φ⁻¹ e^{A_s Ts}
         let w = -(-self.params.omega_f() * ts).exp_m1(); // 1 − e^{−ω_f Ts}
+        let [a2, b2, c2] = second_section(self.params.omega_f(), ts);
+        let second = self.second_order();
         for i in 0..3 {
             self.theta_hat[i] = self.theta_prev[i]
                 + ts * self.u_prev[i]
                 + eas * (self.theta_hat[i] - self.theta_prev[i])
                 + phi * self.sigma_hat[i];
+            if second[i] {
+                self.x_f2[i] = a2 * self.x_f2[i] + b2 * self.x_f[i] + c2 * self.sigma_hat[i];
+            }
             self.x_f[i] += w * (self.sigma_hat[i] - self.x_f[i]);
             self.e_tilde[i] = self.theta_hat[i] - theta[i];
             self.sigma_hat[i] = -gain * self.e_tilde[i];
@@ -288,13 +346,18 @@ impl L1Augmented {
                 self.sigma_hat = [0.0; 3];
                 self.e_tilde = [0.0; 3];
                 self.x_f = [0.0; 3];
+                self.x_f2 = [0.0; 3];
             }
             Tick::Step(ts) => self.adapt(theta, ts),
             Tick::Hold => {}
         }
         let (e, u_paper) = self.ctl.tracking(theta, theta_d, theta_d_dot);
         let map = MotorMap::at(&self.ctl, theta);
-        let mut u_ad = [-self.x_f[0], -self.x_f[1], -self.x_f[2]];
+        let second = self.second_order();
+        let mut u_ad = [0.0; 3];
+        for i in 0..3 {
+            u_ad[i] = -if second[i] { self.x_f2[i] } else { self.x_f[i] };
+        }
         if let Some(lim) = &self.params.motor_limits {
             let base = map.omega(&u_paper);
             let jm = map.jacobian();
@@ -356,15 +419,19 @@ impl Linearizable for L1Augmented {
         self.controller()
     }
 
-    /// Per joint, the states (θ̂ − θ*, θ_prev − θ*, u_prev, σ̂, x_f) of the predictor, the
+    /// Per joint, the states (θ̂ − θ*, θ_prev − θ*, u_prev, σ̂, x_1[, x_2]) of the predictor, the
     /// adaptation and the filter (`crate::l1`'s module docs, in the order `adapt` evaluates them):
     ///
     /// ```text
     /// θ̂'  = e^{−a_s Ts} θ̂ + (1 − e^{−a_s Ts}) θ_prev + Ts u_prev + Φ σ̂
     /// σ̂'  = −Φ⁻¹e^{−a_s Ts} (θ̂' − e)
-    /// x_f' = (1 − w) x_f + w σ̂,   w = 1 − e^{−ω_f Ts}
-    /// u    = −κ e − x_f',   u_prev' = u,   θ_prev' = e
+    /// x_1' = (1 − w) x_1 + w σ̂,   w = 1 − e^{−ω_f Ts}
+    /// x_2' = a x_2 + ω_f Ts a x_1 + (1 − a − ω_f Ts a) σ̂,   a = e^{−ω_f Ts}   (order 2)
+    /// u    = −κ e − x_n',   u_prev' = u,   θ_prev' = e
     /// ```
+    ///
+    /// With order 2 every joint has the six states; the waist's x_2 is idle (its row and column
+    /// zero: an eigenvalue 0 that decays in one period) because its filter is first order.
     fn sampled_augmentation(&self, ts: f64) -> Option<SampledAugmentation> {
         let p = self.params();
         let eas = (-p.a_s * ts).exp();
@@ -372,7 +439,35 @@ impl Linearizable for L1Augmented {
         let gain = eas / phi;
         let w = -(-p.omega_f() * ts).exp_m1();
         let kappa = self.controller().gains.as_array();
-        // θ̂' as a row over (θ̂, θ_prev, u_prev, σ̂, x_f).
+        if p.order == 2 {
+            let [a2, b2, c2] = second_section(p.omega_f(), ts);
+            // Rows over (θ̂, θ_prev, u_prev, σ̂, x_1, x_2).
+            let hat = [eas, 1.0 - eas, ts, phi, 0.0, 0.0];
+            let first = [0.0, 0.0, 0.0, w, 1.0 - w, 0.0];
+            let out = [0.0, 0.0, 0.0, c2, b2, a2];
+            let second = self.second_order();
+            return Some(SampledAugmentation::per_joint::<6>(|i| {
+                let (u_row, x2_row) = if second[i] {
+                    (out, out)
+                } else {
+                    (first, [0.0; 6])
+                };
+                JointBlock {
+                    f: [
+                        hat,
+                        [0.0; 6],
+                        u_row.map(|x| -x),
+                        hat.map(|x| -gain * x),
+                        first,
+                        x2_row,
+                    ],
+                    g: [0.0, 1.0, -kappa[i], gain, 0.0, 0.0],
+                    h: u_row.map(|x| -x),
+                    d: 0.0,
+                }
+            }));
+        }
+        // θ̂' as a row over (θ̂, θ_prev, u_prev, σ̂, x_1).
         let hat = [eas, 1.0 - eas, ts, phi, 0.0];
         let filt = [0.0, 0.0, 0.0, w, 1.0 - w];
         Some(SampledAugmentation::per_joint::<5>(|i| JointBlock {
@@ -388,6 +483,17 @@ impl Linearizable for L1Augmented {
             d: 0.0,
         }))
     }
+}
+
+/// The exact sampled second section of C(s) for a held σ̂ over Ts: x_2' = a x_2 + b x_1 + c σ̂ with
+/// a = e^{−ω_f Ts}, b = ω_f Ts a, c = 1 − a − b (x_1 relaxing towards σ̂ over the period).
+#[inline]
+fn second_section(omega_f: f64, ts: f64) -> [f64; 3] {
+    let x = omega_f * ts;
+    let a = (-x).exp();
+    let b = x * a;
+    // 1 − a − b without the cancellation of 1 − a for small x.
+    [a, b, -(-x).exp_m1() - b]
 }
 
 #[cfg(test)]
@@ -445,6 +551,19 @@ mod tests {
                     }
                 ),
                 "{err}"
+            );
+        }
+        for order in [0, 3] {
+            let err = L1Params {
+                order,
+                ..L1Params::default()
+            }
+            .check()
+            .unwrap_err();
+            assert_eq!(err, L1Error::BadOrder(order));
+            assert_eq!(
+                err.to_string(),
+                format!("L1 parameter order = {order} is not 1 or 2")
             );
         }
         assert_eq!(

@@ -149,12 +149,14 @@ fn paper() -> Controller {
 
 /// The L1 law at a 5 Hz bandwidth: these tests fly an ideal sampled plant (no motor lag, no cable
 /// compliance), where the wide bandwidth is stable and its rejection is quick to measure; the
-/// default (0.1 Hz) is the twin's.
+/// default (second order at 0.3 Hz) is the twin's. First order, as the bounds of §2 were first
+/// written for.
 fn l1() -> L1Augmented {
     L1Augmented::new(
         paper(),
         L1Params {
             cutoff_hz: 5.0,
+            order: 1,
             ..L1Params::default()
         },
     )
@@ -781,5 +783,256 @@ fn integral_term_is_bounded_and_its_state_clamped() {
         );
         let v = law.integral_term()[i].abs();
         assert!(v < p.authority && v > 0.96 * p.authority, "joint {i}: {v}");
+    }
+}
+
+/// The L1 reference system of docs/laws.md §2 on one joint, e_ref = H(s)(1 − C(s)) σ with
+/// H = 1/(s + κ) and C = (ω_f/(s + ω_f))^n, for the input σ(t), integrated with RK4 at a step far
+/// below Ts. Returns e_ref at the times `t` (increasing).
+fn reference(
+    kappa: f64,
+    omega_f: f64,
+    order: u8,
+    sigma: &dyn Fn(f64) -> f64,
+    t: &[f64],
+) -> Vec<f64> {
+    // States (e, x_1, x_2): x_1 = ω_f/(s + ω_f) σ, x_2 = ω_f/(s + ω_f) x_1, C σ = x_n.
+    let f = |x: [f64; 3], dd: f64| {
+        let cd = if order == 2 { x[2] } else { x[1] };
+        [
+            -kappa * x[0] + dd - cd,
+            omega_f * (dd - x[1]),
+            omega_f * (x[1] - x[2]),
+        ]
+    };
+    let h = TS / 50.0;
+    let mut x = [0.0; 3];
+    let mut now = 0.0;
+    let mut out = Vec::with_capacity(t.len());
+    let add =
+        |a: [f64; 3], b: [f64; 3], s: f64| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]];
+    for &tk in t {
+        while now < tk - h / 2.0 {
+            // The input at the step's midpoint: the jumps of a piecewise input fall between steps.
+            let dd = sigma(now + h / 2.0);
+            let k1 = f(x, dd);
+            let k2 = f(add(x, k1, h / 2.0), dd);
+            let k3 = f(add(x, k2, h / 2.0), dd);
+            let k4 = f(add(x, k3, h), dd);
+            for j in 0..3 {
+                x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+            now += h;
+        }
+        out.push(x[0]);
+    }
+    out
+}
+
+/// [`reference`] for a step d at t = 1 s.
+fn reference_step(kappa: f64, omega_f: f64, order: u8, d: f64, t: &[f64]) -> Vec<f64> {
+    reference(
+        kappa,
+        omega_f,
+        order,
+        &|t| if t >= 1.0 { d } else { 0.0 },
+        t,
+    )
+}
+
+/// Both filter orders follow their reference system e_ref = H(1 − C) d (docs/laws.md §2, the
+/// transient bound ‖e − e_ref‖∞ ≤ γ(Ts)/κ) under a step d on a held pose, on every joint: the
+/// measured error stays within γ(Ts)/κ of e_ref over the whole response (the waist's filter is
+/// first order under both). The
+/// second order's peak is the larger at the same bandwidth (its 1 − C falls off as s·2/ω_f, not
+/// s/ω_f), and both settle at the sampled law's (1 − β) d/κ.
+#[test]
+fn both_filter_orders_follow_their_l1_reference_system_under_a_step() {
+    let m = model();
+    let k = Gains::PAPER.as_array();
+    let mut peaks = [[0.0; 3]; 2];
+    for (n, order) in [1u8, 2].into_iter().enumerate() {
+        let mut law = L1Augmented::new(
+            paper(),
+            L1Params {
+                cutoff_hz: 1.0,
+                order,
+                ..L1Params::default()
+            },
+        )
+        .unwrap();
+        let run = fly(
+            &mut law,
+            &m,
+            &hold,
+            &step_d,
+            [0.0; 3],
+            None,
+            12.0,
+            &mut |_, _, _| {},
+        );
+        let wf = law.params().omega_f();
+        let beta = law.params().settled_ratio(TS);
+        for i in 0..3 {
+            // The waist's filter is first order whatever the order (crate::l1's module docs).
+            let n_i = if i == 0 { 1 } else { order };
+            let r = reference_step(k[i], wf, n_i, D[i], &run.t);
+            let peak = r.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let dev = run
+                .e
+                .iter()
+                .zip(&r)
+                .fold(0.0f64, |a, (e, x)| a.max((e[i] - x).abs()));
+            let last = run.e.last().unwrap()[i];
+            eprintln!(
+                "order {order}, joint {i}: reference peak {peak:.3e} rad, max |e - e_ref| {dev:.3e} ({:.1} % of the peak), settled e {last:.3e} vs (1-beta) d/kappa {:.3e}",
+                100.0 * dev / peak,
+                (1.0 - beta) * D[i] / k[i]
+            );
+            // γ(Ts)/κ of §2 for a step: the settled bias (1 − β)|d|, the held u_ad's Ts ω_f |d|,
+            // and the first period's pulse of area Ts |d| (σ̂ is 0 until the first adaptation).
+            let gamma = ((1.0 - beta) + TS * wf) * D[i].abs() / k[i] + TS * D[i].abs();
+            assert!(
+                dev <= gamma,
+                "order {order}, joint {i}: {dev} vs gamma/kappa {gamma} (peak {peak})"
+            );
+            assert!(
+                rel(last, (1.0 - beta) * D[i] / k[i]) < 0.05,
+                "order {order}, joint {i}: settled {last}"
+            );
+            peaks[n][i] = peak;
+        }
+    }
+    assert_eq!(
+        peaks[1][0], peaks[0][0],
+        "the waist is first order under both"
+    );
+    for i in 1..3 {
+        assert!(peaks[1][i] > peaks[0][i], "joint {i}: {:?}", peaks);
+    }
+}
+
+/// One joint's worst case for a bounded σ (docs/laws.md §2): the unit step response of the
+/// reference system on a grid of `dt` to `t_end`, its impulse response's sign per grid step, and
+/// ‖H(1 − C)‖_L1 (the step response's total variation).
+fn worst_case(kappa: f64, omega_f: f64, order: u8, dt: f64, t_end: f64) -> (Vec<f64>, f64) {
+    let n = (t_end / dt).round() as usize;
+    let grid: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
+    let step = reference(kappa, omega_f, order, &|_| 1.0, &grid);
+    let dh: Vec<f64> = step.windows(2).map(|w| w[1] - w[0]).collect();
+    let norm = dh.iter().map(|x| x.abs()).sum();
+    (dh.iter().map(|x| x.signum()).collect(), norm)
+}
+
+/// The ideal-case bound of docs/laws.md §2, ‖e‖∞ ≤ ‖H(1 − C)‖_L1 σ̄ + γ(Ts)/κ, checked with the
+/// input that attains it: σ_i(t) = σ̄_i sign h_i(T − t) (h the reference system's impulse
+/// response) drives e_i(T) to the bound. For both filter orders at the twin's 0.3 Hz, the L1 law on
+/// the ideal sampled plant reaches within 3 % of ‖H(1 − C)‖_L1 σ̄ at T and never exceeds it by
+/// more than γ/κ. At this bandwidth (ω_f < κ on the shoulder and elbow) the first order's norm is
+/// only 3 % below the paper law's ‖H‖_L1 = 1/κ and the second order's is above it: the
+/// augmentation hardly lowers, or raises, the worst case of an arbitrary bounded σ. What it
+/// lowers is a slowly varying σ's error, checked below with a 0.02 Hz sine: σ̄ ω/(κ ω_f) for the
+/// first order and 2 σ̄ ω/(κ ω_f) for the second (1 − C ≈ s/ω_f, 2s/ω_f), against the paper
+/// law's σ̄/κ.
+#[test]
+fn the_l1_norm_bound_is_attained_and_kept_and_slow_disturbances_are_rejected() {
+    let m = model();
+    let k = Gains::PAPER.as_array();
+    let t_end = 20.0;
+    let dt = TS / 10.0;
+    for order in [1u8, 2] {
+        let params = L1Params {
+            order,
+            ..L1Params::default()
+        };
+        let wf = params.omega_f();
+        let beta = params.settled_ratio(TS);
+        let orders = [1, order, order];
+        let cases: Vec<(Vec<f64>, f64)> = (0..3)
+            .map(|i| worst_case(k[i], wf, orders[i], dt, t_end))
+            .collect();
+        let sigma = |t: f64| -> [f64; 3] {
+            let mut d = [0.0; 3];
+            if t < t_end {
+                let idx = (((t_end - t) / dt) as usize).min(cases[0].0.len() - 1);
+                for i in 0..3 {
+                    d[i] = D[i].abs() * cases[i].0[idx];
+                }
+            }
+            d
+        };
+        let mut law = L1Augmented::new(paper(), params).unwrap();
+        let run = fly(
+            &mut law,
+            &m,
+            &hold,
+            &sigma,
+            [0.0; 3],
+            None,
+            t_end + 5.0,
+            &mut |_, _, _| {},
+        );
+        let at_t = run.t.iter().position(|t| *t >= t_end - 1e-9).unwrap();
+        for i in 0..3 {
+            let dbar = D[i].abs();
+            let bound = cases[i].1 * dbar;
+            let jumps = cases[i].0.windows(2).filter(|w| w[0] != w[1]).count();
+            // γ(Ts)/κ of §2: the sampled law's bias (1 − β)σ̄, the held u_ad's Ts ω_f σ̄, and a
+            // period's pulse of area Ts σ̄ at the start and at each jump of σ.
+            let gamma = ((1.0 - beta) + TS * wf) * dbar / k[i] + (jumps + 1) as f64 * TS * dbar;
+            let reached = run.e[at_t][i].abs();
+            let max = run.max_abs_e(0.0, t_end + 5.0)[i];
+            eprintln!(
+                "order {}, joint {i}: ||H(1-C)||_L1 {:.4} (paper's 1/kappa {:.4}); bound {bound:.3e} rad, e(T) {reached:.3e} ({:.1} %), max |e| {max:.3e}, gamma/kappa {gamma:.1e}, {jumps} sign changes",
+                orders[i],
+                cases[i].1,
+                1.0 / k[i],
+                100.0 * reached / bound
+            );
+            assert!(
+                reached >= 0.97 * bound,
+                "order {order}, joint {i}: {reached} vs {bound}"
+            );
+            assert!(
+                max <= bound + gamma,
+                "order {order}, joint {i}: {max} vs {bound} + {gamma}"
+            );
+            if orders[i] == 2 {
+                assert!(
+                    cases[i].1 > 1.0 / k[i],
+                    "the second order's norm exceeds the paper's"
+                );
+            }
+        }
+        // A slowly varying σ: σ̄ sin ωt at 0.02 Hz, over its fourth period.
+        let w = std::f64::consts::TAU * 0.02;
+        let slow = |t: f64| D.map(|d| d * (w * t).sin());
+        let mut law = L1Augmented::new(paper(), params).unwrap();
+        let run = fly(
+            &mut law,
+            &m,
+            &hold,
+            &slow,
+            [0.0; 3],
+            None,
+            200.0,
+            &mut |_, _, _| {},
+        );
+        let got = run.max_abs_e(150.0, 200.0);
+        for i in 0..3 {
+            let n_i = orders[i] as f64;
+            let predicted = n_i * D[i].abs() * w / (k[i] * wf);
+            eprintln!(
+                "order {}, joint {i}: 0.02 Hz sine: max |e| {:.3e} rad, predicted n sigma w/(kappa w_f) {predicted:.3e}, paper law's sigma/kappa {:.3e}",
+                orders[i],
+                got[i],
+                D[i].abs() / k[i]
+            );
+            assert!(
+                rel(got[i], predicted) < 0.05,
+                "order {order}, joint {i}: {} vs {predicted}",
+                got[i]
+            );
+        }
     }
 }

@@ -96,17 +96,21 @@ fn the_paper_law_is_its_gain_matrix() {
 
 #[test]
 fn the_l1_law_is_its_sampled_predictor_adaptation_and_filter() {
-    for cutoff_hz in [0.1, 5.0] {
+    for (order, cutoff_hz) in [(1, 0.1), (1, 5.0), (2, 0.3), (2, 5.0)] {
         let law = L1Augmented::new(
             paper(),
             L1Params {
                 cutoff_hz,
+                order,
                 ..L1Params::default()
             },
         )
         .unwrap();
-        assert_eq!(law.sampled_augmentation(TS).unwrap().states(), 15);
-        check(&format!("l1 {cutoff_hz} Hz"), &law);
+        assert_eq!(
+            law.sampled_augmentation(TS).unwrap().states(),
+            15 + 3 * (order as usize - 1)
+        );
+        check(&format!("l1 order {order} {cutoff_hz} Hz"), &law);
     }
 }
 
@@ -143,5 +147,5 @@ fn every_law_of_the_crate_is_linearizable_through_the_trait() {
                 .map_or(0, |a| a.states())
         })
         .collect();
-    assert_eq!(states, [0, 15, 3]);
+    assert_eq!(states, [0, 18, 3]);
 }

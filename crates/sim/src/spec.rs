@@ -361,7 +361,7 @@ impl LawKind {
 /// A run's control law with its parameters: the kind, and the tuning of the augmentations
 /// (`lsms_control::L1Params`, `IntegralParams`; their motor limits are the plant's, set when the
 /// law is built). It reads `paper`, `l1`, `integral`, or a kind with parameters:
-/// `l1:cutoff_hz=0.3`, `l1:a_s=5,cutoff_hz=0.05`, `integral:ki_ratio=0.25,authority=0.1`, each
+/// `l1:cutoff_hz=0.3`, `l1:a_s=5,cutoff_hz=0.05,order=2`, `integral:ki_ratio=0.25,authority=0.1`, each
 /// checked by the augmentation's own rules.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawSpec {
@@ -438,7 +438,7 @@ impl std::str::FromStr for LawSpec {
         };
         let keys: &[&str] = match out.kind {
             LawKind::Paper => &[],
-            LawKind::L1 => &["a_s", "cutoff_hz"],
+            LawKind::L1 => &["a_s", "cutoff_hz", "order"],
             LawKind::Integral => &["ki_ratio", "authority"],
         };
         for item in params.split(',') {
@@ -469,6 +469,15 @@ impl std::str::FromStr for LawSpec {
             match key {
                 "a_s" => out.l1.a_s = v,
                 "cutoff_hz" => out.l1.cutoff_hz = v,
+                "order" => {
+                    out.l1.order = if v == 1.0 {
+                        1
+                    } else if v == 2.0 {
+                        2
+                    } else {
+                        return Err(format!("L1 parameter order = {value} is not 1 or 2"));
+                    }
+                }
                 "ki_ratio" => out.integral.ki_ratio = v,
                 _ => out.integral.authority = v,
             }

@@ -241,8 +241,9 @@ fn ring_down(kind: LawKind) {
 }
 
 /// The L1 augmentation's states in the analysis, against the twin, on the hardware L35's shoulder
-/// test: the default filter (0.1 Hz) passes the run's check; at 0.3 Hz the analysis finds the loop
-/// unstable in configuration (b), and the twin flown anyway grows a tension oscillation at the
+/// test: the default filter (second order, 0.3 Hz) passes the run's check; a first-order filter at
+/// 0.3 Hz the analysis finds
+/// the loop unstable in configuration (b), and the twin flown anyway grows a tension oscillation at the
 /// cable mode's frequency until cable B goes slack, at the predicted rate within 20 %.
 #[test]
 fn an_l1_filter_too_wide_for_the_cables_grows_in_the_twin_at_the_predicted_rate() {
@@ -264,6 +265,7 @@ fn an_l1_filter_too_wide_for_the_cables_grows_in_the_twin_at_the_predicted_rate(
         *spec.belief().controller(),
         L1Params {
             cutoff_hz: 0.3,
+            order: 1,
             motor_limits: Some(spec.crane().motor_max_speeds()),
             ..L1Params::default()
         },
