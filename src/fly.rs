@@ -147,7 +147,8 @@ pub struct FlyArgs {
     #[command(flatten)]
     pub estimator: EstimatorArgs,
     /// The control law: paper (Eq. 23, 24, 27), l1 (with an L1 adaptive augmentation) or integral
-    /// (with a nonlinear integral term), optionally with parameters: l1:cutoff_hz=0.05,a_s=5,
+    /// (with a nonlinear integral term), optionally with parameters: l1:cutoff_hz=0.5,order=2,a_s=5
+    /// (C(s)'s bandwidth, its order 1 or 2 on shoulder and elbow, the predictor's pole),
     /// integral:ki_ratio=0.25,authority=0.1; docs/laws.md.
     #[arg(long, value_name = "LAW", default_value = "paper")]
     pub law: String,

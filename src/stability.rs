@@ -26,7 +26,7 @@ pub struct StabilityArgs {
     #[arg(long, value_enum, default_value = "point")]
     pub model: ModelArg,
     /// The control law: paper, l1 or integral, optionally with parameters (as `lsms suite --law`:
-    /// l1:cutoff_hz=0.3); an augmentation's own states, its predictor, filter or integrator, enter
+    /// l1:order=1,cutoff_hz=0.3); an augmentation's own states, its predictor, filter or integrator, enter
     /// the linearized loop.
     #[arg(long, default_value = "paper")]
     pub law: String,

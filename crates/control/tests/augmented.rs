@@ -885,7 +885,7 @@ fn both_filter_orders_follow_their_l1_reference_system_under_a_step() {
                 .fold(0.0f64, |a, (e, x)| a.max((e[i] - x).abs()));
             let last = run.e.last().unwrap()[i];
             eprintln!(
-                "order {order}, joint {i}: reference peak {peak:.3e} rad, max |e - e_ref| {dev:.3e} ({:.1} % of the peak), settled e {last:.3e} vs (1-beta) d/kappa {:.3e}",
+                "order {n_i}, joint {i}: reference peak {peak:.3e} rad, max |e - e_ref| {dev:.3e} ({:.1} % of the peak), settled e {last:.3e} vs (1-beta) d/kappa {:.3e}",
                 100.0 * dev / peak,
                 (1.0 - beta) * D[i] / k[i]
             );
