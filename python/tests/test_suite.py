@@ -225,7 +225,7 @@ def test_a_mission_from_python_matches_the_cli(lsms_cli):
         lsms.mission(text)
 
 
-@pytest.mark.parametrize("law,states", [("paper", 10), ("l1", 25), ("integral", 13)])
+@pytest.mark.parametrize("law,states", [("paper", 10), ("l1", 28), ("integral", 13)])
 def test_stability_from_python_is_the_clis(lsms_cli, law, states):
     report = lsms.stability(law, test="shoulder")
     cli = json.loads(
