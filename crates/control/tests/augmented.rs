@@ -75,6 +75,24 @@ fn fly<L: ControlLaw>(
     t_end: f64,
     probe: &mut dyn FnMut(&L, f64, &[f64; 3]),
 ) -> Run {
+    let plant = |t: f64, x: &[f64; 3], omega: &[f64; 3]| {
+        let r = m.joint_rates(x, omega);
+        let dd = d(t);
+        [r[0] + dd[0], r[1] + dd[1], r[2] + dd[2]]
+    };
+    fly_plant(law, traj, &plant, e0, plant_limits, t_end, probe)
+}
+
+/// [`fly`] against any plant θ̇ = plant(t, θ, ω) of the applied motor speeds ω.
+fn fly_plant<L: ControlLaw>(
+    law: &mut L,
+    traj: &dyn Fn(f64) -> ([f64; 3], [f64; 3]),
+    plant: &dyn Fn(f64, &[f64; 3], &[f64; 3]) -> [f64; 3],
+    e0: [f64; 3],
+    plant_limits: Option<[f64; 3]>,
+    t_end: f64,
+    probe: &mut dyn FnMut(&L, f64, &[f64; 3]),
+) -> Run {
     let (d0, _) = traj(0.0);
     let mut th = [d0[0] + e0[0], d0[1] + e0[1], d0[2] + e0[2]];
     let mut omega = [0.0; 3];
@@ -107,11 +125,7 @@ fn fly<L: ControlLaw>(
             }
         }
         let h = TS / SUBSTEPS as f64;
-        let f = |tt: f64, x: &[f64; 3]| {
-            let r = m.joint_rates(x, &omega);
-            let dd = d(tt);
-            [r[0] + dd[0], r[1] + dd[1], r[2] + dd[2]]
-        };
+        let f = |tt: f64, x: &[f64; 3]| plant(tt, x, &omega);
         let add = |x: &[f64; 3], v: &[f64; 3], s: f64| {
             [x[0] + s * v[0], x[1] + s * v[1], x[2] + s * v[2]]
         };
@@ -1034,5 +1048,133 @@ fn the_l1_norm_bound_is_attained_and_kept_and_slow_disturbances_are_rejected() {
                 got[i]
             );
         }
+    }
+}
+
+/// The combination of docs/laws.md §4 checked on a crane that is not the law's: the L1 law (the
+/// default, second order at 0.3 Hz) on the nominal LSMS-L35 flies a plant whose pulleys D, F, H
+/// and I sit 3–5 mm away from where the law believes (Assumption 4's ε), with motor speed errors
+/// δ of 3 rad/s on every motor (Assumption 5), along a slow trajectory through the switches.
+///
+/// The bound, per joint in ∞-norms and with η taken over the poses the crane visits
+/// ([`lsms_control::bounds::perturbation_terms`]): the exogenous parts
+/// B_1 = |η_1A| δ̄ + |η_11| θ̄_d1 and B_2 = |η_2A| δ̄ + |η_2B| δ̄ + |η_21| θ̄_d1 + |η_22| θ̄_d2, the
+/// state's share L_1 = |η_11| κ_1, L_2 = |η_21| κ_1 + |η_22| κ_2, and N_j = ‖H(1 − C)‖_L1 at the
+/// filter's bandwidth lowered by the input gain, (1 − max|η_jj|) ω_f. Then after the transient
+/// max |e_j| ≤ (N_j B_j + γ_j)/(1 − max_j N_j L_j) + the ZOH error Ts θ̈̄_d/(2κ_j). The waist has
+/// B_0 = i_0 δ̄, L_0 = 0 (Theorem 1's loop). The paper law's errors on the same crane are printed
+/// beside it.
+#[test]
+fn the_l1_law_keeps_the_combined_bound_on_a_perturbed_crane_with_motor_speed_errors() {
+    use lsms_control::bounds::perturbation_terms;
+    let nominal = model();
+    let mut g = geometry();
+    g.points.d += lsms_control::Vec3::new(0.004, -0.003, 0.0);
+    g.points.f += lsms_control::Vec3::new(-0.003, 0.004, 0.0);
+    g.points.h += lsms_control::Vec3::new(0.003, 0.003, 0.0);
+    g.points.i += lsms_control::Vec3::new(-0.004, 0.002, 0.0);
+    let real = AnalyticModel::new(&g).expect("the perturbed crane has its transitions");
+    // A slow trajectory through the switches of both cables.
+    let (a, w) = ([0.3, 0.4, 0.6], [0.2, 0.3, 0.25]);
+    let slow = move |t: f64| {
+        (
+            [
+                a[0] * (w[0] * t).sin(),
+                -0.17 - a[1] * (w[1] * t).sin(),
+                a[2] * (w[2] * t).sin(),
+            ],
+            [
+                a[0] * w[0] * (w[0] * t).cos(),
+                -a[1] * w[1] * (w[1] * t).cos(),
+                a[2] * w[2] * (w[2] * t).cos(),
+            ],
+        )
+    };
+    let delta_bar = 3.0;
+    let delta = |t: f64| {
+        [
+            delta_bar * (0.7 * t).sin(),
+            delta_bar * (1.3 * t + 1.0).sin(),
+            delta_bar * (0.4 * t + 2.0).cos(),
+        ]
+    };
+    let plant = |t: f64, x: &[f64; 3], omega: &[f64; 3]| {
+        let d = delta(t);
+        real.joint_rates(x, &[omega[0] + d[0], omega[1] + d[1], omega[2] + d[2]])
+    };
+    let t_end = 60.0;
+    let params = L1Params::default();
+    let mut law = L1Augmented::new(paper(), params).unwrap();
+    let run = fly_plant(
+        &mut law,
+        &slow,
+        &plant,
+        [0.0; 3],
+        None,
+        t_end,
+        &mut |_, _, _| {},
+    );
+    let mut pl = Controller::new(nominal, Gains::PAPER);
+    let run_paper = fly_plant(
+        &mut pl,
+        &slow,
+        &plant,
+        [0.0; 3],
+        None,
+        t_end,
+        &mut |_, _, _| {},
+    );
+
+    // η over the visited poses, and the trajectory's rate and acceleration bounds.
+    let mut eta = [0.0f64; 6]; // |η_1A|, |η_2A|, |η_2B|, |η_11|, |η_22|, |η_21|
+    for th in &run.theta {
+        let p = perturbation_terms(&real, &nominal, th[1], th[2]);
+        for (m, v) in eta
+            .iter_mut()
+            .zip([p.eta_1a, p.eta_2a, p.eta_2b, p.eta_11, p.eta_22, p.eta_21])
+        {
+            *m = m.max(v.abs());
+        }
+    }
+    let [e1a, e2a, e2b, e11, e22, e21] = eta;
+    let rate = [0, 1, 2].map(|j| a[j] * w[j]);
+    let accel = [0, 1, 2].map(|j| a[j] * w[j] * w[j]);
+    let k = Gains::PAPER.as_array();
+    let i0 = nominal.act.i0;
+    let b = [
+        i0 * delta_bar,
+        e1a * delta_bar + e11 * rate[1],
+        (e2a + e2b) * delta_bar + e21 * rate[1] + e22 * rate[2],
+    ];
+    let l = [0.0, e11 * k[1], e21 * k[1] + e22 * k[2]];
+    let beta = params.settled_ratio(TS);
+    let orders = [1, params.order, params.order];
+    let wf_eff = [0.0, e11, e22].map(|x| (1.0 - x) * params.omega_f());
+    let n = [0, 1, 2].map(|j| worst_case(k[j], wf_eff[j], orders[j], TS / 10.0, 40.0).1);
+    let small_gain = (0..3).map(|j| n[j] * l[j]).fold(0.0, f64::max);
+    assert!(
+        small_gain < 1.0,
+        "the small-gain condition fails: {small_gain}"
+    );
+    let got = run.max_abs_e(10.0, t_end);
+    let got_paper = run_paper.max_abs_e(10.0, t_end);
+    for j in 0..3 {
+        // γ(Ts)/κ for σ̄ = B_j (+ L_j times the bound, taken at B_j's scale), and the rate term
+        // 2 Ts σ̄' with σ̇ bounded by the δ's and trajectory's frequencies (≤ 1.3 rad/s).
+        let sigma_bar = b[j] / (1.0 - small_gain);
+        let gamma = ((1.0 - beta) + TS * params.omega_f()) * sigma_bar / k[j]
+            + 2.0 * TS * 1.3 * sigma_bar / k[j];
+        let zoh = TS * accel[j] / (2.0 * k[j]);
+        let bound = (n[j] * b[j] + gamma) / (1.0 - small_gain) + zoh;
+        eprintln!(
+            "joint {j}: N {:.3} B {:.3e} L {:.3e} (small gain {small_gain:.3}); L1 max |e| {:.3e} rad <= bound {bound:.3e} ({:.0} %); paper law's {:.3e} rad",
+            n[j],
+            b[j],
+            l[j],
+            got[j],
+            100.0 * got[j] / bound,
+            got_paper[j]
+        );
+        assert!(got[j] <= bound, "joint {j}: {} > {bound}", got[j]);
     }
 }

@@ -259,7 +259,7 @@ impl Study {
                 check.worst_modulus.ln() * spec.control().control_hz;
         }
         let mut law = spec.law();
-        let mut watch = RunWatch::new(self.trajectory().start_time());
+        let mut watch = RunWatch::new(self.trajectory().start_time(), &self.controller().gains);
         let flown = {
             let mut both = Both(&mut watch, observer);
             if log {
@@ -346,6 +346,8 @@ impl Study {
         v[col::MEASURED_E0] = m0.to_degrees();
         v[col::BOUND_E12] = b12.to_degrees();
         v[col::MEASURED_E12] = m12.to_degrees();
+        v[col::SETTLED_E0] = peaks.e0_settled.to_degrees();
+        v[col::SETTLED_E12] = peaks.e12_settled.to_degrees();
         v[col::MIN_TENSION] = watch.min_tension;
         v[col::SWITCH_LAG] = switch_lag(watch.switches.switches());
         row.slack_steps = watch.slack_steps;
@@ -367,16 +369,35 @@ struct TickPeaks {
     e0: f64,
     /// max ‖(e1, e2)‖ (rad).
     e12: f64,
+    /// The times from which the settled maxima are taken (s): for e0 and for (e1, e2).
+    settle: [f64; 2],
+    /// max |e0| from `settle[0]` on (rad).
+    e0_settled: f64,
+    /// max ‖(e1, e2)‖ from `settle[1]` on (rad).
+    e12_settled: f64,
+}
+
+/// The times (s) from which a run's error is in its ultimate phase: 5/κ0 after `t0` for the waist
+/// and 5/min(κ1, κ2) for shoulder and elbow, when Lemma 1's decay e^{−κt} has taken an initial
+/// error to e^{−5} (0.7 %) of itself.
+pub fn settle_times(t0: f64, gains: &Gains) -> [f64; 2] {
+    [
+        t0 + 5.0 / gains.kappa0,
+        t0 + 5.0 / gains.kappa1.min(gains.kappa2),
+    ]
 }
 
 impl TickPeaks {
-    /// Nothing taken in yet.
-    fn new() -> TickPeaks {
+    /// Nothing taken in yet; the settled maxima from the times `settle` on.
+    fn new(settle: [f64; 2]) -> TickPeaks {
         TickPeaks {
             hold_deg: [0.0; 3],
             theta_d_bar: 0.0,
             e0: 0.0,
             e12: 0.0,
+            settle,
+            e0_settled: 0.0,
+            e12_settled: 0.0,
         }
     }
 
@@ -389,8 +410,15 @@ impl TickPeaks {
             }
         }
         self.theta_d_bar = f64::max(self.theta_d_bar, t.theta_d_dot[1].hypot(t.theta_d_dot[2]));
-        self.e0 = f64::max(self.e0, t.e[0].abs());
-        self.e12 = f64::max(self.e12, t.e[1].hypot(t.e[2]));
+        let (e0, e12) = (t.e[0].abs(), t.e[1].hypot(t.e[2]));
+        self.e0 = f64::max(self.e0, e0);
+        self.e12 = f64::max(self.e12, e12);
+        if t.t >= self.settle[0] {
+            self.e0_settled = f64::max(self.e0_settled, e0);
+        }
+        if t.t >= self.settle[1] {
+            self.e12_settled = f64::max(self.e12_settled, e12);
+        }
     }
 }
 
@@ -444,11 +472,12 @@ struct RunWatch {
 }
 
 impl RunWatch {
-    /// Nothing seen yet; Table III's statistics over the ticks from `t0` (s).
-    fn new(t0: f64) -> Self {
+    /// Nothing seen yet; Table III's statistics over the ticks from `t0` (s), the settled maxima
+    /// from [`settle_times`] of `t0` and the law's `gains`.
+    fn new(t0: f64, gains: &Gains) -> Self {
         RunWatch {
             errors: ErrorAccumulator::new(t0),
-            peaks: TickPeaks::new(),
+            peaks: TickPeaks::new(settle_times(t0, gains)),
             first_e: None,
             switches: SwitchLog::default(),
             min_tension: f64::INFINITY,
@@ -553,10 +582,14 @@ pub mod col {
     pub const STABILITY_MODULUS: usize = 54;
     /// Its continuous-equivalent growth rate ln|z| · f (1/s).
     pub const STABILITY_GROWTH: usize = 55;
+    /// Result: max |e0| after the initial error's decay ([`super::settle_times`]) (deg).
+    pub const SETTLED_E0: usize = 56;
+    /// Result: max ‖(e1, e2)‖ after the initial error's decay (deg).
+    pub const SETTLED_E12: usize = 57;
     /// Wall time.
-    pub const WALL_S: usize = 56;
+    pub const WALL_S: usize = 58;
     /// Number of f64 columns.
-    pub const N: usize = 57;
+    pub const N: usize = 59;
 }
 
 /// Name and meaning of each f64 column of [`RunRow::values`], in order.
@@ -675,6 +708,18 @@ pub fn value_columns() -> Vec<(String, String)> {
     out.push((
         "stability_growth_per_s".into(),
         "predicted: the growth rate ln|z| f of that mode (1/s); > 0: unstable".into(),
+    ));
+    out.push((
+        "settled_e0_deg".into(),
+        "result: max |e0| from 5/κ0 after the start on, once Lemma 1's decay has taken the initial \
+         error to e^-5 of itself: the ultimate phase of Theorem 1 (deg)"
+            .into(),
+    ));
+    out.push((
+        "settled_e12_deg".into(),
+        "result: max ‖(e1, e2)‖ from 5/min(κ1, κ2) after the start on: the ultimate phase of \
+         Theorem 2 (deg)"
+            .into(),
     ));
     out.push((
         "wall_s".into(),
@@ -823,6 +868,24 @@ mod tests {
                     .map(|t| t.e[1].hypot(t.e[2]))
                     .fold(0.0, f64::max);
                 assert_eq!(v[col::MEASURED_E12].to_bits(), m12.to_degrees().to_bits());
+                // The settled maxima: the same fold over the ticks from the settle times on, at
+                // most the whole run's, and (the drawn offsets dominating the start) below it.
+                let gains = s.controller().gains;
+                let [s0, s12] = settle_times(s.trajectory().start_time(), &gains);
+                let late = |from: f64, f: &dyn Fn(&Tick) -> f64| {
+                    ticks
+                        .iter()
+                        .filter(|t| t.t >= from)
+                        .map(f)
+                        .fold(0.0, f64::max)
+                };
+                let m0s = late(s0, &|t| t.e[0].abs());
+                let m12s = late(s12, &|t| t.e[1].hypot(t.e[2]));
+                assert_eq!(v[col::SETTLED_E0].to_bits(), m0s.to_degrees().to_bits());
+                assert_eq!(v[col::SETTLED_E12].to_bits(), m12s.to_degrees().to_bits());
+                assert!(v[col::SETTLED_E0] <= v[col::MEASURED_E0]);
+                assert!(v[col::SETTLED_E12] <= v[col::MEASURED_E12]);
+                assert!(s0 > s.trajectory().start_time() + 3.9 && s12 > s0 - 3.0);
                 let lag = switch_lag_deg(ticks);
                 assert_eq!(v[col::SWITCH_LAG].to_bits(), lag.to_bits());
             }

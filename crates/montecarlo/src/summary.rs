@@ -57,6 +57,11 @@ pub struct Summary {
     pub max_e_deg: [Spread; 3],
     /// Spread of max ‖(e1, e2)‖ (deg).
     pub e12_deg: Spread,
+    /// Spread of max |e0| in the ultimate phase, after the initial error's decay (deg;
+    /// [`crate::run::settle_times`]).
+    pub settled_e0_deg: Spread,
+    /// Spread of max ‖(e1, e2)‖ in the ultimate phase (deg).
+    pub settled_e12_deg: Spread,
     /// Spread of the Theorem 1 bound over the runs (deg).
     pub bound_e0_deg: Spread,
     /// Spread of the Theorem 2 bound over the runs (deg).
@@ -215,6 +220,8 @@ pub fn summarize(rows: &[RunRow]) -> Summary {
         failed_count,
         max_e_deg: [0, 1, 2].map(|j| spread(&flown, |r| r.values[col::MAX_E + j])),
         e12_deg: spread(&flown, |r| r.values[col::MEASURED_E12]),
+        settled_e0_deg: spread(&flown, |r| r.values[col::SETTLED_E0]),
+        settled_e12_deg: spread(&flown, |r| r.values[col::SETTLED_E12]),
         bound_e0_deg: spread(&flown, |r| r.values[col::BOUND_E0]),
         bound_e12_deg: spread(&flown, |r| r.values[col::BOUND_E12]),
         inside_theorem1: frac(&in0),
@@ -267,6 +274,8 @@ impl Summary {
             line(&mut s, &format!("max|e{j}|"), &self.max_e_deg[j]);
         }
         line(&mut s, "max‖(e1,e2)‖", &self.e12_deg);
+        line(&mut s, "settled max|e0|", &self.settled_e0_deg);
+        line(&mut s, "settled max‖e12‖", &self.settled_e12_deg);
         line(&mut s, "Theorem 1 bound", &self.bound_e0_deg);
         line(&mut s, "Theorem 2 bound", &self.bound_e12_deg);
         let _ = writeln!(

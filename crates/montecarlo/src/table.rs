@@ -18,7 +18,7 @@ use std::sync::Arc;
 pub const META_KEY: &str = "lsms.montecarlo";
 
 /// Version of the table's layout (a change of columns changes it).
-pub const FORMAT: &str = "lsms-montecarlo/2";
+pub const FORMAT: &str = "lsms-montecarlo/3";
 
 /// What a table holds: the study it belongs to and, for a part, which shard.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
