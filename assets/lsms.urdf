@@ -226,6 +226,10 @@
     <limit acceleration> (URDF 1.2's is still read from files that declare version="1.2").
     encoder: each joint's angle sensor as the controller receives it: noise (rad, 1 sigma),
     quantum (rad; 2 pi / 65536 for a 16-bit absolute encoder), rate (Hz), latency (s).
+    motor_encoder: each motor's shaft encoder (motor waist, A or B), the same attributes in rad of
+    the motor shaft (2 pi / 8192 for 8192 counts a turn); the motor speed readings are the
+    differences of its samples over their period. load_cell: each cable's tension sensor at its
+    spool, the same attributes in N.
     rated_load: the most the crane may lift (kg, in the gravity it is rated for; lunar by default).
     end_effector: the point inverse kinematics and missions place: point="K" (the forearm's tip; a
     picked payload hangs on a 0.02 m sling below it), or point="hook" below_k="d" (a hook on a
@@ -238,6 +242,11 @@
     <encoder joint="waist" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <encoder joint="shoulder" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
     <encoder joint="elbow" noise="8.726646259971648e-5" quantum="9.587379924285257e-5" rate="400" latency="0"/>
+    <motor_encoder motor="waist" noise="0" quantum="4.7936899621426287e-5" rate="400" latency="0"/>
+    <motor_encoder motor="A" noise="0" quantum="7.669903939428206e-4" rate="400" latency="0"/>
+    <motor_encoder motor="B" noise="0" quantum="7.669903939428206e-4" rate="400" latency="0"/>
+    <load_cell cable="A" noise="0" quantum="0" rate="400" latency="0"/>
+    <load_cell cable="B" noise="0" quantum="0" rate="400" latency="0"/>
     <rated_load kg="35"/>
     <end_effector point="K"/>
     <waist joint="waist" gear_ratio="0.02" motor_max_speed="30.0" motor_max_accel="300.0"/>

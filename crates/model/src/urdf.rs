@@ -127,8 +127,10 @@ pub struct WaistSpec {
     pub motor_max_accel: f64,
 }
 
-/// A joint encoder from the `<lsms>` extension (`<encoder joint noise quantum rate latency>`):
-/// what the crane's sensor of one joint angle delivers.
+/// A sensor from the `<lsms>` extension, in the unit of what it measures: a joint encoder
+/// (`<encoder joint noise quantum rate latency>`, rad), a motor encoder (`<motor_encoder motor …>`,
+/// rad of the motor shaft) or a load cell (`<load_cell cable …>`, N): what the crane's sensor
+/// delivers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EncoderSpec {
     /// Noise σ of a reading (rad): what is left of the encoder's and the state estimator's errors.
@@ -151,6 +153,54 @@ impl EncoderSpec {
         latency_s: 0.0,
     };
 }
+
+impl EncoderSpec {
+    /// The LSMS-L35's motor encoders (waist, A, B), when a URDF declares none: incremental
+    /// encoders on the motor shafts, 2¹⁷ counts per turn on the waist and 2¹³ on the spool motors,
+    /// sampled at the 400 Hz control rate without noise or latency. A speed reading is the
+    /// difference of two samples over the period, σ_ω = q/(√6 T): 7.8·10⁻³ and 0.125 rad/s.
+    pub const L35_MOTORS: [EncoderSpec; 3] = [
+        EncoderSpec {
+            noise: 0.0,
+            quantum: std::f64::consts::TAU / 131072.0,
+            rate_hz: 400.0,
+            latency_s: 0.0,
+        },
+        EncoderSpec {
+            noise: 0.0,
+            quantum: std::f64::consts::TAU / 8192.0,
+            rate_hz: 400.0,
+            latency_s: 0.0,
+        },
+        EncoderSpec {
+            noise: 0.0,
+            quantum: std::f64::consts::TAU / 8192.0,
+            rate_hz: 400.0,
+            latency_s: 0.0,
+        },
+    ];
+
+    /// The LSMS-L35's load cells at the spools (A, B), when a URDF declares none: exact readings at
+    /// the 400 Hz control rate (what the supervisor and the integral term's slack freeze read).
+    pub const L35_LOAD_CELL: EncoderSpec = EncoderSpec {
+        noise: 0.0,
+        quantum: 0.0,
+        rate_hz: 400.0,
+        latency_s: 0.0,
+    };
+
+    /// Whether the sensor delivers the quantity itself: no noise, no quantum, no latency, sampled
+    /// at least at `control_hz`.
+    pub fn is_exact(&self, control_hz: f64) -> bool {
+        self.noise == 0.0
+            && self.quantum == 0.0
+            && self.latency_s == 0.0
+            && self.rate_hz >= control_hz
+    }
+}
+
+/// Largest noise or quantum (N) a load cell declaration may have.
+pub const MAX_LOAD_CELL_NOISE_N: f64 = 1000.0;
 
 /// Most latency (s) an encoder declaration may have.
 pub const MAX_ENCODER_LATENCY_S: f64 = 1.0;
@@ -179,6 +229,12 @@ pub struct CraneModel {
     /// The joint encoders of waist, shoulder and elbow (`<lsms><encoder>`; [`EncoderSpec::L35`]
     /// where none is declared).
     pub encoders: [EncoderSpec; 3],
+    /// The motor encoders of waist, A and B (`<lsms><motor_encoder>`; [`EncoderSpec::L35_MOTORS`]
+    /// where none is declared), from which the motor speed readings are differenced.
+    pub motor_encoders: [EncoderSpec; 3],
+    /// The load cells of cables A and B at their spools (`<lsms><load_cell>`;
+    /// [`EncoderSpec::L35_LOAD_CELL`] where none is declared).
+    pub load_cells: [EncoderSpec; 2],
     /// The waist drive.
     pub waist: WaistSpec,
     /// The crane's rated load (`<lsms><rated_load kg gravity>`), if declared: the most a mission
@@ -621,6 +677,27 @@ fn joint_index(n: Node) -> Result<usize, ModelError> {
     }
 }
 
+/// The motors of `<motor_encoder motor>`, in the order of ω = (ω0, ω_A, ω_B).
+const MOTORS: [&str; 3] = ["waist", "A", "B"];
+/// The cables of `<load_cell cable>`.
+const CABLES: [&str; 2] = ["A", "B"];
+
+/// The index in `names` of `n`'s attribute `attr`, or an error naming the element and the value.
+fn named_index(n: Node, attr: &str, names: &[&str]) -> Result<usize, ModelError> {
+    let v = n.attribute(attr);
+    names.iter().position(|x| Some(*x) == v).ok_or_else(|| {
+        invalid(
+            n,
+            Some(attr),
+            format!(
+                "'{}' is not a {attr} of the crane ({})",
+                show(v.unwrap_or("")),
+                names.join(", ")
+            ),
+        )
+    })
+}
+
 /// The `<lsms>` element: one `<waist>`, one `<cable name="A">` and one `name="B"`, nothing else;
 /// in a cable only `<pulley>` and one `<attach>`.
 fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
@@ -628,6 +705,8 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
     let mut cables: [Option<Node>; 2] = [None, None];
     let mut joint_limits: [Option<Node>; 3] = [None, None, None];
     let mut encoders: [Option<Node>; 3] = [None, None, None];
+    let mut motor_encoders: [Option<Node>; 3] = [None, None, None];
+    let mut load_cells: [Option<Node>; 2] = [None, None];
     let mut rated_load: Option<Node> = None;
     let mut end_effector: Option<Node> = None;
     for n in elements(ext) {
@@ -636,6 +715,8 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
             ("end_effector", _) => &mut end_effector,
             ("joint_limit", _) => &mut joint_limits[joint_index(n)?],
             ("encoder", _) => &mut encoders[joint_index(n)?],
+            ("motor_encoder", _) => &mut motor_encoders[named_index(n, "motor", &MOTORS)?],
+            ("load_cell", _) => &mut load_cells[named_index(n, "cable", &CABLES)?],
             ("rated_load", _) => &mut rated_load,
             ("cable", Some("A")) => &mut cables[0],
             ("cable", Some("B")) => &mut cables[1],
@@ -654,7 +735,7 @@ fn check_extension_structure(ext: Node) -> Result<(), ModelError> {
                     n,
                     None,
                     format!(
-                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit>, <encoder>, <rated_load> and <end_effector>)",
+                    "unknown element <{}> in <lsms> (expected <waist>, <cable>, <joint_limit>, <encoder>, <motor_encoder>, <load_cell>, <rated_load> and <end_effector>)",
                     show(tag)
                 ),
                 ))
@@ -762,18 +843,72 @@ fn extension_accels(ext: Node) -> Result<[Option<f64>; 3], ModelError> {
 /// rate in (0, [`MAX_ENCODER_RATE_HZ`]], the latency in [0, [`MAX_ENCODER_LATENCY_S`]];
 /// [`EncoderSpec::L35`] for a joint without one.
 fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
+    let one_deg = 1f64.to_radians();
     let mut out = [EncoderSpec::L35; 3];
-    for n in elements(ext).filter(|n| n.has_tag_name("encoder")) {
-        let k = joint_index(n)?;
-        let what = format!("<encoder joint=\"{}\">", ["waist", "shoulder", "elbow"][k]);
-        let one_deg = 1f64.to_radians();
+    extension_sensors(
+        ext,
+        "encoder",
+        "joint",
+        &["waist", "shoulder", "elbow"],
+        (one_deg, "rad"),
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// The motor encoders of `<lsms><motor_encoder motor noise quantum rate latency>` (rad of the
+/// motor shaft, Hz, s) of waist, A and B, checked as the joint encoders are (noise and quantum at
+/// most 1 rad); [`EncoderSpec::L35_MOTORS`] for a motor without one.
+fn extension_motor_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
+    let mut out = EncoderSpec::L35_MOTORS;
+    extension_sensors(
+        ext,
+        "motor_encoder",
+        "motor",
+        &MOTORS,
+        (1.0, "rad"),
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// The load cells of `<lsms><load_cell cable noise quantum rate latency>` (N, Hz, s) of cables A
+/// and B (noise and quantum at most [`MAX_LOAD_CELL_NOISE_N`]); [`EncoderSpec::L35_LOAD_CELL`]
+/// for a cable without one.
+fn extension_load_cells(ext: Node) -> Result<[EncoderSpec; 2], ModelError> {
+    let mut out = [EncoderSpec::L35_LOAD_CELL; 2];
+    extension_sensors(
+        ext,
+        "load_cell",
+        "cable",
+        &CABLES,
+        (MAX_LOAD_CELL_NOISE_N, "N"),
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// Every `<tag key="name">` of the extension into `out[index of name]`: noise and quantum finite,
+/// in [0, max] of `unit`, the rate in (0, [`MAX_ENCODER_RATE_HZ`]], the latency in
+/// [0, [`MAX_ENCODER_LATENCY_S`]].
+fn extension_sensors(
+    ext: Node,
+    tag: &str,
+    key: &str,
+    names: &[&str],
+    (max, unit): (f64, &str),
+    out: &mut [EncoderSpec],
+) -> Result<(), ModelError> {
+    for n in elements(ext).filter(|n| n.has_tag_name(tag)) {
+        let k = named_index(n, key, names)?;
+        let what = format!("<{tag} {key}=\"{}\">", names[k]);
         let noise = attr_f64(n, "noise", &what)?;
         let quantum = attr_f64(n, "quantum", &what)?;
         let rate = attr_f64(n, "rate", &what)?;
         let latency = attr_f64(n, "latency", &what)?;
         out[k] = EncoderSpec {
-            noise: in_range(&format!("{what} noise"), noise, 0.0, one_deg, "rad")?,
-            quantum: in_range(&format!("{what} quantum"), quantum, 0.0, one_deg, "rad")?,
+            noise: in_range(&format!("{what} noise"), noise, 0.0, max, unit)?,
+            quantum: in_range(&format!("{what} quantum"), quantum, 0.0, max, unit)?,
             rate_hz: if rate > 0.0 {
                 in_range(
                     &format!("{what} rate"),
@@ -797,7 +932,7 @@ fn extension_encoders(ext: Node) -> Result<[EncoderSpec; 3], ModelError> {
             )?,
         };
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Most rated load (kg) a crane may declare: the family's largest member, the LSMS-1000, is rated
@@ -1851,6 +1986,8 @@ impl CraneModel {
         let ext = extension(&doc)?;
         let accel = extension_accels(ext)?;
         let encoders = extension_encoders(ext)?;
+        let motor_encoders = extension_motor_encoders(ext)?;
+        let load_cells = extension_load_cells(ext)?;
         let rated_load = extension_rated_load(ext)?;
         let end_effector = extension_end_effector(ext)?;
         let limits = [
@@ -1917,6 +2054,8 @@ impl CraneModel {
             links,
             cables,
             encoders,
+            motor_encoders,
+            load_cells,
             waist,
             rated_load,
             end_effector,

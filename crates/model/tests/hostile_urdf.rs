@@ -60,3 +60,63 @@ fn hostile_urdfs_are_refused_by_the_model_crate_naming_the_fault() {
         cases.len()
     );
 }
+
+/// The motor encoders and load cells of `<lsms>`: the L35's declarations load as the defaults a
+/// URDF without them gets; an unknown motor or cable, a second declaration and an unknown element
+/// are one-line errors naming them.
+#[test]
+fn motor_encoders_and_load_cells_are_read_and_bad_ones_refused() {
+    let reference = std::fs::read_to_string(lsms_model::default_urdf_path()).unwrap();
+    let crane = CraneModel::from_urdf_str(&reference).unwrap();
+    assert_eq!(
+        crane.motor_encoders,
+        lsms_model::urdf::EncoderSpec::L35_MOTORS
+    );
+    assert_eq!(
+        crane.load_cells,
+        [lsms_model::urdf::EncoderSpec::L35_LOAD_CELL; 2]
+    );
+    let without: String = reference
+        .lines()
+        .filter(|l| !l.contains("<motor_encoder") && !l.contains("<load_cell"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let bare = CraneModel::from_urdf_str(&without).unwrap();
+    assert_eq!(bare.motor_encoders, crane.motor_encoders);
+    assert_eq!(bare.load_cells, crane.load_cells);
+    let line = r#"<load_cell cable="B" noise="0" quantum="0" rate="400" latency="0"/>"#;
+    assert!(reference.contains(line));
+    let cases = [
+        (
+            reference.replace(r#"<motor_encoder motor="A""#, r#"<motor_encoder motor="C""#),
+            vec!["motor_encoder", "'C'", "waist, A, B"],
+        ),
+        (
+            reference.replace(line, &line.replace(r#"cable="B""#, r#"cable="D""#)),
+            vec!["load_cell", "'D'", "A, B"],
+        ),
+        (
+            reference.replace(line, &format!("{line}\n    {line}")),
+            vec!["load_cell", "declared twice"],
+        ),
+        (
+            reference.replace(line, &line.replace(r#"noise="0""#, r#"noise="-2""#)),
+            vec![r#"<load_cell cable="B"> noise"#],
+        ),
+        (
+            reference.replace(line, &line.replace(r#"noise="0""#, r#"noise="5000""#)),
+            vec![r#"<load_cell cable="B"> noise"#, "N"],
+        ),
+        (
+            reference.replace(line, &line.replace("load_cell", "strain_gauge")),
+            vec!["strain_gauge", "<load_cell>"],
+        ),
+    ];
+    for (text, needles) in cases {
+        let err = CraneModel::from_urdf_str(&text).unwrap_err().to_string();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{err} lacks {n}");
+        }
+    }
+}

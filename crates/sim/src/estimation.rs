@@ -4,6 +4,7 @@
 //! θ̂ instead of the raw readings. [`Estimation`] is built once per run and advanced once per
 //! control tick without allocating.
 
+use crate::sensing::{DelayLine, Sensing};
 use lsms_control::estimator::{
     ConfigPolicy, Estimate, Estimator, Imm, ImmParams, NoiseModel, RateModel, SigmaParams, Ukf,
 };
@@ -150,20 +151,23 @@ impl EstimationSpec {
 /// error (the belief's ε and its point pulleys against the twin's sheaves) more (docs/estimation.md).
 pub const FILTER_MEMORY_S: f64 = 0.01;
 
-/// Uncertainty of the measured motor speeds that drive the prediction (rad/s at the motor): the
-/// resolution of a speed reading differentiated from a motor encoder at the control rate.
-pub const SPEED_READING_STD: [f64; 3] = [0.01, 0.1, 0.1];
+/// The smallest standard deviation (rad/s) the filters give a motor speed input: an exact motor
+/// encoder's readings still leave the prediction this much to doubt.
+pub const MIN_SPEED_STD: f64 = 1e-6;
 
-/// The noise the filters assume for encoders `sensors` sampled every `sample_dt` (s), the input
-/// `input` (δ̄ = `speed_error` when the commands drive the prediction, Assumption 5) and the memory
-/// `memory_s` (τ, [`FILTER_MEMORY_S`]).
+/// The noise the filters assume for encoders `sensors` sampled every `sample_dt` (s), the motor
+/// speed readings' standard deviation `speed_reading_std` (rad/s, from the declared motor encoders:
+/// [`Sensing::speed_reading_std`]), the input `input` (δ̄ = `speed_error` when the commands drive
+/// the prediction, Assumption 5) and the memory `memory_s` (τ, [`FILTER_MEMORY_S`]).
 pub fn noise_model(
     sensors: &SensorModel,
     sample_dt: f64,
+    speed_reading_std: [f64; 3],
     input: ProcessInput,
     speed_error: [f64; 3],
     memory_s: f64,
 ) -> NoiseModel {
+    let reading = speed_reading_std.map(|s| s.max(MIN_SPEED_STD));
     let encoder_std: [f64; 3] = std::array::from_fn(|i| {
         let q = sensors.quantization[i];
         (sensors.noise_std[i].powi(2) + q * q / 12.0).sqrt()
@@ -173,49 +177,20 @@ pub fn noise_model(
     NoiseModel {
         encoder_std,
         input_std: match input {
-            ProcessInput::Measured => SPEED_READING_STD,
-            ProcessInput::Commanded => {
-                std::array::from_fn(|i| speed_error[i].max(SPEED_READING_STD[i]))
-            }
+            ProcessInput::Measured => reading,
+            ProcessInput::Commanded => std::array::from_fn(|i| speed_error[i].max(reading[i])),
         },
         rate_psd: encoder_std.map(|s| s * s * sample_dt / (memory_s * memory_s)),
     }
 }
 
-/// A ring of the encoder readings of the last control ticks, for the latency: pushes one per tick,
-/// reads the one `delay` ticks back. Sized once, never grows.
-#[derive(Clone, Debug)]
-struct DelayLine {
-    buf: Vec<[f64; 3]>,
-    head: usize,
-    len: usize,
-}
-
-impl DelayLine {
-    fn new(delay_ticks: usize) -> Self {
-        DelayLine {
-            buf: vec![[0.0; 3]; delay_ticks + 1],
-            head: 0,
-            len: 0,
-        }
-    }
-
-    /// Push `x`; return the reading `delay` ticks back (the oldest there is before the line fills).
-    fn push(&mut self, x: [f64; 3]) -> [f64; 3] {
-        let cap = self.buf.len();
-        self.buf[self.head] = x;
-        self.head = (self.head + 1) % cap;
-        self.len = (self.len + 1).min(cap);
-        let oldest = (self.head + cap - self.len) % cap;
-        self.buf[oldest]
-    }
-}
-
-/// The estimation of one run in progress: the encoders' delivery, the filter and its last inputs.
+/// The estimation of one run in progress: the sensors' delivery (the joint encoders' timing here,
+/// the motor encoders and load cells in [`Sensing`]), the filter and its last inputs.
 pub struct Estimation {
     spec: EstimationSpec,
+    sensing: Sensing,
     filter: Option<Box<dyn Estimator + Send>>,
-    line: DelayLine,
+    line: DelayLine<3>,
     /// Control ticks between encoder samples (1 = every tick).
     every: usize,
     tick: usize,
@@ -233,10 +208,12 @@ impl std::fmt::Debug for Estimation {
 }
 
 impl Estimation {
-    /// No estimator, encoders at every tick: the law reads the encoders as before.
+    /// No estimator, encoders at every tick, exact motor speeds and tensions: the law reads the
+    /// plant's readings as they are.
     pub fn none() -> Self {
         Estimation {
             spec: EstimationSpec::default(),
+            sensing: Sensing::exact(),
             filter: None,
             line: DelayLine::new(0),
             every: 1,
@@ -247,13 +224,15 @@ impl Estimation {
         }
     }
 
-    /// The estimation of `spec` for a law believing `belief`, encoders `sensors`, the plant's
-    /// speed-error bound `speed_error`, at the control rate `control_hz`. The spec's values were
-    /// checked when it entered ([`crate::spec::RunSpecBuilder::build`]).
+    /// The estimation of `spec` for a law believing `belief`, joint encoders `sensors`, the motor
+    /// encoders and load cells `sensing`, the plant's speed-error bound `speed_error`, at the
+    /// control rate `control_hz`. The spec's values were checked when it entered
+    /// ([`crate::spec::RunSpecBuilder::build`]).
     pub fn new(
         spec: EstimationSpec,
         belief: &Controller,
         sensors: &SensorModel,
+        sensing: Sensing,
         speed_error: [f64; 3],
         control_hz: f64,
     ) -> Self {
@@ -263,7 +242,14 @@ impl Estimation {
             .encoder_hz
             .map_or(1, |hz| (control_hz / hz).round().max(1.0) as usize);
         let sample_dt = every as f64 / control_hz;
-        let noise = noise_model(sensors, sample_dt, spec.input, speed_error, spec.memory_s);
+        let noise = noise_model(
+            sensors,
+            sample_dt,
+            sensing.speed_reading_std(),
+            spec.input,
+            speed_error,
+            spec.memory_s,
+        );
         let filter: Option<Box<dyn Estimator + Send>> = match spec.kind {
             EstimatorKind::None => None,
             EstimatorKind::Ukf => Some(Box::new(
@@ -287,6 +273,7 @@ impl Estimation {
         let delay_ticks = (spec.timing.latency_s * control_hz).round() as usize;
         Estimation {
             spec,
+            sensing,
             filter,
             line: DelayLine::new(delay_ticks),
             every,
@@ -303,14 +290,15 @@ impl Estimation {
     }
 
     /// The readings the law acts on at this control tick, from the plant's `readings` and the law's
-    /// last commands `omega_c` (held since the last tick): the encoders' delivered sample, passed
-    /// through the filter if there is one. Returns them and θ̂'s standard deviations (0 without a
-    /// filter).
+    /// last commands `omega_c` (held since the last tick): the motor encoders' and load cells'
+    /// readings ([`Sensing::sense`]) and the joint encoders' delivered sample, passed through the
+    /// filter if there is one. Returns them and θ̂'s standard deviations (0 without a filter).
     pub fn law_readings(
         &mut self,
         readings: &Readings,
         omega_c: &[f64; 3],
     ) -> (Readings, [f64; 3]) {
+        let readings = &self.sensing.sense(readings);
         let delayed = self.line.push(readings.theta);
         let fresh = self.tick.is_multiple_of(self.every);
         self.tick += 1;

@@ -11,6 +11,7 @@ pub mod profile;
 pub mod reference;
 pub mod report;
 pub mod runner;
+pub mod sensing;
 pub mod spec;
 pub mod stability;
 pub mod step_study;

@@ -15,6 +15,7 @@ use crate::runner::{
     fly_loop, max_duration, steps_per_tick, AnalyticPlant, LoopOptions, Observer, Plant, Run,
     TwinPlant, MAX_TICKS,
 };
+use crate::sensing::Sensing;
 use crate::stability;
 use crate::supervisor::{Supervise, Supervisor, SupervisorConfig};
 use lsms_control::trajectory::Sample;
@@ -1144,6 +1145,18 @@ impl RunSpec {
             MotorModel::FirstOrder { speed_error, .. } => speed_error.bound,
             MotorModel::Ideal => [0.0; 3],
         };
+        // The crane's motor encoders and load cells (`<lsms><motor_encoder>`, `<load_cell>`), as
+        // declared, on the hardware profile; the ideal profile's sensing is exact.
+        let sensing = if self.profile == ProfileKind::Hardware {
+            Sensing::new(
+                &self.crane.motor_encoders,
+                &self.crane.load_cells,
+                self.seed,
+                control_hz,
+            )
+        } else {
+            Sensing::exact()
+        };
         let estimation = Estimation::new(
             EstimationSpec {
                 timing,
@@ -1151,6 +1164,7 @@ impl RunSpec {
             },
             self.belief.controller(),
             &opts.sensors,
+            sensing,
             speed_error,
             control_hz,
         );

@@ -167,6 +167,9 @@ pub struct MotorKnowledge {
     pub max_accel: [f64; 3],
     /// Speed error bounds δ̄ (rad/s), Assumption 5.
     pub delta_bar: [f64; 3],
+    /// How far (rad/s) a motor speed reading may be from the speed itself, by the motor encoder's
+    /// counts and noise ([`crate::sensing::speed_resolution`]; 0 for an exact reading).
+    pub speed_resolution: [f64; 3],
 }
 
 /// Everything the supervisor is told before a run.
@@ -215,6 +218,7 @@ impl SupervisorConfig {
                     max_speed: [f64::INFINITY; 3],
                     max_accel: [f64::INFINITY; 3],
                     delta_bar: [0.0; 3],
+                    speed_resolution: [0.0; 3],
                 },
                 false,
             ),
@@ -224,6 +228,9 @@ impl SupervisorConfig {
                     max_speed,
                     max_accel,
                     delta_bar: HARDWARE_SPEED_ERROR,
+                    speed_resolution: crane
+                        .motor_encoders
+                        .map(|e| crate::sensing::speed_resolution(&e, control_hz)),
                 },
                 true,
             ),
@@ -816,7 +823,8 @@ impl Supervisor {
         for motor in Motor::ALL {
             let i = motor.index();
             let m = &self.cfg.motors;
-            let band = 2.0 * m.delta_bar[i] + 0.2 * self.expected[i].abs() + 0.05;
+            let band =
+                2.0 * m.delta_bar[i] + 0.2 * self.expected[i].abs() + 0.05 + m.speed_resolution[i];
             if (omega[i] - self.expected[i]).abs() > band {
                 self.stall_ticks[i] += 1;
                 if self.stall_ticks[i] >= stall_ticks {

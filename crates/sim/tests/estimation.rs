@@ -258,3 +258,54 @@ fn declared_encoders_set_the_loops_sensing() {
         "{err}"
     );
 }
+
+/// The motor encoders a URDF declares (`<lsms><motor_encoder>`) are the loop's motor speed
+/// readings. With 128 counts a turn on the spool motors (a speed resolution of 19.6 rad/s at
+/// 400 Hz, a hundred times the L35's 8192), the supervisor's stall band widens by that resolution
+/// and stays quiet on the elbow test, and the UKF, told the readings' σ_ω = q/(√6 T), still
+/// estimates the joints within the encoder noise, its shoulder and elbow estimates moved by the
+/// coarser readings: they reach the filter.
+#[test]
+fn declared_motor_encoders_are_the_loops_speed_readings() {
+    let coarse = lsms_model::BUILTIN_URDF.replace(
+        r#"quantum="7.669903939428206e-4""#,
+        &format!(r#"quantum="{:e}""#, std::f64::consts::TAU / 128.0),
+    );
+    assert_ne!(coarse, lsms_model::BUILTIN_URDF);
+    let rough_crane = CraneModel::from_urdf_str(&coarse).unwrap();
+    assert_eq!(
+        rough_crane.motor_encoders[1].quantum,
+        std::f64::consts::TAU / 128.0
+    );
+    let fly_on = |crane: Arc<CraneModel>| {
+        let spec = RunSpec::builder(
+            crane,
+            ReferenceSpec::Test {
+                test: SuiteTest::Elbow,
+                time_scale: 0.5,
+            },
+        )
+        .supervise(true)
+        .estimation(with(EstimatorKind::Ukf))
+        .build()
+        .unwrap();
+        let mut law = *spec.belief().controller();
+        let run = spec.fly(&mut law, &mut ()).unwrap().run;
+        assert!(run.error.is_none());
+        run
+    };
+    let fine = fly_on(crane());
+    let rough = fly_on(Arc::new(rough_crane));
+    assert!(rough.events.is_empty(), "{:?}", rough.events);
+    let (rf, rr) = (
+        estimation_rms(&fine.ticks).map(f64::to_degrees),
+        estimation_rms(&rough.ticks).map(f64::to_degrees),
+    );
+    eprintln!("UKF RMS of theta_hat - theta: 8192 counts {rf:?} deg, 128 counts {rr:?} deg");
+    // The shoulder's estimate follows its speed input and gets worse; the elbow's gets better: a
+    // filter that doubts its input leans on the encoders and lags the elbow's rate-model error
+    // less (docs/estimation.md).
+    assert!(rr[1] > 1.02 * rf[1], "{rr:?} vs {rf:?}");
+    assert!(rr[2] < 0.98 * rf[2], "{rr:?} vs {rf:?}");
+    assert!(rr.iter().all(|x| *x < SIGMA_DEG), "{rr:?}");
+}

@@ -109,8 +109,15 @@ fn scan(text: &str) -> Scan {
             let aname = text[i..eq].trim().to_string();
             let q = eq + 1 + text[eq + 1..].find('"').unwrap();
             let vend = q + 1 + text[q + 1..].find('"').unwrap();
-            // An element's name; an <encoder>'s is the joint it reads.
-            if aname == "name" || (aname == "joint" && elems[k].tag == "encoder") {
+            // An element's name; an <encoder>'s is the joint it reads, a <motor_encoder>'s its
+            // motor, a <load_cell>'s its cable.
+            let named_by = match elems[k].tag.as_str() {
+                "encoder" => "joint",
+                "motor_encoder" => "motor",
+                "load_cell" => "cable",
+                _ => "name",
+            };
+            if aname == "name" || aname == named_by {
                 elems[k].name = Some(text[q + 1..vend].to_string());
             }
             attrs.push(Attr {
@@ -245,8 +252,14 @@ fn owner_needle(s: &Scan, e: &Elem) -> String {
         if at.tag == "waist" {
             return "waist".into();
         }
-        if at.tag == "encoder" {
-            return format!("encoder joint=\"{}\"", at.name.clone().unwrap());
+        for (tag, key) in [
+            ("encoder", "joint"),
+            ("motor_encoder", "motor"),
+            ("load_cell", "cable"),
+        ] {
+            if at.tag == tag {
+                return format!("{tag} {key}=\"{}\"", at.name.clone().unwrap());
+            }
         }
         match at.parent {
             Some(p) if s.elems[p].tag != "robot" => at = &s.elems[p],
