@@ -83,11 +83,14 @@ fn fly<L: ControlLaw>(
     fly_plant(law, traj, &plant, e0, plant_limits, t_end, probe)
 }
 
+/// A plant θ̇ = plant(t, θ, ω) of the applied motor speeds ω.
+type PlantRates<'a> = &'a dyn Fn(f64, &[f64; 3], &[f64; 3]) -> [f64; 3];
+
 /// [`fly`] against any plant θ̇ = plant(t, θ, ω) of the applied motor speeds ω.
 fn fly_plant<L: ControlLaw>(
     law: &mut L,
     traj: &dyn Fn(f64) -> ([f64; 3], [f64; 3]),
-    plant: &dyn Fn(f64, &[f64; 3], &[f64; 3]) -> [f64; 3],
+    plant: PlantRates,
     e0: [f64; 3],
     plant_limits: Option<[f64; 3]>,
     t_end: f64,

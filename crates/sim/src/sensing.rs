@@ -1,7 +1,7 @@
 //! The crane's motor encoders and load cells as the loop receives them (issue 25): the motor speed
 //! readings ω̃ differenced from the motor encoders' samples and the tension readings T̃ of the load
 //! cells, each sensor at its declared noise, quantum, rate and latency (`<lsms><motor_encoder>`,
-//! `<lsms><load_cell>`, [`lsms_model::EncoderSpec`]), deterministically from the run's seed.
+//! `<lsms><load_cell>`, [`lsms_model::urdf::EncoderSpec`]), deterministically from the run's seed.
 //!
 //! At control tick k (period T_c) a channel that samples (every n = round(f_c/f) ticks) takes
 //!
