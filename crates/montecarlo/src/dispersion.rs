@@ -194,6 +194,14 @@ pub struct Dispersions {
     /// by default.
     #[serde(default = "one")]
     pub encoder_rate_scale: Distribution,
+    /// Factor on the quantum of every motor encoder the crane declares
+    /// (`<lsms><motor_encoder quantum>`), one draw for the three; fixed at 1 by default.
+    #[serde(default = "one")]
+    pub motor_encoder_quantum_scale: Distribution,
+    /// Noise σ (N) added to every load cell's declared noise (`<lsms><load_cell noise>`), one draw
+    /// for the two; fixed at 0 by default.
+    #[serde(default = "zero")]
+    pub load_cell_noise_n: Distribution,
 }
 
 fn one() -> Distribution {
@@ -217,6 +225,8 @@ const RANGES: Ranges = Ranges {
     encoder_noise_scale: [0.0, 100.0],
     encoder_latency_s: [0.0, 0.1],
     encoder_rate_scale: [0.01, 1.0],
+    motor_encoder_quantum_scale: [0.0, 100.0],
+    load_cell_noise_n: [0.0, 100.0],
 };
 
 struct Ranges {
@@ -231,6 +241,8 @@ struct Ranges {
     encoder_noise_scale: [f64; 2],
     encoder_latency_s: [f64; 2],
     encoder_rate_scale: [f64; 2],
+    motor_encoder_quantum_scale: [f64; 2],
+    load_cell_noise_n: [f64; 2],
 }
 
 impl Default for Dispersions {
@@ -255,6 +267,8 @@ impl Default for Dispersions {
             encoder_noise_scale: one(),
             encoder_latency_s: zero(),
             encoder_rate_scale: one(),
+            motor_encoder_quantum_scale: one(),
+            load_cell_noise_n: zero(),
         }
     }
 }
@@ -277,6 +291,10 @@ struct File {
     initial: InitialT,
     #[serde(default)]
     encoders: EncodersT,
+    #[serde(default)]
+    motor_encoders: MotorEncodersT,
+    #[serde(default)]
+    load_cells: LoadCellsT,
 }
 
 #[derive(Deserialize, Default)]
@@ -318,6 +336,16 @@ struct EncodersT {
     latency_s: Option<Distribution>,
     rate_scale: Option<Distribution>,
 }
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct MotorEncodersT {
+    quantum_scale: Option<Distribution>,
+}
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct LoadCellsT {
+    noise_n: Option<Distribution>,
+}
 
 /// Why a dispersion file was refused (one line).
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -349,6 +377,11 @@ impl Dispersions {
             encoder_noise_scale: file.encoders.noise_scale.unwrap_or(d.encoder_noise_scale),
             encoder_latency_s: file.encoders.latency_s.unwrap_or(d.encoder_latency_s),
             encoder_rate_scale: file.encoders.rate_scale.unwrap_or(d.encoder_rate_scale),
+            motor_encoder_quantum_scale: file
+                .motor_encoders
+                .quantum_scale
+                .unwrap_or(d.motor_encoder_quantum_scale),
+            load_cell_noise_n: file.load_cells.noise_n.unwrap_or(d.load_cell_noise_n),
         };
         out.check()?;
         Ok(out)
@@ -397,6 +430,16 @@ impl Dispersions {
                 self.encoder_rate_scale,
                 r.encoder_rate_scale,
             ),
+            (
+                "motor_encoders.quantum_scale",
+                self.motor_encoder_quantum_scale,
+                r.motor_encoder_quantum_scale,
+            ),
+            (
+                "load_cells.noise_n",
+                self.load_cell_noise_n,
+                r.load_cell_noise_n,
+            ),
         ];
         for (key, dist, range) in items {
             dist.check(range)
@@ -419,6 +462,8 @@ impl Dispersions {
             "encoders.noise_scale" => r.encoder_noise_scale,
             "encoders.latency_s" => r.encoder_latency_s,
             "encoders.rate_scale" => r.encoder_rate_scale,
+            "motor_encoders.quantum_scale" => r.motor_encoder_quantum_scale,
+            "load_cells.noise_n" => r.load_cell_noise_n,
             _ => r.initial_offset_deg,
         };
         if v.is_finite() && (range[0]..=range[1]).contains(&v) {
@@ -457,6 +502,10 @@ offset_deg = { truncated_normal = { mean = 0.0, std = 0.05, min = -0.2, max = 0.
 noise_scale = { fixed = 1.0 }
 latency_s = { fixed = 0.0 }
 rate_scale = { fixed = 1.0 }
+[motor_encoders]
+quantum_scale = { fixed = 1.0 }
+[load_cells]
+noise_n = { fixed = 0.0 }
 "#;
         assert_eq!(
             Dispersions::from_toml(text).unwrap(),
@@ -480,6 +529,12 @@ rate_scale = { fixed = 1.0 }
             ("[encoders]\nrate_hz = { fixed = 100.0 }\n", "rate_hz"),
             ("[encoders]\nrate_scale = { uniform = [0.5, 2.0] }\n", "encoders.rate_scale"),
             ("[encoders]\nrate_scale = { fixed = 0.0 }\n", "encoders.rate_scale"),
+            (
+                "[motor_encoders]\nquantum_scale = { fixed = -1.0 }\n",
+                "motor_encoders.quantum_scale",
+            ),
+            ("[load_cells]\nnoise_n = { uniform = [0.0, 500.0] }\n", "load_cells.noise_n"),
+            ("[load_cells]\nnoise = { fixed = 1.0 }\n", "noise"),
             (
                 "[initial]\noffset_deg = { truncated_normal = { mean = 0.0, std = 0.01, min = 1.0, max = 2.0 } }\n",
                 "initial.offset_deg",

@@ -49,6 +49,10 @@ pub struct Draw {
     pub encoder_latency_s: f64,
     /// Factor on the joint encoders' declared sample rate.
     pub encoder_rate_scale: f64,
+    /// Factor on the motor encoders' declared quantum.
+    pub motor_encoder_quantum_scale: f64,
+    /// Noise σ added to the load cells' declared noise (N).
+    pub load_cell_noise_n: f64,
 }
 
 /// The generator of run k of a study seeded `seed`: independent of every other run, of the number of
@@ -118,6 +122,12 @@ pub fn draw(
     let encoder_noise_scale = take(&mut rng, &d.encoder_noise_scale, "encoders.noise_scale")?;
     let encoder_latency_s = take(&mut rng, &d.encoder_latency_s, "encoders.latency_s")?;
     let encoder_rate_scale = take(&mut rng, &d.encoder_rate_scale, "encoders.rate_scale")?;
+    let motor_encoder_quantum_scale = take(
+        &mut rng,
+        &d.motor_encoder_quantum_scale,
+        "motor_encoders.quantum_scale",
+    )?;
+    let load_cell_noise_n = take(&mut rng, &d.load_cell_noise_n, "load_cells.noise_n")?;
     Ok(Draw {
         run: k,
         twin_seed,
@@ -132,6 +142,8 @@ pub fn draw(
         encoder_noise_scale,
         encoder_latency_s,
         encoder_rate_scale,
+        motor_encoder_quantum_scale,
+        load_cell_noise_n,
     })
 }
 
@@ -212,6 +224,13 @@ pub fn dispersed_crane(nominal: &CraneModel, d: &Draw) -> Result<CraneModel, Str
         e.latency_s += d.encoder_latency_s;
         e.rate_hz *= d.encoder_rate_scale;
     }
+    // The motor encoders and load cells the loop reads (`<lsms><motor_encoder>`, `<load_cell>`).
+    for e in crane.motor_encoders.iter_mut() {
+        e.quantum *= d.motor_encoder_quantum_scale;
+    }
+    for c in crane.load_cells.iter_mut() {
+        c.noise += d.load_cell_noise_n;
+    }
     AnalyticModel::new(&crane.geometry)
         .map_err(|e| format!("impossible geometry: the dispersed crane has no transitions: {e}"))?;
     Ok(crane)
@@ -280,12 +299,14 @@ mod tests {
     }
 
     #[test]
-    fn dispersed_encoders_reach_the_crane_and_leave_the_other_draws_alone() {
+    fn dispersed_sensors_reach_the_crane_and_leave_the_other_draws_alone() {
         let c = crane();
         let d = Dispersions {
             encoder_noise_scale: Distribution::Uniform([0.5, 4.0]),
             encoder_latency_s: Distribution::Uniform([0.0, 0.02]),
             encoder_rate_scale: Distribution::Uniform([0.125, 1.0]),
+            motor_encoder_quantum_scale: Distribution::Uniform([1.0, 64.0]),
+            load_cell_noise_n: Distribution::Uniform([0.0, 5.0]),
             ..Dispersions::default()
         };
         let b = [0.3, 3.0, 3.0];
@@ -299,6 +320,8 @@ mod tests {
                     encoder_noise_scale: 1.0,
                     encoder_latency_s: 0.0,
                     encoder_rate_scale: 1.0,
+                    motor_encoder_quantum_scale: 1.0,
+                    load_cell_noise_n: 0.0,
                     ..x
                 },
                 plain
@@ -316,6 +339,15 @@ mod tests {
                 assert_eq!(e.quantum, e0.quantum);
                 assert!((e.rate_hz - e0.rate_hz * x.encoder_rate_scale).abs() <= 1e-12);
                 assert!((0.125..=1.0).contains(&x.encoder_rate_scale));
+            }
+            assert!((1.0..=64.0).contains(&x.motor_encoder_quantum_scale));
+            for (e, e0) in real.motor_encoders.iter().zip(&c.motor_encoders) {
+                assert_eq!(e.quantum, e0.quantum * x.motor_encoder_quantum_scale);
+                assert_eq!((e.noise, e.rate_hz), (e0.noise, e0.rate_hz));
+            }
+            for (l, l0) in real.load_cells.iter().zip(&c.load_cells) {
+                assert_eq!(l.noise, l0.noise + x.load_cell_noise_n);
+                assert!((0.0..=5.0).contains(&x.load_cell_noise_n));
             }
             scales.push(x.encoder_noise_scale);
         }

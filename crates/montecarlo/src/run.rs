@@ -554,42 +554,46 @@ pub mod col {
     pub const ENCODER_LATENCY: usize = 33;
     /// Factor on the encoders' sample rate.
     pub const ENCODER_RATE: usize = 34;
+    /// Drawn: factor on the motor encoders' declared quantum.
+    pub const MOTOR_QUANTUM: usize = 35;
+    /// Drawn: noise σ added to the load cells' declared noise (N).
+    pub const LOAD_CELL_NOISE: usize = 36;
     /// Number of drawn columns (every column before it is a drawn value).
-    pub const N_DRAWN: usize = 35;
+    pub const N_DRAWN: usize = 37;
     /// Realized ε of Assumption 4.
-    pub const EPSILON: usize = 35;
+    pub const EPSILON: usize = 37;
     /// max |e_i|.
-    pub const MAX_E: usize = 36;
+    pub const MAX_E: usize = 38;
     /// mean |e_i|.
-    pub const MEAN_E: usize = 39;
+    pub const MEAN_E: usize = 41;
     /// std |e_i|.
-    pub const STD_E: usize = 42;
+    pub const STD_E: usize = 44;
     /// Position-hold max |e_i|.
-    pub const HOLD_E: usize = 45;
+    pub const HOLD_E: usize = 47;
     /// Theorem 1 bound.
-    pub const BOUND_E0: usize = 48;
+    pub const BOUND_E0: usize = 50;
     /// Measured max |e0|.
-    pub const MEASURED_E0: usize = 49;
+    pub const MEASURED_E0: usize = 51;
     /// Theorem 2 bound.
-    pub const BOUND_E12: usize = 50;
+    pub const BOUND_E12: usize = 52;
     /// Measured max ‖(e1, e2)‖.
-    pub const MEASURED_E12: usize = 51;
+    pub const MEASURED_E12: usize = 53;
     /// Smallest tension.
-    pub const MIN_TENSION: usize = 52;
+    pub const MIN_TENSION: usize = 54;
     /// Switch lag.
-    pub const SWITCH_LAG: usize = 53;
+    pub const SWITCH_LAG: usize = 55;
     /// Largest |z| of the run's linearized sampled loop along the trajectory (before flight).
-    pub const STABILITY_MODULUS: usize = 54;
+    pub const STABILITY_MODULUS: usize = 56;
     /// Its continuous-equivalent growth rate ln|z| · f (1/s).
-    pub const STABILITY_GROWTH: usize = 55;
+    pub const STABILITY_GROWTH: usize = 57;
     /// Result: max |e0| after the initial error's decay ([`super::settle_times`]) (deg).
-    pub const SETTLED_E0: usize = 56;
+    pub const SETTLED_E0: usize = 58;
     /// Result: max ‖(e1, e2)‖ after the initial error's decay (deg).
-    pub const SETTLED_E12: usize = 57;
+    pub const SETTLED_E12: usize = 59;
     /// Wall time.
-    pub const WALL_S: usize = 58;
+    pub const WALL_S: usize = 60;
     /// Number of f64 columns.
-    pub const N: usize = 59;
+    pub const N: usize = 61;
 }
 
 /// Name and meaning of each f64 column of [`RunRow::values`], in order.
@@ -656,6 +660,14 @@ pub fn value_columns() -> Vec<(String, String)> {
     out.push((
         "encoder_rate_scale".into(),
         "drawn: factor on the joint encoders' declared sample rate".into(),
+    ));
+    out.push((
+        "motor_encoder_quantum_scale".into(),
+        "drawn: factor on the motor encoders' declared quantum".into(),
+    ));
+    out.push((
+        "load_cell_noise_n".into(),
+        "drawn: noise σ added to the load cells' declared noise (N)".into(),
     ));
     out.push((
         "epsilon".into(),
@@ -807,6 +819,8 @@ impl RunRow {
         v[col::ENCODER_NOISE] = d.encoder_noise_scale;
         v[col::ENCODER_LATENCY] = d.encoder_latency_s;
         v[col::ENCODER_RATE] = d.encoder_rate_scale;
+        v[col::MOTOR_QUANTUM] = d.motor_encoder_quantum_scale;
+        v[col::LOAD_CELL_NOISE] = d.load_cell_noise_n;
     }
 }
 
