@@ -15,8 +15,8 @@ use lsms_sim::reference::Reference;
 use lsms_sim::reference::SuiteTest;
 use lsms_sim::runner::{switches, ErrorAccumulator, Observer, Plant, Run, Switch, SwitchLog, Tick};
 use lsms_sim::spec::{
-    Belief, LawKind, LawSpec, PlantKind, PlantOverrides, ReferenceSpec, RunSpec, Scenario,
-    SpecError,
+    Belief, LawKind, LawSpec, PlantKind, PlantOverrides, ReferenceSpec, RunOutputs, RunSpec,
+    Scenario, SpecError,
 };
 use lsms_twin::twin::LUNAR_GRAVITY;
 use lsms_twin::{MotorModel, SpeedError};
@@ -245,7 +245,13 @@ impl Study {
                 .disperse(Arc::clone(&crane), scenario, overrides, d.twin_seed)
         });
         let spec = match spec {
-            Ok(s) => s,
+            Ok(s) => {
+                let outputs = RunOutputs {
+                    tick_log: log,
+                    ..s.outputs()
+                };
+                s.with_outputs(outputs)
+            }
             Err(e) => {
                 row.error = format!("the run of the dispersed crane: {e}");
                 return Flight::failed(row, start);
@@ -262,11 +268,7 @@ impl Study {
         let mut watch = RunWatch::new(self.trajectory().start_time(), &self.controller().gains);
         let flown = {
             let mut both = Both(&mut watch, observer);
-            if log {
-                spec.fly(&mut *law, &mut both)
-            } else {
-                spec.fly_unlogged(&mut *law, &mut both)
-            }
+            spec.fly(&mut *law, &mut both)
         };
         let run = match flown {
             Ok(f) => f.run,

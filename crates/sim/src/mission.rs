@@ -16,7 +16,7 @@ use crate::faults::{Fault, ScheduledFault};
 use crate::profile::ProfileKind;
 use crate::report::EventSummary;
 use crate::runner::{max_duration, Observer, Plant, Tick};
-use crate::spec::{Flight, LawSpec, PlantOverrides, ReferenceSpec, RunSpec, Scenario, SpecError};
+use crate::spec::{Flight, LawSpec, ReferenceSpec, RunOutputs, RunSpec, Scenario, SpecError};
 use lsms_control::geometry::forward_kinematics;
 use lsms_control::ik::Branch;
 use lsms_control::payload::PayloadEstimator;
@@ -803,9 +803,9 @@ impl Plan {
         .profile(profile)
         .scenario(scenario)
         .faults(self.faults.clone())
-        .overrides(PlantOverrides {
+        .outputs(RunOutputs {
             structure_loads: true,
-            ..PlantOverrides::default()
+            ..RunOutputs::default()
         })
         .seed(seed)
         .supervise(supervise)
@@ -1136,11 +1136,12 @@ pub fn fly(
     let wall = std::time::Instant::now();
     let flight: Flight = {
         let mut both = crate::runner::FanOut(vec![&mut watch, observer]);
-        if log {
-            spec.fly(&mut *law, &mut both)?
-        } else {
-            spec.fly_unlogged(&mut *law, &mut both)?
-        }
+        spec.clone()
+            .with_outputs(RunOutputs {
+                tick_log: log,
+                ..spec.outputs()
+            })
+            .fly(&mut *law, &mut both)?
     };
     let wall_s = wall.elapsed().as_secs_f64();
     // The last leg ends with the run.

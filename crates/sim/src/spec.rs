@@ -567,8 +567,27 @@ pub struct PlantOverrides {
     pub ea_scale: Option<f64>,
     /// The multiplier of the URDF's cable damping instead of the profile's.
     pub damping_scale: Option<f64>,
-    /// Compute the loads on the structure at every step (`lsms_twin::twin::loads`).
+}
+
+/// What a run produces besides its report: the tick log ([`Run::ticks`]) and the loads on the
+/// structure at every step (`lsms_twin::twin::loads`, read from the plant by an observer). The
+/// default keeps the tick log and computes no loads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOutputs {
+    /// Keep every control tick in [`Run::ticks`] (a study's rows and a mission's legs reduce the
+    /// ticks as they come and leave it empty).
+    pub tick_log: bool,
+    /// Compute the loads on the structure at every step.
     pub structure_loads: bool,
+}
+
+impl Default for RunOutputs {
+    fn default() -> Self {
+        RunOutputs {
+            tick_log: true,
+            structure_loads: false,
+        }
+    }
 }
 
 /// Everything about one run, checked when built ([`RunSpecBuilder::build`]): the plant's crane, the
@@ -589,6 +608,7 @@ pub struct RunSpec {
     seed: u64,
     control: LoopOptions,
     overrides: PlantOverrides,
+    outputs: RunOutputs,
     estimation: EstimationSpec,
     law: LawSpec,
 }
@@ -610,6 +630,7 @@ pub struct RunSpecBuilder {
     seed: u64,
     control: LoopOptions,
     overrides: PlantOverrides,
+    outputs: RunOutputs,
     estimation: EstimationSpec,
     law: LawSpec,
     check_motors: bool,
@@ -664,6 +685,11 @@ impl RunSpecBuilder {
         self
     }
     /// Changes to the profile's plant.
+    /// What the run produces besides its report (default: the tick log, no structure loads).
+    pub fn outputs(mut self, outputs: RunOutputs) -> Self {
+        self.outputs = outputs;
+        self
+    }
     pub fn overrides(mut self, overrides: PlantOverrides) -> Self {
         self.overrides = overrides;
         self
@@ -786,6 +812,7 @@ impl RunSpecBuilder {
             seed: self.seed,
             control: self.control,
             overrides: self.overrides,
+            outputs: self.outputs,
             estimation: self.estimation,
             law: self.law,
         };
@@ -822,6 +849,7 @@ impl RunSpec {
             seed: 0,
             control: LoopOptions::default(),
             overrides: PlantOverrides::default(),
+            outputs: RunOutputs::default(),
             estimation: EstimationSpec::default(),
             law: LawSpec::default(),
             check_motors: true,
@@ -862,6 +890,7 @@ impl RunSpec {
             .seed(self.seed)
             .control(self.control)
             .overrides(self.overrides)
+            .outputs(self.outputs)
             .estimation(self.estimation)
             .law(self.law)
             .force(true)
@@ -1092,7 +1121,7 @@ impl RunSpec {
         if let Some(x) = o.damping_scale {
             opts.damping_scale = x;
         }
-        opts.structure_loads = o.structure_loads;
+        opts.structure_loads = self.outputs.structure_loads;
         opts
     }
 
@@ -1179,23 +1208,25 @@ impl RunSpec {
         })
     }
 
-    /// Assemble the run and fly it with `law`, `observer` watching.
+    /// Assemble the run and fly it with `law`, `observer` watching (the observer sees every tick;
+    /// the flight's [`Run::ticks`] holds them when the outputs ask for the tick log).
     pub fn fly(
         &self,
         law: &mut dyn ControlLaw,
         observer: &mut dyn Observer,
     ) -> Result<Flight, TwinError> {
-        self.flight(law, observer, true)
+        self.flight(law, observer, self.outputs.tick_log)
     }
 
-    /// [`RunSpec::fly`] without the tick log ([`Assembly::fly_unlogged`]): the observer sees every
-    /// tick, the flight's [`Run::ticks`] is empty.
-    pub fn fly_unlogged(
-        &self,
-        law: &mut dyn ControlLaw,
-        observer: &mut dyn Observer,
-    ) -> Result<Flight, TwinError> {
-        self.flight(law, observer, false)
+    /// What the run produces besides its report.
+    pub fn outputs(&self) -> RunOutputs {
+        self.outputs
+    }
+
+    /// The same run producing `outputs` (nothing else changes, so nothing is checked again).
+    pub fn with_outputs(mut self, outputs: RunOutputs) -> RunSpec {
+        self.outputs = outputs;
+        self
     }
 
     /// Assemble and fly, keeping the tick log if `log`.
