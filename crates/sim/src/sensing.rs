@@ -76,13 +76,6 @@ struct Channel {
 }
 
 impl Channel {
-    /// A sensor that delivers the quantity itself.
-    const EXACT: Channel = Channel {
-        spec: EncoderSpec::L35_LOAD_CELL,
-        every: 1,
-        exact: true,
-    };
-
     fn new(spec: EncoderSpec, control_hz: f64) -> Channel {
         Channel {
             spec,
@@ -131,15 +124,8 @@ impl Sensing {
     /// Exact sensors: the loop reads the motor speeds and the tensions themselves (the ideal
     /// profile's sensing).
     pub fn exact() -> Sensing {
-        let mut s = Sensing::new(
-            &[EncoderSpec::L35_LOAD_CELL; 3],
-            &[EncoderSpec::L35_LOAD_CELL; 2],
-            0,
-            EncoderSpec::L35_LOAD_CELL.rate_hz,
-        );
-        s.motors = [Channel::EXACT; 3];
-        s.cells = [Channel::EXACT; 2];
-        s
+        let exact = EncoderSpec::L35_LOAD_CELL;
+        Sensing::new(&[exact; 3], &[exact; 2], 0, exact.rate_hz)
     }
 
     /// The motor encoders `motors` (waist, A, B) and load cells `cells` (A, B) of a crane, their

@@ -10,8 +10,10 @@ use lsms_sim::reference::SuiteTest;
 use lsms_twin::twin::TwinModel;
 use lsms_twin::{step, StepPathCounts, Stepper, Twin, TwinOptions};
 use nalgebra::{Matrix3, Vector3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+
+/// The counting allocator the control crate's allocation tests share.
+#[path = "../../control/tests/common/counting.rs"]
+mod counting;
 
 fn crane() -> CraneModel {
     CraneModel::from_file(lsms_model::default_urdf_path()).unwrap()
@@ -215,38 +217,18 @@ fn coriolis_forces_are_the_christoffel_symbols_of_the_mass_matrix() {
     }
 }
 
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-/// The system allocator, counting this thread's allocations.
-struct Counting;
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
 /// The twin step on the direct path (no joint limit within reach) performs no heap allocation.
 #[test]
 fn a_direct_step_does_not_allocate() {
     let c = crane();
     let mut twin = Twin::new(&c, hardware([0.0, -0.5, -0.6], 400.0, Stepper::Direct)).unwrap();
     twin.step(&[0.0, 0.5, 0.5]).unwrap();
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = counting::allocations();
     for k in 0..400 {
         let w = if k % 2 == 0 { 0.5 } else { -0.5 };
         twin.step(&[0.1, w, w]).unwrap();
     }
-    let n = ALLOCATIONS.with(Cell::get) - before;
+    let n = counting::allocations() - before;
     assert_eq!(n, 0, "400 direct steps allocated {n} times");
     assert_eq!(
         twin.step_paths(),
