@@ -2,7 +2,7 @@
 //! (bodies, multibody joints, the pulley colliders), the cable rigs, and the template data placed at
 //! the initial pose by the placement stages.
 
-use super::data::{CableData, StepPath, StepPathCounts, TwinData, World};
+use super::data::{CableData, RapierWorkspace, StepPath, StepPathCounts, TwinData, World};
 use super::dynamics::{with_payload, JointSpace, LinkMasses};
 use super::events::EventBuffer;
 use super::kinematics::{LinkFrames, Transform};
@@ -56,7 +56,11 @@ impl TwinModel {
             opts.seed,
         );
         let template = TwinData {
-            world: World(world),
+            rapier: RapierWorkspace {
+                world: std::sync::Arc::new(World(world)),
+                holds: None,
+                payload_kg: opts.payload_kg,
+            },
             motors,
             frames: LinkFrames::of(&[Isometry3::identity(); 3]),
             state: initial_state(&cables),
@@ -75,13 +79,8 @@ impl TwinModel {
             },
             path: StepPath::Pipeline,
             step_paths: StepPathCounts::default(),
-            bodies_stale: false,
             events: EventBuffer::default(),
-            links: LinkMasses {
-                mass,
-                com_local,
-                inertia_local,
-            },
+            wrench: [(Vector3::zeros(), Vector3::zeros()); 3],
             payload_kg: opts.payload_kg,
             encoder_stuck: [None; 3],
             hook: None,
@@ -101,6 +100,11 @@ impl TwinModel {
             joint_frames,
             waist_effort,
             friction_cfm,
+            links: LinkMasses {
+                mass,
+                com_local,
+                inertia_local,
+            },
             forearm_bare,
             payload_local: Point3::from(crane.point(Point::K)),
             sling_m: crane.end_effector.sling_m(),

@@ -1,6 +1,6 @@
 //! [`TwinData`]: everything one step of the twin changes, cloneable for snapshots.
 
-use super::dynamics::{JointSpace, LinkMasses};
+use super::dynamics::JointSpace;
 use super::events::{EventBuffer, TwinEvent};
 use super::hook::{HookLoad, HookedPayload};
 use super::kinematics::LinkFrames;
@@ -11,10 +11,12 @@ use crate::motor::Motors;
 use lsms_control::{Cable, Pulley};
 use nalgebra::{Isometry3, Vector3};
 use rapier3d_f64::pipeline::{CollisionPipeline, PhysicsPipeline, PhysicsWorld};
+use std::sync::Arc;
 
-/// The Rapier world of one run. Rapier's sets (bodies, colliders, joints, islands, broad and narrow
-/// phase) are plain data and cloned; its pipelines are per-step workspaces and start fresh in a clone.
-pub struct World(pub PhysicsWorld);
+/// Rapier's world (bodies, colliders, joints, islands, broad and narrow phase) as a copy of the
+/// model's, built once per model ([`super::TwinModel::new`]). Its sets are plain data and cloned;
+/// its pipelines are per-step workspaces and start fresh in a clone.
+pub(crate) struct World(pub PhysicsWorld);
 
 impl Clone for World {
     fn clone(&self) -> Self {
@@ -35,6 +37,30 @@ impl Clone for World {
             ccd_solver: w.ccd_solver.clone(),
         })
     }
+}
+
+/// The joint state a Rapier workspace's multibody holds: what it was last loaded with from the
+/// data's state, or read back into it ([`RapierWorkspace::holds`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Loaded {
+    /// θ (rad).
+    pub theta: [f64; 3],
+    /// θ̇ (rad/s).
+    pub theta_dot: [f64; 3],
+}
+
+/// What a data needs of Rapier: the model's world, shared until the data first writes to it (the
+/// pipeline path, a placement, the bead chains), then its own copy ([`Arc::make_mut`]). It is not
+/// a home of the joint state: the data's [`TwinState`] is, and [`super::stages::rapier_world`]
+/// loads θ, θ̇ and the payload into it whenever they differ from what it holds. A clone of a data
+/// that never stepped Rapier shares the model's world.
+#[derive(Clone)]
+pub(crate) struct RapierWorkspace {
+    pub world: Arc<World>,
+    /// The joint state the world's multibody holds (`None` before the first placement).
+    pub holds: Option<Loaded>,
+    /// The payload at K in the forearm body's mass properties (kg).
+    pub payload_kg: f64,
 }
 
 /// The changing part of one cable: its route over the pulleys (warm-started contact set), whether
@@ -68,14 +94,17 @@ pub struct StepPathCounts {
     pub pipeline: u64,
 }
 
-/// Everything a step of the twin changes: the Rapier world, motor states, link
-/// frames, the state snapshot, the cables' paths and force nodes, events. `Clone`: a copy taken mid-run and
+/// Everything a step of the twin changes: motor states, the state snapshot (the one home of θ and
+/// θ̇), the link frames of its pose, the cables' paths and force nodes, events, and the Rapier
+/// workspace of the steps Rapier takes. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
 #[derive(Clone)]
 pub struct TwinData {
-    pub(crate) world: World,
+    pub(crate) rapier: RapierWorkspace,
     pub(crate) motors: Motors,
-    /// Frames of kingpost {0}, arm {1}, forearm {2} in {G} (set in `stages::read_joints`).
+    /// Frames of kingpost {0}, arm {1}, forearm {2} in {G} at the state's θ, set by the stage that
+    /// set θ: from θ on the direct path ([`super::kinematics::link_frames`]), from Rapier's bodies
+    /// where Rapier moved the crane ([`super::stages::read_rapier`]).
     pub(crate) frames: LinkFrames,
     pub(crate) state: TwinState,
     pub(crate) cables: [CableData; 2],
@@ -86,15 +115,12 @@ pub struct TwinData {
     pub(crate) path: StepPath,
     /// The steps each path took since the data was made ([`super::stages::multibody`] counts).
     pub(crate) step_paths: StepPathCounts,
-    /// Whether Rapier's multibody (joint coordinates and velocities, links, bodies) lags the state's
-    /// θ and θ̇: the direct step keeps those and the poses itself, and
-    /// [`super::stages::sync_bodies`] brings Rapier's up to date when something needs it.
-    pub(crate) bodies_stale: bool,
     pub(crate) events: EventBuffer,
-    /// Mass properties of kingpost, arm and forearm, the payload at K included in the forearm's:
-    /// data, not model, because a fault can drop the payload ([`super::inject::drop_payload`]).
-    pub(crate) links: LinkMasses,
-    /// The payload hanging at K now (kg).
+    /// The cable wrench on each body of the coming pipeline step, as a force and a torque about
+    /// the body's centre of mass ([`super::stages::cable_forces`]; zero on the direct path).
+    pub(crate) wrench: [(Vector3<f64>, Vector3<f64>); 3],
+    /// The payload hanging at K now (kg); the links' mass properties follow from it
+    /// ([`super::TwinModel::link_masses`]).
     pub(crate) payload_kg: f64,
     /// Encoder readings frozen by a fault ([`super::inject::freeze_encoder`]), per joint.
     pub(crate) encoder_stuck: [Option<f64>; 3],
@@ -158,15 +184,5 @@ impl TwinData {
     /// The payload on the hook and the forces on it in the last step, if one is ([`super::hook`]).
     pub fn hooked(&self) -> Option<HookedPayload> {
         self.hook
-    }
-
-    /// The Rapier world (multibody crane and the wrap model's pulley colliders), read-only.
-    pub(crate) fn world(&self) -> &PhysicsWorld {
-        &self.world.0
-    }
-
-    /// The Rapier world, mutable.
-    pub(crate) fn world_mut(&mut self) -> &mut PhysicsWorld {
-        &mut self.world.0
     }
 }

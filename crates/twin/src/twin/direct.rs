@@ -17,9 +17,9 @@
 //!    its effort limit. A single sweep (friction after servo) instead leaves θ̇0 short by τ_c dt w0
 //!    every step, a rate error proportional to dt (docs/physics_rate.md);
 //! 3. θ⁺ = θ + dt v⁺ (as Rapier integrates a revolute coordinate); the links' poses follow from θ⁺
-//!    (`kinematics::link_frames`, Rapier's revolute-joint kinematics) in the cable-path
-//!    stage, and Rapier's own multibody is brought up to date only when something needs it
-//!    (`stages::sync_bodies`).
+//!    (`kinematics::link_frames`, Rapier's revolute-joint kinematics) in the multibody stage.
+//!    Rapier's world is not touched: it is loaded from the state when a step next needs it
+//!    (`stages::rapier_world`).
 //!
 //! Nothing here allocates: every quantity is a fixed-size nalgebra matrix.
 
@@ -30,7 +30,7 @@ use nalgebra::Vector3;
 
 /// The direct multibody step by dt (items 1–3 of the module docs): v⁺ ([`end_velocity`]) from the
 /// step's joint-space quantities and applied tensions, θ⁺ = θ + dt v⁺, with the waist motor at the
-/// step's mean speed `omega[0]` (rad/s); Rapier's multibody is left to lag the state.
+/// step's mean speed `omega[0]` (rad/s).
 pub(crate) fn advance(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     let vp = end_velocity(
         m,
@@ -43,7 +43,6 @@ pub(crate) fn advance(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
         d.state.theta[k] += vp[k] * m.dt;
         d.state.theta_dot[k] = vp[k];
     }
-    d.bodies_stale = true;
 }
 
 /// The end-of-step joint velocities v⁺ of the direct step (items 1–2 of the module docs), with the

@@ -8,8 +8,8 @@
 use super::kinematics::LinkFrames;
 use nalgebra::{Matrix3, Point3, Vector3};
 
-/// Mass properties of kingpost, arm and forearm, the payload at K included in the forearm's: data,
-/// not model, because a fault can drop the payload ([`super::inject::drop_payload`]).
+/// Mass properties of kingpost, arm and forearm, the payload at K included in the forearm's: the
+/// model's, for the payload hanging now ([`super::TwinModel::link_masses`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LinkMasses {
     /// Masses (kg).

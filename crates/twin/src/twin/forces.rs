@@ -62,7 +62,12 @@ pub(crate) fn for_each_node(
 
 /// M(θ), Q_g and h(θ, θ̇) of the current state of `d` (the crane's [`dynamics`]).
 pub fn joint_space(m: &TwinModel, d: &TwinData) -> JointSpace {
-    dynamics::joint_space(m.opts.gravity, &d.links, &d.frames, &d.state.theta_dot)
+    dynamics::joint_space(
+        m.opts.gravity,
+        &m.link_masses(d.payload_kg),
+        &d.frames,
+        &d.state.theta_dot,
+    )
 }
 
 /// Generalized gravity forces Q_j = Σ_{b ≥ j} (a_j × (c_b − o_j)) · m_b g (N m), [`joint_space`].
@@ -251,9 +256,10 @@ pub(crate) fn external_wrenches(
 ) -> [(Vector3<f64>, Vector3<f64>); 3] {
     let g = Vector3::new(0.0, 0.0, m.opts.gravity);
     let mut ext = [(Vector3::zeros(), Vector3::zeros()); 3];
+    let links = m.link_masses(d.payload_kg);
     for (b, e) in ext.iter_mut().enumerate() {
-        let w = g * d.links.mass[b];
-        let c = d.frames.point(b, &d.links.com_local[b]);
+        let w = g * links.mass[b];
+        let c = d.frames.point(b, &links.com_local[b]);
         *e = (w, c.cross(&w));
     }
     for c in 0..2 {
@@ -279,7 +285,7 @@ pub(crate) fn external_wrenches(
 pub(crate) fn step_start(m: &TwinModel, d: &TwinData) -> StepStart {
     StepStart {
         frames: d.frames,
-        links: d.links,
+        links: m.link_masses(d.payload_kg),
         theta_dot: d.state.theta_dot,
         external: external_wrenches(m, d, &d.state.applied_tension),
     }
@@ -290,7 +296,7 @@ pub(crate) fn step_start(m: &TwinModel, d: &TwinData) -> StepStart {
 pub fn loads_at(m: &TwinModel, d: &TwinData, theta_ddot: &[f64; 3]) -> StructureLoads {
     let s = StepStart {
         frames: d.frames,
-        links: d.links,
+        links: m.link_masses(d.payload_kg),
         theta_dot: d.state.theta_dot,
         external: external_wrenches(m, d, &d.state.tension),
     };

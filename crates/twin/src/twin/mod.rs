@@ -6,9 +6,17 @@
 //! As MuJoCo's `mjModel`/`mjData`: a [`TwinModel`] is built once from a [`CraneModel`] and the
 //! [`TwinOptions`] (masses, inertias, limits, cable routing and material, Rapier handles; immutable,
 //! `Send + Sync`, shared by reference or `Arc`), and a [`TwinData`] holds everything a step changes
-//! (the Rapier world, motor states, cable paths, tensions, events; `Clone`, so a
-//! run can be saved and restored). [`TwinModel::make_data`] gives a fresh data at the initial pose by
-//! cloning the model's template, far cheaper than building the model.
+//! (motor states, cable paths, tensions, events; `Clone`, so a run can be saved and restored).
+//! [`TwinModel::make_data`] gives a fresh data at the initial pose by cloning the model's template,
+//! far cheaper than building the model.
+//!
+//! θ and θ̇ live in one place, the data's [`TwinState`]; the link masses in one, the model
+//! ([`TwinModel::link_masses`] of the payload hanging now). Rapier's world is built once, with the
+//! model. A data shares it until a step first needs Rapier (the pipeline path near a joint limit, a
+//! placement, the bead chains), then takes its own copy. Each time Rapier is needed the state is
+//! loaded into that copy if it differs from what the copy holds ([`stages::rapier_world`]), and
+//! after Rapier moves the crane the state is read back ([`stages::read_rapier`]). The direct
+//! path never touches Rapier, and a data that never needed it clones without copying a world.
 //!
 //! # Pipeline of one step ([`step`], one function per stage in [`stages`])
 //! 1. [`stages::motors`]: ω from the commands ω_c ([`crate::motor`]);
@@ -539,21 +547,16 @@ pub(crate) struct RigPulley {
 /// Crate-internal access for the bead-chain twin ([`crate::beads`]), which drives this multibody with
 /// its own cables and keeps the wrap model's kinematics as a cross-check.
 impl Twin {
-    /// The Rapier world (multibody crane and the wrap model's pulley colliders), its bodies brought
-    /// up to date after direct steps.
+    /// The data's Rapier world (multibody crane and the wrap model's pulley colliders), holding the
+    /// state's θ and θ̇ ([`stages::rapier_world`]).
     pub(crate) fn world_mut(&mut self) -> &mut rapier3d_f64::pipeline::PhysicsWorld {
-        stages::sync_bodies(&self.model, &mut self.data);
-        self.data.world_mut()
+        stages::rapier_world(&self.model, &mut self.data)
     }
 
-    /// The Rapier world, read-only (its bodies are current: the bead chains, its only readers,
-    /// step it with Rapier's pipeline).
+    /// The data's Rapier world as last loaded or stepped, read-only (the bead chains, its only
+    /// readers, step it with Rapier's pipeline, which reads the state back after every step).
     pub(crate) fn world(&self) -> &rapier3d_f64::pipeline::PhysicsWorld {
-        debug_assert!(
-            !self.data.bodies_stale,
-            "Rapier bodies read after direct steps"
-        );
-        self.data.world()
+        &self.data.rapier.world.0
     }
 
     /// Cable `c`'s anchors: spool point on the kingpost (local), end body, end point (local), i r.

@@ -2,6 +2,7 @@
 //! from the URDF).
 
 use super::data::TwinData;
+use super::dynamics::{with_payload, LinkMasses};
 use super::kinematics::Transform;
 use super::TwinOptions;
 use crate::cable::MAX_PULLEYS;
@@ -82,6 +83,9 @@ pub struct TwinModel {
     /// The compliance coefficient of Rapier's joint friction constraint at dt (the waist joint's
     /// softness), used by the direct step.
     pub(crate) friction_cfm: f64,
+    /// Mass properties of kingpost, arm and forearm, the configured payload (`opts.payload_kg`) at K
+    /// included in the forearm's: the dispersed crane's, in one place ([`TwinModel::link_masses`]).
+    pub(crate) links: LinkMasses,
     /// The forearm's own mass (kg), centre of mass and inertia (its link frame), without payload.
     pub(crate) forearm_bare: (f64, Point3<f64>, Matrix3<f64>),
     /// K in the forearm frame {2}, where the payload hangs.
@@ -133,10 +137,30 @@ impl TwinModel {
     /// Mass (kg) and world centre of mass of body `b` (0 kingpost, 1 arm, 2 forearm with payload) in
     /// the state of `data`.
     pub fn body_mass(&self, data: &TwinData, b: usize) -> (f64, Vector3<f64>) {
-        (
-            data.links.mass[b],
-            data.frames.point(b, &data.links.com_local[b]),
-        )
+        let links = self.link_masses(data.payload_kg);
+        (links.mass[b], data.frames.point(b, &links.com_local[b]))
+    }
+
+    /// The links' mass properties with `payload_kg` hanging at K: the model's own for the configured
+    /// payload, else the bare forearm with the payload's point mass added (`with_payload`, the
+    /// parallel-axis theorem), as after a fault dropped it or a mission hung another.
+    #[inline]
+    pub(crate) fn link_masses(&self, payload_kg: f64) -> LinkMasses {
+        if payload_kg == self.opts.payload_kg {
+            return self.links;
+        }
+        let mut links = self.links;
+        let (mass, com, inertia) = self.forearm_bare;
+        let (mass, com, inertia) = if payload_kg > 0.0 {
+            let (mt, c, i) = with_payload(mass, &com.coords, &inertia, &self.payload_local.coords, payload_kg);
+            (mt, Point3::from(c), i)
+        } else {
+            (mass, com, inertia)
+        };
+        links.mass[2] = mass;
+        links.com_local[2] = com;
+        links.inertia_local[2] = inertia;
+        links
     }
 
     /// Rigid-body handles of kingpost, arm, forearm in every data's world.

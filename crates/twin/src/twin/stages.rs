@@ -1,7 +1,7 @@
 //! The stages of one twin step ([`step`]) and the operations that place the twin (pose, velocity,
 //! faults). Each stage reads the [`TwinModel`] and advances the [`TwinData`]; none allocates.
 
-use super::data::{StepPath, TwinData};
+use super::data::{Loaded, StepPath, TwinData};
 use super::events::TwinEvent;
 use super::forces::{for_each_node, implicit_tensions, joint_space, static_tensions, step_start};
 use super::hook::HookLoad;
@@ -9,11 +9,13 @@ use super::kinematics::{link_frames, LinkFrames};
 use super::model::{TwinModel, WAIST_SERVO_GAIN};
 use super::{direct, hook, inject, loads, Stepper, TwinError};
 use crate::cable::MAX_PULLEYS;
-use crate::convert::{from_rapier_pose, to_rapier_vec};
+use crate::convert::{from_rapier_pose, to_rapier_mat, to_rapier_vec};
 use crate::motor::MotorStep;
 use lsms_control::{Cable, Joint};
 use nalgebra::Vector3;
-use rapier3d_f64::dynamics::{JointAxesMask, JointAxis};
+use rapier3d_f64::dynamics::{JointAxesMask, JointAxis, MassProperties};
+use rapier3d_f64::pipeline::PhysicsWorld;
+use std::sync::Arc;
 
 /// Distance (rad) from a joint limit at which [`TwinEvent::JointLimit`] is reported.
 const LIMIT_TOL: f64 = 1.0e-3;
@@ -117,10 +119,10 @@ pub fn choose_step_path(m: &TwinModel, d: &TwinData) -> StepPath {
 /// Stage 3: the joint-space quantities of the pose ([`super::dynamics::JointSpace`]) and the cable
 /// tensions of the coming step (linearly implicit in the end velocity, the damper averaged over the
 /// half steps either side of the step's start, `forces::implicit_tensions`). On the
-/// pipeline path (stage 2) they are applied at spools, pulley tangent points and attachments, summed
-/// per body as a force and a torque about the body's centre of mass (Rapier's own world centre of
-/// mass is stale until its first step, so torques are not left to `add_force_at_point`); the direct
-/// step takes them as −Σ T_c ∇ℓ_c in joint space.
+/// pipeline path (stage 2) their forces at spools, pulley tangent points and attachments (and the
+/// sling's at K) are summed per body as a force and a torque about the body's centre of mass, for
+/// stage 4 to hand Rapier (whose own world centre of mass is stale until its first step, so torques
+/// are not left to `add_force_at_point`); the direct step takes them as −Σ T_c ∇ℓ_c in joint space.
 pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.joint_space = joint_space(m, d);
     let tension = implicit_tensions(m, d, &d.joint_space, speeds);
@@ -128,15 +130,9 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     if d.path == StepPath::Direct {
         return;
     }
-    let w = d.world_mut();
-    for h in m.bodies {
-        if let Some(rb) = w.bodies.get_mut(h) {
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-        }
-    }
     let mut wrench = [(Vector3::zeros(), Vector3::zeros()); 3];
-    let coms = [0, 1, 2].map(|b| d.frames.point(b, &d.links.com_local[b]));
+    let links = m.link_masses(d.payload_kg);
+    let coms = [0, 1, 2].map(|b| d.frames.point(b, &links.com_local[b]));
     for c in 0..2 {
         if tension[c] <= 0.0 {
             continue;
@@ -154,44 +150,69 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
         wrench[2].0 += f;
         wrench[2].1 += (k - coms[2]).cross(&f);
     }
-    let w = d.world_mut();
-    for (b, (f, tau)) in wrench.iter().enumerate() {
-        if let Some(rb) = w.bodies.get_mut(m.bodies[b]) {
-            rb.add_force(to_rapier_vec(f), false);
-            rb.add_torque(to_rapier_vec(tau), false);
-        }
-    }
+    d.wrench = wrench;
 }
 
 /// Stage 4: the multibody advances by dt on the path stage 2 chose, counted in the data's
-/// [`TwinData::step_paths`]: by the direct step (`direct::advance`), or by Rapier's pipeline with
-/// the waist servo's target θ̇0 = i0 ω̄0 and the joint-limit constraints that can act in this step
-/// (`omega` the motors' mean speeds over the step).
+/// [`TwinData::step_paths`], and the link frames follow θ: the direct step (`direct::advance`, the
+/// frames from θ by [`link_frames`]), or Rapier's pipeline on the state loaded into the data's
+/// workspace ([`rapier_world`]) with stage 3's wrenches, the waist servo's target θ̇0 = i0 ω̄0 and
+/// the joint-limit constraints that can act in this step, θ, θ̇ and the frames read back
+/// ([`read_rapier`]) (`omega` the motors' mean speeds over the step).
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     match d.path {
         StepPath::Direct => {
             direct::advance(m, d, omega);
+            d.frames = link_frames(&m.joint_frames, &d.state.theta);
             d.step_paths.direct += 1;
         }
         StepPath::Pipeline => {
-            set_waist_rate(m, d, m.i0 * omega[0]);
-            sync_bodies(m, d);
-            arm_limits(m, d);
-            d.world_mut().step();
+            let near_limit = limits_near(m, d);
+            let wrench = d.wrench;
+            let w = rapier_world(m, d);
+            for (b, (f, tau)) in wrench.iter().enumerate() {
+                if let Some(rb) = w.bodies.get_mut(m.bodies[b]) {
+                    rb.reset_forces(false);
+                    rb.reset_torques(false);
+                    rb.add_force(to_rapier_vec(f), false);
+                    rb.add_torque(to_rapier_vec(tau), false);
+                }
+            }
+            set_waist_motor(m, w, m.i0 * omega[0]);
+            arm_limits(m, w, &near_limit);
+            w.step();
+            read_rapier(m, d);
             d.step_paths.pipeline += 1;
         }
     }
 }
 
-/// Bring Rapier's multibody up to date with the twin's θ and θ̇ after direct steps (joint
-/// coordinates and velocities, forward kinematics, body poses and world mass properties); nothing
-/// if it is current.
-pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
-    if !d.bodies_stale {
-        return;
+/// The data's Rapier world, its multibody holding the state's θ and θ̇ and its forearm body the
+/// payload hanging now: loaded (joint coordinates and velocities, forward kinematics, body poses
+/// and mass properties) when they differ from what it holds, its own copy of the model's world
+/// made on the first write ([`super::data::RapierWorkspace`]).
+pub(crate) fn rapier_world<'a>(m: &TwinModel, d: &'a mut TwinData) -> &'a mut PhysicsWorld {
+    let want = Loaded {
+        theta: d.state.theta,
+        theta_dot: d.state.theta_dot,
+    };
+    let payload_kg = d.payload_kg;
+    let ws = &mut d.rapier;
+    let w = &mut Arc::make_mut(&mut ws.world).0;
+    if ws.payload_kg != payload_kg {
+        load_forearm_mass(m, w, payload_kg);
+        ws.payload_kg = payload_kg;
     }
-    let (theta, theta_dot) = (d.state.theta, d.state.theta_dot);
-    let w = d.world_mut();
+    if ws.holds != Some(want) {
+        load_joints(m, w, &want.theta, &want.theta_dot);
+        ws.holds = Some(want);
+    }
+    w
+}
+
+/// Put θ and θ̇ into Rapier's multibody: coordinates, velocities, forward kinematics, the bodies'
+/// poses and velocities.
+fn load_joints(m: &TwinModel, w: &mut PhysicsWorld, theta: &[f64; 3], theta_dot: &[f64; 3]) {
     if let Some((mb, _)) = w.multibody_joints.get_mut(m.joints[0]) {
         let mut disp = [0.0; 3];
         for k in 0..3 {
@@ -206,7 +227,20 @@ pub(crate) fn sync_bodies(m: &TwinModel, d: &mut TwinData) {
         mb.forward_kinematics(&w.bodies, false);
         mb.update_rigid_bodies(&mut w.bodies, true);
     }
-    d.bodies_stale = false;
+}
+
+/// The forearm body's mass properties with `payload_kg` at K ([`TwinModel::link_masses`]).
+fn load_forearm_mass(m: &TwinModel, w: &mut PhysicsWorld, payload_kg: f64) {
+    let links = m.link_masses(payload_kg);
+    let mp = MassProperties::with_inertia_matrix(
+        to_rapier_vec(&links.com_local[2].coords),
+        links.mass[2],
+        to_rapier_mat(&links.inertia_local[2]),
+    );
+    if let Some(rb) = w.bodies.get_mut(m.bodies[2]) {
+        rb.set_additional_mass_properties(mp, true);
+        rb.recompute_mass_properties_from_colliders(&w.colliders);
+    }
 }
 
 /// Stage 5: the spools pay out ℓ̇0 = −ω i r (Eq. 13) at the step's mean speeds; the clock and the
@@ -219,10 +253,9 @@ pub fn spools(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
     d.state.t += m.dt;
 }
 
-/// Stage 6: joint state and link poses from the multibody, new cable paths over the pulleys (contact
-/// emerges from the geometry), tensions of the new state, taut/slack and contact events (if `emit`).
+/// Stage 6: new cable paths over the pulleys at the link frames stage 4 left (contact emerges from
+/// the geometry), tensions of the new state, taut/slack and contact events (if `emit`).
 pub fn cable_paths(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinError> {
-    read_joints(m, d);
     for c in Cable::ALL {
         eval_cable(m, d, c)?;
     }
@@ -293,19 +326,7 @@ pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Res
         }
     }
     d.events.clear();
-    sync_bodies(m, d);
-    {
-        let (mb, _) = d
-            .world_mut()
-            .multibody_joints
-            .get_mut(m.joints[0])
-            .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
-        let mut v = mb.generalized_velocity_mut();
-        for k in 0..3 {
-            v[m.assembly[k]] = theta_dot[k];
-        }
-    }
-    read_joints(m, d);
+    d.state.theta_dot = theta_dot;
     let mut omega = [theta_dot[0] / m.i0, 0.0, 0.0];
     for c in 0..2 {
         let g = &d.cables[c].grad;
@@ -322,8 +343,7 @@ pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Res
 /// only at the velocity it is given, and neither gravity, cable forces nor contacts act on it
 /// (prescribed motion, see [`prescribe_joints`]).
 pub(crate) fn set_kinematic(m: &TwinModel, d: &mut TwinData, on: bool) -> Result<(), TwinError> {
-    let (mb, _) = d
-        .world_mut()
+    let (mb, _) = rapier_world(m, d)
         .multibody_joints
         .get_mut(m.joints[0])
         .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
@@ -343,7 +363,8 @@ pub(crate) fn set_kinematic(m: &TwinModel, d: &mut TwinData, on: bool) -> Result
 }
 
 /// Prescribed motion of kinematic joints ([`set_kinematic`]) for the next Rapier step: the joint
-/// velocities that bring θ from its current value to `theta` in one step.
+/// velocities that bring θ from its current value to `theta` in one step, in the state's Rapier
+/// world ([`rapier_world`]; the state's θ̇ is what the step reads back).
 pub(crate) fn prescribe_joints(
     m: &TwinModel,
     d: &mut TwinData,
@@ -351,8 +372,7 @@ pub(crate) fn prescribe_joints(
 ) -> Result<(), TwinError> {
     let now = d.state.theta;
     let dt = m.dt;
-    let (mb, _) = d
-        .world_mut()
+    let (mb, _) = rapier_world(m, d)
         .multibody_joints
         .get_mut(m.joints[0])
         .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
@@ -376,18 +396,7 @@ pub fn prescribed(
 ) -> Result<(), TwinError> {
     d.events.clear();
     place(m, d, *theta)?;
-    {
-        let (mb, _) = d
-            .world_mut()
-            .multibody_joints
-            .get_mut(m.joints[0])
-            .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
-        let mut v = mb.generalized_velocity_mut();
-        for k in 0..3 {
-            v[m.assembly[k]] = theta_dot[k];
-        }
-    }
-    read_joints(m, d);
+    d.state.theta_dot = *theta_dot;
     d.state.t += m.dt;
     for c in Cable::ALL {
         eval_cable(m, d, c)?;
@@ -406,31 +415,23 @@ pub fn prescribed(
     sensors(m, d, true)
 }
 
-/// Put the multibody kinematically at θ with zero velocity (no cable update).
+/// Put the crane kinematically at θ with zero velocity (no cable update): θ loaded into the data's
+/// Rapier multibody ([`rapier_world`]), and θ, θ̇ and the link frames read back from it
+/// ([`read_rapier`]).
 pub(crate) fn place(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<(), TwinError> {
-    let w = d.world_mut();
-    let (mb, _) = w
-        .multibody_joints
-        .get_mut(m.joints[0])
-        .ok_or_else(|| TwinError::Model("multibody lost".into()))?;
-    let mut disp = [0.0; 3];
-    for k in 0..3 {
-        let link = mb.link(m.link_ids[k]).expect("link ids checked");
-        disp[m.assembly[k]] = theta[k] - link.joint().coords()[3];
+    if d.rapier.world.0.multibody_joints.get(m.joints[0]).is_none() {
+        return Err(TwinError::Model("multibody lost".into()));
     }
-    mb.apply_displacements(&disp);
-    mb.generalized_velocity_mut().fill(0.0);
-    mb.forward_kinematics(&w.bodies, false);
-    mb.update_rigid_bodies(&mut w.bodies, true);
-    d.bodies_stale = false;
-    let w = d.world_mut();
+    d.state.theta = theta;
+    d.state.theta_dot = [0.0; 3];
+    let w = rapier_world(m, d);
     for h in m.bodies {
         if let Some(rb) = w.bodies.get_mut(h) {
             rb.set_linvel(to_rapier_vec(&Vector3::zeros()), false);
             rb.set_angvel(to_rapier_vec(&Vector3::zeros()), false);
         }
     }
-    read_joints(m, d);
+    read_rapier(m, d);
     Ok(())
 }
 
@@ -471,9 +472,14 @@ pub(crate) fn set_sides(m: &TwinModel, d: &mut TwinData) -> Result<(), TwinError
     Ok(())
 }
 
-/// Set the waist servo's target rate θ̇0 (rad/s) for the next Rapier step.
+/// Set the waist servo's target rate θ̇0 (rad/s) for the next Rapier step of the data's world.
 pub(crate) fn set_waist_rate(m: &TwinModel, d: &mut TwinData, rate: f64) {
-    if let Some((mb, id)) = d.world_mut().multibody_joints.get_mut(m.joints[0]) {
+    set_waist_motor(m, rapier_world(m, d), rate);
+}
+
+/// Set the waist servo's target rate θ̇0 (rad/s) in the world `w`.
+fn set_waist_motor(m: &TwinModel, w: &mut PhysicsWorld, rate: f64) {
+    if let Some((mb, id)) = w.multibody_joints.get_mut(m.joints[0]) {
         if let Some(link) = mb.link_mut(id) {
             link.joint
                 .data
@@ -483,25 +489,21 @@ pub(crate) fn set_waist_rate(m: &TwinModel, d: &mut TwinData, rate: f64) {
 }
 
 /// After the world was stepped by another cable model: advance the clock by `dt`, read θ, θ̇ and the
-/// poses, and evaluate the wrap-model paths of both cables at this pose (`state.paths`).
+/// frames back ([`read_rapier`]), and evaluate the wrap-model paths of both cables at this pose
+/// (`state.paths`).
 pub(crate) fn sync_kinematics(m: &TwinModel, d: &mut TwinData, dt: f64) -> Result<(), TwinError> {
     d.state.t += dt;
-    read_joints(m, d);
+    read_rapier(m, d);
     for c in Cable::ALL {
         eval_cable(m, d, c)?;
     }
     Ok(())
 }
 
-/// θ, θ̇ from the multibody's coordinates and the link poses from its bodies; after direct steps,
-/// which keep θ and θ̇ in the state while Rapier's multibody lags, the poses from θ
-/// ([`link_frames`]).
-fn read_joints(m: &TwinModel, d: &mut TwinData) {
-    if d.bodies_stale {
-        d.frames = link_frames(&m.joint_frames, &d.state.theta);
-        return;
-    }
-    let w = &d.world.0;
+/// θ, θ̇ from the data's Rapier multibody's coordinates and the link frames from its bodies, after
+/// Rapier moved the crane; the workspace then holds the state.
+pub(crate) fn read_rapier(m: &TwinModel, d: &mut TwinData) {
+    let w = &d.rapier.world.0;
     let (mb, _) = w.multibody_joints.get(m.joints[0]).expect("multibody");
     for k in 0..3 {
         let link = mb.link(m.link_ids[k]).expect("link ids checked");
@@ -510,6 +512,10 @@ fn read_joints(m: &TwinModel, d: &mut TwinData) {
     }
     let poses = m.bodies.map(|h| from_rapier_pose(w.bodies[h].position()));
     d.frames = LinkFrames::of(&poses);
+    d.rapier.holds = Some(Loaded {
+        theta: d.state.theta,
+        theta_dot: d.state.theta_dot,
+    });
 }
 
 /// Move `cable`'s pulleys to their colliders' current poses (centre, axis = plane normal, radius):
@@ -697,9 +703,8 @@ fn check_finite(d: &TwinData) -> Result<(), TwinError> {
 /// withdraw the others. Rapier's limit constraint has zero impulse bounds while the joint is inside
 /// its limits, so a withdrawn constraint is one that could not act: the dynamics are unchanged, and
 /// a step without them skips three constraint builds (about 4 % of a step, measured).
-fn arm_limits(m: &TwinModel, d: &mut TwinData) {
-    let near_limit = limits_near(m, d);
-    let Some((mb, _)) = d.world_mut().multibody_joints.get_mut(m.joints[0]) else {
+fn arm_limits(m: &TwinModel, w: &mut PhysicsWorld, near_limit: &[bool; 3]) {
+    let Some((mb, _)) = w.multibody_joints.get_mut(m.joints[0]) else {
         return;
     };
     for k in 0..3 {
