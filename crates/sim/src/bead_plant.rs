@@ -1,6 +1,6 @@
 //! The bead-chain twin ([`lsms_twin::beads`]) as a plant the loop flies and the validation drives.
 
-use crate::runner::{Driven, Observation, Plant, PlantError, PulleyContact, Scene, MAX_SCENE_PATH};
+use crate::runner::{Driven, Observation, Plant, PlantError, Scene, MAX_SCENE_PATH};
 use lsms_twin::beads::BeadTwin;
 use nalgebra::Point3;
 
@@ -26,20 +26,7 @@ impl Plant for BeadTwin {
         self.state().tension
     }
     fn observe(&self) -> Observation {
-        let s = self.state();
-        Observation::of_twin(
-            s.t,
-            s.theta,
-            s.theta_sensed,
-            s.omega,
-            s.tension,
-            s.path_length,
-            // The beads' smallest gap to the pulley circle (m), negated: ≥ 0 on the pulley.
-            s.pulleys.map(|p| PulleyContact {
-                in_contact: p.in_contact,
-                measure: -p.gap,
-            }),
-        )
+        Observation::of_twin(&self.snapshot())
     }
     fn scene(&self) -> Scene {
         let s = self.state();

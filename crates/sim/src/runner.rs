@@ -11,19 +11,10 @@ use lsms_control::{
     Readings, Vec3,
 };
 use lsms_model::CraneModel;
-use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions, TwinState};
+use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions};
 use std::sync::Arc;
 
-/// Contact of one pulley in a plant's observation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PulleyContact {
-    /// Whether the pulley carries its cable.
-    pub in_contact: bool,
-    /// Signed contact measure (m): positive in contact, negative clear (the twin's penetration of the
-    /// chord, or minus its clearance; the beads' gap); its zero crossing interpolates a transition
-    /// within a step. 0 where the plant has no measure (the analytic plant).
-    pub measure: f64,
-}
+pub use lsms_twin::{CraneSnapshot, PulleyContact};
 
 /// What the runner and its observers read from a plant: its true state, the contact state of every
 /// pulley as the plant's physics decided it, and apart from them what its sensors read (the only
@@ -47,31 +38,23 @@ pub struct Observation {
 }
 
 impl Observation {
-    /// The observation of a twin's state at `t` (wrap cables or bead chains): the true angles,
-    /// motor speeds, tensions, path lengths and pulley contacts, and the readings of its sensors
-    /// (the encoders' `theta_sensed`, the motor speeds and the spool tensions, read exactly).
-    pub fn of_twin(
-        t: f64,
-        theta: [f64; 3],
-        theta_sensed: [f64; 3],
-        omega: [f64; 3],
-        tension: [f64; 2],
-        path_length: [f64; 2],
-        pulleys: [PulleyContact; 4],
-    ) -> Self {
+    /// The observation of a twin's snapshot (wrap cables or bead chains): the true angles, motor
+    /// speeds, tensions, path lengths and pulley contacts, and the readings of its sensors (the
+    /// encoders' `theta_sensed`, the motor speeds and the spool tensions, read exactly).
+    pub fn of_twin(s: &CraneSnapshot) -> Self {
         Observation {
-            t,
-            theta,
+            t: s.t,
+            theta: s.theta,
             readings: Readings {
-                t,
-                theta: theta_sensed,
-                omega,
-                tension,
+                t: s.t,
+                theta: s.theta_sensed,
+                omega: s.omega,
+                tension: s.tension,
             },
-            omega,
-            tension,
-            path_length,
-            pulleys,
+            omega: s.omega,
+            tension: s.tension,
+            path_length: s.path_length,
+            pulleys: s.pulleys,
         }
     }
 
@@ -1061,27 +1044,6 @@ fn push_switches(p: &Tick, q: &Tick, out: &mut Vec<Switch>) {
     );
 }
 
-/// Signed contact measure of pulley `p` in the twin state: in contact, the wrap angle times the
-/// reduced span length (≈ the chord's penetration, m); clear, minus the clearance (m).
-pub fn contact_measure(s: &TwinState, p: Pulley) -> f64 {
-    let ps = s.pulley(p);
-    if !ps.in_contact {
-        return -ps.clearance;
-    }
-    // Position of the pulley in its cable's routing: D is A's first; F, H, I are B's.
-    let (cable, k) = match p {
-        Pulley::D => (0, 0),
-        other => (1, other.index() - 1),
-    };
-    let path = &s.paths[cable];
-    let m = (0..k).filter(|&i| path.pulleys[i].in_contact).count();
-    let pts = path.points();
-    let l1 = (pts[1 + 2 * m] - pts[2 * m]).norm();
-    let l2 = (pts[3 + 2 * m] - pts[2 + 2 * m]).norm();
-    let inv = 1.0 / l1.max(1e-9) + 1.0 / l2.max(1e-9);
-    ps.wrap_angle / inv
-}
-
 /// The physics twin with the wrap-model cables as a [`Plant`], with the end effector K of its
 /// model for the scene.
 #[derive(Clone)]
@@ -1160,19 +1122,7 @@ impl Plant for TwinPlant {
         }
     }
     fn observe(&self) -> Observation {
-        let s = self.twin.state();
-        Observation::of_twin(
-            s.t,
-            s.theta,
-            s.theta_sensed,
-            s.omega,
-            s.tension,
-            s.path_length,
-            Pulley::ALL.map(|p| PulleyContact {
-                in_contact: s.pulley(p).in_contact,
-                measure: contact_measure(s, p),
-            }),
-        )
+        Observation::of_twin(&self.twin.snapshot())
     }
     fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
         match *fault {

@@ -7,9 +7,11 @@ pub mod convert;
 pub mod motor;
 pub mod rng;
 pub mod sensor;
+pub mod snapshot;
 pub mod twin;
 pub use motor::{MotorModel, MotorStep, SpeedError};
 pub use sensor::SensorModel;
+pub use snapshot::{CraneSnapshot, PulleyContact};
 pub use twin::{
     step, twin_cable_lengths_at, CableSummary, PulleyState, StepPath, StepPathCounts, Stepper,
     Twin, TwinData, TwinError, TwinEvent, TwinModel, TwinOptions, TwinState, WaistFriction,

@@ -152,7 +152,13 @@ impl TwinModel {
         let mut links = self.links;
         let (mass, com, inertia) = self.forearm_bare;
         let (mass, com, inertia) = if payload_kg > 0.0 {
-            let (mt, c, i) = with_payload(mass, &com.coords, &inertia, &self.payload_local.coords, payload_kg);
+            let (mt, c, i) = with_payload(
+                mass,
+                &com.coords,
+                &inertia,
+                &self.payload_local.coords,
+                payload_kg,
+            );
             (mt, Point3::from(c), i)
         } else {
             (mass, com, inertia)
