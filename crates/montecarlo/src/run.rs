@@ -744,8 +744,10 @@ pub fn value_columns() -> Vec<(String, String)> {
 }
 
 /// One run's row: its id, seed, error (empty when it flew), counts, flags and the f64 columns of
-/// [`value_columns`] (NaN where a failed run has no value).
-#[derive(Clone, Debug)]
+/// [`value_columns`] (NaN where a failed run has no value). Serialized (`--json`) as one object of
+/// every column by name in the table's order, a value the run has not as `null`
+/// ([`crate::table::value_map`]), and read back from it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RunRow {
     /// Run id k.
     pub run: u64,
@@ -762,6 +764,7 @@ pub struct RunRow {
     /// Whether the run flew and max |e0|, max ‖(e1, e2)‖ stayed within both bounds.
     pub inside_bound: bool,
     /// The f64 columns.
+    #[serde(flatten, with = "crate::table::value_map")]
     pub values: [f64; col::N],
 }
 

@@ -348,22 +348,84 @@ impl RunRow {
     }
 }
 
-impl serde::Serialize for RunRow {
-    /// The row as one object of its columns by name, in the table's order.
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let cols = self.named_values();
-        let mut m = s.serialize_map(Some(cols.len()))?;
-        for (k, v) in &cols {
-            m.serialize_entry(k, v)?;
+/// The f64 columns of a [`RunRow`] as entries of its object, by column name ([`value_columns`]):
+/// a non-finite value (one the run has not) is `null`, and `null` reads back as NaN. Reading
+/// refuses a missing or unknown column.
+pub(crate) mod value_map {
+    use crate::run::{col, value_columns};
+    use serde::de::Error as _;
+    use serde::ser::SerializeMap;
+    use serde::{Deserialize, Deserializer, Serializer};
+    use std::collections::BTreeMap;
+
+    /// The values as map entries in column order.
+    pub fn serialize<S: Serializer>(values: &[f64; col::N], s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(col::N))?;
+        for ((name, _), v) in value_columns().iter().zip(values) {
+            m.serialize_entry(name, &v.is_finite().then_some(*v))?;
         }
         m.end()
+    }
+
+    /// The values from map entries by column name.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; col::N], D::Error> {
+        let mut by_name = BTreeMap::<String, Option<f64>>::deserialize(d)?;
+        let mut values = [f64::NAN; col::N];
+        for ((name, _), v) in value_columns().iter().zip(values.iter_mut()) {
+            let got = by_name
+                .remove(name)
+                .ok_or_else(|| D::Error::custom(format!("the row has no column '{name}'")))?;
+            *v = got.unwrap_or(f64::NAN);
+        }
+        if let Some(extra) = by_name.keys().next() {
+            return Err(D::Error::custom(format!("unknown column '{extra}'")));
+        }
+        Ok(values)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::fnv1a;
+    use crate::run::{col, RunRow};
+
+    #[test]
+    fn a_row_reads_back_from_its_json_and_refuses_a_foreign_one() {
+        let mut row = RunRow::failed(7, "the run, \"quoted\"".into());
+        row.twin_seed = 42;
+        row.slack_steps = 3;
+        row.theorem2_met = true;
+        for (i, v) in row.values.iter_mut().enumerate() {
+            // Every third column a value the run has not (null in JSON).
+            *v = if i % 3 == 0 {
+                f64::NAN
+            } else {
+                0.1 * i as f64 - 2.5
+            };
+        }
+        let text = serde_json::to_string(&row).unwrap();
+        let obj: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let keys: Vec<&String> = obj.as_object().unwrap().keys().collect();
+        let names = super::columns();
+        assert_eq!(keys.len(), names.len());
+        assert_eq!(obj["run"], 7);
+        assert!(obj[names[super::FIXED_COLUMNS.len()].0.as_str()].is_null());
+        let back: RunRow = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, row);
+        assert!(back.values[col::WALL_S].to_bits() == row.values[col::WALL_S].to_bits());
+        let mut missing = obj.clone();
+        missing.as_object_mut().unwrap().remove("epsilon");
+        let e = serde_json::from_value::<RunRow>(missing)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no column 'epsilon'"), "{e}");
+        let mut extra = obj;
+        extra["bogus"] = 1.0.into();
+        let e = serde_json::from_value::<RunRow>(extra)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown column 'bogus'"), "{e}");
+    }
 
     #[test]
     fn fnv1a_gives_the_reference_values() {
