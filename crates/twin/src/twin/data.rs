@@ -117,7 +117,8 @@ pub struct TwinData {
     pub(crate) step_paths: StepPathCounts,
     pub(crate) events: EventBuffer,
     /// The cable wrench on each body of the coming pipeline step, as a force and a torque about
-    /// the body's centre of mass ([`super::stages::cable_forces`]; zero on the direct path).
+    /// the body's centre of mass: set by [`super::stages::cable_forces`] on the pipeline path
+    /// only, and read by the multibody stage on that path.
     pub(crate) wrench: [(Vector3<f64>, Vector3<f64>); 3],
     /// The payload hanging at K now (kg); the links' mass properties follow from it
     /// ([`super::TwinModel::link_masses`]).
