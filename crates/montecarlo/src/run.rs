@@ -746,7 +746,7 @@ pub fn value_columns() -> Vec<(String, String)> {
 /// One run's row: its id, seed, error (empty when it flew), counts, flags and the f64 columns of
 /// [`value_columns`] (NaN where a failed run has no value). Serialized (`--json`) as one object of
 /// every column by name in the table's order, a value the run has not as `null`
-/// ([`crate::table::value_map`]), and read back from it.
+/// (`table::value_map`), and read back from it.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RunRow {
     /// Run id k.

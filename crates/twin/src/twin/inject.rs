@@ -41,8 +41,8 @@ pub(crate) fn frozen_encoders(d: &mut TwinData) {
 }
 
 /// Drop the payload at K: the forearm's mass, centre of mass and inertia become the link's own
-/// (the URDF's, [`TwinModel::link_masses`]), for the direct step at once and for Rapier's forearm
-/// body when the pipeline next loads the state ([`super::stages::rapier_world`]). Nothing if no
+/// (the URDF's, `TwinModel::link_masses`), for the direct step at once and for Rapier's forearm
+/// body when the pipeline next loads the state (`stages::rapier_world`). Nothing if no
 /// payload hangs.
 pub fn drop_payload(_m: &TwinModel, d: &mut TwinData) {
     let kg = d.payload_kg;

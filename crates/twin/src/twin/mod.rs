@@ -11,11 +11,11 @@
 //! far cheaper than building the model.
 //!
 //! θ and θ̇ live in one place, the data's [`TwinState`]; the link masses in one, the model
-//! ([`TwinModel::link_masses`] of the payload hanging now). Rapier's world is built once, with the
+//! (`TwinModel::link_masses` of the payload hanging now). Rapier's world is built once, with the
 //! model. A data shares it until a step first needs Rapier (the pipeline path near a joint limit, a
 //! placement, the bead chains), then takes its own copy. Each time Rapier is needed the state is
-//! loaded into that copy if it differs from what the copy holds ([`stages::rapier_world`]), and
-//! after Rapier moves the crane the state is read back ([`stages::read_rapier`]). The direct
+//! loaded into that copy if it differs from what the copy holds (`stages::rapier_world`), and
+//! after Rapier moves the crane the state is read back (`stages::read_rapier`). The direct
 //! path never touches Rapier, and a data that never needed it clones without copying a world.
 //!
 //! # Pipeline of one step ([`step`], one function per stage in [`stages`])
@@ -548,7 +548,7 @@ pub(crate) struct RigPulley {
 /// its own cables and keeps the wrap model's kinematics as a cross-check.
 impl Twin {
     /// The data's Rapier world (multibody crane and the wrap model's pulley colliders), holding the
-    /// state's θ and θ̇ ([`stages::rapier_world`]).
+    /// state's θ and θ̇ (`stages::rapier_world`).
     pub(crate) fn world_mut(&mut self) -> &mut rapier3d_f64::pipeline::PhysicsWorld {
         stages::rapier_world(&self.model, &mut self.data)
     }

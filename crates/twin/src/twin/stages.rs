@@ -155,10 +155,10 @@ pub fn cable_forces(m: &TwinModel, d: &mut TwinData, speeds: &MotorStep) {
 
 /// Stage 4: the multibody advances by dt on the path stage 2 chose, counted in the data's
 /// [`TwinData::step_paths`], and the link frames follow θ: the direct step (`direct::advance`, the
-/// frames from θ by [`link_frames`]), or Rapier's pipeline on the state loaded into the data's
-/// workspace ([`rapier_world`]) with stage 3's wrenches, the waist servo's target θ̇0 = i0 ω̄0 and
+/// frames from θ by `link_frames`), or Rapier's pipeline on the state loaded into the data's
+/// workspace (`rapier_world`) with stage 3's wrenches, the waist servo's target θ̇0 = i0 ω̄0 and
 /// the joint-limit constraints that can act in this step, θ, θ̇ and the frames read back
-/// ([`read_rapier`]) (`omega` the motors' mean speeds over the step).
+/// (`read_rapier`) (`omega` the motors' mean speeds over the step).
 pub fn multibody(m: &TwinModel, d: &mut TwinData, omega: &[f64; 3]) {
     match d.path {
         StepPath::Direct => {
