@@ -743,10 +743,46 @@ pub fn value_columns() -> Vec<(String, String)> {
     out
 }
 
+/// The f64 columns of a [`RunRow`] as entries of its object, by column name ([`value_columns`]):
+/// a non-finite value (one the run has not) is `null`, and `null` reads back as NaN. Reading
+/// refuses a missing or unknown column.
+pub(crate) mod value_map {
+    use super::{col, value_columns};
+    use serde::de::Error as _;
+    use serde::ser::SerializeMap;
+    use serde::{Deserialize, Deserializer, Serializer};
+    use std::collections::BTreeMap;
+
+    /// The values as map entries in column order.
+    pub fn serialize<S: Serializer>(values: &[f64; col::N], s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(col::N))?;
+        for ((name, _), v) in value_columns().iter().zip(values) {
+            m.serialize_entry(name, &v.is_finite().then_some(*v))?;
+        }
+        m.end()
+    }
+
+    /// The values from map entries by column name.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; col::N], D::Error> {
+        let mut by_name = BTreeMap::<String, Option<f64>>::deserialize(d)?;
+        let mut values = [f64::NAN; col::N];
+        for ((name, _), v) in value_columns().iter().zip(values.iter_mut()) {
+            let got = by_name
+                .remove(name)
+                .ok_or_else(|| D::Error::custom(format!("the row has no column '{name}'")))?;
+            *v = got.unwrap_or(f64::NAN);
+        }
+        if let Some(extra) = by_name.keys().next() {
+            return Err(D::Error::custom(format!("unknown column '{extra}'")));
+        }
+        Ok(values)
+    }
+}
+
 /// One run's row: its id, seed, error (empty when it flew), counts, flags and the f64 columns of
 /// [`value_columns`] (NaN where a failed run has no value). Serialized (`--json`) as one object of
 /// every column by name in the table's order, a value the run has not as `null`
-/// (`table::value_map`), and read back from it.
+/// (`value_map`), and read back from it.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RunRow {
     /// Run id k.
@@ -764,7 +800,7 @@ pub struct RunRow {
     /// Whether the run flew and max |e0|, max ‖(e1, e2)‖ stayed within both bounds.
     pub inside_bound: bool,
     /// The f64 columns.
-    #[serde(flatten, with = "crate::table::value_map")]
+    #[serde(flatten, with = "value_map")]
     pub values: [f64; col::N],
 }
 

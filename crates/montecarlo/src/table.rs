@@ -348,42 +348,6 @@ impl RunRow {
     }
 }
 
-/// The f64 columns of a [`RunRow`] as entries of its object, by column name ([`value_columns`]):
-/// a non-finite value (one the run has not) is `null`, and `null` reads back as NaN. Reading
-/// refuses a missing or unknown column.
-pub(crate) mod value_map {
-    use crate::run::{col, value_columns};
-    use serde::de::Error as _;
-    use serde::ser::SerializeMap;
-    use serde::{Deserialize, Deserializer, Serializer};
-    use std::collections::BTreeMap;
-
-    /// The values as map entries in column order.
-    pub fn serialize<S: Serializer>(values: &[f64; col::N], s: S) -> Result<S::Ok, S::Error> {
-        let mut m = s.serialize_map(Some(col::N))?;
-        for ((name, _), v) in value_columns().iter().zip(values) {
-            m.serialize_entry(name, &v.is_finite().then_some(*v))?;
-        }
-        m.end()
-    }
-
-    /// The values from map entries by column name.
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; col::N], D::Error> {
-        let mut by_name = BTreeMap::<String, Option<f64>>::deserialize(d)?;
-        let mut values = [f64::NAN; col::N];
-        for ((name, _), v) in value_columns().iter().zip(values.iter_mut()) {
-            let got = by_name
-                .remove(name)
-                .ok_or_else(|| D::Error::custom(format!("the row has no column '{name}'")))?;
-            *v = got.unwrap_or(f64::NAN);
-        }
-        if let Some(extra) = by_name.keys().next() {
-            return Err(D::Error::custom(format!("unknown column '{extra}'")));
-        }
-        Ok(values)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::fnv1a;
