@@ -26,7 +26,7 @@ impl Plant for BeadTwin {
         self.state().tension
     }
     fn observe(&self) -> Observation {
-        Observation::of_twin(&self.snapshot())
+        BeadTwin::observation(self)
     }
     fn scene(&self) -> Scene {
         let s = self.state();

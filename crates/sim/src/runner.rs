@@ -14,55 +14,7 @@ use lsms_model::CraneModel;
 use lsms_twin::twin::{StepPathCounts, Twin, TwinError, TwinModel, TwinOptions};
 use std::sync::Arc;
 
-pub use lsms_twin::{CraneSnapshot, PulleyContact};
-
-/// What the runner and its observers read from a plant: its true state, the contact state of every
-/// pulley as the plant's physics decided it, and apart from them what its sensors read (the only
-/// part the law and the supervisor are given).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Observation {
-    /// Simulated time of the plant (s).
-    pub t: f64,
-    /// True joint angles θ (rad).
-    pub theta: [f64; 3],
-    /// What the crane's sensors read: the law's and the supervisor's only input.
-    pub readings: Readings,
-    /// Actual motor speeds ω (rad/s).
-    pub omega: [f64; 3],
-    /// Cable tensions (N) of A and B; NaN where the plant has none.
-    pub tension: [f64; 2],
-    /// Cable path lengths ℓ_A, ℓ_B (m); NaN where the plant has none.
-    pub path_length: [f64; 2],
-    /// Contact of pulleys D, F, H, I (index by [`Pulley::index`]).
-    pub pulleys: [PulleyContact; 4],
-}
-
-impl Observation {
-    /// The observation of a twin's snapshot (wrap cables or bead chains): the true angles, motor
-    /// speeds, tensions, path lengths and pulley contacts, and the readings of its sensors (the
-    /// encoders' `theta_sensed`, the motor speeds and the spool tensions, read exactly).
-    pub fn of_twin(s: &CraneSnapshot) -> Self {
-        Observation {
-            t: s.t,
-            theta: s.theta,
-            readings: Readings {
-                t: s.t,
-                theta: s.theta_sensed,
-                omega: s.omega,
-                tension: s.tension,
-            },
-            omega: s.omega,
-            tension: s.tension,
-            path_length: s.path_length,
-            pulleys: s.pulleys,
-        }
-    }
-
-    /// Physical contact of the spreaders D, H, I (index by [`Pulley::spreader_index`]).
-    pub fn spreader_contact(&self) -> [bool; 3] {
-        Pulley::SPREADERS.map(|p| self.pulleys[p.index()].in_contact)
-    }
-}
+pub use lsms_twin::{Observation, PulleyContact};
 
 /// What the loop reads of a plant at a control tick ([`Plant::observe_tick`]): the part of its
 /// [`Observation`] that the law, the supervisor and the tick log take.
@@ -1122,7 +1074,7 @@ impl Plant for TwinPlant {
         }
     }
     fn observe(&self) -> Observation {
-        Observation::of_twin(&self.twin.snapshot())
+        self.twin.observation()
     }
     fn inject(&mut self, fault: &Fault) -> Result<(), PlantError> {
         match *fault {

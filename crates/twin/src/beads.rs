@@ -31,7 +31,6 @@
 //! (prescribed motion only). Figures and the studies behind the choices: docs/beads.md.
 
 use crate::convert::{from_rapier_vec, to_rapier_vec};
-use crate::snapshot::{CraneSnapshot, PulleyContact};
 use crate::twin::{stages, RigPulley, Twin, TwinError, TwinOptions};
 use lsms_control::{Cable, Point, Pulley};
 use lsms_model::urdf::CraneModel;
@@ -208,28 +207,6 @@ pub struct BeadState {
     pub pulleys: [BeadPulley; 4],
     /// Wrap-model contact of D, F, H, I at this pose (cross-check only).
     pub wrap_contact: [bool; 4],
-}
-
-impl BeadState {
-    /// The snapshot of this state in both cable models' vocabulary: the chain's lengths and
-    /// tensions, each pulley's contact measured by the beads' smallest gap to it, negated (≥ 0 on
-    /// the pulley).
-    pub fn snapshot(&self) -> CraneSnapshot {
-        CraneSnapshot {
-            t: self.t,
-            theta: self.theta,
-            theta_dot: self.theta_dot,
-            theta_sensed: self.theta_sensed,
-            omega: self.omega,
-            rest_length: self.rest_length,
-            path_length: self.path_length,
-            tension: self.tension,
-            pulleys: self.pulleys.map(|p| PulleyContact {
-                in_contact: p.in_contact,
-                measure: -p.gap,
-            }),
-        }
-    }
 }
 
 /// Time (s) a prescribed-motion twin holds its start pose at construction, its spools ramping up
@@ -897,11 +874,6 @@ impl BeadTwin {
     /// The state after the last step.
     pub fn state(&self) -> &BeadState {
         &self.state
-    }
-
-    /// The snapshot of the current state ([`BeadState::snapshot`]).
-    pub fn snapshot(&self) -> CraneSnapshot {
-        self.state.snapshot()
     }
 
     /// Bead radius (m) in use.

@@ -11,7 +11,7 @@ pub mod snapshot;
 pub mod twin;
 pub use motor::{MotorModel, MotorStep, SpeedError};
 pub use sensor::SensorModel;
-pub use snapshot::{CraneSnapshot, PulleyContact};
+pub use snapshot::{Observation, PulleyContact};
 pub use twin::{
     step, twin_cable_lengths_at, CableSummary, PulleyState, StepPath, StepPathCounts, Stepper,
     Twin, TwinData, TwinError, TwinEvent, TwinModel, TwinOptions, TwinState, WaistFriction,

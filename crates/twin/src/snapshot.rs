@@ -1,9 +1,11 @@
-//! [`CraneSnapshot`]: what either cable model's twin is after a step, in one vocabulary (the wrap
+//! [`Observation`]: what a plant reports after a step, one type for either cable model (the wrap
 //! cable's [`crate::TwinState`] and the bead chains' [`crate::beads::BeadState`] each hold more, for
-//! their own model), and [`PulleyContact`], a pulley's contact as either model decides it.
+//! their own model, and each gives its observation), and [`PulleyContact`], a pulley's contact as
+//! either model decides it.
 
+use crate::beads::{BeadState, BeadTwin};
 use crate::twin::{Twin, TwinState};
-use lsms_control::Pulley;
+use lsms_control::{Pulley, Readings};
 
 /// A pulley's contact as the cable model decided it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,27 +19,62 @@ pub struct PulleyContact {
     pub measure: f64,
 }
 
-/// The state of a crane after a step, as both cable models give it (SI units).
+/// What a plant reports after a step, the same for both cable models (and for the analytic
+/// plant): its true state, the contact state of every pulley as its physics decided it, and apart
+/// from them what its sensors read (the only part the law and the supervisor are given).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CraneSnapshot {
-    /// Simulated time (s).
+pub struct Observation {
+    /// Simulated time of the plant (s).
     pub t: f64,
     /// True joint angles θ (rad).
     pub theta: [f64; 3],
-    /// Joint rates θ̇ (rad/s).
-    pub theta_dot: [f64; 3],
-    /// The joint encoders' readings (rad).
-    pub theta_sensed: [f64; 3],
-    /// Actual motor speeds ω = (ω0, ω_A, ω_B) (rad/s).
+    /// What the crane's sensors read: the law's and the supervisor's only input.
+    pub readings: Readings,
+    /// Actual motor speeds ω (rad/s).
     pub omega: [f64; 3],
-    /// Rest lengths ℓ0 of cables A, B (m), Eq. (13).
-    pub rest_length: [f64; 2],
-    /// Path lengths ℓ of A, B (m): over the pulleys (wrap cable) or along the chain (beads).
-    pub path_length: [f64; 2],
-    /// Tensions of A, B (N).
+    /// Cable tensions (N) of A and B; NaN where the plant has none.
     pub tension: [f64; 2],
+    /// Cable path lengths ℓ_A, ℓ_B (m): over the pulleys (wrap cable) or along the chain (beads);
+    /// NaN where the plant has none.
+    pub path_length: [f64; 2],
     /// Contact of pulleys D, F, H, I (index by [`Pulley::index`]).
     pub pulleys: [PulleyContact; 4],
+}
+
+impl Observation {
+    /// The observation of a twin's state (wrap cables or bead chains) at `t`: true angles, motor
+    /// speeds, tensions, path lengths and pulley contacts, and the readings of its sensors (the
+    /// encoders' `theta_sensed`, the motor speeds and the spool tensions, read exactly).
+    #[allow(clippy::too_many_arguments)] // reason: each is one field of the state, named at the call
+    fn of_twin(
+        t: f64,
+        theta: [f64; 3],
+        theta_sensed: [f64; 3],
+        omega: [f64; 3],
+        tension: [f64; 2],
+        path_length: [f64; 2],
+        pulleys: [PulleyContact; 4],
+    ) -> Self {
+        Observation {
+            t,
+            theta,
+            readings: Readings {
+                t,
+                theta: theta_sensed,
+                omega,
+                tension,
+            },
+            omega,
+            tension,
+            path_length,
+            pulleys,
+        }
+    }
+
+    /// Physical contact of the spreaders D, H, I (index by [`Pulley::spreader_index`]).
+    pub fn spreader_contact(&self) -> [bool; 3] {
+        Pulley::SPREADERS.map(|p| self.pulleys[p.index()].in_contact)
+    }
 }
 
 /// Signed contact measure of pulley `p` in the wrap cable's state: in contact, the wrap angle times
@@ -62,28 +99,52 @@ pub fn contact_measure(s: &TwinState, p: Pulley) -> f64 {
 }
 
 impl TwinState {
-    /// The snapshot of this wrap-cable state, the contact measures by [`contact_measure`].
-    pub fn snapshot(&self) -> CraneSnapshot {
-        CraneSnapshot {
-            t: self.t,
-            theta: self.theta,
-            theta_dot: self.theta_dot,
-            theta_sensed: self.theta_sensed,
-            omega: self.omega,
-            rest_length: self.rest_length,
-            path_length: self.path_length,
-            tension: self.tension,
-            pulleys: Pulley::ALL.map(|p| PulleyContact {
+    /// The observation of this wrap-cable state, the contact measures by [`contact_measure`].
+    pub fn observation(&self) -> Observation {
+        Observation::of_twin(
+            self.t,
+            self.theta,
+            self.theta_sensed,
+            self.omega,
+            self.tension,
+            self.path_length,
+            Pulley::ALL.map(|p| PulleyContact {
                 in_contact: self.pulley(p).in_contact,
                 measure: contact_measure(self, p),
             }),
-        }
+        )
+    }
+}
+
+impl BeadState {
+    /// The observation of this bead-chain state: the chain's lengths and tensions, each pulley's
+    /// contact measured by the beads' smallest gap to it, negated (≥ 0 on the pulley).
+    pub fn observation(&self) -> Observation {
+        Observation::of_twin(
+            self.t,
+            self.theta,
+            self.theta_sensed,
+            self.omega,
+            self.tension,
+            self.path_length,
+            self.pulleys.map(|p| PulleyContact {
+                in_contact: p.in_contact,
+                measure: -p.gap,
+            }),
+        )
     }
 }
 
 impl Twin {
-    /// The snapshot of the twin's current state ([`TwinState::snapshot`]).
-    pub fn snapshot(&self) -> CraneSnapshot {
-        self.state().snapshot()
+    /// The observation of the twin's current state ([`TwinState::observation`]).
+    pub fn observation(&self) -> Observation {
+        self.state().observation()
+    }
+}
+
+impl BeadTwin {
+    /// The observation of the bead twin's current state ([`BeadState::observation`]).
+    pub fn observation(&self) -> Observation {
+        self.state().observation()
     }
 }
