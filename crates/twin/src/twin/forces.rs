@@ -285,7 +285,7 @@ pub(crate) fn external_wrenches(
 pub(crate) fn step_start(m: &TwinModel, d: &TwinData) -> StepStart {
     StepStart {
         frames: d.frames,
-        links: m.link_masses(d.payload_kg),
+        links: m.link_masses(d.payload_kg).into_owned(),
         theta_dot: d.state.theta_dot,
         external: external_wrenches(m, d, &d.state.applied_tension),
     }
@@ -296,7 +296,7 @@ pub(crate) fn step_start(m: &TwinModel, d: &TwinData) -> StepStart {
 pub fn loads_at(m: &TwinModel, d: &TwinData, theta_ddot: &[f64; 3]) -> StructureLoads {
     let s = StepStart {
         frames: d.frames,
-        links: m.link_masses(d.payload_kg),
+        links: m.link_masses(d.payload_kg).into_owned(),
         theta_dot: d.state.theta_dot,
         external: external_wrenches(m, d, &d.state.tension),
     };

@@ -10,6 +10,7 @@ use lsms_control::{Cable, Joint, Pulley};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rapier3d_f64::dynamics::{MultibodyJointHandle, RigidBodyHandle};
 use rapier3d_f64::geometry::ColliderHandle;
+use std::borrow::Cow;
 
 /// Gain (N m s/rad) of Rapier's implicit, force-based waist velocity servo; its torque saturates at
 /// the URDF waist joint's effort limit.
@@ -142,12 +143,13 @@ impl TwinModel {
     }
 
     /// The links' mass properties with `payload_kg` hanging at K: the model's own for the configured
-    /// payload, else the bare forearm with the payload's point mass added (`with_payload`, the
-    /// parallel-axis theorem), as after a fault dropped it or a mission hung another.
+    /// payload (borrowed, so the step copies nothing), else the bare forearm with the payload's point
+    /// mass added (`with_payload`, the parallel-axis theorem), as after a fault dropped it or a
+    /// mission hung another.
     #[inline]
-    pub(crate) fn link_masses(&self, payload_kg: f64) -> LinkMasses {
+    pub(crate) fn link_masses(&self, payload_kg: f64) -> Cow<'_, LinkMasses> {
         if payload_kg == self.opts.payload_kg {
-            return self.links;
+            return Cow::Borrowed(&self.links);
         }
         let mut links = self.links;
         let (mass, com, inertia) = self.forearm_bare;
@@ -166,7 +168,7 @@ impl TwinModel {
         links.mass[2] = mass;
         links.com_local[2] = com;
         links.inertia_local[2] = inertia;
-        links
+        Cow::Owned(links)
     }
 
     /// Rigid-body handles of kingpost, arm, forearm in every data's world.
