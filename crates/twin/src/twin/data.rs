@@ -94,7 +94,7 @@ pub struct StepPathCounts {
     pub pipeline: u64,
 }
 
-/// Everything a step of the twin changes: motor states, the state snapshot (the one home of θ and
+/// Everything a step of the twin changes: motor states, the [`TwinState`] (the one home of θ and
 /// θ̇), the link frames of its pose, the cables' paths and force nodes, events, and the Rapier
 /// workspace of the steps Rapier takes. `Clone`: a copy taken mid-run and
 /// put back continues bit-identically. Make one with [`super::TwinModel::make_data`].
