@@ -17,7 +17,7 @@ impl Driven for BeadTwin {
 
 impl Plant for BeadTwin {
     fn dt(&self) -> f64 {
-        self.twin().dt()
+        self.dt()
     }
     fn step(&mut self, omega_c: &[f64; 3]) -> Result<(), PlantError> {
         Ok(BeadTwin::step(self, omega_c)?)
@@ -46,9 +46,9 @@ impl Plant for BeadTwin {
             }
             n_path[c] = m;
         }
-        let fore = self.twin().body_pose(2);
+        let fore = self.body_pose(2);
         Scene {
-            link_poses: [self.twin().body_pose(0), self.twin().body_pose(1), fore],
+            link_poses: [self.body_pose(0), self.body_pose(1), fore],
             path,
             n_path,
             pulley_contact: s.pulleys.map(|p| p.in_contact),

@@ -87,6 +87,7 @@ impl TwinModel {
             hook_load: Default::default(),
             step_start: None,
             loads: None,
+            chains: None,
         };
         let mut model = TwinModel {
             opts,
@@ -110,6 +111,7 @@ impl TwinModel {
             sling_m: crane.end_effector.sling_m(),
             cables,
             template,
+            chains: None,
         };
         let mut data = model.template.clone();
         // Sides are a property of the routing, decided once at the design pose θ = 0.

@@ -1,5 +1,6 @@
 //! [`TwinData`]: everything one step of the twin changes, cloneable for snapshots.
 
+use super::chains::ChainData;
 use super::dynamics::JointSpace;
 use super::events::{EventBuffer, TwinEvent};
 use super::hook::{HookLoad, HookedPayload};
@@ -133,6 +134,8 @@ pub struct TwinData {
     pub(crate) step_start: Option<StepStart>,
     /// The loads on the structure over the last step, when they are asked for.
     pub(crate) loads: Option<StructureLoads>,
+    /// The bead chains' state, when they are the cable model ([`super::chains::ChainData`]).
+    pub(crate) chains: Option<Box<ChainData>>,
 }
 
 impl TwinData {

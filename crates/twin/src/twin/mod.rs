@@ -37,12 +37,22 @@
 //!    joint over the step, by Newton–Euler ([`loads`]);
 //! 7. [`stages::sensors`]: events, sensed angles (frozen encoders stay frozen), finiteness checks.
 //!
+//! # Two cable models, one pipeline
+//! [`step`] runs the stages of the model's cable model. The massless wrap cable's are the seven
+//! above ([`stages::step`]). The bead chains ([`chains`], built by `chain_build` into the model's
+//! Rapier world once, their state in the data) take the same motor and waist-servo stages, then
+//! their own spools, segment lengths and Rapier step, the kinematics read back with the wrap paths
+//! as a cross-check, and their measures ([`chain_stages::step`]); [`crate::beads::BeadTwin`] is
+//! their handle. Either model's data clones as a whole and reports one [`crate::Observation`].
+//!
 //! The modules below, each importing only those before it: `kinematics` (link frames from θ),
 //! [`dynamics`] (M, h, Q_g), [`loads`] (Newton–Euler reactions), `events`, [`hook`] (a payload on
 //! the hook and the pads), `data` ([`TwinData`]), `model` ([`TwinModel`]), [`forces`] (cable force
 //! nodes, implicit tensions, the bodies' external forces), [`direct`] (the direct step), [`inject`]
 //! (faults, picks and releases), [`stages`], and `build` (a model from the URDF, its template data
-//! placed by the stages).
+//! placed by the stages). The bead chains' modules sit beside them: [`chains`] (their part of the
+//! model and the data) below `data` and `model`, [`chain_stages`] above [`stages`], and
+//! `chain_build` above both.
 //!
 //! Faults are injected between steps: [`stages::cut_cable`] and the operations of [`inject`]
 //! (a stalled motor, a frozen or spiking encoder, a payload that falls off K).
@@ -69,6 +79,9 @@
 //! (viscous) on the waist coordinate.
 
 mod build;
+pub(crate) mod chain_build;
+pub mod chain_stages;
+pub mod chains;
 mod data;
 pub mod direct;
 pub mod dynamics;
@@ -84,7 +97,17 @@ pub mod stages;
 pub use data::{StepPath, StepPathCounts, TwinData};
 pub use events::TwinEvent;
 pub use model::TwinModel;
-pub use stages::step;
+
+/// One physics step of the twin's stage pipeline with motor commands ω_c = (ω_0c, ω_Ac, ω_Bc)
+/// (rad/s), by the model's cable model: the massless wrap cable's stages ([`stages::step`]) or the
+/// bead chains' ([`chain_stages::step`]). No allocation.
+pub fn step(m: &TwinModel, d: &mut TwinData, omega_c: &[f64; 3]) -> Result<(), TwinError> {
+    if m.chains.is_some() {
+        chain_stages::step(m, d, omega_c)
+    } else {
+        stages::step(m, d, omega_c)
+    }
+}
 
 use crate::cable::{CableError, CablePath, MAX_PULLEYS};
 use crate::motor::MotorModel;
@@ -498,12 +521,6 @@ impl Twin {
     pub fn cable_summary(&self) -> CableSummary {
         self.data.cable_summary()
     }
-
-    /// Crate-internal: model and data at once, the data mutable (the bead chains drive the same
-    /// multibody).
-    pub(crate) fn split_mut(&mut self) -> (&TwinModel, &mut TwinData) {
-        (&self.model, &mut self.data)
-    }
 }
 
 /// The twin's cable lengths and spreader contacts at one state.
@@ -531,52 +548,4 @@ pub fn twin_cable_lengths_at(
         },
     )?;
     Ok(twin.cable_summary())
-}
-
-/// One pulley of a cable's routing as the bead-chain twin ([`crate::beads`]) needs it.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct RigPulley {
-    /// The pulley.
-    pub pulley: Pulley,
-    /// Carrier body index (0 kingpost, 1 arm, 2 forearm).
-    pub body: usize,
-    /// The (broad-phase disabled) pulley collider of the wrap model.
-    pub collider: rapier3d_f64::geometry::ColliderHandle,
-}
-
-/// Crate-internal access for the bead-chain twin ([`crate::beads`]), which drives this multibody with
-/// its own cables and keeps the wrap model's kinematics as a cross-check.
-impl Twin {
-    /// The data's Rapier world (multibody crane and the wrap model's pulley colliders), holding the
-    /// state's θ and θ̇ (`stages::rapier_world`).
-    pub(crate) fn world_mut(&mut self) -> &mut rapier3d_f64::pipeline::PhysicsWorld {
-        stages::rapier_world(&self.model, &mut self.data)
-    }
-
-    /// The data's Rapier world as last loaded or stepped, read-only (the bead chains, its only
-    /// readers, step it with Rapier's pipeline, which reads the state back after every step).
-    pub(crate) fn world(&self) -> &rapier3d_f64::pipeline::PhysicsWorld {
-        &self.data.rapier.world.0
-    }
-
-    /// Cable `c`'s anchors: spool point on the kingpost (local), end body, end point (local), i r.
-    pub(crate) fn rig_anchors(
-        &self,
-        c: Cable,
-    ) -> (nalgebra::Point3<f64>, usize, nalgebra::Point3<f64>, f64) {
-        let r = self.model.cable(c);
-        (r.spool_local, r.end_body, r.end_local, r.ir)
-    }
-
-    /// Cable `c`'s routing pulleys in order.
-    pub(crate) fn rig_pulleys(&self, c: Cable) -> Vec<RigPulley> {
-        let r = self.model.cable(c);
-        (0..r.n)
-            .map(|k| RigPulley {
-                pulley: r.pulley[k],
-                body: r.pulley_body[k],
-                collider: r.pulley_collider[k],
-            })
-            .collect()
-    }
 }

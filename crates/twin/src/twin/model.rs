@@ -1,6 +1,7 @@
 //! [`TwinModel`]: what is fixed for one crane and one set of options ([`super::build`] makes it
 //! from the URDF).
 
+use super::chains::ChainRig;
 use super::data::TwinData;
 use super::dynamics::{with_payload, LinkMasses};
 use super::kinematics::Transform;
@@ -97,6 +98,8 @@ pub struct TwinModel {
     pub(crate) cables: [CableRig; 2],
     /// The data [`TwinModel::make_data`] clones: at rest at the initial pose, no step taken.
     pub(super) template: TwinData,
+    /// The bead chains, when they are the cable model ([`super::chains::ChainRig`]).
+    pub(crate) chains: Option<ChainRig>,
 }
 
 const _: () = {
