@@ -215,3 +215,38 @@ fn no_bead_passes_a_pulley_at_top_speed() {
         }
     }
 }
+
+/// The chains are a cable model of the stage pipeline (model and data apart): a clone of a bead
+/// twin's data flies on as the original does, and a plain [`Twin`] over the bead twin's model steps
+/// the chains (not the wrap cable) through `lsms_twin::step`, matching the bead twin step by step.
+#[test]
+fn the_chains_are_the_cable_model_of_a_shared_model() {
+    let m = model();
+    let bopts = BeadOptions {
+        beads: 24,
+        ..BeadOptions::default()
+    };
+    let mut bt = BeadTwin::new(&m, opts(), bopts).unwrap();
+    let mut plain = Twin::from_model(bt.model().clone());
+    let wrap = Twin::new(&m, opts()).unwrap();
+    let cmd = |k: usize| [0.0, if k < 100 { 0.4 } else { -0.4 }, 0.3];
+    for k in 0..150 {
+        bt.step(&cmd(k)).unwrap();
+        plain.step(&cmd(k)).unwrap();
+        assert_eq!(plain.state().theta, bt.state().theta, "step {k}");
+        assert_eq!(plain.state(), bt.data().state(), "step {k}");
+    }
+    // The chains moved the crane: a wrap twin's data from the same start does otherwise.
+    let mut w = wrap.clone();
+    for k in 0..150 {
+        w.step(&cmd(k)).unwrap();
+    }
+    assert_ne!(w.state().theta, bt.state().theta);
+    let mut copy = bt.clone();
+    for k in 150..250 {
+        bt.step(&cmd(k)).unwrap();
+        copy.step(&cmd(k)).unwrap();
+    }
+    assert_eq!(copy.state(), bt.state());
+    assert!((bt.state().t - 250.0 * bt.dt()).abs() < 1e-9);
+}

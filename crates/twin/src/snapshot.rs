@@ -3,7 +3,7 @@
 //! their own model, and each gives its observation), and [`PulleyContact`], a pulley's contact as
 //! either model decides it.
 
-use crate::beads::{BeadState, BeadTwin};
+use crate::beads::{BeadPulley, BeadState, BeadTwin};
 use crate::twin::{Twin, TwinState};
 use lsms_control::{Pulley, Readings};
 
@@ -99,7 +99,16 @@ pub fn contact_measure(s: &TwinState, p: Pulley) -> f64 {
 }
 
 impl TwinState {
-    /// The observation of this wrap-cable state, the contact measures by [`contact_measure`].
+    /// Pulley `p`'s contact in this wrap-cable state, its measure by [`contact_measure`]
+    /// (the state's [`crate::PulleyState`] holds the wrap's own figures beside it).
+    pub fn contact(&self, p: Pulley) -> PulleyContact {
+        PulleyContact {
+            in_contact: self.pulley(p).in_contact,
+            measure: contact_measure(self, p),
+        }
+    }
+
+    /// The observation of this wrap-cable state, each pulley's contact by [`TwinState::contact`].
     pub fn observation(&self) -> Observation {
         Observation::of_twin(
             self.t,
@@ -108,17 +117,30 @@ impl TwinState {
             self.omega,
             self.tension,
             self.path_length,
-            Pulley::ALL.map(|p| PulleyContact {
-                in_contact: self.pulley(p).in_contact,
-                measure: contact_measure(self, p),
-            }),
+            Pulley::ALL.map(|p| self.contact(p)),
         )
     }
 }
 
+impl BeadPulley {
+    /// This pulley's contact as the beads decided it, measured by their smallest gap to it,
+    /// negated (≥ 0 on the pulley).
+    pub fn contact(&self) -> PulleyContact {
+        PulleyContact {
+            in_contact: self.in_contact,
+            measure: -self.gap,
+        }
+    }
+}
+
 impl BeadState {
+    /// Pulley `p`'s contact in this bead-chain state ([`BeadPulley::contact`]).
+    pub fn contact(&self, p: Pulley) -> PulleyContact {
+        self.pulleys[p.index()].contact()
+    }
+
     /// The observation of this bead-chain state: the chain's lengths and tensions, each pulley's
-    /// contact measured by the beads' smallest gap to it, negated (≥ 0 on the pulley).
+    /// contact by [`BeadState::contact`].
     pub fn observation(&self) -> Observation {
         Observation::of_twin(
             self.t,
@@ -127,10 +149,7 @@ impl BeadState {
             self.omega,
             self.tension,
             self.path_length,
-            self.pulleys.map(|p| PulleyContact {
-                in_contact: p.in_contact,
-                measure: -p.gap,
-            }),
+            Pulley::ALL.map(|p| self.contact(p)),
         )
     }
 }
