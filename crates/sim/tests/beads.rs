@@ -249,4 +249,8 @@ fn the_chains_are_the_cable_model_of_a_shared_model() {
     }
     assert_eq!(copy.state(), bt.state());
     assert!((bt.state().t - 250.0 * bt.dt()).abs() < 1e-9);
+    // The wrap cable's placements refuse a model with chains (they would leave the chains behind).
+    assert!(plain.set_pose(POSE).is_err());
+    assert!(plain.set_velocity([0.0; 3]).is_err());
+    assert!(plain.prescribed_step(&POSE, &[0.0; 3], &[0.0; 2]).is_err());
 }

@@ -3,6 +3,11 @@
 //! segment does not push) over enabled pulley colliders, so that spreader contact emerges in
 //! Rapier's narrow phase instead of from the wrap model's geometry.
 //!
+//! The chains are a cable model of the twin's stage pipeline: their bodies and joints are built into
+//! the [`TwinModel`]'s Rapier world once, their state lives in the [`TwinData`]
+//! ([`crate::twin::chains`]), and [`crate::twin::step`] advances a model with chains by the stages of
+//! [`crate::twin::chain_stages`]. A [`BeadTwin`] pairs such a model with one data.
+//!
 //! # Model
 //! - Cable c: spool point (kingpost) → bead 1 → … → bead N → attachment (E or J): N + 1 rope
 //!   segments of length ℓ0/(N + 1) each, ℓ0 the paid-out rest length; bead mass = mass_per_length ×

@@ -281,6 +281,18 @@ pub fn sensors(m: &TwinModel, d: &mut TwinData, emit: bool) -> Result<(), TwinEr
     check_finite(d)
 }
 
+/// Refuse `operation`, which places or drives the wrap cable only, on a model whose cable model is
+/// the bead chains (they would be left where they are): such a model is built at its pose, and its
+/// prescribed motion is `chain_stages::drive`.
+fn wrap_only(m: &TwinModel, operation: &str) -> Result<(), TwinError> {
+    if m.chains.is_some() {
+        return Err(TwinError::Model(format!(
+            "{operation} works on the wrap cable model; this model's cables are bead chains"
+        )));
+    }
+    Ok(())
+}
+
 /// Cut `cable`: its tension is zero from now on (fault injection).
 pub fn cut_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) {
     d.cables[cable.index()].cut = true;
@@ -292,6 +304,7 @@ pub fn cut_cable(m: &TwinModel, d: &mut TwinData, cable: Cable) {
 /// Put the twin at rest at θ with the cables at the static tension that holds the pose
 /// (ℓ0 = ℓ EA / (EA + T)); motors at rest; time unchanged. Also a kinematic probe (sweeps).
 pub fn set_pose(m: &TwinModel, d: &mut TwinData, theta: [f64; 3]) -> Result<(), TwinError> {
+    wrap_only(m, "set_pose")?;
     d.events.clear();
     place(m, d, theta)?;
     d.motors.reset([0.0; 3]);
@@ -325,6 +338,7 @@ pub fn set_velocity(m: &TwinModel, d: &mut TwinData, theta_dot: [f64; 3]) -> Res
             });
         }
     }
+    wrap_only(m, "set_velocity")?;
     d.events.clear();
     d.state.theta_dot = theta_dot;
     let mut omega = [theta_dot[0] / m.i0, 0.0, 0.0];
@@ -394,6 +408,7 @@ pub fn prescribed(
     theta_dot: &[f64; 3],
     tension: &[f64; 2],
 ) -> Result<(), TwinError> {
+    wrap_only(m, "prescribed")?;
     d.events.clear();
     place(m, d, *theta)?;
     d.state.theta_dot = *theta_dot;
