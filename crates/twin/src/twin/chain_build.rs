@@ -22,7 +22,6 @@ use rapier3d_f64::geometry::{ColliderBuilder, Group, InteractionGroups};
 /// Check the bead options once, where they enter (`prescribed`: the chains are built for
 /// prescribed motion), naming the one at fault.
 pub(crate) fn check_bead_options(bopts: &BeadOptions, prescribed: bool) -> Result<(), TwinError> {
-    let lay = prescribed.then_some(());
     if bopts.beads == 0 || bopts.beads > 10_000 {
         return Err(TwinError::BadOption {
             name: "beads",
@@ -37,7 +36,7 @@ pub(crate) fn check_bead_options(bopts: &BeadOptions, prescribed: bool) -> Resul
             reason: "must be >= 0",
         });
     }
-    if bopts.chain == ChainKind::Rope && lay.is_none() {
+    if bopts.chain == ChainKind::Rope && !prescribed {
         return Err(TwinError::BadOption {
             name: "chain",
             value: 1.0,
