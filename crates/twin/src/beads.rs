@@ -36,7 +36,7 @@
 //! (prescribed motion only). Figures and the studies behind the choices: docs/beads.md.
 
 use crate::convert::from_rapier_vec;
-use crate::twin::chain_build::{add_chains, check_bead_options};
+use crate::twin::chain_build::{add_chains, check_bead_options, check_prescribed};
 use crate::twin::chain_stages::{self, node, seg_force, substep_dt};
 use crate::twin::chains::{ChainData, ChainRig};
 use crate::twin::{step, TwinData, TwinError, TwinModel, TwinOptions};
@@ -108,24 +108,7 @@ impl BeadTwin {
         tension: [f64; 2],
         fine: &[Vec<(f64, f64)>; 2],
     ) -> Result<BeadTwin, TwinError> {
-        for (c, v) in spool_span.iter().enumerate() {
-            if !(v.is_finite() && *v >= 0.0) {
-                return Err(TwinError::BadOption {
-                    name: ["spool_span[0]", "spool_span[1]"][c],
-                    value: *v,
-                    reason: "must be a finite length >= 0",
-                });
-            }
-        }
-        for (c, v) in tension.iter().enumerate() {
-            if !(v.is_finite() && *v >= 0.0) {
-                return Err(TwinError::BadOption {
-                    name: ["tension[0]", "tension[1]"][c],
-                    value: *v,
-                    reason: "must be a finite force >= 0",
-                });
-            }
-        }
+        check_prescribed(&spool_span, &tension)?;
         let bopts = BeadOptions {
             min_bead_inertia: bopts
                 .min_bead_inertia

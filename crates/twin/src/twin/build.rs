@@ -207,7 +207,12 @@ fn check_options(opts: &TwinOptions) -> Result<(), TwinError> {
     Ok(())
 }
 
-fn check(name: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), TwinError> {
+pub(super) fn check(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), TwinError> {
     if ok && value.is_finite() {
         Ok(())
     } else {

@@ -3,6 +3,7 @@
 //! over bead-side pulley colliders, inserted into the model's Rapier world once; the template data
 //! gets the chains' state at the start pose.
 
+use super::build::check;
 use super::chain_stages::{chain_lengths, measure_chains};
 use super::chains::{
     BeadOptions, BeadPulley, BeadState, Chain, ChainData, ChainKind, ChainRig, ChainStats,
@@ -22,47 +23,52 @@ use rapier3d_f64::geometry::{ColliderBuilder, Group, InteractionGroups};
 /// Check the bead options once, where they enter (`prescribed`: the chains are built for
 /// prescribed motion), naming the one at fault.
 pub(crate) fn check_bead_options(bopts: &BeadOptions, prescribed: bool) -> Result<(), TwinError> {
-    if bopts.beads == 0 || bopts.beads > 10_000 {
-        return Err(TwinError::BadOption {
-            name: "beads",
-            value: bopts.beads as f64,
-            reason: "must be 1..=10000",
-        });
+    let b = bopts;
+    check(
+        "beads",
+        b.beads as f64,
+        (1..=10_000).contains(&b.beads),
+        "must be 1..=10000",
+    )?;
+    check(
+        "bead_radius",
+        b.bead_radius,
+        b.bead_radius >= 0.0,
+        "must be >= 0",
+    )?;
+    check(
+        "chain",
+        1.0,
+        prescribed || b.chain != ChainKind::Rope,
+        "the rope chain runs prescribed motion only (BeadTwin::prescribed)",
+    )?;
+    check("rope_hz", b.rope_hz, b.rope_hz > 0.0, "must be > 0")?;
+    check(
+        "linear_damping",
+        b.linear_damping,
+        b.linear_damping >= 0.0,
+        "must be >= 0",
+    )?;
+    check(
+        "stretch_tau",
+        b.stretch_tau,
+        b.stretch_tau >= 0.0,
+        "must be >= 0",
+    )
+}
+
+/// Check the inputs of prescribed motion once, where they enter: the spool spans (m) and the spool
+/// tensions (N) of A, B, each finite and ≥ 0.
+pub(crate) fn check_prescribed(spool_span: &[f64; 2], tension: &[f64; 2]) -> Result<(), TwinError> {
+    const SPAN: [&str; 2] = ["spool_span[0]", "spool_span[1]"];
+    const TENSION: [&str; 2] = ["tension[0]", "tension[1]"];
+    for c in 0..2 {
+        let v = spool_span[c];
+        check(SPAN[c], v, v >= 0.0, "must be a finite length >= 0")?;
     }
-    if !(bopts.bead_radius >= 0.0 && bopts.bead_radius.is_finite()) {
-        return Err(TwinError::BadOption {
-            name: "bead_radius",
-            value: bopts.bead_radius,
-            reason: "must be >= 0",
-        });
-    }
-    if bopts.chain == ChainKind::Rope && !prescribed {
-        return Err(TwinError::BadOption {
-            name: "chain",
-            value: 1.0,
-            reason: "the rope chain runs prescribed motion only (BeadTwin::prescribed)",
-        });
-    }
-    if !(bopts.rope_hz > 0.0 && bopts.rope_hz.is_finite()) {
-        return Err(TwinError::BadOption {
-            name: "rope_hz",
-            value: bopts.rope_hz,
-            reason: "must be > 0",
-        });
-    }
-    if !(bopts.linear_damping >= 0.0 && bopts.linear_damping.is_finite()) {
-        return Err(TwinError::BadOption {
-            name: "linear_damping",
-            value: bopts.linear_damping,
-            reason: "must be >= 0",
-        });
-    }
-    if !(bopts.stretch_tau >= 0.0 && bopts.stretch_tau.is_finite()) {
-        return Err(TwinError::BadOption {
-            name: "stretch_tau",
-            value: bopts.stretch_tau,
-            reason: "must be >= 0",
-        });
+    for c in 0..2 {
+        let v = tension[c];
+        check(TENSION[c], v, v >= 0.0, "must be a finite force >= 0")?;
     }
     Ok(())
 }
@@ -209,6 +215,12 @@ pub(crate) fn add_chains(
                 .insert_with_parent(col, bodies[body], &mut w.bodies);
             pulleys.push((pulley, h, r));
         }
+        // The chain's beads (the rope's wire) meet only this cable's pulleys.
+        let bead_groups = InteractionGroups::new(
+            bead_group,
+            Group::from_bits_truncate(pulley_bits),
+            Default::default(),
+        );
         let rest = s0.rest_length[c];
         let path = &s0.paths[c];
         let dense = dense_path(path, &centres, &normal);
@@ -288,11 +300,7 @@ pub(crate) fn add_chains(
                 .mass(inertia)
                 .friction(0.0)
                 .restitution(0.0)
-                .collision_groups(InteractionGroups::new(
-                    bead_group,
-                    Group::from_bits_truncate(pulley_bits),
-                    Default::default(),
-                ))
+                .collision_groups(bead_groups)
                 .build();
             w.colliders.insert_with_parent(col, h, &mut w.bodies);
             beads.push(h);
@@ -380,11 +388,7 @@ pub(crate) fn add_chains(
                 .density(0.0)
                 .friction(0.0)
                 .restitution(0.0)
-                .collision_groups(InteractionGroups::new(
-                    bead_group,
-                    Group::from_bits_truncate(pulley_bits),
-                    Default::default(),
-                ));
+                .collision_groups(bead_groups);
             let builder = SoftBodyBuilder::new(pts)
                 .edges(edges.clone())
                 .wire(edges)
