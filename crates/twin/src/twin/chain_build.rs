@@ -240,7 +240,8 @@ pub(crate) fn add_chains(
         // Refined chain: segment lengths from the spool end, s on the coarse stretches and
         // s / refine on the fine ones (each stretch split evenly).
         let mut seg_share = Vec::new();
-        if let (true, Some(d0)) = (refined, d0) {
+        // (`refined` holds only for prescribed motion, where the chain starts at d0.)
+        if refined {
             let s_c = rest / n as f64;
             let s_f = s_c / bopts.refine as f64;
             // Fine stretches in distance v from the spool-end bead, merged.
@@ -257,7 +258,6 @@ pub(crate) fn add_chains(
                     _ => merged.push((a, b)),
                 }
             }
-            let _ = d0;
             let mut v = 0.0;
             let piece = |from: f64, to: f64, s: f64, out: &mut Vec<f64>| {
                 let l = to - from;
